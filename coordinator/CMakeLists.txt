@@ -1,0 +1,8 @@
+# tessera: the coordinator executable and its commands.
+add_executable(tessera
+  main.cpp
+  scene_options.cpp
+  info_command.cpp
+  render_command.cpp
+)
+target_link_libraries(tessera PRIVATE tessera_shared tessera_worker CLI11::CLI11 tessera_warnings)

@@ -1,0 +1,42 @@
+#include "info_command.h"
+
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "scene_options.h"
+
+namespace tessera {
+
+static std::string mebibytes(uint64_t bytes)
+{
+    return fmt::format("{:.1f} MiB", double(bytes) / double(1 << 20));
+}
+
+static void printInfo(const SceneOptions& options)
+{
+    Scene scene = loadSceneFromOptions(options);
+    SceneStats s = computeStats(scene.view());
+    fmt::print("scene       {}\n", scene.name);
+    fmt::print("objects     {}\n", s.objects);
+    fmt::print("instances   {} meshes stored once, referenced {:.2f} times on average\n", s.meshes,
+               s.meshes ? double(s.objects) / double(s.meshes) : 0.0);
+    fmt::print("triangles   {} triangles\n", s.triangles);
+    fmt::print("vertices    {}\n", s.vertices);
+    fmt::print("stored      {} triangles, {} vertices\n", s.stored_triangles, s.stored_vertices);
+    fmt::print("bounds      ({:.3f}, {:.3f}, {:.3f}) to ({:.3f}, {:.3f}, {:.3f}), size {:.3f} x {:.3f} x {:.3f}\n",
+               s.bounds.min.x, s.bounds.min.y, s.bounds.min.z, s.bounds.max.x, s.bounds.max.y, s.bounds.max.z,
+               s.bounds.size().x, s.bounds.size().y, s.bounds.size().z);
+    fmt::print("memory      {} ({} if every instance were a copy)\n", mebibytes(s.memory_bytes), mebibytes(s.flat_memory_bytes));
+}
+
+void addInfoCommand(CLI::App& app)
+{
+    auto options = std::make_shared<SceneOptions>();
+    CLI::App* command = app.add_subcommand("info", "Print a scene's objects, triangles, vertices, bounds and memory");
+    command->add_option("scene", options->spec, "plant, plant:SIZE[:SEED] or a .gltf/.glb/.ply file (default: plant)");
+    addReplicateOption(*command, *options);
+    command->callback([options] { printInfo(*options); });
+}
+
+}  // namespace tessera

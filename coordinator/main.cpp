@@ -1,0 +1,33 @@
+// tessera: the coordinator's command line.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include "info_command.h"
+#include "render_command.h"
+#include "util/error.h"
+#include "util/logging.h"
+
+int main(int argc, char** argv)
+{
+    tessera::tuneMallocForRendering();
+    CLI::App app{"Tessera: real-time rendering of extremely complex scenes on a multi-GPU display wall"};
+    app.require_subcommand(1);
+    std::string log_level = "info";
+    app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
+    app.parse_complete_callback([&] { tessera::initLogging("tessera", log_level); });
+    tessera::addInfoCommand(app);
+    tessera::addRenderCommand(app);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        int code = app.exit(e);
+        return code == 0 ? 0 : tessera::kExitBadInput;
+    } catch (const tessera::InputError& e) {
+        fmt::print(stderr, "tessera: error: {}\n", e.what());
+        return tessera::kExitBadInput;
+    } catch (const std::exception& e) {
+        fmt::print(stderr, "tessera: error: {}\n", e.what());
+        return 1;
+    }
+    return 0;
+}

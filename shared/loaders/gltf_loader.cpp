@@ -1,0 +1,1019 @@
+#include "loaders/gltf_loader.h"
+
+#include <algorithm>
+#include <bit>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+// The header is not clean under our warning flags; the implementation lives in libtinygltf.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wconversion"
+#pragma GCC diagnostic ignored "-Wshadow"
+#pragma GCC diagnostic ignored "-Wold-style-cast"
+#pragma GCC diagnostic ignored "-Wpedantic"
+#include "tiny_gltf.h"
+#pragma GCC diagnostic pop
+
+#include "util/error.h"
+
+namespace tessera {
+namespace {
+
+using Json = nlohmann::json;
+
+constexpr uint32_t kGlbMagic = 0x46546C67;      // "glTF"
+constexpr uint32_t kGlbChunkJson = 0x4E4F534A;  // "JSON"
+constexpr uint32_t kGlbChunkBin = 0x004E4942;   // "BIN\0"
+constexpr size_t kGlbHeaderSize = 12;
+constexpr size_t kGlbChunkHeaderSize = 8;
+// tinygltf copies nested JSON (extras) recursively; deep nesting must not reach it.
+constexpr int kMaxJsonDepth = 64;
+// Node graphs this deep are broken or hostile, not CAD assemblies.
+constexpr uint32_t kMaxNodeDepth = 1000;
+// Elements of a sparse accessor without a bufferView take memory the file does not pay for.
+constexpr size_t kMaxUnbackedElements = size_t{1} << 22;
+constexpr uint64_t kMaxJsonInteger = uint64_t{1} << 53;
+constexpr uint32_t kDefaultColor = packColor(0.8f, 0.8f, 0.8f);
+
+// Joins the lines of a multi-line message with "; " and blanks other control characters.
+std::string oneLine(std::string_view text)
+{
+    std::string out;
+    bool pending_break = false;
+    for (char c : text) {
+        if (c == '\n' || c == '\r') {
+            pending_break = true;
+            continue;
+        }
+        if (pending_break && !out.empty()) out += "; ";
+        pending_break = false;
+        out += static_cast<unsigned char>(c) < 0x20 ? ' ' : c;
+    }
+    while (!out.empty() && (out.back() == ' ' || out.back() == '.')) out.pop_back();
+    return out;
+}
+
+[[noreturn]] void fail(const std::string& source, std::string_view problem)
+{
+    throw InputError(oneLine(source) + ": " + oneLine(problem));
+}
+
+// Reads a regular file whole; never opens FIFOs or devices, which could block or never end.
+bool readRegularFile(const std::filesystem::path& path, std::vector<unsigned char>& bytes, std::string& error)
+{
+    std::error_code ec;
+    std::filesystem::file_status status = std::filesystem::status(path, ec);
+    if (ec) {
+        error = ec.message();
+        return false;
+    }
+    if (std::filesystem::is_directory(status)) {
+        error = "is a directory";
+        return false;
+    }
+    if (!std::filesystem::is_regular_file(status)) {
+        error = "is not a regular file";
+        return false;
+    }
+    uintmax_t size = std::filesystem::file_size(path, ec);
+    if (ec) {
+        error = ec.message();
+        return false;
+    }
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        error = std::strerror(errno);
+        return false;
+    }
+    bytes.resize(static_cast<size_t>(size));
+    in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    if (static_cast<uintmax_t>(in.gcount()) != size) {
+        error = "read error";
+        return false;
+    }
+    return true;
+}
+
+uint32_t readLe32(const unsigned char* p)
+{
+    return uint32_t{p[0]} | (uint32_t{p[1]} << 8) | (uint32_t{p[2]} << 16) | (uint32_t{p[3]} << 24);
+}
+
+// ---- tinygltf callbacks ----------------------------------------------------------------------
+
+bool skipImage(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*)
+{
+    return true;  // textures are not drawn
+}
+
+bool fileExists(const std::string& path, void*)
+{
+    std::error_code ec;
+    return std::filesystem::is_regular_file(path, ec);
+}
+
+std::string expandFilePath(const std::string& path, void*)
+{
+    return path;  // the default runs wordexp() on URIs from the file
+}
+
+bool isImagePath(const std::string& path)
+{
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    for (const char* image : {".png", ".jpg", ".jpeg", ".ktx", ".ktx2", ".webp", ".dds", ".basis", ".gif", ".bmp"}) {
+        if (ext == image) return true;
+    }
+    return false;
+}
+
+bool readWholeFile(std::vector<unsigned char>* out, std::string* err, const std::string& path, void*)
+{
+    // Images are never decoded: hand back nothing, which tinygltf treats as a missing texture.
+    if (isImagePath(path)) {
+        out->clear();
+        return true;
+    }
+    std::string error;
+    if (readRegularFile(path, *out, error)) return true;
+    if (err) *err = error;
+    return false;
+}
+
+bool writeWholeFile(std::string* err, const std::string&, const std::vector<unsigned char>&, void*)
+{
+    if (err) *err = "writing is disabled";
+    return false;
+}
+
+// ---- container and JSON checks ---------------------------------------------------------------
+
+struct GltfBytes {
+    std::vector<unsigned char> file;
+    bool binary = false;
+    size_t glb_length = 0;  // the part of `file` the GLB header claims
+    std::string_view json;
+};
+
+// Checks the GLB container ourselves: tinygltf trusts chunk lengths further than the data goes.
+void splitGlb(GltfBytes& bytes, const std::string& source)
+{
+    const std::vector<unsigned char>& file = bytes.file;
+    if (file.size() < kGlbHeaderSize + kGlbChunkHeaderSize) fail(source, "truncated glTF binary header");
+    uint32_t version = readLe32(file.data() + 4);
+    if (version == 1) fail(source, "glTF 1.0 binary files are not supported (only glTF 2.0)");
+    if (version != 2) fail(source, fmt::format("unsupported glTF binary version {}", version));
+    uint64_t length = readLe32(file.data() + 8);
+    if (length > file.size()) fail(source, fmt::format("truncated: the header says {} bytes but the file has {}", length, file.size()));
+    uint64_t json_length = readLe32(file.data() + 12);
+    if (readLe32(file.data() + 16) != kGlbChunkJson) fail(source, "the first GLB chunk is not JSON");
+    uint64_t json_end = kGlbHeaderSize + kGlbChunkHeaderSize + json_length;
+    if (json_end > length) fail(source, "truncated: the JSON chunk runs past the end of the file");
+    if (json_end < length) {
+        if (length - json_end < kGlbChunkHeaderSize) fail(source, "truncated GLB chunk header");
+        uint64_t bin_length = readLe32(file.data() + json_end);
+        if (readLe32(file.data() + json_end + 4) == kGlbChunkBin && json_end + kGlbChunkHeaderSize + bin_length > length)
+            fail(source, "truncated: the BIN chunk runs past the end of the file");
+    }
+    if (length > std::numeric_limits<unsigned int>::max()) fail(source, "GLB files over 4 GiB are not supported");
+    bytes.glb_length = static_cast<size_t>(length);
+    bytes.json = std::string_view(reinterpret_cast<const char*>(file.data()) + kGlbHeaderSize + kGlbChunkHeaderSize,
+                                  static_cast<size_t>(json_length));
+}
+
+GltfBytes readGltfBytes(const std::filesystem::path& path, const std::string& source)
+{
+    GltfBytes bytes;
+    std::string error;
+    if (!readRegularFile(path, bytes.file, error)) fail(source, "cannot read file: " + error);
+    bytes.binary = bytes.file.size() >= 4 && readLe32(bytes.file.data()) == kGlbMagic;
+    if (bytes.binary) {
+        splitGlb(bytes, source);
+    } else {
+        if (bytes.file.size() > std::numeric_limits<unsigned int>::max()) fail(source, "glTF files over 4 GiB are not supported");
+        bytes.json = std::string_view(reinterpret_cast<const char*>(bytes.file.data()), bytes.file.size());
+    }
+    return bytes;
+}
+
+int jsonDepth(std::string_view text)
+{
+    int depth = 0;
+    int max_depth = 0;
+    bool in_string = false;
+    for (size_t i = 0; i < text.size(); ++i) {
+        char c = text[i];
+        if (in_string) {
+            if (c == '\\') ++i;
+            else if (c == '"') in_string = false;
+        } else if (c == '"') {
+            in_string = true;
+        } else if (c == '[' || c == '{') {
+            max_depth = std::max(max_depth, ++depth);
+        } else if (c == ']' || c == '}') {
+            --depth;
+        }
+    }
+    return max_depth;
+}
+
+Json parseJson(std::string_view text, const std::string& source)
+{
+    if (jsonDepth(text) > kMaxJsonDepth) fail(source, fmt::format("JSON is nested deeper than {} levels", kMaxJsonDepth));
+    try {
+        return Json::parse(text.begin(), text.end());
+    } catch (const Json::exception& e) {
+        fail(source, std::string("invalid JSON: ") + e.what());
+    }
+}
+
+// glTF 1.0 keyed its top-level collections by name; 2.0 uses arrays.
+bool looksLikeGltf1(const Json& root)
+{
+    for (const char* key : {"scenes", "nodes", "meshes", "accessors", "buffers"}) {
+        auto it = root.find(key);
+        if (it != root.end() && it->is_object()) return true;
+    }
+    return false;
+}
+
+void checkVersion(const Json& root, const std::string& source)
+{
+    if (!root.is_object()) fail(source, "the glTF JSON is not an object");
+    const Json* version = nullptr;
+    if (auto asset = root.find("asset"); asset != root.end() && asset->is_object()) {
+        if (auto v = asset->find("version"); v != asset->end()) version = &*v;
+    }
+    bool gltf1 = looksLikeGltf1(root);
+    if (version && version->is_number()) gltf1 = gltf1 || version->get<double>() < 2.0;
+    if (version && version->is_string()) gltf1 = gltf1 || version->get<std::string>().starts_with("1");
+    if (gltf1) fail(source, "glTF 1.0 is not supported (only glTF 2.0)");
+    if (!version || !version->is_string()) fail(source, "asset.version is missing or not a string");
+    if (!version->get<std::string>().starts_with("2.")) fail(source, fmt::format("unsupported glTF version \"{}\"", version->get<std::string>()));
+}
+
+enum class Kind { Index, Unsigned, Integer, Number, Bool, String, Object, IndexArray, NumberArray, StringArray, ObjectArray, Any };
+
+struct Field {
+    const char* key;
+    Kind kind;
+    bool required = false;
+    size_t size = 0;  // NumberArray: the exact length, 0 for any
+};
+
+// Checks the JSON types of the glTF schema: tinygltf silently drops optional values of the
+// wrong type, which would turn a broken file into a quietly different scene.
+class SchemaChecker {
+public:
+    explicit SchemaChecker(const std::string& source) : source_(source) {}
+
+    void check(const Json& root)
+    {
+        fields(root, "glTF",
+               {{"asset", Kind::Object, true}, {"scene", Kind::Index}, {"extensionsUsed", Kind::StringArray},
+                {"extensionsRequired", Kind::StringArray}, {"extras", Kind::Any}});
+        for (const char* key : {"scenes", "nodes", "meshes", "accessors", "bufferViews", "buffers", "materials", "textures",
+                                "images", "samplers", "cameras", "skins", "animations"})
+            fields(root, "glTF", {{key, Kind::ObjectArray}});
+        each(root, "scenes", [&](const Json& o, const std::string& at) { fields(o, at, {{"nodes", Kind::IndexArray}}); });
+        each(root, "nodes", [&](const Json& o, const std::string& at) { checkNode(o, at); });
+        each(root, "meshes", [&](const Json& o, const std::string& at) { checkMesh(o, at); });
+        each(root, "accessors", [&](const Json& o, const std::string& at) { checkAccessor(o, at); });
+        each(root, "bufferViews", [&](const Json& o, const std::string& at) {
+            fields(o, at, {{"buffer", Kind::Index, true}, {"byteOffset", Kind::Unsigned}, {"byteLength", Kind::Unsigned, true},
+                           {"byteStride", Kind::Unsigned}, {"target", Kind::Integer}});
+        });
+        each(root, "buffers", [&](const Json& o, const std::string& at) {
+            fields(o, at, {{"byteLength", Kind::Unsigned, true}, {"uri", Kind::String}});
+        });
+        each(root, "materials", [&](const Json& o, const std::string& at) { checkMaterial(o, at); });
+        each(root, "textures", [&](const Json& o, const std::string& at) {
+            fields(o, at, {{"sampler", Kind::Index}, {"source", Kind::Index}});
+        });
+        each(root, "images", [&](const Json& o, const std::string& at) {
+            fields(o, at, {{"uri", Kind::String}, {"mimeType", Kind::String}, {"bufferView", Kind::Index}});
+        });
+        each(root, "samplers", [&](const Json& o, const std::string& at) {
+            fields(o, at, {{"magFilter", Kind::Integer}, {"minFilter", Kind::Integer}, {"wrapS", Kind::Integer}, {"wrapT", Kind::Integer}});
+        });
+        each(root, "cameras", [&](const Json& o, const std::string& at) { fields(o, at, {{"type", Kind::String, true}}); });
+        each(root, "skins", [&](const Json& o, const std::string& at) {
+            fields(o, at, {{"joints", Kind::IndexArray, true}, {"skeleton", Kind::Index}, {"inverseBindMatrices", Kind::Index}});
+        });
+        each(root, "animations", [&](const Json& o, const std::string& at) {
+            fields(o, at, {{"channels", Kind::ObjectArray, true}, {"samplers", Kind::ObjectArray, true}});
+        });
+        if (auto asset = root.find("asset"); asset != root.end())
+            fields(*asset, "asset", {{"version", Kind::String, true}, {"minVersion", Kind::String}, {"generator", Kind::String}});
+    }
+
+private:
+    const std::string& source_;
+
+    [[noreturn]] void wrongType(const std::string& at, const char* key, std::string_view expected) const
+    {
+        fail(source_, fmt::format("{}.{} must be {}", at, key, expected));
+    }
+
+    static bool isUnsigned(const Json& v, uint64_t max)
+    {
+        if (v.is_number_unsigned()) return v.get<uint64_t>() <= max;
+        return v.is_number_integer() && v.get<int64_t>() >= 0 && static_cast<uint64_t>(v.get<int64_t>()) <= max;
+    }
+
+    static bool allOf(const Json& v, bool (*test)(const Json&))
+    {
+        return v.is_array() && std::all_of(v.begin(), v.end(), test);
+    }
+
+    void checkKind(const Json& v, const std::string& at, const Field& f) const
+    {
+        constexpr auto kMaxIndex = static_cast<uint64_t>(std::numeric_limits<int>::max());
+        switch (f.kind) {
+        case Kind::Index:
+            if (!isUnsigned(v, kMaxIndex)) wrongType(at, f.key, "a non-negative integer index");
+            break;
+        case Kind::Unsigned:
+            if (!isUnsigned(v, kMaxJsonInteger)) wrongType(at, f.key, "a non-negative integer");
+            break;
+        case Kind::Integer:
+            if (!v.is_number_integer()) wrongType(at, f.key, "an integer");
+            break;
+        case Kind::Number:
+            if (!v.is_number()) wrongType(at, f.key, "a number");
+            break;
+        case Kind::Bool:
+            if (!v.is_boolean()) wrongType(at, f.key, "a boolean");
+            break;
+        case Kind::String:
+            if (!v.is_string()) wrongType(at, f.key, "a string");
+            break;
+        case Kind::Object:
+            if (!v.is_object()) wrongType(at, f.key, "an object");
+            break;
+        case Kind::IndexArray:
+            if (!allOf(v, [](const Json& e) { return isUnsigned(e, kMaxIndex); }))
+                wrongType(at, f.key, "an array of non-negative integer indices");
+            break;
+        case Kind::NumberArray:
+            if (!allOf(v, [](const Json& e) { return e.is_number(); }) || (f.size != 0 && v.size() != f.size))
+                wrongType(at, f.key, f.size ? fmt::format("an array of {} numbers", f.size) : std::string("an array of numbers"));
+            break;
+        case Kind::StringArray:
+            if (!allOf(v, [](const Json& e) { return e.is_string(); })) wrongType(at, f.key, "an array of strings");
+            break;
+        case Kind::ObjectArray:
+            if (!allOf(v, [](const Json& e) { return e.is_object(); })) wrongType(at, f.key, "an array of objects");
+            break;
+        case Kind::Any:
+            break;
+        }
+    }
+
+    // Checks the listed members of `object` plus what every glTF object may carry.
+    void fields(const Json& object, const std::string& at, std::initializer_list<Field> list) const
+    {
+        for (const Field& f : list) {
+            auto it = object.find(f.key);
+            if (it == object.end()) {
+                if (f.required) fail(source_, fmt::format("{}.{} is missing", at, f.key));
+                continue;
+            }
+            checkKind(*it, at, f);
+        }
+        if (auto name = object.find("name"); name != object.end() && !name->is_string()) wrongType(at, "name", "a string");
+        if (auto ext = object.find("extensions"); ext != object.end()) {
+            if (!ext->is_object()) wrongType(at, "extensions", "an object");
+            for (auto e = ext->begin(); e != ext->end(); ++e) {
+                if (!e->is_object()) fail(source_, fmt::format("{}.extensions.{} must be an object", at, e.key()));
+            }
+        }
+    }
+
+    template <typename Check>
+    void each(const Json& root, const char* key, Check&& check) const
+    {
+        auto array = root.find(key);
+        if (array == root.end()) return;
+        for (size_t i = 0; i < array->size(); ++i) check((*array)[i], fmt::format("{}[{}]", key, i));
+    }
+
+    void checkNode(const Json& node, const std::string& at) const
+    {
+        fields(node, at,
+               {{"children", Kind::IndexArray}, {"mesh", Kind::Index}, {"camera", Kind::Index}, {"skin", Kind::Index},
+                {"matrix", Kind::NumberArray, false, 16}, {"translation", Kind::NumberArray, false, 3},
+                {"rotation", Kind::NumberArray, false, 4}, {"scale", Kind::NumberArray, false, 3},
+                {"weights", Kind::NumberArray}});
+    }
+
+    void checkMesh(const Json& mesh, const std::string& at) const
+    {
+        fields(mesh, at, {{"primitives", Kind::ObjectArray, true}, {"weights", Kind::NumberArray}});
+        const Json& primitives = mesh["primitives"];
+        for (size_t p = 0; p < primitives.size(); ++p) {
+            const Json& primitive = primitives[p];
+            std::string where = fmt::format("{}.primitives[{}]", at, p);
+            fields(primitive, where,
+                   {{"attributes", Kind::Object, true}, {"indices", Kind::Index}, {"material", Kind::Index},
+                    {"mode", Kind::Index}, {"targets", Kind::ObjectArray}});
+            const Json& attributes = primitive["attributes"];
+            for (auto a = attributes.begin(); a != attributes.end(); ++a) {
+                if (!isUnsigned(*a, static_cast<uint64_t>(std::numeric_limits<int>::max())))
+                    fail(source_, fmt::format("{}.attributes.{} must be a non-negative integer index", where, a.key()));
+            }
+        }
+    }
+
+    void checkAccessor(const Json& accessor, const std::string& at) const
+    {
+        fields(accessor, at,
+               {{"bufferView", Kind::Index}, {"byteOffset", Kind::Unsigned}, {"componentType", Kind::Integer, true},
+                {"count", Kind::Unsigned, true}, {"type", Kind::String, true}, {"normalized", Kind::Bool},
+                {"min", Kind::NumberArray}, {"max", Kind::NumberArray}, {"sparse", Kind::Object}});
+        auto sparse = accessor.find("sparse");
+        if (sparse == accessor.end()) return;
+        std::string where = at + ".sparse";
+        fields(*sparse, where, {{"count", Kind::Index, true}, {"indices", Kind::Object, true}, {"values", Kind::Object, true}});
+        fields((*sparse)["indices"], where + ".indices",
+               {{"bufferView", Kind::Index, true}, {"byteOffset", Kind::Index}, {"componentType", Kind::Integer, true}});
+        fields((*sparse)["values"], where + ".values", {{"bufferView", Kind::Index, true}, {"byteOffset", Kind::Index}});
+    }
+
+    void checkTextureInfo(const Json& material, const std::string& at, const char* key) const
+    {
+        auto info = material.find(key);
+        if (info == material.end()) return;
+        if (!info->is_object()) wrongType(at, key, "an object");
+        fields(*info, at + "." + key,
+               {{"index", Kind::Index, true}, {"texCoord", Kind::Index}, {"scale", Kind::Number}, {"strength", Kind::Number}});
+    }
+
+    void checkMaterial(const Json& material, const std::string& at) const
+    {
+        fields(material, at,
+               {{"pbrMetallicRoughness", Kind::Object}, {"emissiveFactor", Kind::NumberArray, false, 3},
+                {"alphaMode", Kind::String}, {"alphaCutoff", Kind::Number}, {"doubleSided", Kind::Bool}});
+        for (const char* key : {"normalTexture", "occlusionTexture", "emissiveTexture"}) checkTextureInfo(material, at, key);
+        auto pbr = material.find("pbrMetallicRoughness");
+        if (pbr == material.end()) return;
+        std::string where = at + ".pbrMetallicRoughness";
+        fields(*pbr, where,
+               {{"baseColorFactor", Kind::NumberArray, false, 4}, {"metallicFactor", Kind::Number},
+                {"roughnessFactor", Kind::Number}});
+        for (const char* key : {"baseColorTexture", "metallicRoughnessTexture"}) checkTextureInfo(*pbr, where, key);
+    }
+};
+
+bool contains(const Json& root, const char* list, const std::string& extension)
+{
+    auto it = root.find(list);
+    return it != root.end() && std::any_of(it->begin(), it->end(), [&](const Json& e) { return e == extension; });
+}
+
+void checkExtensions(const Json& root, const std::string& source)
+{
+    for (const char* compression : {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression"}) {
+        if (contains(root, "extensionsRequired", compression) || contains(root, "extensionsUsed", compression))
+            fail(source, fmt::format("compressed meshes ({}) are not supported", compression));
+    }
+    auto required = root.find("extensionsRequired");
+    if (required == root.end()) return;
+    for (const Json& extension : *required) {
+        spdlog::debug("{}: ignoring required extension {}", source, extension.get<std::string>());
+    }
+}
+
+// Every bufferView must lie inside its buffer's declared byteLength (tinygltf makes the loaded
+// data exactly that long, and hands image views to callbacks without checking).
+void checkBufferViewRanges(const Json& root, const std::string& source)
+{
+    auto views = root.find("bufferViews");
+    if (views == root.end()) return;
+    auto buffers = root.find("buffers");
+    size_t buffer_count = buffers == root.end() ? 0 : buffers->size();
+    for (size_t v = 0; v < views->size(); ++v) {
+        const Json& view = (*views)[v];
+        uint64_t buffer = view["buffer"].get<uint64_t>();
+        if (buffer >= buffer_count) fail(source, fmt::format("bufferViews[{}].buffer {} does not exist", v, buffer));
+        uint64_t offset = view.value("byteOffset", uint64_t{0});
+        uint64_t length = view["byteLength"].get<uint64_t>();
+        uint64_t size = (*buffers)[buffer]["byteLength"].get<uint64_t>();
+        if (offset > size || length > size - offset)
+            fail(source, fmt::format("bufferViews[{}] (offset {}, length {}) runs past the end of buffer {} ({} bytes)", v,
+                                     offset, length, buffer, size));
+    }
+}
+
+// ---- accessor decoding -----------------------------------------------------------------------
+
+size_t componentSize(int component_type)
+{
+    switch (component_type) {
+    case TINYGLTF_COMPONENT_TYPE_BYTE:
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return 1;
+    case TINYGLTF_COMPONENT_TYPE_SHORT:
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return 2;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: return 4;
+    default: return 0;  // INT and DOUBLE are not glTF 2.0 types
+    }
+}
+
+size_t componentCount(int type)
+{
+    switch (type) {
+    case TINYGLTF_TYPE_SCALAR: return 1;
+    case TINYGLTF_TYPE_VEC2: return 2;
+    case TINYGLTF_TYPE_VEC3: return 3;
+    case TINYGLTF_TYPE_VEC4: return 4;
+    case TINYGLTF_TYPE_MAT2: return 4;
+    case TINYGLTF_TYPE_MAT3: return 9;
+    case TINYGLTF_TYPE_MAT4: return 16;
+    default: return 0;
+    }
+}
+
+const char* typeName(int type)
+{
+    switch (type) {
+    case TINYGLTF_TYPE_SCALAR: return "SCALAR";
+    case TINYGLTF_TYPE_VEC2: return "VEC2";
+    case TINYGLTF_TYPE_VEC3: return "VEC3";
+    case TINYGLTF_TYPE_VEC4: return "VEC4";
+    default: return "a matrix";
+    }
+}
+
+bool isIndexComponent(int component_type)
+{
+    return component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE || component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ||
+           component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+}
+
+uint32_t decodeIndex(const unsigned char* p, int component_type)
+{
+    switch (component_type) {
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return p[0];
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return static_cast<uint32_t>(p[0] | (p[1] << 8));
+    default: return readLe32(p);
+    }
+}
+
+// Integer components become floats as the spec's normalization (or KHR_mesh_quantization) says.
+float decodeFloat(const unsigned char* p, int component_type, bool normalized)
+{
+    switch (component_type) {
+    case TINYGLTF_COMPONENT_TYPE_BYTE: {
+        auto v = static_cast<float>(static_cast<int8_t>(p[0]));
+        return normalized ? std::max(v / 127.0f, -1.0f) : v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? p[0] / 255.0f : p[0];
+    case TINYGLTF_COMPONENT_TYPE_SHORT: {
+        auto v = static_cast<float>(static_cast<int16_t>(decodeIndex(p, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT)));
+        return normalized ? std::max(v / 32767.0f, -1.0f) : v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+        auto v = static_cast<float>(decodeIndex(p, component_type));
+        return normalized ? v / 65535.0f : v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+        auto v = static_cast<double>(readLe32(p));
+        return static_cast<float>(normalized ? v / 4294967295.0 : v);
+    }
+    default: return std::bit_cast<float>(readLe32(p));
+    }
+}
+
+template <typename T>
+T decode(const unsigned char* p, int component_type, bool normalized)
+{
+    if constexpr (std::is_same_v<T, float>) return decodeFloat(p, component_type, normalized);
+    else return decodeIndex(p, component_type);
+}
+
+// ---- the loader ------------------------------------------------------------------------------
+
+class GltfLoader {
+public:
+    GltfLoader(const tinygltf::Model& model, std::string source) : model_(model), source_(std::move(source)) {}
+
+    Scene load()
+    {
+        scene_.name = source_;
+        std::vector<int> roots = sceneRoots();
+        traverse(roots);
+        return std::move(scene_);
+    }
+
+private:
+    struct Pending {
+        int node;
+        glm::dmat4 parent;
+        uint32_t depth;
+    };
+
+    const tinygltf::Model& model_;
+    std::string source_;
+    Scene scene_;
+    std::map<std::pair<int, int>, std::optional<uint32_t>> meshes_;  // (mesh, primitive) -> scene mesh
+
+    [[noreturn]] void fail(std::string_view problem) const { tessera::fail(source_, problem); }
+
+    // ---- node graph ----
+
+    std::vector<int> nodeParents() const
+    {
+        const auto& nodes = model_.nodes;
+        std::vector<int> parents(nodes.size(), -1);
+        for (size_t n = 0; n < nodes.size(); ++n) {
+            for (int child : nodes[n].children) {
+                if (child < 0 || static_cast<size_t>(child) >= nodes.size())
+                    fail(fmt::format("node {} has child {}, which does not exist", n, child));
+                if (static_cast<size_t>(child) == n) fail(fmt::format("node graph is recursive: node {} is its own child", n));
+                if (parents[child] >= 0)
+                    fail(fmt::format("node {} has more than one parent (nodes {} and {}); the node graph must be a tree", child,
+                                     parents[child], n));
+                parents[child] = static_cast<int>(n);
+            }
+        }
+        return parents;
+    }
+
+    [[noreturn]] void failNotRoot(int node, const std::vector<int>& parents) const
+    {
+        int ancestor = parents[node];
+        for (size_t steps = 0; ancestor >= 0 && steps < parents.size(); ++steps) {
+            if (ancestor == node) fail(fmt::format("node graph is recursive: node {} is its own ancestor", node));
+            ancestor = parents[ancestor];
+        }
+        fail(fmt::format("scene root node {} is also a child of node {}", node, parents[node]));
+    }
+
+    int sceneIndex() const
+    {
+        int scene = model_.defaultScene;
+        if (scene >= 0 && static_cast<size_t>(scene) >= model_.scenes.size())
+            fail(fmt::format("scene {} does not exist (the file has {} scenes)", scene, model_.scenes.size()));
+        if (scene < 0 && !model_.scenes.empty()) scene = 0;
+        return scene;
+    }
+
+    std::vector<int> sceneRoots() const
+    {
+        std::vector<int> parents = nodeParents();
+        int scene = sceneIndex();
+        std::vector<int> roots;
+        if (scene < 0) {
+            // No scene in the file: draw every root node.
+            for (size_t n = 0; n < parents.size(); ++n) {
+                if (parents[n] < 0) roots.push_back(static_cast<int>(n));
+            }
+            if (model_.nodes.empty()) fail("the file has no scenes and no nodes");
+            if (roots.empty()) fail("node graph is recursive: every node has a parent");
+            return roots;
+        }
+        roots = model_.scenes[scene].nodes;
+        if (roots.empty()) fail(fmt::format("scene {} has no nodes", scene));
+        std::vector<bool> listed(model_.nodes.size(), false);
+        for (int root : roots) {
+            if (root < 0 || static_cast<size_t>(root) >= model_.nodes.size())
+                fail(fmt::format("scene {} lists node {}, which does not exist", scene, root));
+            if (listed[root]) fail(fmt::format("scene {} lists node {} twice", scene, root));
+            listed[root] = true;
+            if (parents[root] >= 0) failNotRoot(root, parents);
+        }
+        return roots;
+    }
+
+    glm::dmat4 localTransform(const tinygltf::Node& node, int index) const
+    {
+        if (node.matrix.size() == 16) return glm::make_mat4(node.matrix.data());
+        glm::dmat4 m(1.0);
+        if (node.translation.size() == 3) m = glm::translate(m, glm::make_vec3(node.translation.data()));
+        if (node.rotation.size() == 4) {
+            const auto& r = node.rotation;
+            glm::dquat q(r[3], r[0], r[1], r[2]);  // glTF stores x, y, z, w
+            double length = glm::length(q);
+            if (!std::isfinite(length) || length < 1e-12) fail(fmt::format("node {} has an invalid rotation", index));
+            m *= glm::mat4_cast(q / length);
+        }
+        if (node.scale.size() == 3) m = glm::scale(m, glm::make_vec3(node.scale.data()));
+        return m;
+    }
+
+    // Each node is reached at most once: the graph was checked to be a forest of trees.
+    void traverse(const std::vector<int>& roots)
+    {
+        std::vector<Pending> stack;
+        for (auto it = roots.rbegin(); it != roots.rend(); ++it) stack.push_back({*it, glm::dmat4(1.0), 1});
+        while (!stack.empty()) {
+            Pending pending = stack.back();
+            stack.pop_back();
+            if (pending.depth > kMaxNodeDepth) fail(fmt::format("node hierarchy is deeper than {} levels", kMaxNodeDepth));
+            const tinygltf::Node& node = model_.nodes[pending.node];
+            glm::dmat4 world = pending.parent * localTransform(node, pending.node);
+            if (node.mesh >= 0) addNodeObjects(pending.node, world);
+            for (auto it = node.children.rbegin(); it != node.children.rend(); ++it)
+                stack.push_back({*it, world, pending.depth + 1});
+        }
+    }
+
+    void addNodeObjects(int node, const glm::dmat4& world)
+    {
+        int mesh = model_.nodes[node].mesh;
+        if (static_cast<size_t>(mesh) >= model_.meshes.size())
+            fail(fmt::format("node {} uses mesh {}, which does not exist", node, mesh));
+        const auto& primitives = model_.meshes[mesh].primitives;
+        for (size_t p = 0; p < primitives.size(); ++p) {
+            std::optional<uint32_t> scene_mesh = sceneMesh(mesh, static_cast<int>(p));
+            if (!scene_mesh) continue;
+            scene_.addObject(*scene_mesh, glm::mat4(world), materialColor(primitives[p].material));
+        }
+    }
+
+    uint32_t materialColor(int material) const
+    {
+        if (material < 0) return kDefaultColor;
+        if (static_cast<size_t>(material) >= model_.materials.size())
+            fail(fmt::format("material {} does not exist", material));
+        const std::vector<double>& f = model_.materials[material].pbrMetallicRoughness.baseColorFactor;
+        if (f.size() != 4) return kDefaultColor;
+        auto channel = [](double v) { return std::isnan(v) ? 0.0f : static_cast<float>(std::clamp(v, 0.0, 1.0)); };
+        return packColor(channel(f[0]), channel(f[1]), channel(f[2]), channel(f[3]));
+    }
+
+    // ---- meshes ----
+
+    std::optional<uint32_t> sceneMesh(int mesh, int primitive)
+    {
+        auto key = std::make_pair(mesh, primitive);
+        auto it = meshes_.find(key);
+        if (it == meshes_.end()) it = meshes_.emplace(key, buildMesh(mesh, primitive)).first;
+        return it->second;
+    }
+
+    std::optional<uint32_t> buildMesh(int mesh, int primitive_index)
+    {
+        const tinygltf::Primitive& primitive = model_.meshes[mesh].primitives[primitive_index];
+        std::string what = fmt::format("mesh {} primitive {}", mesh, primitive_index);
+        int mode = primitive.mode;
+        if (mode < TINYGLTF_MODE_POINTS || mode > TINYGLTF_MODE_TRIANGLE_FAN) fail(fmt::format("{} has unknown mode {}", what, mode));
+        if (mode < TINYGLTF_MODE_TRIANGLES) {
+            spdlog::warn("{}: skipping {} ({} primitives are not drawn)", source_, what, modeName(mode));
+            return std::nullopt;
+        }
+        if (primitive.extensions.count("KHR_draco_mesh_compression"))
+            fail(fmt::format("{} is Draco-compressed, which is not supported", what));
+        auto position = primitive.attributes.find("POSITION");
+        if (position == primitive.attributes.end()) fail(fmt::format("{} has no POSITION attribute", what));
+
+        std::vector<float> positions = readAccessor<float>(position->second, TINYGLTF_TYPE_VEC3, what + " POSITION");
+        size_t vertex_count = positions.size() / 3;
+        if (vertex_count > std::numeric_limits<uint32_t>::max()) fail(fmt::format("{} has too many vertices", what));
+        for (size_t i = 0; i < positions.size(); ++i) {
+            if (!std::isfinite(positions[i])) fail(fmt::format("{} vertex {} has a NaN or infinite position", what, i / 3));
+        }
+        std::vector<uint32_t> triangles = triangulate(mode, cornerIndices(primitive, vertex_count, what), what);
+        if (triangles.empty()) {
+            spdlog::warn("{}: skipping {} (it has no triangles)", source_, what);
+            return std::nullopt;
+        }
+        std::vector<Vertex> vertices(vertex_count);
+        for (size_t v = 0; v < vertex_count; ++v) vertices[v].position = glm::make_vec3(&positions[3 * v]);
+        if (!readNormals(primitive, vertices, what)) computeNormals(vertices, triangles);
+        return scene_.addMesh(vertices, triangles);
+    }
+
+    static const char* modeName(int mode)
+    {
+        switch (mode) {
+        case TINYGLTF_MODE_POINTS: return "POINTS";
+        case TINYGLTF_MODE_LINE: return "LINES";
+        case TINYGLTF_MODE_LINE_LOOP: return "LINE_LOOP";
+        default: return "LINE_STRIP";
+        }
+    }
+
+    // Normalizes the file's normals; false when there are none or any is unusable.
+    bool readNormals(const tinygltf::Primitive& primitive, std::vector<Vertex>& vertices, const std::string& what) const
+    {
+        auto attribute = primitive.attributes.find("NORMAL");
+        if (attribute == primitive.attributes.end()) return false;
+        std::vector<float> normals = readAccessor<float>(attribute->second, TINYGLTF_TYPE_VEC3, what + " NORMAL");
+        if (normals.size() != 3 * vertices.size())
+            fail(fmt::format("{} has {} normals but {} positions", what, normals.size() / 3, vertices.size()));
+        for (size_t v = 0; v < vertices.size(); ++v) {
+            glm::vec3 n = glm::make_vec3(&normals[3 * v]);
+            float length = glm::length(n);
+            if (!std::isfinite(length) || length < 1e-6f) {
+                spdlog::warn("{}: {} has zero or invalid normals; recomputing them", source_, what);
+                return false;
+            }
+            vertices[v].normal = n / length;
+        }
+        return true;
+    }
+
+    std::vector<uint32_t> cornerIndices(const tinygltf::Primitive& primitive, size_t vertex_count, const std::string& what) const
+    {
+        if (primitive.indices < 0) {
+            std::vector<uint32_t> corners(vertex_count);
+            for (size_t i = 0; i < vertex_count; ++i) corners[i] = static_cast<uint32_t>(i);
+            return corners;
+        }
+        std::vector<uint32_t> corners = readAccessor<uint32_t>(primitive.indices, TINYGLTF_TYPE_SCALAR, what + " indices");
+        for (size_t i = 0; i < corners.size(); ++i) {
+            if (corners[i] >= vertex_count)
+                fail(fmt::format("{} index {} is {} but it has {} vertices", what, i, corners[i], vertex_count));
+        }
+        return corners;
+    }
+
+    std::vector<uint32_t> triangulate(int mode, const std::vector<uint32_t>& corners, const std::string& what) const
+    {
+        if (mode == TINYGLTF_MODE_TRIANGLES) {
+            if (corners.size() % 3 != 0)
+                fail(fmt::format("{} is TRIANGLES with {} corners, not a multiple of 3", what, corners.size()));
+            if (corners.size() > std::numeric_limits<uint32_t>::max()) fail(fmt::format("{} has too many indices", what));
+            return corners;
+        }
+        std::vector<uint32_t> triangles;
+        size_t count = corners.size() < 3 ? 0 : corners.size() - 2;
+        if (count * 3 > std::numeric_limits<uint32_t>::max()) fail(fmt::format("{} has too many indices", what));
+        triangles.reserve(count * 3);
+        for (size_t i = 0; i < count; ++i) {
+            if (mode == TINYGLTF_MODE_TRIANGLE_FAN) {
+                triangles.insert(triangles.end(), {corners[i + 1], corners[i + 2], corners[0]});
+            } else if (i % 2 == 0) {  // strips alternate winding
+                triangles.insert(triangles.end(), {corners[i], corners[i + 1], corners[i + 2]});
+            } else {
+                triangles.insert(triangles.end(), {corners[i + 1], corners[i], corners[i + 2]});
+            }
+        }
+        return triangles;
+    }
+
+    // ---- accessors ----
+
+    // The bytes of a bufferView, checked against the data tinygltf actually loaded.
+    std::span<const unsigned char> viewBytes(int view_index, const std::string& what) const
+    {
+        if (view_index < 0 || static_cast<size_t>(view_index) >= model_.bufferViews.size())
+            fail(fmt::format("{} uses bufferView {}, which does not exist", what, view_index));
+        const tinygltf::BufferView& view = model_.bufferViews[view_index];
+        if (view.buffer < 0 || static_cast<size_t>(view.buffer) >= model_.buffers.size())
+            fail(fmt::format("bufferView {} uses buffer {}, which does not exist", view_index, view.buffer));
+        const std::vector<unsigned char>& data = model_.buffers[view.buffer].data;
+        if (view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset)
+            fail(fmt::format("bufferView {} runs past the end of buffer {} ({} bytes)", view_index, view.buffer, data.size()));
+        return std::span<const unsigned char>(data.data() + view.byteOffset, view.byteLength);
+    }
+
+    // Checks that `count` elements of `element_size` bytes, `stride` apart from `offset`, fit.
+    void checkRange(std::span<const unsigned char> bytes, size_t offset, size_t count, size_t stride, size_t element_size,
+                    const std::string& what) const
+    {
+        size_t size = bytes.size();
+        if (offset > size || element_size > size - offset || (count - 1) > (size - offset - element_size) / stride)
+            fail(fmt::format("{}: {} elements of {} bytes at offset {} (stride {}) run past the end of its {}-byte bufferView", what,
+                             count, element_size, offset, stride, size));
+    }
+
+    const tinygltf::Accessor& accessor(int index, int expected_type, const std::string& what) const
+    {
+        if (index < 0 || static_cast<size_t>(index) >= model_.accessors.size())
+            fail(fmt::format("{} uses accessor {}, which does not exist", what, index));
+        const tinygltf::Accessor& a = model_.accessors[index];
+        if (a.type != expected_type) fail(fmt::format("{}: accessor {} is {}, not {}", what, index, typeName(a.type), typeName(expected_type)));
+        if (componentSize(a.componentType) == 0)
+            fail(fmt::format("{}: accessor {} has unsupported componentType {}", what, index, a.componentType));
+        if (expected_type == TINYGLTF_TYPE_SCALAR && !isIndexComponent(a.componentType))
+            fail(fmt::format("{}: accessor {} has componentType {}, not an unsigned integer type", what, index, a.componentType));
+        if (a.count == 0) fail(fmt::format("{}: accessor {} has count 0", what, index));
+        return a;
+    }
+
+    template <typename T>
+    std::vector<T> readAccessor(int index, int expected_type, const std::string& what) const
+    {
+        const tinygltf::Accessor& a = accessor(index, expected_type, what);
+        size_t components = componentCount(a.type);
+        size_t component_size = componentSize(a.componentType);
+        size_t element_size = components * component_size;
+        std::vector<T> out;
+        if (a.bufferView < 0) {
+            // No bufferView means zeros (then patched by sparse data).
+            if (!a.sparse.isSparse) fail(fmt::format("{}: accessor {} has no bufferView", what, index));
+            if (a.count > kMaxUnbackedElements) fail(fmt::format("{}: accessor {} is too large without a bufferView", what, index));
+            out.assign(a.count * components, T{});
+        } else {
+            std::span<const unsigned char> bytes = viewBytes(a.bufferView, what);
+            size_t view_stride = model_.bufferViews[a.bufferView].byteStride;
+            size_t stride = view_stride ? view_stride : element_size;
+            if (stride < element_size)
+                fail(fmt::format("{}: bufferView {} stride {} is smaller than an element ({} bytes)", what, a.bufferView, stride, element_size));
+            checkRange(bytes, a.byteOffset, a.count, stride, element_size, fmt::format("{} accessor {}", what, index));
+            out.resize(a.count * components);
+            const unsigned char* base = bytes.data() + a.byteOffset;
+            for (size_t i = 0; i < a.count; ++i) {
+                for (size_t c = 0; c < components; ++c)
+                    out[i * components + c] = decode<T>(base + i * stride + c * component_size, a.componentType, a.normalized);
+            }
+        }
+        if (a.sparse.isSparse) applySparse(a, index, out, what);
+        return out;
+    }
+
+    template <typename T>
+    void applySparse(const tinygltf::Accessor& a, int index, std::vector<T>& out, const std::string& what) const
+    {
+        const auto& sparse = a.sparse;
+        std::string where = fmt::format("{} accessor {} sparse", what, index);
+        if (sparse.count < 1 || static_cast<size_t>(sparse.count) > a.count)
+            fail(fmt::format("{}: count {} is not in 1..{}", where, sparse.count, a.count));
+        if (!isIndexComponent(sparse.indices.componentType))
+            fail(fmt::format("{}: indices componentType {} is not an unsigned integer type", where, sparse.indices.componentType));
+        if (sparse.indices.byteOffset < 0 || sparse.values.byteOffset < 0) fail(fmt::format("{}: negative byteOffset", where));
+        size_t count = static_cast<size_t>(sparse.count);
+        size_t components = componentCount(a.type);
+        size_t component_size = componentSize(a.componentType);
+        size_t index_size = componentSize(sparse.indices.componentType);
+        std::span<const unsigned char> indices = viewBytes(sparse.indices.bufferView, where + " indices");
+        std::span<const unsigned char> values = viewBytes(sparse.values.bufferView, where + " values");
+        auto index_offset = static_cast<size_t>(sparse.indices.byteOffset);
+        auto value_offset = static_cast<size_t>(sparse.values.byteOffset);
+        checkRange(indices, index_offset, count, index_size, index_size, where + " indices");
+        checkRange(values, value_offset, count, components * component_size, components * component_size, where + " values");
+        for (size_t k = 0; k < count; ++k) {
+            uint32_t element = decodeIndex(indices.data() + index_offset + k * index_size, sparse.indices.componentType);
+            if (element >= a.count) fail(fmt::format("{}: index {} is {} but the accessor has {} elements", where, k, element, a.count));
+            const unsigned char* value = values.data() + value_offset + k * components * component_size;
+            for (size_t c = 0; c < components; ++c)
+                out[element * components + c] = decode<T>(value + c * component_size, a.componentType, a.normalized);
+        }
+    }
+};
+
+tinygltf::Model parseModel(const GltfBytes& bytes, const std::filesystem::path& path, const std::string& source)
+{
+    tinygltf::TinyGLTF gltf;
+    gltf.SetImageLoader(skipImage, nullptr);
+    gltf.SetFsCallbacks(tinygltf::FsCallbacks{fileExists, expandFilePath, readWholeFile, writeWholeFile, nullptr});
+    std::string base_dir = path.parent_path().string();
+    if (base_dir.empty()) base_dir = ".";
+    tinygltf::Model model;
+    std::string err;
+    std::string warn;
+    bool ok = false;
+    try {
+        if (bytes.binary) {
+            ok = gltf.LoadBinaryFromMemory(&model, &err, &warn, bytes.file.data(), static_cast<unsigned int>(bytes.glb_length), base_dir);
+        } else {
+            ok = gltf.LoadASCIIFromString(&model, &err, &warn, bytes.json.data(), static_cast<unsigned int>(bytes.json.size()), base_dir);
+        }
+    } catch (const std::exception& e) {
+        fail(source, std::string("tinygltf failed: ") + e.what());
+    }
+    if (!warn.empty()) spdlog::debug("{}: tinygltf: {}", source, oneLine(warn));
+    if (!ok) fail(source, err.empty() ? std::string("tinygltf could not load the file") : err);
+    return model;
+}
+
+}  // namespace
+
+Scene loadGltf(const std::filesystem::path& path)
+{
+    std::string source = path.string();
+    GltfBytes bytes = readGltfBytes(path, source);
+    {
+        Json root = parseJson(bytes.json, source);
+        checkVersion(root, source);
+        SchemaChecker(source).check(root);
+        checkExtensions(root, source);
+        checkBufferViewRanges(root, source);
+    }
+    tinygltf::Model model = parseModel(bytes, path, source);
+    Scene scene = GltfLoader(model, source).load();
+    validateScene(scene, source);
+    return scene;
+}
+
+}  // namespace tessera

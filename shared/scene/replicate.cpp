@@ -1,0 +1,40 @@
+#include "scene/replicate.h"
+
+#include <string>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "util/error.h"
+
+namespace tessera {
+
+void replicateScene(Scene& scene, uint32_t rows, uint32_t cols)
+{
+    if (rows == 0 || cols == 0) failInput("--replicate: expected RxC with positive numbers");
+    if (uint64_t(rows) * cols * scene.objects.size() > 2'000'000'000ull)
+        failInput("--replicate {}x{}: {} objects would be too many", rows, cols, uint64_t(rows) * cols * scene.objects.size());
+    if (rows == 1 && cols == 1) return;
+    Aabb bounds = scene.bounds();
+    glm::vec3 size = bounds.size();
+    // A tenth of the extent between copies, as between the dissertation's Power Plant copies.
+    glm::vec3 pitch = size * 1.1f;
+    std::vector<Object> original = std::move(scene.objects);
+    scene.objects.clear();
+    scene.objects.reserve(original.size() * rows * cols);
+    for (uint32_t r = 0; r < rows; ++r) {
+        for (uint32_t c = 0; c < cols; ++c) {
+            glm::vec3 offset(pitch.x * float(c), 0.0f, pitch.z * float(r));
+            glm::mat4 shift = glm::translate(glm::mat4(1.0f), offset);
+            for (const Object& o : original) {
+                Object copy = o;
+                copy.transform = shift * o.transform;
+                copy.world_bounds.min += offset;
+                copy.world_bounds.max += offset;
+                scene.objects.push_back(copy);
+            }
+        }
+    }
+    scene.name += " replicated " + std::to_string(rows) + "x" + std::to_string(cols);
+}
+
+}  // namespace tessera

@@ -1,0 +1,105 @@
+#pragma once
+// The scene model shared by coordinator and workers.
+//
+// A scene is a set of *objects*: the unit that load balancing, LOD selection and streaming
+// work on (one per glTF node x primitive, one per procedural part). Each object references a
+// *mesh* by index and places it with an affine transform; a mesh used by several objects is
+// stored once (CAD assemblies repeat parts). All geometry lives in flat arrays addressed by
+// offsets, never pointers, so that the same layout can later be placed in shared memory and
+// mapped from a cache file.
+//
+// Indices are mesh-local: index i of mesh m refers to vertices[m.first_vertex + i].
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "scene/aabb.h"
+
+namespace tessera {
+
+struct Vertex {
+    glm::vec3 position;
+    glm::vec3 normal;  // unit length, mesh space
+};
+static_assert(sizeof(Vertex) == 24);
+
+struct Mesh {
+    uint64_t first_vertex = 0;  // into Scene::vertices
+    uint64_t first_index = 0;   // into Scene::indices; a multiple of 3
+    uint32_t vertex_count = 0;
+    uint32_t index_count = 0;   // 3 per triangle
+    Aabb bounds;                // mesh space
+
+    uint32_t triangleCount() const { return index_count / 3; }
+};
+
+// Packs an sRGB-ish base colour as RGBA8 (R in the low byte).
+constexpr uint32_t packColor(float r, float g, float b, float a = 1.0f)
+{
+    auto q = [](float v) -> uint32_t {
+        v = v < 0.0f ? 0.0f : (v > 1.0f ? 1.0f : v);
+        return static_cast<uint32_t>(v * 255.0f + 0.5f);
+    };
+    return q(r) | (q(g) << 8) | (q(b) << 16) | (q(a) << 24);
+}
+
+struct Object {
+    glm::mat4 transform{1.0f};  // mesh space -> world space, affine
+    Aabb world_bounds;          // the mesh bounds transformed
+    uint32_t mesh = 0;          // into Scene::meshes
+    uint32_t color = packColor(0.8f, 0.8f, 0.8f);
+};
+
+// Read-only view of a scene's arrays; what the renderer and (later) the shared-memory
+// geometry hand around.
+struct SceneView {
+    std::span<const Vertex> vertices;
+    std::span<const uint32_t> indices;
+    std::span<const Mesh> meshes;
+    std::span<const Object> objects;
+    Aabb bounds;
+};
+
+class Scene {
+public:
+    std::string name;  // the spec or file it came from
+    std::vector<Vertex> vertices;
+    std::vector<uint32_t> indices;
+    std::vector<Mesh> meshes;
+    std::vector<Object> objects;
+
+    // Appends a mesh; indices are mesh-local and must be < vertices.size(). Returns its index.
+    uint32_t addMesh(std::span<const Vertex> mesh_vertices, std::span<const uint32_t> mesh_indices);
+    // Appends an object placing `mesh` with `transform`. Returns its index.
+    uint32_t addObject(uint32_t mesh, const glm::mat4& transform, uint32_t color);
+
+    Aabb bounds() const;  // union of all objects' world bounds
+    SceneView view() const;
+};
+
+struct SceneStats {
+    uint64_t objects = 0;          // instances drawn
+    uint64_t meshes = 0;           // unique meshes stored
+    uint64_t triangles = 0;        // drawn: sum over objects of their mesh's triangles
+    uint64_t vertices = 0;         // drawn: sum over objects of their mesh's vertices
+    uint64_t stored_triangles = 0; // in the mesh arrays, each mesh once
+    uint64_t stored_vertices = 0;
+    uint64_t memory_bytes = 0;     // what the arrays occupy, meshes counted once
+    uint64_t flat_memory_bytes = 0;// what they would occupy with every instance copied
+    Aabb bounds;
+};
+
+SceneStats computeStats(const SceneView& scene);
+
+// Checks the invariants every loader promises (indices in range, finite positions and
+// transforms, at least one triangle); throws InputError naming `source` otherwise.
+void validateScene(const Scene& scene, const std::string& source);
+
+// Recomputes area-weighted smooth vertex normals of one mesh in place.
+void computeNormals(std::span<Vertex> vertices, std::span<const uint32_t> indices);
+
+}  // namespace tessera

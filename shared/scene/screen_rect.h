@@ -1,0 +1,94 @@
+#pragma once
+// Pixel rectangles on the full screen, and where an object's bounds land on it.
+// Shared by the worker's culling and (next) the load balancer's strip counting.
+
+#include <algorithm>
+#include <cstdint>
+#include <limits>
+
+#include <glm/glm.hpp>
+
+#include "scene/aabb.h"
+
+namespace tessera {
+
+// A rectangle of whole pixels: [x, x + width) x [y, y + height), y down from the top row.
+struct PixelRect {
+    uint32_t x = 0;
+    uint32_t y = 0;
+    uint32_t width = 0;
+    uint32_t height = 0;
+
+    bool empty() const { return width == 0 || height == 0; }
+    uint64_t area() const { return uint64_t(width) * height; }
+    bool operator==(const PixelRect&) const = default;
+};
+
+inline PixelRect intersect(const PixelRect& a, const PixelRect& b)
+{
+    uint32_t x0 = std::max(a.x, b.x), y0 = std::max(a.y, b.y);
+    uint32_t x1 = std::min(a.x + a.width, b.x + b.width), y1 = std::min(a.y + a.height, b.y + b.height);
+    if (x1 <= x0 || y1 <= y0) return {};
+    return {x0, y0, x1 - x0, y1 - y0};
+}
+
+// Screen-space extent of a box, in continuous pixel coordinates of a W x H screen.
+struct ScreenExtent {
+    enum class Kind { Outside, Partial, Unbounded } kind = Kind::Outside;
+    glm::vec2 min{0.0f};  // valid for Partial
+    glm::vec2 max{0.0f};
+};
+
+// Projects the eight corners of `box` with `view_projection` (reversed-Z, see camera.h).
+// Unbounded: some corner is at or behind the eye plane, so the projection is not bounded
+// by the corners and the box must be treated as covering the whole screen where it is in
+// front of the camera. Outside: the box lies entirely off one side of the frustum.
+inline ScreenExtent projectBox(const Aabb& box, const glm::mat4& view_projection, uint32_t screen_width,
+                               uint32_t screen_height)
+{
+    ScreenExtent out;
+    if (box.empty()) return out;
+    glm::vec2 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+    int left = 0, right = 0, above = 0, below = 0, behind = 0;
+    for (int c = 0; c < 8; ++c) {
+        glm::vec3 p((c & 1) ? box.max.x : box.min.x, (c & 2) ? box.max.y : box.min.y, (c & 4) ? box.max.z : box.min.z);
+        glm::vec4 clip = view_projection * glm::vec4(p, 1.0f);
+        left += clip.x < -clip.w;
+        right += clip.x > clip.w;
+        above += clip.y < -clip.w;
+        below += clip.y > clip.w;
+        if (clip.w <= 1e-6f) {
+            ++behind;
+            continue;
+        }
+        glm::vec2 ndc(clip.x / clip.w, clip.y / clip.w);
+        lo = glm::min(lo, ndc);
+        hi = glm::max(hi, ndc);
+    }
+    if (left == 8 || right == 8 || above == 8 || below == 8 || behind == 8) return out;
+    if (behind > 0) {
+        out.kind = ScreenExtent::Kind::Unbounded;
+        return out;
+    }
+    glm::vec2 size{float(screen_width), float(screen_height)};
+    out.kind = ScreenExtent::Kind::Partial;
+    out.min = (lo * 0.5f + 0.5f) * size;
+    out.max = (hi * 0.5f + 0.5f) * size;
+    return out;
+}
+
+// Whether a box may put a fragment into `rect`: conservative, with a pixel of margin for
+// the rounding between this projection and the rasteriser's.
+inline bool mayCover(const ScreenExtent& extent, const PixelRect& rect)
+{
+    switch (extent.kind) {
+    case ScreenExtent::Kind::Outside: return false;
+    case ScreenExtent::Kind::Unbounded: return true;
+    case ScreenExtent::Kind::Partial:
+        return extent.max.x >= float(rect.x) - 1.0f && extent.min.x <= float(rect.x + rect.width) + 1.0f &&
+               extent.max.y >= float(rect.y) - 1.0f && extent.min.y <= float(rect.y + rect.height) + 1.0f;
+    }
+    return true;
+}
+
+}  // namespace tessera

@@ -1,0 +1,67 @@
+#include "util/image.h"
+
+#include <cassert>
+#include <cstdlib>
+#include <cstring>
+
+#include <stb_image.h>
+#include <stb_image_write.h>
+
+#include "util/error.h"
+
+namespace tessera {
+
+void writePng(const std::filesystem::path& path, const ImageRgba8& image)
+{
+    int ok = stbi_write_png(path.c_str(), int(image.width), int(image.height), 4, image.pixels.data(),
+                            int(image.width * 4));
+    if (!ok) failInput("{}: cannot write PNG", path.string());
+}
+
+ImageRgba8 readPng(const std::filesystem::path& path)
+{
+    int w = 0, h = 0, channels = 0;
+    uint8_t* data = stbi_load(path.c_str(), &w, &h, &channels, 4);
+    if (!data) failInput("{}: cannot read PNG ({})", path.string(), stbi_failure_reason());
+    ImageRgba8 image{uint32_t(w), uint32_t(h)};
+    std::memcpy(image.pixels.data(), data, image.pixels.size());
+    stbi_image_free(data);
+    return image;
+}
+
+ImageRgba8 crop(const ImageRgba8& image, uint32_t x, uint32_t y, uint32_t w, uint32_t h)
+{
+    assert(x + w <= image.width && y + h <= image.height);
+    ImageRgba8 out(w, h);
+    for (uint32_t r = 0; r < h; ++r) std::memcpy(out.row(r), image.row(y + r) + size_t(x) * 4, size_t(w) * 4);
+    return out;
+}
+
+void paste(ImageRgba8& image, const ImageRgba8& piece, uint32_t x, uint32_t y)
+{
+    assert(x + piece.width <= image.width && y + piece.height <= image.height);
+    for (uint32_t r = 0; r < piece.height; ++r)
+        std::memcpy(image.row(y + r) + size_t(x) * 4, piece.row(r), size_t(piece.width) * 4);
+}
+
+ImageDifference compareImages(const ImageRgba8& a, const ImageRgba8& b, uint32_t threshold)
+{
+    assert(a.width == b.width && a.height == b.height);
+    ImageDifference diff;
+    uint64_t sum = 0;
+    size_t pixel_count = size_t(a.width) * a.height;
+    for (size_t p = 0; p < pixel_count; ++p) {
+        bool differs = false;
+        for (int c = 0; c < 3; ++c) {
+            uint32_t d = uint32_t(std::abs(int(a.pixels[p * 4 + c]) - int(b.pixels[p * 4 + c])));
+            sum += d;
+            diff.max_channel_delta = std::max(diff.max_channel_delta, d);
+            differs |= d > threshold;
+        }
+        diff.differing_pixels += differs;
+    }
+    diff.mean_abs_delta = pixel_count ? double(sum) / double(pixel_count * 3) : 0.0;
+    return diff;
+}
+
+}  // namespace tessera

@@ -1,0 +1,153 @@
+// The scene model: statistics, bounds, replication, and the command-line value parsers.
+#include <cmath>
+#include <limits>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <gtest/gtest.h>
+
+#include "scene/replicate.h"
+#include "scene/camera.h"
+#include "scene/scene.h"
+#include "scene/screen_rect.h"
+#include "test_scenes.h"
+#include "util/error.h"
+#include "util/parse.h"
+
+namespace tessera {
+namespace {
+
+Scene twoTriangleQuadScene()
+{
+    Scene scene;
+    Vertex v[4] = {{{0, 0, 0}, {0, 0, 1}}, {{1, 0, 0}, {0, 0, 1}}, {{1, 1, 0}, {0, 0, 1}}, {{0, 1, 0}, {0, 0, 1}}};
+    uint32_t i[6] = {0, 1, 2, 0, 2, 3};
+    uint32_t quad = scene.addMesh(v, i);
+    scene.addObject(quad, glm::mat4(1.0f), packColor(1, 0, 0));
+    scene.addObject(quad, glm::translate(glm::mat4(1.0f), {5, 0, 0}), packColor(0, 1, 0));
+    scene.addObject(quad, glm::scale(glm::mat4(1.0f), {2, 3, 1}), packColor(0, 0, 1));
+    return scene;
+}
+
+TEST(SceneStats, CountsInstancesAndStoredGeometrySeparately)
+{
+    Scene scene = twoTriangleQuadScene();
+    SceneStats s = computeStats(scene.view());
+    EXPECT_EQ(s.objects, 3u);
+    EXPECT_EQ(s.meshes, 1u);
+    EXPECT_EQ(s.triangles, 6u);
+    EXPECT_EQ(s.vertices, 12u);
+    EXPECT_EQ(s.stored_triangles, 2u);
+    EXPECT_EQ(s.stored_vertices, 4u);
+    EXPECT_EQ(s.memory_bytes, 4 * sizeof(Vertex) + 6 * sizeof(uint32_t) + sizeof(Mesh) + 3 * sizeof(Object));
+    EXPECT_EQ(s.flat_memory_bytes, 12 * sizeof(Vertex) + 18 * sizeof(uint32_t) + 3 * (sizeof(Mesh) + sizeof(Object)));
+    EXPECT_EQ(s.bounds.min, glm::vec3(0, 0, 0));
+    EXPECT_EQ(s.bounds.max, glm::vec3(6, 3, 0));
+}
+
+TEST(Aabb, TransformedBoxContainsEveryTransformedCornerTightly)
+{
+    Scene scene = test::randomScene(200, 11);
+    for (const Object& o : scene.objects) {
+        const Mesh& mesh = scene.meshes[o.mesh];
+        Aabb brute;
+        for (uint32_t v = 0; v < mesh.vertex_count; ++v)
+            brute.extend(glm::vec3(o.transform * glm::vec4(scene.vertices[mesh.first_vertex + v].position, 1.0f)));
+        for (int a = 0; a < 3; ++a) {
+            EXPECT_LE(o.world_bounds.min[a], brute.min[a] + 1e-4f);
+            EXPECT_GE(o.world_bounds.max[a], brute.max[a] - 1e-4f);
+        }
+    }
+}
+
+TEST(Replicate, CopiesObjectsNotMeshesAndSpreadsThemOnTheGround)
+{
+    Scene scene = twoTriangleQuadScene();
+    Aabb before = scene.bounds();
+    replicateScene(scene, 2, 3);
+    EXPECT_EQ(scene.objects.size(), 18u);
+    EXPECT_EQ(scene.meshes.size(), 1u);
+    Aabb after = scene.bounds();
+    EXPECT_FLOAT_EQ(after.size().y, before.size().y);  // copies stay on the ground plane
+    EXPECT_NEAR(after.size().x, before.size().x * (2 * 1.1f + 1), 1e-4);
+    validateScene(scene, "replicated");
+}
+
+TEST(Replicate, RejectsZero)
+{
+    Scene scene = twoTriangleQuadScene();
+    EXPECT_THROW(replicateScene(scene, 0, 3), InputError);
+}
+
+TEST(Validate, RejectsIndexOutOfRangeNanAndEmpty)
+{
+    Scene bad_index = twoTriangleQuadScene();
+    bad_index.indices[4] = 4;
+    EXPECT_THROW(validateScene(bad_index, "x"), InputError);
+
+    Scene nan = twoTriangleQuadScene();
+    nan.vertices[2].position.y = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_THROW(validateScene(nan, "x"), InputError);
+
+    Scene empty;
+    EXPECT_THROW(validateScene(empty, "x"), InputError);
+}
+
+TEST(ComputeNormals, UnitLengthAndFacingTheWinding)
+{
+    Scene scene = twoTriangleQuadScene();
+    std::vector<Vertex> v(scene.vertices.begin(), scene.vertices.end());
+    computeNormals(v, scene.indices);
+    for (const Vertex& x : v) EXPECT_NEAR(glm::distance(x.normal, glm::vec3(0, 0, 1)), 0.0f, 1e-6f);
+}
+
+TEST(Parse, Counts)
+{
+    EXPECT_EQ(parseCount("500K", "n"), 500'000u);
+    EXPECT_EQ(parseCount("2M", "n"), 2'000'000u);
+    EXPECT_EQ(parseCount("200m", "n"), 200'000'000u);
+    EXPECT_EQ(parseCount("1.5G", "n"), 1'500'000'000u);
+    EXPECT_EQ(parseCount("1234", "n"), 1234u);
+    for (const char* bad : {"", "M", "-2M", "2X", "1e400", "nan", "2MM", " 2M"}) EXPECT_THROW(parseCount(bad, "n"), InputError) << bad;
+}
+
+TEST(Parse, Extents)
+{
+    EXPECT_EQ(parseExtent("1920x1080", "e"), std::make_pair(1920u, 1080u));
+    EXPECT_EQ(parseExtent("5X7", "e"), std::make_pair(5u, 7u));
+    for (const char* bad : {"", "x", "0x5", "5x", "5x0", "axb", "5x7x9", "-1x2"}) EXPECT_THROW(parseExtent(bad, "e"), InputError) << bad;
+}
+
+TEST(Parse, CameraRejectsMalformedText)
+{
+    Aabb box;
+    box.extend(glm::vec3(-1));
+    box.extend(glm::vec3(1));
+    Camera c = parseCamera("1,2,3,0,0,0,45", box);
+    EXPECT_EQ(c.eye, glm::vec3(1, 2, 3));
+    EXPECT_EQ(c.fov_y_degrees, 45.0f);
+    for (const char* bad : {"", "1,2,3", "1,2,3,1,2,3", "1,2,3,0,0,0,0", "1,2,3,0,0,0,180", "1,2,3,0,0,x", "1,2,3,0,0,0,45,1", "1,,3,0,0,0"})
+        EXPECT_THROW(parseCamera(bad, box), InputError) << bad;
+}
+
+TEST(ProjectBox, BoxesOffScreenAreOutsideAndBoxesAroundTheEyeAreUnbounded)
+{
+    Camera camera;
+    camera.eye = {0, 0, 0};
+    camera.target = {0, 0, -1};
+    glm::mat4 vp = viewProjection(camera, 1.0f);
+    Aabb ahead{{-1, -1, -11}, {1, 1, -9}};
+    Aabb behind{{-1, -1, 9}, {1, 1, 11}};
+    Aabb around{{-1, -1, -1}, {1, 1, 1}};
+    Aabb left{{-100, -1, -11}, {-90, 1, -9}};
+    ScreenExtent e = projectBox(ahead, vp, 100, 100);
+    ASSERT_EQ(e.kind, ScreenExtent::Kind::Partial);
+    EXPECT_NEAR((e.min.x + e.max.x) * 0.5f, 50.0f, 1e-3f);
+    EXPECT_EQ(projectBox(behind, vp, 100, 100).kind, ScreenExtent::Kind::Outside);
+    EXPECT_EQ(projectBox(around, vp, 100, 100).kind, ScreenExtent::Kind::Unbounded);
+    EXPECT_EQ(projectBox(left, vp, 100, 100).kind, ScreenExtent::Kind::Outside);
+    EXPECT_TRUE(mayCover(e, {45, 45, 10, 10}));
+    EXPECT_FALSE(mayCover(e, {0, 0, 10, 10}));
+}
+
+}  // namespace
+}  // namespace tessera

@@ -1,0 +1,60 @@
+#pragma once
+// Buffers and images as plain structs with create/destroy pairs.
+
+#include <string>
+
+#include <vulkan/vulkan.h>
+
+#include "device.h"
+
+namespace tessera {
+
+struct Buffer {
+    VkBuffer buffer = VK_NULL_HANDLE;
+    VkDeviceMemory memory = VK_NULL_HANDLE;
+    VkDeviceSize size = 0;
+    void* data = nullptr;  // persistently mapped when the memory is host-visible
+};
+
+// Memory preference for a buffer.
+enum class MemoryUse {
+    DeviceLocal,  // geometry: device-local; mapped too where the device allows (UMA, ReBAR)
+    Upload,       // staging and per-frame data written by the CPU
+    Readback,     // what the CPU reads back: host-visible, cached where possible
+};
+
+// Creates a buffer; throws InputError when the device cannot hold `size` bytes in one
+// allocation (naming the need and the limit), VulkanError for failed calls.
+void createBuffer(Buffer& result, const Device& device, VkDeviceSize size, VkBufferUsageFlags usage, MemoryUse use,
+                  const std::string& name);
+void destroyBuffer(Buffer& buffer, const Device& device);
+
+struct Image {
+    VkImage image = VK_NULL_HANDLE;
+    VkDeviceMemory memory = VK_NULL_HANDLE;
+    VkImageView view = VK_NULL_HANDLE;
+    VkFormat format = VK_FORMAT_UNDEFINED;
+    VkExtent2D extent{};
+};
+
+void createImage(Image& result, const Device& device, VkExtent2D extent, VkFormat format, VkImageUsageFlags usage,
+                 VkImageAspectFlags aspect, const std::string& name);
+void destroyImage(Image& image, const Device& device);
+
+// One-shot command recording on the device's queue, waited for before returning.
+struct CommandContext {
+    VkCommandPool pool = VK_NULL_HANDLE;
+    VkCommandBuffer commands = VK_NULL_HANDLE;
+    VkFence fence = VK_NULL_HANDLE;
+};
+void createCommandContext(CommandContext& result, const Device& device, const std::string& name);
+void destroyCommandContext(CommandContext& context, const Device& device);
+VkCommandBuffer beginCommands(const Device& device, CommandContext& context);
+void submitAndWait(const Device& device, CommandContext& context);
+
+// Copies `size` bytes of host data to `dst` at `offset`: directly when `dst` is mapped,
+// otherwise through `staging` (an Upload buffer) in pieces.
+void uploadToBuffer(const Device& device, CommandContext& context, Buffer& staging, Buffer& dst, VkDeviceSize offset,
+                    const void* data, VkDeviceSize size);
+
+}  // namespace tessera
