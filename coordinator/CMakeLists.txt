@@ -4,5 +4,7 @@ add_executable(tessera
   scene_options.cpp
   info_command.cpp
   render_command.cpp
+  bench_command.cpp
+  export_command.cpp
 )
 target_link_libraries(tessera PRIVATE tessera_shared tessera_worker CLI11::CLI11 tessera_warnings)

@@ -2,6 +2,8 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include "bench_command.h"
+#include "export_command.h"
 #include "info_command.h"
 #include "render_command.h"
 #include "util/error.h"
@@ -17,6 +19,8 @@ int main(int argc, char** argv)
     app.parse_complete_callback([&] { tessera::initLogging("tessera", log_level); });
     tessera::addInfoCommand(app);
     tessera::addRenderCommand(app);
+    tessera::addBenchCommand(app);
+    tessera::addExportCommand(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

@@ -4,6 +4,7 @@ set(TESSERA_SHARED_SOURCES
   scene/camera.cpp
   scene/replicate.cpp
   loaders/gltf_loader.cpp
+  loaders/gltf_writer.cpp
   loaders/ply_loader.cpp
   loaders/scene_source.cpp
   plant/plant_generator.cpp

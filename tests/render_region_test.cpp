@@ -73,7 +73,7 @@ void expectRegionsMatchCrops(Renderer& renderer, const Camera& camera, uint32_t 
         ImageRgba8 expected = crop(full, rect.x, rect.y, rect.width, rect.height);
         ImageDifference diff = compareImages(region, expected);
         ASSERT_EQ(diff.differing_pixels, 0u) << "region " << rect.width << "x" << rect.height << "+" << rect.x << "+" << rect.y
-                                             << " differs from the crop of the full frame";
+                                             << " differs from the crop of the full frame in " << diff.differing_pixels << " of " << rect.area() << " pixels";
     }
 }
 

@@ -13,6 +13,7 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -49,6 +50,10 @@ constexpr int kMaxJsonDepth = 64;
 constexpr uint32_t kMaxNodeDepth = 1000;
 // Elements of a sparse accessor without a bufferView take memory the file does not pay for.
 constexpr size_t kMaxUnbackedElements = size_t{1} << 22;
+// Decoded geometry may be this many times the file's binary data (quantized data and
+// strips expand), plus a fixed allowance.
+constexpr uint64_t kBudgetPerDataByte = 16;
+constexpr uint64_t kBudgetBase = uint64_t{256} << 20;
 constexpr uint64_t kMaxJsonInteger = uint64_t{1} << 53;
 constexpr uint32_t kDefaultColor = packColor(0.8f, 0.8f, 0.8f);
 
@@ -613,7 +618,12 @@ T decode(const unsigned char* p, int component_type, bool normalized)
 
 class GltfLoader {
 public:
-    GltfLoader(const tinygltf::Model& model, std::string source) : model_(model), source_(std::move(source)) {}
+    GltfLoader(const tinygltf::Model& model, std::string source) : model_(model), source_(std::move(source))
+    {
+        uint64_t data_bytes = 0;
+        for (const tinygltf::Buffer& buffer : model.buffers) data_bytes += buffer.data.size();
+        budget_ = kBudgetPerDataByte * data_bytes + kBudgetBase;
+    }
 
     Scene load()
     {
@@ -634,6 +644,10 @@ private:
     std::string source_;
     Scene scene_;
     std::map<std::pair<int, int>, std::optional<uint32_t>> meshes_;  // (mesh, primitive) -> scene mesh
+    std::map<int, std::vector<float>> float_accessors_;
+    std::map<int, std::vector<uint32_t>> index_accessors_;
+    uint64_t budget_ = 0;
+    uint64_t charged_ = 0;
 
     [[noreturn]] void fail(std::string_view problem) const { tessera::fail(source_, problem); }
 
@@ -785,21 +799,58 @@ private:
         auto position = primitive.attributes.find("POSITION");
         if (position == primitive.attributes.end()) fail(fmt::format("{} has no POSITION attribute", what));
 
-        std::vector<float> positions = readAccessor<float>(position->second, TINYGLTF_TYPE_VEC3, what + " POSITION");
+        const std::vector<float>& positions = decoded<float>(position->second, TINYGLTF_TYPE_VEC3, what + " POSITION");
         size_t vertex_count = positions.size() / 3;
         if (vertex_count > std::numeric_limits<uint32_t>::max()) fail(fmt::format("{} has too many vertices", what));
-        for (size_t i = 0; i < positions.size(); ++i) {
-            if (!std::isfinite(positions[i])) fail(fmt::format("{} vertex {} has a NaN or infinite position", what, i / 3));
-        }
         std::vector<uint32_t> triangles = triangulate(mode, cornerIndices(primitive, vertex_count, what), what);
         if (triangles.empty()) {
             spdlog::warn("{}: skipping {} (it has no triangles)", source_, what);
             return std::nullopt;
         }
-        std::vector<Vertex> vertices(vertex_count);
-        for (size_t v = 0; v < vertex_count; ++v) vertices[v].position = glm::make_vec3(&positions[3 * v]);
-        if (!readNormals(primitive, vertices, what)) computeNormals(vertices, triangles);
+        std::vector<uint32_t> used = compactVertices(triangles, vertex_count);
+        charge(used.size() * sizeof(Vertex) + triangles.size() * sizeof(uint32_t), what);
+        std::vector<Vertex> vertices(used.size());
+        for (size_t v = 0; v < used.size(); ++v) {
+            vertices[v].position = glm::make_vec3(&positions[3 * size_t{used[v]}]);
+            if (!std::isfinite(vertices[v].position.x) || !std::isfinite(vertices[v].position.y) || !std::isfinite(vertices[v].position.z))
+                fail(fmt::format("{} vertex {} has a NaN or infinite position", what, used[v]));
+        }
+        if (!readNormals(primitive, used, vertices, what)) computeNormals(vertices, triangles);
         return scene_.addMesh(vertices, triangles);
+    }
+
+    // Renumbers `triangles` to the vertices they use (keeping their order) and returns the old
+    // index of each: primitives often share one large vertex accessor.
+    static std::vector<uint32_t> compactVertices(std::vector<uint32_t>& triangles, size_t vertex_count)
+    {
+        std::vector<uint32_t> used;
+        if (vertex_count <= 4 * triangles.size()) {
+            constexpr uint32_t kUnused = std::numeric_limits<uint32_t>::max();
+            std::vector<uint32_t> remap(vertex_count, kUnused);
+            for (uint32_t i : triangles) remap[i] = 0;
+            for (size_t v = 0; v < vertex_count; ++v) {
+                if (remap[v] == kUnused) continue;
+                remap[v] = static_cast<uint32_t>(used.size());
+                used.push_back(static_cast<uint32_t>(v));
+            }
+            for (uint32_t& i : triangles) i = remap[i];
+        } else {
+            used = triangles;
+            std::sort(used.begin(), used.end());
+            used.erase(std::unique(used.begin(), used.end()), used.end());
+            for (uint32_t& i : triangles)
+                i = static_cast<uint32_t>(std::lower_bound(used.begin(), used.end(), i) - used.begin());
+        }
+        return used;
+    }
+
+    // Bounds what a file can make us allocate by what it holds: shared accessors could
+    // otherwise expand without limit.
+    void charge(uint64_t bytes, const std::string& what)
+    {
+        charged_ += bytes;
+        if (charged_ > budget_)
+            fail(fmt::format("{}: the geometry expands to more than {} MiB, far beyond the file's data", what, budget_ >> 20));
     }
 
     static const char* modeName(int mode)
@@ -813,15 +864,17 @@ private:
     }
 
     // Normalizes the file's normals; false when there are none or any is unusable.
-    bool readNormals(const tinygltf::Primitive& primitive, std::vector<Vertex>& vertices, const std::string& what) const
+    bool readNormals(const tinygltf::Primitive& primitive, const std::vector<uint32_t>& used, std::vector<Vertex>& vertices,
+                     const std::string& what)
     {
         auto attribute = primitive.attributes.find("NORMAL");
         if (attribute == primitive.attributes.end()) return false;
-        std::vector<float> normals = readAccessor<float>(attribute->second, TINYGLTF_TYPE_VEC3, what + " NORMAL");
-        if (normals.size() != 3 * vertices.size())
-            fail(fmt::format("{} has {} normals but {} positions", what, normals.size() / 3, vertices.size()));
+        const std::vector<float>& normals = decoded<float>(attribute->second, TINYGLTF_TYPE_VEC3, what + " NORMAL");
+        size_t vertex_count = decoded<float>(primitive.attributes.at("POSITION"), TINYGLTF_TYPE_VEC3, what).size() / 3;
+        if (normals.size() != 3 * vertex_count)
+            fail(fmt::format("{} has {} normals but {} positions", what, normals.size() / 3, vertex_count));
         for (size_t v = 0; v < vertices.size(); ++v) {
-            glm::vec3 n = glm::make_vec3(&normals[3 * v]);
+            glm::vec3 n = glm::make_vec3(&normals[3 * size_t{used[v]}]);
             float length = glm::length(n);
             if (!std::isfinite(length) || length < 1e-6f) {
                 spdlog::warn("{}: {} has zero or invalid normals; recomputing them", source_, what);
@@ -832,14 +885,14 @@ private:
         return true;
     }
 
-    std::vector<uint32_t> cornerIndices(const tinygltf::Primitive& primitive, size_t vertex_count, const std::string& what) const
+    std::vector<uint32_t> cornerIndices(const tinygltf::Primitive& primitive, size_t vertex_count, const std::string& what)
     {
         if (primitive.indices < 0) {
             std::vector<uint32_t> corners(vertex_count);
             for (size_t i = 0; i < vertex_count; ++i) corners[i] = static_cast<uint32_t>(i);
             return corners;
         }
-        std::vector<uint32_t> corners = readAccessor<uint32_t>(primitive.indices, TINYGLTF_TYPE_SCALAR, what + " indices");
+        std::vector<uint32_t> corners = decoded<uint32_t>(primitive.indices, TINYGLTF_TYPE_SCALAR, what + " indices");
         for (size_t i = 0; i < corners.size(); ++i) {
             if (corners[i] >= vertex_count)
                 fail(fmt::format("{} index {} is {} but it has {} vertices", what, i, corners[i], vertex_count));
@@ -911,13 +964,32 @@ private:
         return a;
     }
 
+    // Each accessor is decoded once, however many primitives share it.
     template <typename T>
-    std::vector<T> readAccessor(int index, int expected_type, const std::string& what) const
+    const std::vector<T>& decoded(int index, int expected_type, const std::string& what)
+    {
+        auto& cache = cacheFor<T>();
+        auto it = cache.find(index);
+        if (it == cache.end()) it = cache.emplace(index, readAccessor<T>(index, expected_type, what)).first;
+        return it->second;
+    }
+
+    template <typename T>
+    std::map<int, std::vector<T>>& cacheFor()
+    {
+        if constexpr (std::is_same_v<T, float>) return float_accessors_;
+        else return index_accessors_;
+    }
+
+    template <typename T>
+    std::vector<T> readAccessor(int index, int expected_type, const std::string& what)
     {
         const tinygltf::Accessor& a = accessor(index, expected_type, what);
         size_t components = componentCount(a.type);
         size_t component_size = componentSize(a.componentType);
         size_t element_size = components * component_size;
+        if (a.count > std::numeric_limits<uint32_t>::max()) fail(fmt::format("{}: accessor {} has too many elements", what, index));
+        charge(uint64_t{a.count} * components * sizeof(T), what);
         std::vector<T> out;
         if (a.bufferView < 0) {
             // No bufferView means zeros (then patched by sparse data).
@@ -943,7 +1015,7 @@ private:
     }
 
     template <typename T>
-    void applySparse(const tinygltf::Accessor& a, int index, std::vector<T>& out, const std::string& what) const
+    void applySparse(const tinygltf::Accessor& a, int index, std::vector<T>& out, const std::string& what)
     {
         const auto& sparse = a.sparse;
         std::string where = fmt::format("{} accessor {} sparse", what, index);

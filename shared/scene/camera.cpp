@@ -18,6 +18,19 @@ static float nearPlaneFor(const Aabb& bounds)
     return std::max(1e-3f, bounds.diagonal() * 1e-5f);
 }
 
+// Whether all eight corners of `bounds` project inside the central 90% of the screen.
+static bool cornersFit(const Camera& camera, const Aabb& bounds, float aspect)
+{
+    glm::mat4 vp = viewProjection(camera, aspect);
+    for (int c = 0; c < 8; ++c) {
+        glm::vec3 p((c & 1) ? bounds.max.x : bounds.min.x, (c & 2) ? bounds.max.y : bounds.min.y,
+                    (c & 4) ? bounds.max.z : bounds.min.z);
+        glm::vec4 clip = vp * glm::vec4(p, 1.0f);
+        if (clip.w <= 0.0f || std::abs(clip.x) > 0.9f * clip.w || std::abs(clip.y) > 0.9f * clip.w) return false;
+    }
+    return true;
+}
+
 Camera defaultCamera(const Aabb& bounds, float aspect)
 {
     Camera camera;
@@ -25,13 +38,20 @@ Camera defaultCamera(const Aabb& bounds, float aspect)
     glm::vec3 center = bounds.center();
     float radius = std::max(bounds.diagonal() * 0.5f, 1e-3f);
     float half_fov = glm::radians(camera.fov_y_degrees) * 0.5f;
-    // Fit the bounding sphere in the narrower of the two fields of view.
+    // The bounding sphere always fits at this distance; a flat site fits much closer, so
+    // bisect for the closest distance at which the box's corners still fit.
     float fit = std::tan(half_fov) * std::min(1.0f, aspect);
-    float distance = radius / std::sin(std::atan(fit)) * 0.9f;
+    float far_enough = radius / std::sin(std::atan(fit));
     glm::vec3 direction = glm::normalize(glm::vec3(-0.55f, 0.5f, 0.67f));
-    camera.eye = center + direction * distance;
     camera.target = center;
     camera.near_plane = nearPlaneFor(bounds);
+    float lo = 0.0f, hi = far_enough;
+    for (int i = 0; i < 32; ++i) {
+        float mid = 0.5f * (lo + hi);
+        camera.eye = center + direction * mid;
+        (cornersFit(camera, bounds, aspect) ? hi : lo) = mid;
+    }
+    camera.eye = center + direction * hi;
     return camera;
 }
 

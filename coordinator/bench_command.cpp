@@ -1,0 +1,107 @@
+#include "bench_command.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <vector>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "loaders/scene_source.h"
+#include "renderer.h"
+#include "scene_options.h"
+#include "util/error.h"
+
+namespace tessera {
+
+namespace {
+
+struct BenchOptions {
+    SceneOptions scene;
+    uint32_t width = 1920;
+    uint32_t height = 1080;
+    uint32_t frames = 5;
+    std::string file;
+};
+
+double median(std::vector<double> values)
+{
+    std::sort(values.begin(), values.end());
+    size_t n = values.size();
+    return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+// Renders the same full frame `frames` times after one warm-up frame (shader compilation
+// and first-touch page faults land in the first frame on lavapipe).
+void benchRaster(const BenchOptions& options)
+{
+    Scene scene = loadSceneFromOptions(options.scene);
+    SceneView view = scene.view();
+    Camera camera = defaultCamera(view.bounds, float(options.width) / float(options.height));
+    Renderer renderer(RendererOptions{});
+    renderer.setScene(view);
+    PixelRect full{0, 0, options.width, options.height};
+    renderer.render(camera, options.width, options.height, full);
+    std::vector<double> gpu_ms, frame_ms;
+    for (uint32_t f = 0; f < options.frames; ++f) {
+        renderer.render(camera, options.width, options.height, full);
+        gpu_ms.push_back(renderer.lastStats().gpu_ms);
+        frame_ms.push_back(renderer.lastStats().frame_ms);
+        spdlog::info("frame {}/{}: {:.1f} ms", f + 1, options.frames, frame_ms.back());
+    }
+    uint64_t triangles = renderer.lastStats().triangles_drawn;
+    const char* threads = std::getenv("LP_NUM_THREADS");
+    double gpu = median(gpu_ms);
+    fmt::print("raster scene={} triangles={} resolution={}x{} lp_num_threads={} frames={} median_gpu_ms={:.1f} "
+               "min_gpu_ms={:.1f} median_frame_ms={:.1f} mtriangles_per_s={:.2f}\n",
+               scene.name, triangles, options.width, options.height, threads ? threads : "unset", options.frames, gpu,
+               *std::min_element(gpu_ms.begin(), gpu_ms.end()), median(frame_ms), double(triangles) / (gpu * 1e3));
+}
+
+void benchLoad(const BenchOptions& options)
+{
+    std::error_code ec;
+    uint64_t bytes = std::filesystem::file_size(options.file, ec);
+    if (ec) failInput("{}: cannot read ({})", options.file, ec.message());
+    std::vector<double> seconds;
+    uint64_t triangles = 0;
+    for (uint32_t f = 0; f < options.frames; ++f) {
+        auto start = std::chrono::steady_clock::now();
+        Scene scene = loadScene(options.file);
+        seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        triangles = computeStats(scene.view()).triangles;
+        spdlog::info("load {}/{}: {:.2f} s", f + 1, options.frames, seconds.back());
+    }
+    double s = median(seconds);
+    fmt::print("load file={} bytes={} triangles={} runs={} median_s={:.3f} mib_per_s={:.1f} mtriangles_per_s={:.2f}\n",
+               options.file, bytes, triangles, options.frames, s, double(bytes) / double(1 << 20) / s,
+               double(triangles) / s * 1e-6);
+}
+
+}  // namespace
+
+void addBenchCommand(CLI::App& app)
+{
+    auto options = std::make_shared<BenchOptions>();
+    CLI::App* bench = app.add_subcommand("bench", "Measure rendering and loading speed");
+    bench->require_subcommand(1);
+
+    CLI::App* raster = bench->add_subcommand("raster", "Full-frame rendering throughput of one scene");
+    raster->add_option("--scene", options->scene.spec, "Scene spec or file")->capture_default_str();
+    addReplicateOption(*raster, options->scene);
+    raster->add_option("--width", options->width)->check(CLI::Range(1u, 32768u))->capture_default_str();
+    raster->add_option("--height", options->height)->check(CLI::Range(1u, 32768u))->capture_default_str();
+    raster->add_option("--frames", options->frames, "Frames measured after one warm-up frame")
+        ->check(CLI::Range(1u, 100000u))->capture_default_str();
+    raster->callback([options] { benchRaster(*options); });
+
+    CLI::App* load = bench->add_subcommand("load", "Loading speed of a scene file");
+    load->add_option("file", options->file, "A .gltf, .glb or .ply file")->required();
+    load->add_option("--runs", options->frames, "Loads measured")->check(CLI::Range(1u, 1000u))->capture_default_str();
+    load->callback([options] { benchLoad(*options); });
+}
+
+}  // namespace tessera

@@ -1,0 +1,9 @@
+#pragma once
+#include <CLI/CLI.hpp>
+
+namespace tessera {
+
+// `tessera bench raster|load`: the measurements behind docs/RESULTS.md.
+void addBenchCommand(CLI::App& app);
+
+}  // namespace tessera

@@ -1,0 +1,46 @@
+#include "export_command.h"
+
+#include <filesystem>
+#include <memory>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "loaders/gltf_writer.h"
+#include "scene_options.h"
+#include "util/error.h"
+
+namespace tessera {
+
+namespace {
+
+struct ExportOptions {
+    SceneOptions scene;
+    std::string out;
+};
+
+void runExport(const ExportOptions& options)
+{
+    std::filesystem::path out(options.out);
+    if (out.extension() != ".glb" && out.extension() != ".gltf")
+        failInput("-o {}: expected a .glb or .gltf file name", options.out);
+    Scene scene = loadSceneFromOptions(options.scene);
+    spdlog::info("writing {}", options.out);
+    writeGltf(scene.view(), out);
+    fmt::print("wrote {} ({} triangles, {} bytes)\n", std::filesystem::absolute(out).string(),
+               computeStats(scene.view()).triangles, std::filesystem::file_size(out));
+}
+
+}  // namespace
+
+void addExportCommand(CLI::App& app)
+{
+    auto options = std::make_shared<ExportOptions>();
+    CLI::App* command = app.add_subcommand("export", "Write a scene as glTF 2.0");
+    command->add_option("scene", options->scene.spec, "Scene spec or file")->required();
+    addReplicateOption(*command, options->scene);
+    command->add_option("-o,--out", options->out, "Output .glb or .gltf")->required();
+    command->callback([options] { runExport(*options); });
+}
+
+}  // namespace tessera

@@ -1,0 +1,766 @@
+// The glTF loader: scenes written by the tests (good and broken), and Khronos / assimp sample
+// models where Debian's assimp-testmodels package is installed.
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include "loaders/gltf_loader.h"
+#include "util/error.h"
+
+namespace tessera {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+const fs::path kSamples = "/usr/share/assimp/models";
+
+// ---- building test files ---------------------------------------------------------------------
+
+// Little-endian binary buffer with 4-byte aligned sections.
+struct Bin {
+    std::vector<unsigned char> bytes;
+
+    template <typename T>
+    size_t add(std::initializer_list<T> values)
+    {
+        size_t offset = bytes.size();
+        for (T v : values) {
+            unsigned char raw[sizeof(T)];
+            std::memcpy(raw, &v, sizeof(T));
+            bytes.insert(bytes.end(), raw, raw + sizeof(T));
+        }
+        while (bytes.size() % 4 != 0) bytes.push_back(0);
+        return offset;
+    }
+
+    template <typename T>
+    void put(size_t offset, T value)
+    {
+        std::memcpy(bytes.data() + offset, &value, sizeof(T));
+    }
+};
+
+std::string base64(const std::vector<unsigned char>& data)
+{
+    static const char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out;
+    for (size_t i = 0; i < data.size(); i += 3) {
+        uint32_t chunk = uint32_t{data[i]} << 16;
+        if (i + 1 < data.size()) chunk |= uint32_t{data[i + 1]} << 8;
+        if (i + 2 < data.size()) chunk |= data[i + 2];
+        out += kAlphabet[(chunk >> 18) & 63];
+        out += kAlphabet[(chunk >> 12) & 63];
+        out += i + 1 < data.size() ? kAlphabet[(chunk >> 6) & 63] : '=';
+        out += i + 2 < data.size() ? kAlphabet[chunk & 63] : '=';
+    }
+    return out;
+}
+
+// Byte offsets of the sections of the test buffer.
+constexpr size_t kQuadPositions = 0;
+constexpr size_t kQuadNormals = 48;
+constexpr size_t kQuadIndices = 96;
+constexpr size_t kTrianglePositions = 108;
+
+// A unit quad (indexed, with normals, red material) and a lone triangle in the X-Z plane
+// (non-indexed, no normals), plus a LINES primitive that reuses the quad's positions.
+struct TestModel {
+    Json json;
+    Bin bin;
+};
+
+TestModel testModel()
+{
+    TestModel m;
+    m.bin.add<float>({0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0});
+    m.bin.add<float>({0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1});
+    m.bin.add<uint16_t>({0, 1, 2, 0, 2, 3});
+    m.bin.add<float>({0, 0, 0, 2, 0, 0, 0, 0, -2});
+    m.json = Json::parse(R"({
+      "asset": {"version": "2.0", "generator": "tessera test"},
+      "scene": 0,
+      "scenes": [{"nodes": [0]}],
+      "nodes": [
+        {"name": "parent", "translation": [10, 0, 0], "scale": [2, 2, 2], "children": [1, 2]},
+        {"name": "child", "mesh": 0, "matrix": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,5,0,1]},
+        {"name": "sibling", "mesh": 0},
+        {"name": "triangle", "mesh": 1, "rotation": [0, 0, 0.7071067811865476, 0.7071067811865476]}
+      ],
+      "meshes": [
+        {"primitives": [
+          {"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2, "material": 0},
+          {"attributes": {"POSITION": 0}, "mode": 1}
+        ]},
+        {"primitives": [{"attributes": {"POSITION": 3}}]}
+      ],
+      "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1, 0, 0, 1]}}],
+      "accessors": [
+        {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
+        {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+        {"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"},
+        {"bufferView": 3, "componentType": 5126, "count": 3, "type": "VEC3"}
+      ],
+      "bufferViews": [
+        {"buffer": 0, "byteOffset": 0, "byteLength": 48},
+        {"buffer": 0, "byteOffset": 48, "byteLength": 48},
+        {"buffer": 0, "byteOffset": 96, "byteLength": 12},
+        {"buffer": 0, "byteOffset": 108, "byteLength": 36}
+      ],
+      "buffers": [{"byteLength": 144}]
+    })");
+    return m;
+}
+
+std::vector<unsigned char> glbBytes(const Json& json, const std::vector<unsigned char>& bin)
+{
+    std::string text = json.dump();
+    while (text.size() % 4 != 0) text += ' ';
+    std::vector<unsigned char> padded_bin = bin;
+    while (padded_bin.size() % 4 != 0) padded_bin.push_back(0);
+    std::vector<unsigned char> out;
+    auto u32 = [&](uint32_t v) {
+        for (int i = 0; i < 4; ++i) out.push_back(static_cast<unsigned char>(v >> (8 * i)));
+    };
+    size_t length = 12 + 8 + text.size() + (padded_bin.empty() ? 0 : 8 + padded_bin.size());
+    u32(0x46546C67);  // "glTF"
+    u32(2);
+    u32(static_cast<uint32_t>(length));
+    u32(static_cast<uint32_t>(text.size()));
+    u32(0x4E4F534A);  // "JSON"
+    out.insert(out.end(), text.begin(), text.end());
+    if (!padded_bin.empty()) {
+        u32(static_cast<uint32_t>(padded_bin.size()));
+        u32(0x004E4942);  // "BIN\0"
+        out.insert(out.end(), padded_bin.begin(), padded_bin.end());
+    }
+    return out;
+}
+
+void writeBytes(const fs::path& path, const void* data, size_t size)
+{
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
+    ASSERT_TRUE(out.good()) << path;
+}
+
+void writeText(const fs::path& path, const std::string& text)
+{
+    writeBytes(path, text.data(), text.size());
+}
+
+class GltfLoaderTest : public ::testing::Test {
+protected:
+    fs::path dir_;
+    int files_ = 0;
+
+    void SetUp() override
+    {
+        const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+        dir_ = fs::temp_directory_path() / fmt::format("tessera-gltf-{}-{}", getpid(), info->name());
+        fs::remove_all(dir_);
+        fs::create_directories(dir_);
+        spdlog::set_level(spdlog::level::err);  // skipped primitives are expected here
+    }
+
+    void TearDown() override
+    {
+        spdlog::set_level(spdlog::level::info);
+        std::error_code ec;
+        fs::remove_all(dir_, ec);
+    }
+
+    fs::path nextPath(const char* extension) { return dir_ / fmt::format("case{}{}", files_++, extension); }
+
+    // .gltf with the buffer in a separate .bin file.
+    fs::path writeGltf(Json json, const Bin& bin)
+    {
+        fs::path path = nextPath(".gltf");
+        fs::path bin_path = fs::path(path).replace_extension(".bin");
+        json["buffers"][0]["uri"] = bin_path.filename().string();
+        json["buffers"][0]["byteLength"] = bin.bytes.size();
+        writeText(path, json.dump(2));
+        writeBytes(bin_path, bin.bytes.data(), bin.bytes.size());
+        return path;
+    }
+
+    fs::path writeGltf(const TestModel& m) { return writeGltf(m.json, m.bin); }
+
+    // .gltf with the buffer as a base64 data URI.
+    fs::path writeEmbedded(Json json, const Bin& bin)
+    {
+        fs::path path = nextPath(".gltf");
+        json["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64(bin.bytes);
+        json["buffers"][0]["byteLength"] = bin.bytes.size();
+        writeText(path, json.dump());
+        return path;
+    }
+
+    fs::path writeGlb(Json json, const Bin& bin)
+    {
+        fs::path path = nextPath(".glb");
+        json["buffers"][0]["byteLength"] = bin.bytes.size();
+        std::vector<unsigned char> bytes = glbBytes(json, bin.bytes);
+        writeBytes(path, bytes.data(), bytes.size());
+        return path;
+    }
+};
+
+// The error is an InputError, names the file, fits on one line and mentions `fragment`.
+void expectInputError(const fs::path& path, const std::string& fragment = "")
+{
+    try {
+        Scene scene = loadGltf(path);
+        ADD_FAILURE() << path << " loaded with " << scene.objects.size() << " objects";
+    } catch (const InputError& e) {
+        std::string message = e.what();
+        EXPECT_NE(message.find(path.string()), std::string::npos) << message;
+        EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+        EXPECT_EQ(message.find('\r'), std::string::npos) << message;
+        if (!fragment.empty()) {
+            EXPECT_NE(message.find(fragment), std::string::npos) << message;
+        }
+    }
+}
+
+// Loading either succeeds or throws a one-line InputError; anything else fails the test.
+void expectLoadsOrInputError(const fs::path& path)
+{
+    try {
+        loadGltf(path);
+    } catch (const InputError& e) {
+        std::string message = e.what();
+        ASSERT_NE(message.find(path.string()), std::string::npos) << message;
+        ASSERT_EQ(message.find('\n'), std::string::npos) << message;
+    }
+}
+
+void expectBounds(const Aabb& box, glm::vec3 min, glm::vec3 max, float tolerance = 0.0f)
+{
+    for (int a = 0; a < 3; ++a) {
+        EXPECT_NEAR(box.min[a], min[a], tolerance) << "axis " << a;
+        EXPECT_NEAR(box.max[a], max[a], tolerance) << "axis " << a;
+    }
+}
+
+void expectUnitNormals(const Scene& scene)
+{
+    for (const Vertex& v : scene.vertices) EXPECT_NEAR(glm::length(v.normal), 1.0f, 1e-5f);
+}
+
+uint64_t drawnTriangles(const Scene& scene)
+{
+    return computeStats(scene.view()).triangles;
+}
+
+// ---- good files ------------------------------------------------------------------------------
+
+void expectHierarchyScene(const Scene& scene, const fs::path& path)
+{
+    EXPECT_EQ(scene.name, path.string());
+    // The LINES primitive is skipped; the quad is stored once and placed by both nodes.
+    ASSERT_EQ(scene.meshes.size(), 1u);
+    ASSERT_EQ(scene.objects.size(), 2u);
+    EXPECT_EQ(scene.meshes[0].triangleCount(), 2u);
+    EXPECT_EQ(scene.meshes[0].vertex_count, 4u);
+    EXPECT_EQ(scene.objects[0].mesh, 0u);
+    EXPECT_EQ(scene.objects[1].mesh, 0u);
+    // child: T(10,0,0) S(2) T(0,5,0); sibling: T(10,0,0) S(2).
+    expectBounds(scene.objects[0].world_bounds, {10, 10, 0}, {12, 12, 0});
+    expectBounds(scene.objects[1].world_bounds, {10, 0, 0}, {12, 2, 0});
+    EXPECT_EQ(scene.objects[0].color, packColor(1, 0, 0, 1));
+    for (const Vertex& v : scene.vertices) EXPECT_EQ(v.normal, glm::vec3(0, 0, 1));
+    EXPECT_EQ(drawnTriangles(scene), 4u);
+}
+
+TEST_F(GltfLoaderTest, SharedMeshIsPlacedByTheNodeHierarchy)
+{
+    fs::path path = writeGltf(testModel());
+    expectHierarchyScene(loadGltf(path), path);
+}
+
+TEST_F(GltfLoaderTest, EmbeddedBase64BufferLoadsTheSame)
+{
+    TestModel m = testModel();
+    fs::path path = writeEmbedded(m.json, m.bin);
+    expectHierarchyScene(loadGltf(path), path);
+}
+
+TEST_F(GltfLoaderTest, HandBuiltGlbLoadsTheSame)
+{
+    TestModel m = testModel();
+    fs::path path = writeGlb(m.json, m.bin);
+    expectHierarchyScene(loadGltf(path), path);
+}
+
+TEST_F(GltfLoaderTest, NonIndexedPrimitiveWithoutNormalsGetsComputedNormals)
+{
+    TestModel m = testModel();
+    m.json["scenes"][0]["nodes"] = {3};
+    Scene scene = loadGltf(writeGltf(m));
+    ASSERT_EQ(scene.meshes.size(), 1u);
+    ASSERT_EQ(scene.objects.size(), 1u);
+    EXPECT_EQ(scene.meshes[0].triangleCount(), 1u);
+    EXPECT_EQ(scene.indices, (std::vector<uint32_t>{0, 1, 2}));
+    // (0,0,0) (2,0,0) (0,0,-2) winds counter-clockwise seen from +Y.
+    for (const Vertex& v : scene.vertices) {
+        EXPECT_NEAR(glm::length(v.normal), 1.0f, 1e-6f);
+        EXPECT_NEAR(v.normal.y, 1.0f, 1e-6f);
+    }
+    EXPECT_EQ(scene.objects[0].color, packColor(0.8f, 0.8f, 0.8f));  // no material
+    // Rotated 90 degrees about Z: x -> y.
+    expectBounds(scene.objects[0].world_bounds, {0, 0, -2}, {0, 2, 0}, 1e-6f);
+}
+
+TEST_F(GltfLoaderTest, EveryRootNodeIsDrawnWhenTheFileNamesNoScene)
+{
+    TestModel m = testModel();
+    m.json.erase("scene");
+    m.json.erase("scenes");
+    Scene scene = loadGltf(writeGltf(m));
+    EXPECT_EQ(scene.objects.size(), 3u);  // node 0's two children and node 3
+    EXPECT_EQ(scene.meshes.size(), 2u);
+}
+
+TEST_F(GltfLoaderTest, OnlyLinesIsNothingToDraw)
+{
+    TestModel m = testModel();
+    m.json["meshes"][0]["primitives"].erase(0);
+    expectInputError(writeGltf(m), "no triangles");
+}
+
+TEST_F(GltfLoaderTest, StripsAndFansAreTriangulated)
+{
+    TestModel m = testModel();
+    m.json["nodes"][0]["children"] = {2};  // just the sibling: world T(10,0,0) S(2)
+    auto& primitive = m.json["meshes"][0]["primitives"][0];
+    primitive.erase("indices");
+    primitive["mode"] = 5;  // strip 0 1 2 3 -> (0 1 2) (2 1 3)
+    Scene strip = loadGltf(writeGltf(m));
+    EXPECT_EQ(strip.indices, (std::vector<uint32_t>{0, 1, 2, 2, 1, 3}));
+    primitive["mode"] = 6;  // fan 0 1 2 3 -> (1 2 0) (2 3 0)
+    Scene fan = loadGltf(writeGltf(m));
+    EXPECT_EQ(fan.indices, (std::vector<uint32_t>{1, 2, 0, 2, 3, 0}));
+}
+
+TEST_F(GltfLoaderTest, SparseAccessorPatchesPositions)
+{
+    TestModel m = testModel();
+    m.json["nodes"][0]["children"] = {2};  // just the sibling: world T(10,0,0) S(2)
+    size_t indices = m.bin.add<uint8_t>({2});
+    size_t values = m.bin.add<float>({3, 4, 0});
+    m.json["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", indices}, {"byteLength", 1}});
+    m.json["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", values}, {"byteLength", 12}});
+    m.json["accessors"][0]["sparse"] = {{"count", 1},
+                                        {"indices", {{"bufferView", 4}, {"componentType", 5121}}},
+                                        {"values", {{"bufferView", 5}}}};
+    Scene scene = loadGltf(writeGltf(m));
+    EXPECT_EQ(scene.vertices[2].position, glm::vec3(3, 4, 0));
+    expectBounds(scene.objects[0].world_bounds, {10, 0, 0}, {16, 8, 0});
+
+    m.bin.put<uint8_t>(indices, 4);  // the accessor has 4 elements
+    expectInputError(writeGltf(m), "sparse");
+}
+
+TEST_F(GltfLoaderTest, NormalizedIntegerPositionsAreDecoded)
+{
+    TestModel m = testModel();
+    m.json["nodes"][0]["children"] = {2};  // just the sibling: world T(10,0,0) S(2)
+    size_t offset = m.bin.add<int16_t>({0, 0, 0, 0, 32767, 0, 0, 0, 0, -32767, 0, 0, -32767, 0, 0, 0});
+    m.json["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", 32}, {"byteStride", 8}});
+    m.json["accessors"][0] = {{"bufferView", 4}, {"componentType", 5122}, {"normalized", true}, {"count", 4}, {"type", "VEC3"}};
+    Scene scene = loadGltf(writeGltf(m));
+    EXPECT_EQ(scene.vertices[1].position, glm::vec3(32767.0f / 32767.0f, 0, 0));
+    EXPECT_EQ(scene.vertices[2].position, glm::vec3(0, -1, 0));
+    EXPECT_EQ(scene.vertices[3].position, glm::vec3(-1, 0, 0));
+}
+
+TEST_F(GltfLoaderTest, DeepButFiniteHierarchyAccumulatesTransforms)
+{
+    TestModel m = testModel();
+    constexpr int kDepth = 500;
+    Json nodes = Json::array();
+    for (int i = 0; i < kDepth; ++i) {
+        Json node = {{"translation", {1, 0, 0}}};
+        if (i + 1 < kDepth) node["children"] = {i + 1};
+        else node["mesh"] = 0;
+        nodes.push_back(node);
+    }
+    m.json["nodes"] = nodes;
+    Scene scene = loadGltf(writeGltf(m));
+    ASSERT_EQ(scene.objects.size(), 1u);
+    expectBounds(scene.objects[0].world_bounds, {kDepth, 0, 0}, {kDepth + 1, 1, 0});
+}
+
+TEST_F(GltfLoaderTest, MissingImageFilesDoNotMatter)
+{
+    TestModel m = testModel();
+    m.json["images"] = Json::parse(R"([{"uri": "does-not-exist.png"}])");
+    m.json["textures"] = Json::parse(R"([{"source": 0}])");
+    m.json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}};
+    Scene scene = loadGltf(writeGltf(m));
+    EXPECT_EQ(scene.objects.size(), 2u);
+}
+
+// ---- broken files ----------------------------------------------------------------------------
+
+TEST_F(GltfLoaderTest, MissingOrUnreadableFileIsAnInputError)
+{
+    expectInputError(dir_ / "nope.gltf", "No such file");
+    fs::create_directories(dir_ / "folder.gltf");
+    expectInputError(dir_ / "folder.gltf", "directory");
+    fs::path empty = nextPath(".gltf");
+    writeText(empty, "");
+    expectInputError(empty);
+    fs::path garbage = nextPath(".glb");
+    writeText(garbage, "this is not glTF at all");
+    expectInputError(garbage, "JSON");
+}
+
+TEST_F(GltfLoaderTest, IndexOutOfRangeIsAnInputError)
+{
+    TestModel m = testModel();
+    m.bin.put<uint16_t>(kQuadIndices + 4, 4);  // the quad has 4 vertices
+    expectInputError(writeGltf(m), "index 2 is 4");
+}
+
+TEST_F(GltfLoaderTest, NanOrInfinitePositionIsAnInputError)
+{
+    TestModel m = testModel();
+    m.bin.put<float>(kQuadPositions + 4, std::numeric_limits<float>::quiet_NaN());
+    expectInputError(writeGltf(m), "NaN");
+    m = testModel();
+    m.bin.put<float>(kQuadPositions + 8, std::numeric_limits<float>::infinity());
+    expectInputError(writeGlb(m.json, m.bin), "infinite");
+}
+
+TEST_F(GltfLoaderTest, MissingOrShortBinIsAnInputError)
+{
+    TestModel m = testModel();
+    fs::path path = writeGltf(m);
+    fs::path bin = fs::path(path).replace_extension(".bin");
+    fs::resize_file(bin, 100);
+    expectInputError(path, "size");
+    fs::remove(bin);
+    expectInputError(path, bin.filename().string());
+}
+
+TEST_F(GltfLoaderTest, AccessorsAndBufferViewsOutOfRangeAreInputErrors)
+{
+    TestModel m = testModel();
+    m.json["accessors"][0]["count"] = 5;  // 60 bytes in a 48-byte view
+    expectInputError(writeGltf(m), "run past the end");
+    m = testModel();
+    m.json["accessors"][2]["byteOffset"] = uint64_t{1} << 50;
+    expectInputError(writeGltf(m), "run past the end");
+    m = testModel();
+    m.json["bufferViews"][1]["byteLength"] = 1000;
+    expectInputError(writeGltf(m), "runs past the end of buffer");
+    m = testModel();
+    m.json["bufferViews"][0]["byteStride"] = 8;  // smaller than a VEC3 of floats
+    expectInputError(writeGltf(m), "stride");
+    m = testModel();
+    m.json["meshes"][0]["primitives"][0]["indices"] = 17;
+    expectInputError(writeGltf(m), "accessor");
+    m = testModel();
+    m.json["accessors"][1]["bufferView"] = 9;
+    expectInputError(writeGltf(m));
+    m = testModel();
+    m.json["accessors"][0].erase("bufferView");
+    expectInputError(writeGltf(m), "no bufferView");
+    m = testModel();
+    m.json["accessors"][2]["componentType"] = 5126;  // float indices
+    expectInputError(writeGltf(m), "componentType");
+    m = testModel();
+    m.json["accessors"][0]["type"] = "VEC2";
+    expectInputError(writeGltf(m), "not VEC3");
+}
+
+TEST_F(GltfLoaderTest, BadPrimitivesAreInputErrors)
+{
+    TestModel m = testModel();
+    m.json["accessors"][2]["count"] = 5;
+    expectInputError(writeGltf(m), "not a multiple of 3");
+    m = testModel();
+    m.json["meshes"][0]["primitives"][0]["mode"] = 7;
+    expectInputError(writeGltf(m), "mode 7");
+    m = testModel();
+    m.json["meshes"][0]["primitives"][0]["attributes"].erase("POSITION");
+    expectInputError(writeGltf(m), "POSITION");
+    m = testModel();
+    m.json["nodes"][1]["mesh"] = 5;
+    expectInputError(writeGltf(m), "mesh 5");
+    m = testModel();
+    m.json["meshes"][0]["primitives"][0]["material"] = 3;
+    expectInputError(writeGltf(m), "material 3");
+    m = testModel();
+    m.json["extensionsUsed"] = {"KHR_draco_mesh_compression"};
+    m.json["extensionsRequired"] = {"KHR_draco_mesh_compression"};
+    expectInputError(writeGltf(m), "KHR_draco_mesh_compression");
+}
+
+TEST_F(GltfLoaderTest, WrongJsonTypesAreInputErrors)
+{
+    auto expectWrongType = [&](const char* pointer, Json value, const std::string& fragment) {
+        TestModel m = testModel();
+        m.json[Json::json_pointer(pointer)] = value;
+        SCOPED_TRACE(pointer);
+        expectInputError(writeGltf(m), fragment);
+    };
+    expectWrongType("/scene", "hello", "scene");
+    expectWrongType("/nodes/1/mesh", "0", "nodes[1].mesh");
+    expectWrongType("/nodes/0/children", 1, "nodes[0].children");
+    expectWrongType("/nodes/0/translation", Json::array({1, 2}), "translation");
+    expectWrongType("/nodes/1/matrix/3", "x", "matrix");
+    expectWrongType("/meshes/0/primitives", Json::object(), "primitives");
+    expectWrongType("/meshes/0/primitives/0/attributes/POSITION", -1, "POSITION");
+    expectWrongType("/accessors/0/count", 4.5, "count");
+    expectWrongType("/accessors/0/normalized", 1, "normalized");
+    expectWrongType("/materials/0/pbrMetallicRoughness", Json::array(), "pbrMetallicRoughness");
+    expectWrongType("/materials/0/pbrMetallicRoughness/baseColorFactor", Json::array({1, 0, 0}), "baseColorFactor");
+    expectWrongType("/scenes/0/name", 42, "name");
+    expectWrongType("/asset", "2.0", "asset");
+    expectWrongType("/nodes", Json::object(), "glTF 1.0");  // 1.0 kept collections in objects
+}
+
+TEST_F(GltfLoaderTest, UnsupportedVersionsAreInputErrors)
+{
+    TestModel m = testModel();
+    m.json["asset"]["version"] = "1.0";
+    expectInputError(writeGltf(m), "glTF 1.0 is not supported");
+    m.json["asset"]["version"] = "3.0";
+    expectInputError(writeGltf(m), "3.0");
+    m.json["asset"].erase("version");
+    expectInputError(writeGltf(m), "version");
+    std::vector<unsigned char> glb1 = glbBytes(m.json, m.bin.bytes);
+    glb1[4] = 1;
+    fs::path path = nextPath(".glb");
+    writeBytes(path, glb1.data(), glb1.size());
+    expectInputError(path, "glTF 1.0");
+}
+
+TEST_F(GltfLoaderTest, RecursiveNodeGraphsAreInputErrors)
+{
+    TestModel m = testModel();
+    m.json["nodes"][2]["children"] = {0};  // 0 -> 2 -> 0
+    expectInputError(writeGltf(m), "recursive");
+    m = testModel();
+    m.json["nodes"][1]["children"] = {1};
+    expectInputError(writeGltf(m), "own child");
+    m = testModel();
+    m.json["nodes"][3]["children"] = {1};  // 1 has parents 0 and 3
+    expectInputError(writeGltf(m), "more than one parent");
+    m = testModel();
+    m.json["nodes"][1]["children"] = {2};
+    m.json["nodes"][2]["children"] = {1};  // a cycle below the root
+    expectInputError(writeGltf(m), "more than one parent");
+    m = testModel();
+    m.json.erase("scenes");
+    m.json.erase("scene");
+    m.json["nodes"] = Json::parse(R"([{"children": [1], "mesh": 0}, {"children": [0]}])");
+    expectInputError(writeGltf(m), "recursive");
+    m = testModel();
+    m.json["scenes"][0]["nodes"] = {0, 0};
+    expectInputError(writeGltf(m), "twice");
+}
+
+TEST_F(GltfLoaderTest, AbsurdlyDeepHierarchyIsAnInputError)
+{
+    TestModel m = testModel();
+    Json nodes = Json::array();
+    for (int i = 0; i < 5000; ++i) nodes.push_back({{"children", {i + 1}}});
+    nodes.push_back({{"mesh", 0}});
+    m.json["nodes"] = nodes;
+    expectInputError(writeGltf(m), "deeper");
+}
+
+TEST_F(GltfLoaderTest, DeeplyNestedJsonIsAnInputError)
+{
+    TestModel m = testModel();
+    std::string text = m.json.dump();
+    std::string nested = std::string(100000, '[') + std::string(100000, ']');
+    text.insert(text.size() - 1, ",\"extras\":" + nested);
+    fs::path path = nextPath(".gltf");
+    writeText(path, text);
+    expectInputError(path, "nested");
+}
+
+TEST_F(GltfLoaderTest, EmptyScenesAreInputErrors)
+{
+    TestModel m = testModel();
+    m.json["scenes"][0]["nodes"] = Json::array();
+    expectInputError(writeGltf(m), "no nodes");
+    m.json["scene"] = 4;
+    expectInputError(writeGltf(m), "scene 4 does not exist");
+    expectInputError(writeGltf(Json::parse(R"({"asset": {"version": "2.0"}, "buffers": [{"byteLength": 4}]})"), Bin{{0, 0, 0, 0}}),
+                     "no scenes and no nodes");
+    m = testModel();
+    m.json["nodes"] = Json::parse(R"([{"name": "empty"}])");
+    expectInputError(writeGltf(m), "no triangles");
+}
+
+TEST_F(GltfLoaderTest, EveryTruncationOfAGlbFailsCleanly)
+{
+    TestModel m = testModel();
+    std::vector<unsigned char> glb = glbBytes(m.json, m.bin.bytes);
+    fs::path path = nextPath(".glb");
+    for (size_t length = 0; length < glb.size(); ++length) {
+        writeBytes(path, glb.data(), length);
+        SCOPED_TRACE(length);
+        expectLoadsOrInputError(path);
+        if (HasFatalFailure()) return;
+    }
+}
+
+TEST_F(GltfLoaderTest, TruncatedGltfTextFailsCleanly)
+{
+    TestModel m = testModel();
+    fs::path path = writeGltf(m);
+    std::ifstream in(path, std::ios::binary);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (size_t length = 0; length < text.size(); length += 7) {
+        writeText(path, text.substr(0, length));
+        SCOPED_TRACE(length);
+        expectLoadsOrInputError(path);
+        if (HasFatalFailure()) return;
+    }
+}
+
+TEST_F(GltfLoaderTest, CorruptedGlbBytesFailCleanly)
+{
+    TestModel m = testModel();
+    std::vector<unsigned char> glb = glbBytes(m.json, m.bin.bytes);
+    fs::path path = nextPath(".glb");
+    std::mt19937 random(1234);
+    for (int trial = 0; trial < 600; ++trial) {
+        std::vector<unsigned char> bytes = glb;
+        for (int flip = 0; flip < 1 + trial % 4; ++flip) {
+            size_t at = random() % bytes.size();
+            bytes[at] = static_cast<unsigned char>(random());
+        }
+        writeBytes(path, bytes.data(), bytes.size());
+        SCOPED_TRACE(trial);
+        expectLoadsOrInputError(path);
+        if (HasFatalFailure()) return;
+    }
+}
+
+// ---- sample models ---------------------------------------------------------------------------
+
+class GltfSampleTest : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        if (!fs::is_directory(kSamples / "glTF2")) GTEST_SKIP() << "assimp-testmodels is not installed";
+        spdlog::set_level(spdlog::level::err);
+    }
+    void TearDown() override { spdlog::set_level(spdlog::level::info); }
+};
+
+struct Expected {
+    const char* file;
+    size_t objects;
+    size_t meshes;
+    uint64_t triangles;  // drawn, counted once from the JSON with a separate script
+};
+
+TEST_F(GltfSampleTest, SampleModelsLoadWithTheirTriangleCounts)
+{
+    const Expected kExpected[] = {
+        {"2CylinderEngine-glTF-Binary/2CylinderEngine.glb", 115, 34, 121496},
+        {"BoxTextured-glTF/BoxTextured.gltf", 1, 1, 12},
+        {"BoxTextured-glTF-Binary/BoxTextured.glb", 1, 1, 12},
+        {"BoxTextured-glTF-Embedded/BoxTextured.gltf", 1, 1, 12},
+        {"BoxTextured-glTF-pbrSpecularGlossiness/BoxTextured.gltf", 1, 1, 12},
+        {"BoxTexcoords-glTF/boxTexcoords.gltf", 1, 1, 12},
+        {"ClearCoat-glTF/ClearCoatTest.gltf", 27, 27, 37116},
+        {"textureTransform/TextureTransformTest.gltf", 12, 9, 24},
+        {"simple_skin/simple_skin.gltf", 1, 1, 8},
+        {"cameras/Cameras.gltf", 1, 1, 2},
+        {"glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf", 1, 1, 12},
+        {"issue_3269/texcoord_crash.gltf", 5, 5, 10},
+    };
+    for (const Expected& e : kExpected) {
+        fs::path path = kSamples / "glTF2" / e.file;
+        SCOPED_TRACE(path.string());
+        Scene scene = loadGltf(path);
+        EXPECT_EQ(scene.objects.size(), e.objects);
+        EXPECT_EQ(scene.meshes.size(), e.meshes);
+        EXPECT_EQ(drawnTriangles(scene), e.triangles);
+        expectUnitNormals(scene);
+    }
+}
+
+TEST_F(GltfSampleTest, BoxWithBadNormalsGetsRecomputedOnes)
+{
+    Scene scene = loadGltf(kSamples / "glTF2/BoxBadNormals-glTF-Binary/BoxBadNormals.glb");
+    EXPECT_EQ(drawnTriangles(scene), 12u);
+    expectUnitNormals(scene);
+}
+
+TEST_F(GltfSampleTest, PrimitiveModes)
+{
+    // Generator files 00-03 and 07-10 hold only points and lines; the others two triangles.
+    for (int i = 0; i <= 15; ++i) {
+        fs::path path = kSamples / fmt::format("glTF2/glTF-Asset-Generator/Mesh_PrimitiveMode/Mesh_PrimitiveMode_{:02}.gltf", i);
+        SCOPED_TRACE(path.string());
+        bool triangles = (i >= 4 && i <= 6) || i >= 11;
+        if (triangles) {
+            EXPECT_EQ(drawnTriangles(loadGltf(path)), 2u);
+        } else {
+            expectInputError(path, "no triangles");
+        }
+    }
+}
+
+TEST_F(GltfSampleTest, MalformedModelsAreInputErrors)
+{
+    const std::pair<const char*, const char*> kMalformed[] = {
+        {"IndexOutOfRange/IndexOutOfRange.gltf", "index 0 is 255"},
+        {"IndexOutOfRange/AllIndicesOutOfRange.gltf", "index 0 is 65535"},
+        {"MissingBin/BoxTextured.gltf", "BoxTextured0.bin"},
+        {"RecursiveNodes/RecursiveNodes.gltf", "recursive"},
+        {"SchemaFailures/sceneWrongType.gltf", "scene must be"},
+        {"TestNoRootNode/NoScene.gltf", "scene 0 does not exist"},
+        {"TestNoRootNode/SceneWithoutNodes.gltf", "no nodes"},
+        // Its buffer is 514 bytes but three bufferViews reach to 1800.
+        {"IncorrectVertexArrays/Cube.gltf", "runs past the end of buffer"},
+        {"BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", "NaN or infinite"},
+        {"draco/2CylinderEngine.gltf", "KHR_draco_mesh_compression"},
+        // Each breaks the schema somewhere, if only in a texture or a name.
+        {"wrongTypes/badArray.gltf", "primitives must be an array"},
+        {"wrongTypes/badExtension.gltf", "KHR_texture_transform must be an object"},
+        {"wrongTypes/badNumber.gltf", "normalTexture"},
+        {"wrongTypes/badObject.gltf", "pbrMetallicRoughness must be an object"},
+        {"wrongTypes/badString.gltf", "name must be a string"},
+        {"wrongTypes/badUint.gltf", "index must be a non-negative integer"},
+    };
+    for (const auto& [file, fragment] : kMalformed) {
+        SCOPED_TRACE(file);
+        expectInputError(kSamples / "glTF2" / file, fragment);
+    }
+}
+
+TEST_F(GltfSampleTest, Gltf1FilesAreRejectedClearly)
+{
+    for (const auto& entry : fs::recursive_directory_iterator(kSamples / "glTF")) {
+        std::string ext = entry.path().extension().string();
+        if (ext != ".gltf" && ext != ".glb") continue;
+        SCOPED_TRACE(entry.path().string());
+        expectInputError(entry.path(), "glTF 1.0");
+    }
+}
+
+}  // namespace
+}  // namespace tessera
