@@ -8,6 +8,12 @@ set(TESSERA_SHARED_SOURCES
   loaders/ply_loader.cpp
   loaders/scene_source.cpp
   plant/plant_generator.cpp
+  plant/process_unit.cpp
+  plant/tank_farm.cpp
+  plant/steel_structure.cpp
+  plant/pipe_routing.cpp
+  plant/unit_parts.cpp
+  plant/part_cache.cpp
   plant/part_meshes.cpp
   util/image.cpp
   util/logging.cpp

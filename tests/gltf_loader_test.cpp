@@ -10,12 +10,14 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include "loaders/gltf_loader.h"
+#include "loaders/gltf_writer.h"
 #include "util/error.h"
 
 namespace tessera {
@@ -72,7 +74,6 @@ std::string base64(const std::vector<unsigned char>& data)
 constexpr size_t kQuadPositions = 0;
 constexpr size_t kQuadNormals = 48;
 constexpr size_t kQuadIndices = 96;
-constexpr size_t kTrianglePositions = 108;
 
 // A unit quad (indexed, with normals, red material) and a lone triangle in the X-Z plane
 // (non-indexed, no normals), plus a LINES primitive that reuses the quad's positions.
@@ -152,6 +153,14 @@ void writeBytes(const fs::path& path, const void* data, size_t size)
 {
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
     out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
+    ASSERT_TRUE(out.good()) << path;
+}
+
+// Replaces the bytes of an existing file of the same size without truncating it.
+void overwrite(const fs::path& path, const std::vector<unsigned char>& bytes)
+{
+    std::fstream out(path, std::ios::binary | std::ios::in | std::ios::out);
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
     ASSERT_TRUE(out.good()) << path;
 }
 
@@ -323,6 +332,14 @@ TEST_F(GltfLoaderTest, NonIndexedPrimitiveWithoutNormalsGetsComputedNormals)
     expectBounds(scene.objects[0].world_bounds, {0, 0, -2}, {0, 2, 0}, 1e-6f);
 }
 
+TEST_F(GltfLoaderTest, ZeroNormalsAreRecomputed)
+{
+    TestModel m = testModel();
+    m.bin.put<float>(kQuadNormals + 8, 0.0f);  // vertex 0's normal becomes (0, 0, 0)
+    Scene scene = loadGltf(writeGltf(m));
+    for (const Vertex& v : scene.vertices) EXPECT_NEAR(v.normal.z, 1.0f, 1e-6f);
+}
+
 TEST_F(GltfLoaderTest, EveryRootNodeIsDrawnWhenTheFileNamesNoScene)
 {
     TestModel m = testModel();
@@ -352,6 +369,67 @@ TEST_F(GltfLoaderTest, StripsAndFansAreTriangulated)
     primitive["mode"] = 6;  // fan 0 1 2 3 -> (1 2 0) (2 3 0)
     Scene fan = loadGltf(writeGltf(m));
     EXPECT_EQ(fan.indices, (std::vector<uint32_t>{1, 2, 0, 2, 3, 0}));
+}
+
+TEST_F(GltfLoaderTest, PrimitivesSharingAccessorsShareOneMesh)
+{
+    // Writers split a mesh per material; the geometry must still be stored once.
+    TestModel m = testModel();
+    m.json["meshes"].push_back(Json::parse(R"({"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2, "material": 1}]})"));
+    m.json["materials"].push_back(Json::parse(R"({"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 1, 0.5]}})"));
+    m.json["nodes"][2]["mesh"] = 2;
+    Scene scene = loadGltf(writeGltf(m));
+    ASSERT_EQ(scene.meshes.size(), 1u);
+    ASSERT_EQ(scene.objects.size(), 2u);
+    EXPECT_EQ(scene.objects[1].mesh, 0u);
+    EXPECT_EQ(scene.objects[0].color, packColor(1, 0, 0, 1));
+    EXPECT_EQ(scene.objects[1].color, packColor(0, 0, 1, 0.5f));
+}
+
+TEST_F(GltfLoaderTest, WriterOutputRoundTripsWithInstancing)
+{
+    Scene scene;
+    Vertex v[4] = {{{0, 0, 0}, {0, 0, 1}}, {{1, 0, 0}, {0, 0, 1}}, {{1, 1, 0}, {0, 0, 1}}, {{0, 1, 0}, {0, 0, 1}}};
+    uint32_t i[6] = {0, 1, 2, 0, 2, 3};
+    uint32_t quad = scene.addMesh(v, i);
+    scene.addObject(quad, glm::mat4(1.0f), packColor(1, 0, 0));
+    scene.addObject(quad, glm::translate(glm::mat4(1.0f), {5, 0, 0}), packColor(0, 1, 0));
+    scene.addObject(quad, glm::scale(glm::mat4(1.0f), {2, 3, 1}), packColor(1, 0, 0));
+    for (const char* extension : {".glb", ".gltf"}) {
+        SCOPED_TRACE(extension);
+        fs::path path = nextPath(extension);
+        tessera::writeGltf(scene.view(), path);
+        Scene loaded = loadGltf(path);
+        ASSERT_EQ(loaded.meshes.size(), 1u);
+        ASSERT_EQ(loaded.objects.size(), 3u);
+        EXPECT_EQ(loaded.indices, scene.indices);
+        for (size_t k = 0; k < 4; ++k) {
+            EXPECT_EQ(loaded.vertices[k].position, scene.vertices[k].position);
+            EXPECT_EQ(loaded.vertices[k].normal, scene.vertices[k].normal);
+        }
+        for (size_t o = 0; o < 3; ++o) {
+            EXPECT_EQ(loaded.objects[o].transform, scene.objects[o].transform);
+            EXPECT_EQ(loaded.objects[o].color, scene.objects[o].color);
+        }
+    }
+}
+
+TEST_F(GltfLoaderTest, PrimitiveKeepsOnlyTheVerticesItUses)
+{
+    TestModel m = testModel();
+    m.json["nodes"][0]["children"] = {2};  // just the sibling: world T(10,0,0) S(2)
+    size_t offset = m.bin.add<uint16_t>({3, 1, 2});
+    m.json["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", 6}});
+    m.json["accessors"].push_back({{"bufferView", 4}, {"componentType", 5123}, {"count", 3}, {"type", "SCALAR"}});
+    m.json["meshes"][0]["primitives"][0]["indices"] = 4;
+    Scene scene = loadGltf(writeGltf(m));
+    ASSERT_EQ(scene.meshes.size(), 1u);
+    EXPECT_EQ(scene.meshes[0].vertex_count, 3u);  // vertex 0 of the shared accessor is unused
+    EXPECT_EQ(scene.indices, (std::vector<uint32_t>{2, 0, 1}));
+    EXPECT_EQ(scene.vertices[0].position, glm::vec3(1, 0, 0));
+    EXPECT_EQ(scene.vertices[1].position, glm::vec3(1, 1, 0));
+    EXPECT_EQ(scene.vertices[2].position, glm::vec3(0, 1, 0));
+    expectBounds(scene.objects[0].world_bounds, {10, 0, 0}, {12, 2, 0});
 }
 
 TEST_F(GltfLoaderTest, SparseAccessorPatchesPositions)
@@ -615,8 +693,10 @@ TEST_F(GltfLoaderTest, EveryTruncationOfAGlbFailsCleanly)
     TestModel m = testModel();
     std::vector<unsigned char> glb = glbBytes(m.json, m.bin.bytes);
     fs::path path = nextPath(".glb");
-    for (size_t length = 0; length < glb.size(); ++length) {
-        writeBytes(path, glb.data(), length);
+    writeBytes(path, glb.data(), glb.size());
+    // Shrinking in place is far cheaper than rewriting the file (ext4 flushes rewrites).
+    for (size_t length = glb.size(); length-- > 0;) {
+        fs::resize_file(path, length);
         SCOPED_TRACE(length);
         expectLoadsOrInputError(path);
         if (HasFatalFailure()) return;
@@ -627,10 +707,8 @@ TEST_F(GltfLoaderTest, TruncatedGltfTextFailsCleanly)
 {
     TestModel m = testModel();
     fs::path path = writeGltf(m);
-    std::ifstream in(path, std::ios::binary);
-    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    for (size_t length = 0; length < text.size(); length += 7) {
-        writeText(path, text.substr(0, length));
+    for (size_t length = fs::file_size(path); length-- > 0;) {
+        fs::resize_file(path, length);
         SCOPED_TRACE(length);
         expectLoadsOrInputError(path);
         if (HasFatalFailure()) return;
@@ -642,6 +720,7 @@ TEST_F(GltfLoaderTest, CorruptedGlbBytesFailCleanly)
     TestModel m = testModel();
     std::vector<unsigned char> glb = glbBytes(m.json, m.bin.bytes);
     fs::path path = nextPath(".glb");
+    writeBytes(path, glb.data(), glb.size());
     std::mt19937 random(1234);
     for (int trial = 0; trial < 600; ++trial) {
         std::vector<unsigned char> bytes = glb;
@@ -649,7 +728,7 @@ TEST_F(GltfLoaderTest, CorruptedGlbBytesFailCleanly)
             size_t at = random() % bytes.size();
             bytes[at] = static_cast<unsigned char>(random());
         }
-        writeBytes(path, bytes.data(), bytes.size());
+        overwrite(path, bytes);
         SCOPED_TRACE(trial);
         expectLoadsOrInputError(path);
         if (HasFatalFailure()) return;
@@ -671,8 +750,8 @@ protected:
 struct Expected {
     const char* file;
     size_t objects;
-    size_t meshes;
-    uint64_t triangles;  // drawn, counted once from the JSON with a separate script
+    size_t meshes;       // distinct (POSITION, NORMAL, indices, mode) accessor sets
+    uint64_t triangles;  // drawn; both counted once from the JSON with a separate script
 };
 
 TEST_F(GltfSampleTest, SampleModelsLoadWithTheirTriangleCounts)
@@ -684,8 +763,8 @@ TEST_F(GltfSampleTest, SampleModelsLoadWithTheirTriangleCounts)
         {"BoxTextured-glTF-Embedded/BoxTextured.gltf", 1, 1, 12},
         {"BoxTextured-glTF-pbrSpecularGlossiness/BoxTextured.gltf", 1, 1, 12},
         {"BoxTexcoords-glTF/boxTexcoords.gltf", 1, 1, 12},
-        {"ClearCoat-glTF/ClearCoatTest.gltf", 27, 27, 37116},
-        {"textureTransform/TextureTransformTest.gltf", 12, 9, 24},
+        {"ClearCoat-glTF/ClearCoatTest.gltf", 27, 10, 37116},  // primitives share accessors
+        {"textureTransform/TextureTransformTest.gltf", 12, 1, 24},
         {"simple_skin/simple_skin.gltf", 1, 1, 8},
         {"cameras/Cameras.gltf", 1, 1, 2},
         {"glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf", 1, 1, 12},

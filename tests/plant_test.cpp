@@ -145,7 +145,7 @@ TEST(PlantDeterminism, DifferentSeedsGiveDifferentScenes)
 TEST(PlantDeterminism, MatchesGoldenHash)
 {
     Scene s = generatePlant({300'000, 5});
-    EXPECT_EQ(hashScene(s), 0xfaccdbb59c4c992cull) << std::hex << "hash 0x" << hashScene(s);
+    EXPECT_EQ(hashScene(s), 0x4b3439c25b737cf7ull) << std::hex << "hash 0x" << hashScene(s);
 }
 
 TEST_F(PlantTest, PassesValidation) { EXPECT_NO_THROW(validateScene(scene(), "plant")); }

@@ -256,9 +256,10 @@ TEST_P(PlyFormatTest, EveryTruncationFailsCleanly)
 {
     const FormatCase& c = GetParam();
     std::string text = testPly(c.format, c.types, true);
-    fs::path path = dir_ / "truncated.ply";
-    for (size_t length = 0; length < text.size(); ++length) {
-        writeText(path, text.substr(0, length));
+    fs::path path = write(text);
+    // Shrinking in place is far cheaper than rewriting the file (ext4 flushes rewrites).
+    for (size_t length = text.size(); length-- > 0;) {
+        fs::resize_file(path, length);
         SCOPED_TRACE(length);
         expectLoadsOrInputError(path);
         if (HasFatalFailure()) return;

@@ -40,9 +40,9 @@ void expectMatchesGolden(const Scene& scene, const Camera& camera, uint32_t widt
 
 TEST(GoldenImage, SmallPlant)
 {
-    Scene scene = generatePlant(PlantParams{150'000, 1});
+    Scene scene = generatePlant(PlantParams{600'000, 1});
     Camera camera = defaultCamera(scene.bounds(), 320.0f / 200.0f);
-    expectMatchesGolden(scene, camera, 320, 200, "golden-plant-150k.png");
+    expectMatchesGolden(scene, camera, 320, 200, "golden-plant-600k.png");
 }
 
 TEST(GoldenImage, RandomObjectsWithMirroredAndScaledInstances)

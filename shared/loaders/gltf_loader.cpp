@@ -23,15 +23,7 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
-// The header is not clean under our warning flags; the implementation lives in libtinygltf.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wconversion"
-#pragma GCC diagnostic ignored "-Wshadow"
-#pragma GCC diagnostic ignored "-Wold-style-cast"
-#pragma GCC diagnostic ignored "-Wpedantic"
-#include "tiny_gltf.h"
-#pragma GCC diagnostic pop
-
+#include "loaders/tinygltf.h"
 #include "util/error.h"
 
 namespace tessera {
@@ -643,7 +635,16 @@ private:
     const tinygltf::Model& model_;
     std::string source_;
     Scene scene_;
-    std::map<std::pair<int, int>, std::optional<uint32_t>> meshes_;  // (mesh, primitive) -> scene mesh
+    // Primitives with the same accessors are the same geometry, whichever glTF mesh holds them
+    // (writers split a mesh per material): one scene Mesh each, or nothing when skipped.
+    struct GeometryKey {
+        int position;
+        int normal;
+        int indices;
+        int mode;
+        auto operator<=>(const GeometryKey&) const = default;
+    };
+    std::map<GeometryKey, std::optional<uint32_t>> meshes_;
     std::map<int, std::vector<float>> float_accessors_;
     std::map<int, std::vector<uint32_t>> index_accessors_;
     uint64_t budget_ = 0;
@@ -776,11 +777,18 @@ private:
 
     // ---- meshes ----
 
-    std::optional<uint32_t> sceneMesh(int mesh, int primitive)
+    static int attribute(const tinygltf::Primitive& primitive, const char* name)
     {
-        auto key = std::make_pair(mesh, primitive);
+        auto it = primitive.attributes.find(name);
+        return it == primitive.attributes.end() ? -1 : it->second;
+    }
+
+    std::optional<uint32_t> sceneMesh(int mesh, int primitive_index)
+    {
+        const tinygltf::Primitive& primitive = model_.meshes[mesh].primitives[primitive_index];
+        GeometryKey key{attribute(primitive, "POSITION"), attribute(primitive, "NORMAL"), primitive.indices, primitive.mode};
         auto it = meshes_.find(key);
-        if (it == meshes_.end()) it = meshes_.emplace(key, buildMesh(mesh, primitive)).first;
+        if (it == meshes_.end()) it = meshes_.emplace(key, buildMesh(mesh, primitive_index)).first;
         return it->second;
     }
 

@@ -1,3 +1,11 @@
+// Bit-identical output on every machine: no fused multiply-add contraction, whatever -march
+// allows. Placed before the includes so the inline glm code used here is compiled the same way.
+#if defined(__clang__)
+#pragma clang fp contract(off)
+#elif defined(__GNUC__)
+#pragma GCC optimize("fp-contract=off")
+#endif
+
 #include "plant/part_meshes.h"
 
 #include <algorithm>
@@ -58,8 +66,8 @@ int pipeSegments(float radius)
 // Big shells get more segments so facets stay about the same size on screen.
 int vesselSegments(float radius)
 {
-    int segments = static_cast<int>(std::lround(48.0f * std::sqrt(radius) / 8.0f)) * 8;
-    return std::clamp(segments, 32, 192);
+    int segments = static_cast<int>(std::lround(64.0f * std::sqrt(radius) / 8.0f)) * 8;
+    return std::clamp(segments, 32, 256);
 }
 
 int piecesAlong(float length, float spacing) { return std::max(1, static_cast<int>(std::lround(length / spacing))); }

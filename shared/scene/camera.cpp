@@ -18,40 +18,57 @@ static float nearPlaneFor(const Aabb& bounds)
     return std::max(1e-3f, bounds.diagonal() * 1e-5f);
 }
 
-// Whether all eight corners of `bounds` project inside the central 90% of the screen.
-static bool cornersFit(const Camera& camera, const Aabb& bounds, float aspect)
+// The NDC rectangle around the eight corners of `bounds`, or nothing when one is behind the eye.
+static bool cornerExtent(const Camera& camera, const Aabb& bounds, float aspect, glm::vec2& lo, glm::vec2& hi)
 {
     glm::mat4 vp = viewProjection(camera, aspect);
+    lo = glm::vec2(1e30f);
+    hi = glm::vec2(-1e30f);
     for (int c = 0; c < 8; ++c) {
         glm::vec3 p((c & 1) ? bounds.max.x : bounds.min.x, (c & 2) ? bounds.max.y : bounds.min.y,
                     (c & 4) ? bounds.max.z : bounds.min.z);
         glm::vec4 clip = vp * glm::vec4(p, 1.0f);
-        if (clip.w <= 0.0f || std::abs(clip.x) > 0.9f * clip.w || std::abs(clip.y) > 0.9f * clip.w) return false;
+        if (clip.w <= 0.0f) return false;
+        lo = glm::min(lo, glm::vec2(clip) / clip.w);
+        hi = glm::max(hi, glm::vec2(clip) / clip.w);
     }
     return true;
+}
+
+static bool cornersFit(const Camera& camera, const Aabb& bounds, float aspect)
+{
+    glm::vec2 lo, hi;
+    return cornerExtent(camera, bounds, aspect, lo, hi) && lo.x >= -0.92f && lo.y >= -0.92f && hi.x <= 0.92f && hi.y <= 0.92f;
 }
 
 Camera defaultCamera(const Aabb& bounds, float aspect)
 {
     Camera camera;
     if (bounds.empty()) return camera;
-    glm::vec3 center = bounds.center();
     float radius = std::max(bounds.diagonal() * 0.5f, 1e-3f);
-    float half_fov = glm::radians(camera.fov_y_degrees) * 0.5f;
-    // The bounding sphere always fits at this distance; a flat site fits much closer, so
-    // bisect for the closest distance at which the box's corners still fit.
-    float fit = std::tan(half_fov) * std::min(1.0f, aspect);
-    float far_enough = radius / std::sin(std::atan(fit));
-    glm::vec3 direction = glm::normalize(glm::vec3(-0.55f, 0.5f, 0.67f));
-    camera.target = center;
+    float tan_y = std::tan(glm::radians(camera.fov_y_degrees) * 0.5f);
+    // From this distance the bounding sphere always fits.
+    float far_enough = radius / std::sin(std::atan(tan_y * std::min(1.0f, aspect)));
+    glm::vec3 direction = glm::normalize(glm::vec3(-0.3f, 0.42f, 0.86f));
+    camera.target = bounds.center();
     camera.near_plane = nearPlaneFor(bounds);
-    float lo = 0.0f, hi = far_enough;
-    for (int i = 0; i < 32; ++i) {
-        float mid = 0.5f * (lo + hi);
-        camera.eye = center + direction * mid;
-        (cornersFit(camera, bounds, aspect) ? hi : lo) = mid;
+    // A flat site fits much closer than its sphere: bisect for the closest distance at which
+    // the box's corners fit, then centre their projection on the screen, and repeat.
+    for (int round = 0; round < 4; ++round) {
+        float lo = 0.0f, hi = far_enough;
+        for (int i = 0; i < 32; ++i) {
+            float mid = 0.5f * (lo + hi);
+            camera.eye = camera.target + direction * mid;
+            (cornersFit(camera, bounds, aspect) ? hi : lo) = mid;
+        }
+        camera.eye = camera.target + direction * hi;
+        glm::vec2 ndc_lo, ndc_hi;
+        if (!cornerExtent(camera, bounds, aspect, ndc_lo, ndc_hi)) break;
+        glm::vec2 offset = (ndc_lo + ndc_hi) * 0.5f;
+        glm::vec3 right = glm::normalize(glm::cross(-direction, camera.up));
+        glm::vec3 up = glm::cross(right, -direction);
+        camera.target += right * (offset.x * hi * tan_y * aspect) - up * (offset.y * hi * tan_y);
     }
-    camera.eye = center + direction * hi;
     return camera;
 }
 
