@@ -1,5 +1,5 @@
 # tessera_shared: what coordinator and workers both link. No Vulkan here.
-set(TESSERA_SHARED_SOURCES
+add_library(tessera_shared STATIC
   scene/scene.cpp
   scene/camera.cpp
   scene/replicate.cpp
@@ -18,16 +18,7 @@ set(TESSERA_SHARED_SOURCES
   util/image.cpp
   util/logging.cpp
   util/parse.cpp
-  )
-# TEMPORARY while the loaders and plant land: build what exists.
-list(FILTER TESSERA_SHARED_SOURCES EXCLUDE REGEX "${TESSERA_TMP_SKIP}")
-set(_existing)
-foreach(f ${TESSERA_SHARED_SOURCES})
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${f})
-    list(APPEND _existing ${f})
-  endif()
-endforeach()
-add_library(tessera_shared STATIC ${_existing})
+)
 target_include_directories(tessera_shared PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tessera_shared
   PUBLIC glm::glm spdlog::spdlog fmt::fmt Threads::Threads

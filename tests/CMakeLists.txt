@@ -3,6 +3,7 @@ include(GoogleTest)
 
 # One executable per area; every test runs with the Vulkan validation layer on, and the
 # render tests assert it reported nothing.
+
 # Mesa's Vulkan drivers leak a few allocations from modules they unload, which LeakSanitizer
 # cannot attribute; suites that create a Vulkan device run without leak detection.
 set(vulkan_test_env "")
@@ -12,9 +13,6 @@ endif()
 
 function(tessera_test name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "VULKAN" "" "")
-  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
-    return()
-  endif()
   set(env "TESSERA_VALIDATION=1;LP_NUM_THREADS=1")
   if(arg_VULKAN)
     string(APPEND env "${vulkan_test_env}")
@@ -24,7 +22,7 @@ function(tessera_test name)
   target_compile_definitions(${name} PRIVATE
     TESSERA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
     TESSERA_EXECUTABLE="$<TARGET_FILE:tessera>")
-  #TMP add_dependencies(${name} tessera)
+  add_dependencies(${name} tessera)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
     PROPERTIES ENVIRONMENT "${env}" TIMEOUT 600)
 endfunction()

@@ -9,7 +9,9 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -72,8 +74,10 @@ std::string oneLine(std::string_view text)
     throw InputError(oneLine(source) + ": " + oneLine(problem));
 }
 
-// Reads a regular file whole; never opens FIFOs or devices, which could block or never end.
-bool readRegularFile(const std::filesystem::path& path, std::vector<unsigned char>& bytes, std::string& error)
+// Reads a regular file whole into the buffer that `allocate(size)` returns; never opens FIFOs
+// or devices, which could block or never end.
+template <typename Allocate>
+bool readRegularFile(const std::filesystem::path& path, Allocate&& allocate, std::string& error)
 {
     std::error_code ec;
     std::filesystem::file_status status = std::filesystem::status(path, ec);
@@ -99,8 +103,8 @@ bool readRegularFile(const std::filesystem::path& path, std::vector<unsigned cha
         error = std::strerror(errno);
         return false;
     }
-    bytes.resize(static_cast<size_t>(size));
-    in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    unsigned char* data = allocate(static_cast<size_t>(size));
+    in.read(reinterpret_cast<char*>(data), static_cast<std::streamsize>(size));
     if (static_cast<uintmax_t>(in.gcount()) != size) {
         error = "read error";
         return false;
@@ -149,7 +153,11 @@ bool readWholeFile(std::vector<unsigned char>* out, std::string* err, const std:
         return true;
     }
     std::string error;
-    if (readRegularFile(path, *out, error)) return true;
+    auto allocate = [out](size_t size) {
+        out->resize(size);
+        return out->data();
+    };
+    if (readRegularFile(path, allocate, error)) return true;
     if (err) *err = error;
     return false;
 }
@@ -163,7 +171,8 @@ bool writeWholeFile(std::string* err, const std::string&, const std::vector<unsi
 // ---- container and JSON checks ---------------------------------------------------------------
 
 struct GltfBytes {
-    std::vector<unsigned char> file;
+    std::unique_ptr<unsigned char[]> data;  // the whole file, not zero-filled first: files are big
+    std::span<const unsigned char> file;
     bool binary = false;
     size_t glb_length = 0;  // the part of `file` the GLB header claims
     std::string_view json;
@@ -172,7 +181,7 @@ struct GltfBytes {
 // Checks the GLB container ourselves: tinygltf trusts chunk lengths further than the data goes.
 void splitGlb(GltfBytes& bytes, const std::string& source)
 {
-    const std::vector<unsigned char>& file = bytes.file;
+    std::span<const unsigned char> file = bytes.file;
     if (file.size() < kGlbHeaderSize + kGlbChunkHeaderSize) fail(source, "truncated glTF binary header");
     uint32_t version = readLe32(file.data() + 4);
     if (version == 1) fail(source, "glTF 1.0 binary files are not supported (only glTF 2.0)");
@@ -199,7 +208,12 @@ GltfBytes readGltfBytes(const std::filesystem::path& path, const std::string& so
 {
     GltfBytes bytes;
     std::string error;
-    if (!readRegularFile(path, bytes.file, error)) fail(source, "cannot read file: " + error);
+    auto allocate = [&bytes](size_t size) {
+        bytes.data = std::make_unique_for_overwrite<unsigned char[]>(size);
+        bytes.file = std::span<const unsigned char>(bytes.data.get(), size);
+        return bytes.data.get();
+    };
+    if (!readRegularFile(path, allocate, error)) fail(source, "cannot read file: " + error);
     bytes.binary = bytes.file.size() >= 4 && readLe32(bytes.file.data()) == kGlbMagic;
     if (bytes.binary) {
         splitGlb(bytes, source);
@@ -606,6 +620,15 @@ T decode(const unsigned char* p, int component_type, bool normalized)
     else return decodeIndex(p, component_type);
 }
 
+// Whether components of `component_type` are stored exactly as T in memory (glTF is little-endian).
+template <typename T>
+bool isNative(int component_type)
+{
+    if constexpr (std::endian::native != std::endian::little) return false;
+    if constexpr (std::is_same_v<T, float>) return component_type == TINYGLTF_COMPONENT_TYPE_FLOAT;
+    else return component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+}
+
 // ---- the loader ------------------------------------------------------------------------------
 
 class GltfLoader {
@@ -836,12 +859,15 @@ private:
             constexpr uint32_t kUnused = std::numeric_limits<uint32_t>::max();
             std::vector<uint32_t> remap(vertex_count, kUnused);
             for (uint32_t i : triangles) remap[i] = 0;
+            used.reserve(vertex_count);
             for (size_t v = 0; v < vertex_count; ++v) {
                 if (remap[v] == kUnused) continue;
                 remap[v] = static_cast<uint32_t>(used.size());
                 used.push_back(static_cast<uint32_t>(v));
             }
-            for (uint32_t& i : triangles) i = remap[i];
+            if (used.size() != vertex_count) {  // else the numbering is unchanged
+                for (uint32_t& i : triangles) i = remap[i];
+            }
         } else {
             used = triangles;
             std::sort(used.begin(), used.end());
@@ -908,7 +934,7 @@ private:
         return corners;
     }
 
-    std::vector<uint32_t> triangulate(int mode, const std::vector<uint32_t>& corners, const std::string& what) const
+    std::vector<uint32_t> triangulate(int mode, std::vector<uint32_t> corners, const std::string& what) const
     {
         if (mode == TINYGLTF_MODE_TRIANGLES) {
             if (corners.size() % 3 != 0)
@@ -1013,9 +1039,14 @@ private:
             checkRange(bytes, a.byteOffset, a.count, stride, element_size, fmt::format("{} accessor {}", what, index));
             out.resize(a.count * components);
             const unsigned char* base = bytes.data() + a.byteOffset;
-            for (size_t i = 0; i < a.count; ++i) {
-                for (size_t c = 0; c < components; ++c)
-                    out[i * components + c] = decode<T>(base + i * stride + c * component_size, a.componentType, a.normalized);
+            if (isNative<T>(a.componentType)) {
+                // The common case, loading speed matters: elements are already what we want.
+                for (size_t i = 0; i < a.count; ++i) std::memcpy(&out[i * components], base + i * stride, element_size);
+            } else {
+                for (size_t i = 0; i < a.count; ++i) {
+                    for (size_t c = 0; c < components; ++c)
+                        out[i * components + c] = decode<T>(base + i * stride + c * component_size, a.componentType, a.normalized);
+                }
             }
         }
         if (a.sparse.isSparse) applySparse(a, index, out, what);
@@ -1077,11 +1108,9 @@ tinygltf::Model parseModel(const GltfBytes& bytes, const std::filesystem::path& 
     return model;
 }
 
-}  // namespace
-
-Scene loadGltf(const std::filesystem::path& path)
+// Checks the JSON ourselves, then lets tinygltf parse it and load the buffers.
+tinygltf::Model loadModel(const std::filesystem::path& path, const std::string& source)
 {
-    std::string source = path.string();
     GltfBytes bytes = readGltfBytes(path, source);
     {
         Json root = parseJson(bytes.json, source);
@@ -1090,7 +1119,15 @@ Scene loadGltf(const std::filesystem::path& path)
         checkExtensions(root, source);
         checkBufferViewRanges(root, source);
     }
-    tinygltf::Model model = parseModel(bytes, path, source);
+    return parseModel(bytes, path, source);
+}
+
+}  // namespace
+
+Scene loadGltf(const std::filesystem::path& path)
+{
+    std::string source = path.string();
+    tinygltf::Model model = loadModel(path, source);  // the file's bytes are freed by now
     Scene scene = GltfLoader(model, source).load();
     validateScene(scene, source);
     return scene;

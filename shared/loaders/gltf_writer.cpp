@@ -109,7 +109,7 @@ void writeGltf(const SceneView& scene, const std::filesystem::path& path)
     model.defaultScene = 0;
 
     tinygltf::TinyGLTF writer;
-    if (!writer.WriteGltfSceneToFile(&model, path.string(), false, !binary, !binary, binary))
+    if (!writer.WriteGltfSceneToFile(&model, path.string(), false, binary, !binary, binary))
         failInput("{}: cannot write glTF", path.string());
 }
 
