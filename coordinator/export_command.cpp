@@ -17,6 +17,7 @@ namespace {
 struct ExportOptions {
     SceneOptions scene;
     std::string out;
+    bool flatten = false;
 };
 
 void runExport(const ExportOptions& options)
@@ -25,6 +26,7 @@ void runExport(const ExportOptions& options)
     if (out.extension() != ".glb" && out.extension() != ".gltf")
         failInput("-o {}: expected a .glb or .gltf file name", options.out);
     Scene scene = loadSceneFromOptions(options.scene);
+    if (options.flatten) scene = flattenInstances(scene.view());
     spdlog::info("writing {}", options.out);
     writeGltf(scene.view(), out);
     fmt::print("wrote {} ({} triangles, {} bytes)\n", std::filesystem::absolute(out).string(),
@@ -40,6 +42,7 @@ void addExportCommand(CLI::App& app)
     command->add_option("scene", options->scene.spec, "Scene spec or file")->required();
     addReplicateOption(*command, options->scene);
     command->add_option("-o,--out", options->out, "Output .glb or .gltf")->required();
+    command->add_flag("--flatten", options->flatten, "Give every object its own copy of its mesh, as most CAD exports do");
     command->callback([options] { runExport(*options); });
 }
 

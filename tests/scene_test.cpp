@@ -44,6 +44,19 @@ TEST(SceneStats, CountsInstancesAndStoredGeometrySeparately)
     EXPECT_EQ(s.bounds.max, glm::vec3(6, 3, 0));
 }
 
+TEST(SceneStats, FlatteningCopiesSharedMeshesButDrawsTheSame)
+{
+    Scene scene = twoTriangleQuadScene();
+    Scene flat = flattenInstances(scene.view());
+    SceneStats a = computeStats(scene.view()), b = computeStats(flat.view());
+    EXPECT_EQ(b.meshes, 3u);
+    EXPECT_EQ(b.stored_triangles, a.triangles);
+    EXPECT_EQ(b.triangles, a.triangles);
+    EXPECT_EQ(b.flat_memory_bytes, b.memory_bytes);
+    EXPECT_EQ(b.bounds.min, a.bounds.min);
+    EXPECT_EQ(b.bounds.max, a.bounds.max);
+}
+
 TEST(Aabb, TransformedBoxContainsEveryTransformedCornerTightly)
 {
     Scene scene = test::randomScene(200, 11);

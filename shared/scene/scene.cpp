@@ -43,6 +43,21 @@ SceneView Scene::view() const
     return SceneView{vertices, indices, meshes, objects, bounds()};
 }
 
+Scene flattenInstances(const SceneView& scene)
+{
+    Scene flat;
+    SceneStats stats = computeStats(scene);
+    flat.vertices.reserve(stats.vertices);
+    flat.indices.reserve(stats.triangles * 3);
+    for (const Object& o : scene.objects) {
+        const Mesh& m = scene.meshes[o.mesh];
+        uint32_t mesh = flat.addMesh(scene.vertices.subspan(m.first_vertex, m.vertex_count),
+                                     scene.indices.subspan(m.first_index, m.index_count));
+        flat.addObject(mesh, o.transform, o.color);
+    }
+    return flat;
+}
+
 SceneStats computeStats(const SceneView& scene)
 {
     SceneStats stats;

@@ -99,6 +99,10 @@ SceneStats computeStats(const SceneView& scene);
 // transforms, at least one triangle); throws InputError naming `source` otherwise.
 void validateScene(const Scene& scene, const std::string& source);
 
+// A copy of `scene` in which every object has a mesh of its own (the geometry of shared
+// meshes duplicated), as most CAD exports store it.
+Scene flattenInstances(const SceneView& scene);
+
 // Recomputes area-weighted smooth vertex normals of one mesh in place.
 void computeNormals(std::span<Vertex> vertices, std::span<const uint32_t> indices);
 
