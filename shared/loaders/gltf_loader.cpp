@@ -5,6 +5,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -27,6 +28,10 @@
 
 #include "loaders/tinygltf.h"
 #include "util/error.h"
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 namespace tessera {
 namespace {
@@ -74,10 +79,37 @@ std::string oneLine(std::string_view text)
     throw InputError(oneLine(source) + ": " + oneLine(problem));
 }
 
-// Reads a regular file whole into the buffer that `allocate(size)` returns; never opens FIFOs
-// or devices, which could block or never end.
-template <typename Allocate>
-bool readRegularFile(const std::filesystem::path& path, Allocate&& allocate, std::string& error)
+// Asks the kernel to back a large buffer with huge pages where it can (Linux with transparent
+// huge pages in "madvise" mode): touching hundreds of MiB one 4 KiB page fault at a time costs
+// more than copying the data. Only a hint, done before the buffer is first written.
+void adviseHugePages(const void* data, size_t size)
+{
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    constexpr uintptr_t kHugePage = uintptr_t{2} << 20;
+    if (size < 4 * kHugePage) return;
+    uintptr_t begin = (reinterpret_cast<uintptr_t>(data) + kHugePage - 1) & ~(kHugePage - 1);
+    uintptr_t end = (reinterpret_cast<uintptr_t>(data) + size) & ~(kHugePage - 1);
+    if (end > begin) static_cast<void>(madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE));
+#else
+    static_cast<void>(data);
+    static_cast<void>(size);
+#endif
+}
+
+// Resizes a vector about to be overwritten whole, large ones on huge pages.
+template <typename T>
+void resizeLarge(std::vector<T>& v, size_t size)
+{
+    if (size > v.capacity()) {
+        v.clear();
+        v.reserve(size);
+        adviseHugePages(v.data(), size * sizeof(T));
+    }
+    v.resize(size);
+}
+
+// Opens a regular file for reading; never opens FIFOs or devices, which could block or never end.
+bool openRegularFile(const std::filesystem::path& path, std::ifstream& in, uint64_t& size, std::string& error)
 {
     std::error_code ec;
     std::filesystem::file_status status = std::filesystem::status(path, ec);
@@ -93,19 +125,38 @@ bool readRegularFile(const std::filesystem::path& path, Allocate&& allocate, std
         error = "is not a regular file";
         return false;
     }
-    uintmax_t size = std::filesystem::file_size(path, ec);
+    size = std::filesystem::file_size(path, ec);
     if (ec) {
         error = ec.message();
         return false;
     }
-    std::ifstream in(path, std::ios::binary);
+    in.open(path, std::ios::binary);
     if (!in) {
         error = std::strerror(errno);
         return false;
     }
+    return true;
+}
+
+// Reads exactly `size` bytes at `offset`; false if the file has fewer.
+bool readAt(std::ifstream& in, uint64_t offset, void* data, size_t size)
+{
+    in.clear();
+    in.seekg(static_cast<std::streamoff>(offset));
+    if (!in) return false;
+    in.read(static_cast<char*>(data), static_cast<std::streamsize>(size));
+    return static_cast<size_t>(in.gcount()) == size;
+}
+
+// Reads a regular file whole into the buffer that `allocate(size)` returns.
+template <typename Allocate>
+bool readRegularFile(const std::filesystem::path& path, Allocate&& allocate, std::string& error)
+{
+    std::ifstream in;
+    uint64_t size = 0;
+    if (!openRegularFile(path, in, size, error)) return false;
     unsigned char* data = allocate(static_cast<size_t>(size));
-    in.read(reinterpret_cast<char*>(data), static_cast<std::streamsize>(size));
-    if (static_cast<uintmax_t>(in.gcount()) != size) {
+    if (!readAt(in, 0, data, static_cast<size_t>(size))) {
         error = "read error";
         return false;
     }
@@ -117,6 +168,136 @@ uint32_t readLe32(const unsigned char* p)
     return uint32_t{p[0]} | (uint32_t{p[1]} << 8) | (uint32_t{p[2]} << 16) | (uint32_t{p[3]} << 24);
 }
 
+// ---- reading the file -----------------------------------------------------------------------
+
+// A glTF file as read so far: its JSON, and where a GLB keeps its BIN chunk. The BIN chunk is
+// not read here: tinygltf would copy it into its own buffer, so it is read from the file
+// straight into that buffer (see BinChunkBuffers).
+struct GltfFile {
+    std::ifstream in;  // kept open for the BIN chunk
+    uint64_t size = 0;
+    bool binary = false;
+    std::string json;  // the whole text of a .gltf, the JSON chunk of a GLB
+    bool has_bin = false;
+    uint64_t bin_offset = 0;  // of the BIN chunk's data in the file
+    uint64_t bin_length = 0;
+    // What tinygltf rejects about the chunk after the JSON; reported where tinygltf would.
+    std::string bin_problem;
+};
+
+[[noreturn]] void failRead(const std::string& source)
+{
+    fail(source, "cannot read file: read error");
+}
+
+// Checks the GLB container ourselves: tinygltf trusts chunk lengths further than the data goes.
+void readGlb(GltfFile& file, const unsigned char* head, size_t head_size, const std::string& source)
+{
+    if (head_size < kGlbHeaderSize + kGlbChunkHeaderSize) fail(source, "truncated glTF binary header");
+    uint32_t version = readLe32(head + 4);
+    if (version == 1) fail(source, "glTF 1.0 binary files are not supported (only glTF 2.0)");
+    if (version != 2) fail(source, fmt::format("unsupported glTF binary version {}", version));
+    uint64_t length = readLe32(head + 8);
+    if (length > file.size) fail(source, fmt::format("truncated: the header says {} bytes but the file has {}", length, file.size));
+    uint64_t json_length = readLe32(head + 12);
+    if (readLe32(head + 16) != kGlbChunkJson) fail(source, "the first GLB chunk is not JSON");
+    uint64_t json_end = kGlbHeaderSize + kGlbChunkHeaderSize + json_length;
+    if (json_end > length) fail(source, "truncated: the JSON chunk runs past the end of the file");
+    if (json_length == 0) file.bin_problem = "the JSON chunk is empty";
+    if (json_end < length) {
+        if (length - json_end < kGlbChunkHeaderSize) fail(source, "truncated GLB chunk header");
+        unsigned char chunk[kGlbChunkHeaderSize];
+        if (!readAt(file.in, json_end, chunk, sizeof(chunk))) failRead(source);
+        uint64_t bin_length = readLe32(chunk);
+        bool is_bin = readLe32(chunk + 4) == kGlbChunkBin;
+        if (is_bin && json_end + kGlbChunkHeaderSize + bin_length > length)
+            fail(source, "truncated: the BIN chunk runs past the end of the file");
+        // The checks LoadBinaryFromMemory made of the second chunk.
+        if (!file.bin_problem.empty()) {
+        } else if (length - json_end < kGlbChunkHeaderSize + 4) {
+            file.bin_problem = "the chunk after the JSON chunk is shorter than 4 bytes";
+        } else if (!is_bin) {
+            file.bin_problem = "the chunk after the JSON chunk is not BIN";
+        } else if (bin_length < 4) {
+            file.bin_problem = fmt::format("the BIN chunk is {} bytes, less than 4", bin_length);
+        } else if (bin_length % 4 != 0) {
+            file.bin_problem = fmt::format("the BIN chunk length {} is not a multiple of 4", bin_length);
+        } else {
+            file.has_bin = true;
+            file.bin_offset = json_end + kGlbChunkHeaderSize;
+            file.bin_length = bin_length;
+        }
+    }
+    if (length > std::numeric_limits<unsigned int>::max()) fail(source, "GLB files over 4 GiB are not supported");
+    file.json.resize(static_cast<size_t>(json_length));
+    if (!readAt(file.in, kGlbHeaderSize + kGlbChunkHeaderSize, file.json.data(), file.json.size())) failRead(source);
+}
+
+GltfFile readGltfFile(const std::filesystem::path& path, const std::string& source)
+{
+    GltfFile file;
+    std::string error;
+    if (!openRegularFile(path, file.in, file.size, error)) fail(source, "cannot read file: " + error);
+    unsigned char head[kGlbHeaderSize + kGlbChunkHeaderSize] = {};
+    auto head_size = static_cast<size_t>(std::min<uint64_t>(file.size, sizeof(head)));
+    if (!readAt(file.in, 0, head, head_size)) failRead(source);
+    file.binary = head_size >= 4 && readLe32(head) == kGlbMagic;
+    if (file.binary) {
+        readGlb(file, head, head_size, source);
+    } else {
+        if (file.size > std::numeric_limits<unsigned int>::max()) fail(source, "glTF files over 4 GiB are not supported");
+        file.json.resize(static_cast<size_t>(file.size));
+        if (!readAt(file.in, 0, file.json.data(), file.json.size())) failRead(source);
+    }
+    return file;
+}
+
+// The URIs tinygltf resolves are percent-decoded first, as here (tinygltf's dlib::urldecode).
+std::string urlDecode(std::string_view uri)
+{
+    auto hex = [](unsigned char c) -> unsigned {
+        if (c >= '0' && c <= '9') return c - '0';
+        if (c >= 'a' && c <= 'f') return c - 'a' + 10u;
+        if (c >= 'A' && c <= 'F') return c - 'A' + 10u;
+        return 0;
+    };
+    std::string out;
+    for (size_t i = 0; i < uri.size(); ++i) {
+        if (uri[i] == '+') {
+            out += ' ';
+        } else if (uri[i] == '%' && uri.size() > i + 2) {
+            out += static_cast<char>(((hex(static_cast<unsigned char>(uri[i + 1])) << 4) | hex(static_cast<unsigned char>(uri[i + 2]))) & 0xFF);
+            i += 2;
+        } else {
+            out += uri[i];
+        }
+    }
+    return out;
+}
+
+// The buffers of a GLB stored in its BIN chunk (those without a uri). tinygltf is handed the
+// JSON with a uri made up for each, which the file callbacks below answer from the BIN chunk:
+// LoadBinaryFromMemory would need the whole file in memory and then copy the chunk again.
+struct BinChunkBuffers {
+    GltfFile* file = nullptr;
+    std::string name;  // the made-up uri is name + buffer index; no URI in the file contains name
+    std::vector<std::optional<uint64_t>> lengths;  // byteLength by buffer index, for BIN chunk buffers
+    std::string error;
+
+    // The buffer whose made-up uri is the last component of `path`, or -1.
+    int bufferOf(const std::string& path) const
+    {
+        if (name.empty()) return -1;
+        size_t at = path.rfind(name);
+        if (at == std::string::npos || (at > 0 && path[at - 1] != '/')) return -1;
+        std::string_view digits = std::string_view(path).substr(at + name.size());
+        if (digits.empty() || digits.size() > 9 || !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+            return -1;
+        size_t index = std::stoul(std::string(digits));
+        return index < lengths.size() && lengths[index] ? static_cast<int>(index) : -1;
+    }
+};
+
 // ---- tinygltf callbacks ----------------------------------------------------------------------
 
 bool skipImage(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*)
@@ -124,8 +305,9 @@ bool skipImage(tinygltf::Image*, const int, std::string*, std::string*, int, int
     return true;  // textures are not drawn
 }
 
-bool fileExists(const std::string& path, void*)
+bool fileExists(const std::string& path, void* user)
 {
+    if (static_cast<const BinChunkBuffers*>(user)->bufferOf(path) >= 0) return true;
     std::error_code ec;
     return std::filesystem::is_regular_file(path, ec);
 }
@@ -145,8 +327,17 @@ bool isImagePath(const std::string& path)
     return false;
 }
 
-bool readWholeFile(std::vector<unsigned char>* out, std::string* err, const std::string& path, void*)
+bool readWholeFile(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user)
 {
+    auto& bin = *static_cast<BinChunkBuffers*>(user);
+    if (int buffer = bin.bufferOf(path); buffer >= 0) {
+        auto length = static_cast<size_t>(*bin.lengths[static_cast<size_t>(buffer)]);
+        resizeLarge(*out, length);
+        if (readAt(bin.file->in, bin.file->bin_offset, out->data(), length)) return true;
+        bin.error = "cannot read file: read error in the BIN chunk";
+        if (err) *err = bin.error;
+        return false;
+    }
     // Images are never decoded: hand back nothing, which tinygltf treats as a missing texture.
     if (isImagePath(path)) {
         out->clear();
@@ -154,7 +345,7 @@ bool readWholeFile(std::vector<unsigned char>* out, std::string* err, const std:
     }
     std::string error;
     auto allocate = [out](size_t size) {
-        out->resize(size);
+        resizeLarge(*out, size);
         return out->data();
     };
     if (readRegularFile(path, allocate, error)) return true;
@@ -168,61 +359,7 @@ bool writeWholeFile(std::string* err, const std::string&, const std::vector<unsi
     return false;
 }
 
-// ---- container and JSON checks ---------------------------------------------------------------
-
-struct GltfBytes {
-    std::unique_ptr<unsigned char[]> data;  // the whole file, not zero-filled first: files are big
-    std::span<const unsigned char> file;
-    bool binary = false;
-    size_t glb_length = 0;  // the part of `file` the GLB header claims
-    std::string_view json;
-};
-
-// Checks the GLB container ourselves: tinygltf trusts chunk lengths further than the data goes.
-void splitGlb(GltfBytes& bytes, const std::string& source)
-{
-    std::span<const unsigned char> file = bytes.file;
-    if (file.size() < kGlbHeaderSize + kGlbChunkHeaderSize) fail(source, "truncated glTF binary header");
-    uint32_t version = readLe32(file.data() + 4);
-    if (version == 1) fail(source, "glTF 1.0 binary files are not supported (only glTF 2.0)");
-    if (version != 2) fail(source, fmt::format("unsupported glTF binary version {}", version));
-    uint64_t length = readLe32(file.data() + 8);
-    if (length > file.size()) fail(source, fmt::format("truncated: the header says {} bytes but the file has {}", length, file.size()));
-    uint64_t json_length = readLe32(file.data() + 12);
-    if (readLe32(file.data() + 16) != kGlbChunkJson) fail(source, "the first GLB chunk is not JSON");
-    uint64_t json_end = kGlbHeaderSize + kGlbChunkHeaderSize + json_length;
-    if (json_end > length) fail(source, "truncated: the JSON chunk runs past the end of the file");
-    if (json_end < length) {
-        if (length - json_end < kGlbChunkHeaderSize) fail(source, "truncated GLB chunk header");
-        uint64_t bin_length = readLe32(file.data() + json_end);
-        if (readLe32(file.data() + json_end + 4) == kGlbChunkBin && json_end + kGlbChunkHeaderSize + bin_length > length)
-            fail(source, "truncated: the BIN chunk runs past the end of the file");
-    }
-    if (length > std::numeric_limits<unsigned int>::max()) fail(source, "GLB files over 4 GiB are not supported");
-    bytes.glb_length = static_cast<size_t>(length);
-    bytes.json = std::string_view(reinterpret_cast<const char*>(file.data()) + kGlbHeaderSize + kGlbChunkHeaderSize,
-                                  static_cast<size_t>(json_length));
-}
-
-GltfBytes readGltfBytes(const std::filesystem::path& path, const std::string& source)
-{
-    GltfBytes bytes;
-    std::string error;
-    auto allocate = [&bytes](size_t size) {
-        bytes.data = std::make_unique_for_overwrite<unsigned char[]>(size);
-        bytes.file = std::span<const unsigned char>(bytes.data.get(), size);
-        return bytes.data.get();
-    };
-    if (!readRegularFile(path, allocate, error)) fail(source, "cannot read file: " + error);
-    bytes.binary = bytes.file.size() >= 4 && readLe32(bytes.file.data()) == kGlbMagic;
-    if (bytes.binary) {
-        splitGlb(bytes, source);
-    } else {
-        if (bytes.file.size() > std::numeric_limits<unsigned int>::max()) fail(source, "glTF files over 4 GiB are not supported");
-        bytes.json = std::string_view(reinterpret_cast<const char*>(bytes.file.data()), bytes.file.size());
-    }
-    return bytes;
-}
+// ---- JSON checks -----------------------------------------------------------------------------
 
 int jsonDepth(std::string_view text)
 {

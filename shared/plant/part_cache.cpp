@@ -1,13 +1,7 @@
 // The part catalogue's meshes and the triangle budget: which builder makes each part, the cache
 // that builds each mesh once, and the placer that stops adding objects at the target.
 
-// Bit-identical output on every machine: no fused multiply-add contraction, whatever -march
-// allows. Placed before the includes so the inline glm code used here is compiled the same way.
-#if defined(__clang__)
-#pragma clang fp contract(off)
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#endif
+#include "plant/deterministic_fp.h"  // first: see there
 
 #include "plant/part_cache.h"
 

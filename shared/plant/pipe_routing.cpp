@@ -2,13 +2,7 @@
 // crosses to its lane and runs along it, checked against the lanes' occupancy and the bend
 // radii; then the runs are placed part by part, and the rack's frames and shoes carry them.
 
-// Bit-identical output on every machine: no fused multiply-add contraction, whatever -march
-// allows. Placed before the includes so the inline glm code used here is compiled the same way.
-#if defined(__clang__)
-#pragma clang fp contract(off)
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#endif
+#include "plant/deterministic_fp.h"  // first: see there
 
 #include "plant/pipe_routing.h"
 

@@ -11,13 +11,7 @@
 // This file is the top level: it builds units until the budget is spent and lays out the site.
 // The parts of a unit come from process_unit, tank_farm and the helpers they share.
 
-// Bit-identical output on every machine: no fused multiply-add contraction, whatever -march
-// allows. Placed before the includes so the inline glm code used here is compiled the same way.
-#if defined(__clang__)
-#pragma clang fp contract(off)
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#endif
+#include "plant/deterministic_fp.h"  // first: see there
 
 #include "plant/plant.h"
 

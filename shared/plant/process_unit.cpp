@@ -2,13 +2,7 @@
 // beside it, a pipe rack the length of the unit, then pumps, a row of vessels, and a row of
 // towers or large vessels. The equipment is piped to the rack.
 
-// Bit-identical output on every machine: no fused multiply-add contraction, whatever -march
-// allows. Placed before the includes so the inline glm code used here is compiled the same way.
-#if defined(__clang__)
-#pragma clang fp contract(off)
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#endif
+#include "plant/deterministic_fp.h"  // first: see there
 
 #include "plant/process_unit.h"
 

@@ -1,13 +1,7 @@
 // A tank farm: one or two rows of cone-roof tanks, or a row of spheres, inside a bund wall,
 // with a sleeper way along the south side that takes their pipes.
 
-// Bit-identical output on every machine: no fused multiply-add contraction, whatever -march
-// allows. Placed before the includes so the inline glm code used here is compiled the same way.
-#if defined(__clang__)
-#pragma clang fp contract(off)
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#endif
+#include "plant/deterministic_fp.h"  // first: see there
 
 #include "plant/tank_farm.h"
 

@@ -1,13 +1,7 @@
 // Placing single parts in a unit: the transforms, steel and concrete sections, and equipment.
 // Each helper turns engineering dimensions into a part key and a rigid transform.
 
-// Bit-identical output on every machine: no fused multiply-add contraction, whatever -march
-// allows. Placed before the includes so the inline glm code used here is compiled the same way.
-#if defined(__clang__)
-#pragma clang fp contract(off)
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#endif
+#include "plant/deterministic_fp.h"  // first: see there
 
 #include "plant/unit_parts.h"
 
