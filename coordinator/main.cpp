@@ -23,9 +23,13 @@ int main(int argc, char** argv)
     tessera::addExportCommand(app);
     try {
         app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
     } catch (const CLI::ParseError& e) {
-        int code = app.exit(e);
-        return code == 0 ? 0 : tessera::kExitBadInput;
+        fmt::print(stderr, "tessera: error: {} (see tessera --help)\n", e.what());
+        return tessera::kExitBadInput;
     } catch (const tessera::InputError& e) {
         fmt::print(stderr, "tessera: error: {}\n", e.what());
         return tessera::kExitBadInput;
