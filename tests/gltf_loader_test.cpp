@@ -735,6 +735,187 @@ TEST_F(GltfLoaderTest, CorruptedGlbBytesFailCleanly)
     }
 }
 
+// ---- the BIN chunk of a GLB -----------------------------------------------------------------
+
+TEST_F(GltfLoaderTest, GlbBuffersWithoutUriAllReadTheBinChunk)
+{
+    // tinygltf takes every buffer without a uri to be the BIN chunk; the chunk may be padded.
+    TestModel m = testModel();
+    m.json["buffers"] = Json::parse(R"([{"byteLength": 144}, {"byteLength": 108}])");
+    m.json["bufferViews"][1]["buffer"] = 1;
+    m.json["bufferViews"][2]["buffer"] = 1;
+    std::vector<unsigned char> bin = m.bin.bytes;
+    bin.resize(bin.size() + 8, 0);
+    std::vector<unsigned char> bytes = glbBytes(m.json, bin);
+    fs::path path = nextPath(".glb");
+    writeBytes(path, bytes.data(), bytes.size());
+    expectHierarchyScene(loadGltf(path), path);
+}
+
+TEST_F(GltfLoaderTest, GlbJsonIsReadAsWritten)
+{
+    // The JSON keeps the last of duplicate keys, escapes spell names too, and other objects
+    // may have members called "buffers".
+    TestModel m = testModel();
+    Json json = m.json;
+    json.erase("buffers");
+    json["extras"] = Json::parse(R"({"buffers": [{"byteLength": 5, "uri": "nope.bin"}]})");
+    std::string text = json.dump();
+    text.insert(1, R"("buffers": [{"byteLength": 1, "uri": "decoy.bin"}], )");
+    text.insert(text.size() - 1, ",\n \"buff\\u0065rs\" : [ { \"uri\" : \"\" ,\"byteLength\" : 144 }\t]\n");
+    for (const std::string& prefix : {std::string(), std::string("\xEF\xBB\xBF")}) {
+        std::string chunk = prefix + text;
+        while (chunk.size() % 4 != 0) chunk += ' ';
+        std::vector<unsigned char> bytes = glbBytes(Json::object(), m.bin.bytes);
+        // Replace the JSON chunk (an empty object) by the hand-written text.
+        std::vector<unsigned char> out(bytes.begin(), bytes.begin() + 20);
+        out.insert(out.end(), chunk.begin(), chunk.end());
+        out.insert(out.end(), bytes.begin() + 24, bytes.end());
+        for (int i = 0; i < 4; ++i) {
+            out[8 + i] = static_cast<unsigned char>(out.size() >> (8 * i));
+            out[12 + i] = static_cast<unsigned char>(chunk.size() >> (8 * i));
+        }
+        fs::path path = nextPath(".glb");
+        writeBytes(path, out.data(), out.size());
+        expectHierarchyScene(loadGltf(path), path);
+    }
+}
+
+TEST_F(GltfLoaderTest, GlbBufferNamedLikeTheBinChunkIsStillAFile)
+{
+    // Buffers of the BIN chunk reach tinygltf under made-up names; a file's own URI must never
+    // be taken for one, however it is spelled.
+    for (const char* uri : {"tessera-glb-bin-chunk-buffer-1", "tessera-glb-bin-chunk-buffer-%31", "sub/tessera-glb-bin-chunk-buffer-1"}) {
+        SCOPED_TRACE(uri);
+        TestModel m = testModel();
+        fs::path path = nextPath(".glb");
+        fs::path external = path.parent_path() / "tessera-glb-bin-chunk-buffer-1";
+        if (std::string(uri).starts_with("sub/")) {
+            fs::create_directories(path.parent_path() / "sub");
+            external = path.parent_path() / "sub" / "tessera-glb-bin-chunk-buffer-1";
+        }
+        writeBytes(external, m.bin.bytes.data(), m.bin.bytes.size());
+        m.json["buffers"] = Json::array({{{"byteLength", 144}}, {{"byteLength", 144}, {"uri", uri}}});
+        for (auto& view : m.json["bufferViews"]) view["buffer"] = 1;
+        std::vector<unsigned char> zeros(m.bin.bytes.size(), 0);  // the BIN chunk: not the geometry
+        std::vector<unsigned char> bytes = glbBytes(m.json, zeros);
+        writeBytes(path, bytes.data(), bytes.size());
+        expectHierarchyScene(loadGltf(path), path);
+    }
+}
+
+TEST_F(GltfLoaderTest, BadBinChunksAreInputErrors)
+{
+    TestModel m = testModel();
+    Json json = m.json;
+    json["buffers"][0]["byteLength"] = 148;  // the chunk has 144 bytes
+    fs::path path = nextPath(".glb");
+    std::vector<unsigned char> bytes = glbBytes(json, m.bin.bytes);
+    writeBytes(path, bytes.data(), bytes.size());
+    expectInputError(path, "BIN chunk");
+
+    json["buffers"][0]["byteLength"] = 144;
+    bytes = glbBytes(json, {});
+    path = nextPath(".glb");
+    writeBytes(path, bytes.data(), bytes.size());
+    expectInputError(path, "no BIN chunk");
+
+    json["buffers"].push_back({{"byteLength", 0}});  // unused, but tinygltf copies it too
+    bytes = glbBytes(json, m.bin.bytes);
+    path = nextPath(".glb");
+    writeBytes(path, bytes.data(), bytes.size());
+    expectInputError(path, "byteLength 0");
+    json["buffers"].erase(1);
+
+    // The chunk after the JSON: too short, not BIN, or not a multiple of 4 bytes long.
+    json["buffers"][0]["byteLength"] = 144;
+    std::vector<unsigned char> good = glbBytes(json, m.bin.bytes);
+    size_t chunk = good.size() - m.bin.bytes.size() - 8;
+    auto put32 = [](std::vector<unsigned char>& b, size_t at, uint32_t v) {
+        for (int i = 0; i < 4; ++i) b[at + i] = static_cast<unsigned char>(v >> (8 * i));
+    };
+    bytes = good;
+    put32(bytes, chunk + 4, 0x12345678);
+    path = nextPath(".glb");
+    writeBytes(path, bytes.data(), bytes.size());
+    expectInputError(path, "not BIN");
+    bytes = good;
+    put32(bytes, chunk, 142);
+    path = nextPath(".glb");
+    writeBytes(path, bytes.data(), bytes.size());
+    expectInputError(path, "multiple of 4");
+    bytes.resize(chunk + 10);
+    put32(bytes, 8, static_cast<uint32_t>(bytes.size()));
+    put32(bytes, chunk, 2);
+    path = nextPath(".glb");
+    writeBytes(path, bytes.data(), bytes.size());
+    expectInputError(path, "shorter than 4 bytes");
+}
+
+TEST_F(GltfLoaderTest, LargeGlbLoadsLikeItsGltf)
+{
+    // Tens of MiB: large buffers take other paths (huge pages, reading beside the parse).
+    constexpr uint32_t kSide = 720;
+    Bin bin;
+    std::vector<float> vertices;
+    for (uint32_t y = 0; y < kSide; ++y) {
+        for (uint32_t x = 0; x < kSide; ++x) {
+            float h = std::sin(0.05f * static_cast<float>(x)) * std::cos(0.03f * static_cast<float>(y));
+            vertices.insert(vertices.end(), {static_cast<float>(x), h, static_cast<float>(y), 0.0f, 1.0f, 0.0f});
+        }
+    }
+    bin.bytes.resize(vertices.size() * sizeof(float));
+    std::memcpy(bin.bytes.data(), vertices.data(), bin.bytes.size());
+    size_t index_offset = bin.bytes.size();
+    std::vector<uint32_t> indices;
+    for (uint32_t y = 0; y + 1 < kSide; ++y) {
+        for (uint32_t x = 0; x + 1 < kSide; ++x) {
+            uint32_t v = y * kSide + x;
+            indices.insert(indices.end(), {v, v + kSide, v + 1, v + 1, v + kSide, v + kSide + 1});
+        }
+    }
+    bin.bytes.resize(index_offset + indices.size() * sizeof(uint32_t));
+    std::memcpy(bin.bytes.data() + index_offset, indices.data(), indices.size() * sizeof(uint32_t));
+    uint64_t vertex_count = uint64_t{kSide} * kSide;
+    Json json = Json::parse(fmt::format(R"({{
+      "asset": {{"version": "2.0"}},
+      "scene": 0,
+      "scenes": [{{"nodes": [0, 1]}}],
+      "nodes": [{{"mesh": 0}}, {{"mesh": 0, "translation": [0, 10, 0]}}],
+      "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1}}, "indices": 2}}]}}],
+      "accessors": [
+        {{"bufferView": 0, "componentType": 5126, "count": {0}, "type": "VEC3"}},
+        {{"bufferView": 0, "byteOffset": 12, "componentType": 5126, "count": {0}, "type": "VEC3"}},
+        {{"bufferView": 1, "componentType": 5125, "count": {1}, "type": "SCALAR"}}
+      ],
+      "bufferViews": [
+        {{"buffer": 0, "byteLength": {2}, "byteStride": 24}},
+        {{"buffer": 0, "byteOffset": {2}, "byteLength": {3}}}
+      ],
+      "buffers": [{{"byteLength": {4}}}]
+    }})", vertex_count, indices.size(), index_offset, indices.size() * sizeof(uint32_t), bin.bytes.size()));
+    Scene glb = loadGltf(writeGlb(json, bin));
+    Scene gltf = loadGltf(writeGltf(json, bin));
+    for (const Scene* scene : {&glb, &gltf}) {
+        ASSERT_EQ(scene->meshes.size(), 1u);
+        ASSERT_EQ(scene->objects.size(), 2u);
+        EXPECT_EQ(scene->indices, indices);
+        ASSERT_EQ(scene->vertices.size(), vertex_count);
+        for (size_t v = 0; v < vertex_count; v += 997) {
+            EXPECT_EQ(scene->vertices[v].position, glm::vec3(vertices[6 * v], vertices[6 * v + 1], vertices[6 * v + 2])) << v;
+            EXPECT_EQ(scene->vertices[v].normal, glm::vec3(0, 1, 0)) << v;
+        }
+        auto far = static_cast<float>(kSide - 1);
+        expectBounds(scene->objects[1].world_bounds, {0, 9, 0}, {far, 11, far}, 0.01f);
+    }
+    EXPECT_EQ(drawnTriangles(glb), 2 * indices.size() / 3);
+
+    // Truncated or cut short, the large file still fails cleanly.
+    fs::path path = writeGlb(json, bin);
+    fs::resize_file(path, fs::file_size(path) - 4096);
+    expectInputError(path, "truncated");
+}
+
 // ---- sample models ---------------------------------------------------------------------------
 
 class GltfSampleTest : public ::testing::Test {

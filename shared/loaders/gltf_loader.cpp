@@ -1,6 +1,7 @@
 #include "loaders/gltf_loader.h"
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cctype>
 #include <cerrno>
@@ -10,12 +11,13 @@
 #include <fstream>
 #include <limits>
 #include <map>
-#include <memory>
+#include <new>
 #include <optional>
 #include <span>
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <thread>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -31,6 +33,7 @@
 
 #if defined(__linux__)
 #include <sys/mman.h>
+#include <unistd.h>
 #endif
 
 namespace tessera {
@@ -171,8 +174,8 @@ uint32_t readLe32(const unsigned char* p)
 // ---- reading the file -----------------------------------------------------------------------
 
 // A glTF file as read so far: its JSON, and where a GLB keeps its BIN chunk. The BIN chunk is
-// not read here: tinygltf would copy it into its own buffer, so it is read from the file
-// straight into that buffer (see BinChunkBuffers).
+// not read here but beside the JSON checks, into the buffer that tinygltf then keeps (see
+// BinChunkReader and BinChunkBuffers).
 struct GltfFile {
     std::ifstream in;  // kept open for the BIN chunk
     uint64_t size = 0;
@@ -213,16 +216,15 @@ void readGlb(GltfFile& file, const unsigned char* head, size_t head_size, const 
         if (is_bin && json_end + kGlbChunkHeaderSize + bin_length > length)
             fail(source, "truncated: the BIN chunk runs past the end of the file");
         // The checks LoadBinaryFromMemory made of the second chunk.
-        if (!file.bin_problem.empty()) {
-        } else if (length - json_end < kGlbChunkHeaderSize + 4) {
-            file.bin_problem = "the chunk after the JSON chunk is shorter than 4 bytes";
-        } else if (!is_bin) {
-            file.bin_problem = "the chunk after the JSON chunk is not BIN";
-        } else if (bin_length < 4) {
-            file.bin_problem = fmt::format("the BIN chunk is {} bytes, less than 4", bin_length);
-        } else if (bin_length % 4 != 0) {
-            file.bin_problem = fmt::format("the BIN chunk length {} is not a multiple of 4", bin_length);
-        } else {
+        auto problem = [&]() -> std::string {
+            if (length - json_end < kGlbChunkHeaderSize + 4) return "the chunk after the JSON chunk is shorter than 4 bytes";
+            if (!is_bin) return "the chunk after the JSON chunk is not BIN";
+            if (bin_length < 4) return fmt::format("the BIN chunk is {} bytes, less than 4", bin_length);
+            if (bin_length % 4 != 0) return fmt::format("the BIN chunk length {} is not a multiple of 4", bin_length);
+            return {};
+        };
+        if (file.bin_problem.empty()) file.bin_problem = problem();
+        if (file.bin_problem.empty()) {
             file.has_bin = true;
             file.bin_offset = json_end + kGlbChunkHeaderSize;
             file.bin_length = bin_length;
@@ -275,11 +277,66 @@ std::string urlDecode(std::string_view uri)
     return out;
 }
 
+// Reads a GLB's BIN chunk on another thread while the JSON is parsed and checked: reading
+// hundreds of MiB into fresh memory takes as long as that.
+class BinChunkReader {
+public:
+    BinChunkReader() = default;
+    BinChunkReader(const BinChunkReader&) = delete;
+    BinChunkReader& operator=(const BinChunkReader&) = delete;
+    ~BinChunkReader() { stop(); }
+
+    // Without a thread, or if the read fails, the chunk is read again where it is needed.
+    void start(GltfFile& file)
+    {
+        try {
+            thread_ = std::thread([this, &file] {
+                try {
+                    resizeLarge(data_, static_cast<size_t>(file.bin_length));
+                } catch (const std::bad_alloc&) {
+                    return;
+                }
+                constexpr size_t kPiece = size_t{64} << 20;  // between looks at cancel_
+                for (size_t done = 0; done < data_.size(); done += kPiece) {
+                    if (cancel_ || !readAt(file.in, file.bin_offset + done, data_.data() + done, std::min(kPiece, data_.size() - done)))
+                        return;
+                }
+                ok_ = true;
+            });
+        } catch (const std::system_error&) {
+        }
+    }
+
+    // Waits for the read and hands over the chunk's bytes, if they were read whole.
+    std::optional<std::vector<unsigned char>> take()
+    {
+        if (!thread_.joinable()) return std::nullopt;
+        thread_.join();
+        if (!ok_) return std::nullopt;
+        return std::move(data_);
+    }
+
+    // Stops the read (when the chunk is not needed after all, or loading failed).
+    void stop()
+    {
+        cancel_ = true;
+        if (thread_.joinable()) thread_.join();
+        data_ = {};
+    }
+
+private:
+    std::thread thread_;
+    std::atomic<bool> cancel_{false};
+    bool ok_ = false;
+    std::vector<unsigned char> data_;
+};
+
 // The buffers of a GLB stored in its BIN chunk (those without a uri). tinygltf is handed the
 // JSON with a uri made up for each, which the file callbacks below answer from the BIN chunk:
 // LoadBinaryFromMemory would need the whole file in memory and then copy the chunk again.
 struct BinChunkBuffers {
     GltfFile* file = nullptr;
+    BinChunkReader* reader = nullptr;  // what has read the chunk, for the first buffer that takes it
     std::string name;  // the made-up uri is name + buffer index; no URI in the file contains name
     std::vector<std::optional<uint64_t>> lengths;  // byteLength by buffer index, for BIN chunk buffers
     std::string error;
@@ -332,6 +389,13 @@ bool readWholeFile(std::vector<unsigned char>* out, std::string* err, const std:
     auto& bin = *static_cast<BinChunkBuffers*>(user);
     if (int buffer = bin.bufferOf(path); buffer >= 0) {
         auto length = static_cast<size_t>(*bin.lengths[static_cast<size_t>(buffer)]);
+        std::optional<std::vector<unsigned char>> chunk = bin.reader->take();
+        if (chunk) {
+            chunk->resize(length);  // no longer than the chunk: checked
+            out->swap(*chunk);
+            return true;
+        }
+        // Another buffer took the chunk (or the read failed): read it again.
         resizeLarge(*out, length);
         if (readAt(bin.file->in, bin.file->bin_offset, out->data(), length)) return true;
         bin.error = "cannot read file: read error in the BIN chunk";
@@ -768,21 +832,64 @@ bool isNative(int component_type)
 
 // ---- the loader ------------------------------------------------------------------------------
 
+// The elements of an accessor as T: read where they lie in the buffer when the file stores
+// them as T already (the common case, and loading speed matters), else decoded once.
+template <typename T>
+struct Elements {
+    const unsigned char* base = nullptr;
+    size_t stride = 0;      // bytes from one element to the next
+    size_t count = 0;       // elements
+    size_t components = 0;  // per element
+    std::vector<T> decoded;  // what `base` points into, when the elements were decoded
+
+    T at(size_t element) const
+    {
+        T value;
+        std::memcpy(&value, base + element * stride, sizeof(T));
+        return value;
+    }
+
+    glm::vec3 vec3(size_t element) const
+    {
+        static_assert(sizeof(glm::vec3) == 3 * sizeof(float));
+        glm::vec3 value;
+        std::memcpy(&value, base + element * stride, sizeof(value));
+        return value;
+    }
+};
+
+// Space reused from primitive to primitive: only growing it initializes anything.
+template <typename T>
+std::span<T> scratch(std::vector<T>& buffer, size_t size)
+{
+    if (buffer.size() < size) resizeLarge(buffer, size);
+    return std::span<T>(buffer.data(), size);
+}
+
+template <typename T>
+void reserveLarge(std::vector<T>& v, size_t size)
+{
+    v.reserve(size);
+    adviseHugePages(v.data(), v.capacity() * sizeof(T));
+}
+
 class GltfLoader {
 public:
-    GltfLoader(const tinygltf::Model& model, std::string source) : model_(model), source_(std::move(source))
+    // Loads into `scene`, which is empty (its arrays perhaps reserved).
+    GltfLoader(const tinygltf::Model& model, std::string source, Scene& scene)
+        : model_(model), source_(std::move(source)), scene_(scene), float_accessors_(model.accessors.size()),
+          index_accessors_(model.accessors.size())
     {
         uint64_t data_bytes = 0;
         for (const tinygltf::Buffer& buffer : model.buffers) data_bytes += buffer.data.size();
         budget_ = kBudgetPerDataByte * data_bytes + kBudgetBase;
     }
 
-    Scene load()
+    void load()
     {
         scene_.name = source_;
         std::vector<int> roots = sceneRoots();
         traverse(roots);
-        return std::move(scene_);
     }
 
 private:
@@ -794,7 +901,7 @@ private:
 
     const tinygltf::Model& model_;
     std::string source_;
-    Scene scene_;
+    Scene& scene_;
     // Primitives with the same accessors are the same geometry, whichever glTF mesh holds them
     // (writers split a mesh per material): one scene Mesh each, or nothing when skipped.
     struct GeometryKey {
@@ -805,10 +912,18 @@ private:
         auto operator<=>(const GeometryKey&) const = default;
     };
     std::map<GeometryKey, std::optional<uint32_t>> meshes_;
-    std::map<int, std::vector<float>> float_accessors_;
-    std::map<int, std::vector<uint32_t>> index_accessors_;
+    // By accessor index; each accessor is read once, however many primitives share it.
+    std::vector<std::optional<Elements<float>>> float_accessors_;
+    std::vector<std::optional<Elements<uint32_t>>> index_accessors_;
     uint64_t budget_ = 0;
     uint64_t charged_ = 0;
+    // Scratch space of buildMesh.
+    std::vector<uint32_t> corners_;
+    std::vector<uint32_t> triangles_;
+    std::vector<uint32_t> used_;
+    std::vector<uint32_t> remap_;  // kUnused between primitives
+    std::vector<Vertex> vertices_;
+    static constexpr uint32_t kUnused = std::numeric_limits<uint32_t>::max();
 
     [[noreturn]] void fail(std::string_view problem) const { tessera::fail(source_, problem); }
 
@@ -943,10 +1058,15 @@ private:
         return it == primitive.attributes.end() ? -1 : it->second;
     }
 
+    static GeometryKey geometryKey(const tinygltf::Primitive& primitive)
+    {
+        return GeometryKey{attribute(primitive, "POSITION"), attribute(primitive, "NORMAL"), primitive.indices, primitive.mode};
+    }
+
     std::optional<uint32_t> sceneMesh(int mesh, int primitive_index)
     {
         const tinygltf::Primitive& primitive = model_.meshes[mesh].primitives[primitive_index];
-        GeometryKey key{attribute(primitive, "POSITION"), attribute(primitive, "NORMAL"), primitive.indices, primitive.mode};
+        GeometryKey key = geometryKey(primitive);
         auto it = meshes_.find(key);
         if (it == meshes_.end()) it = meshes_.emplace(key, buildMesh(mesh, primitive_index)).first;
         return it->second;
@@ -967,51 +1087,57 @@ private:
         auto position = primitive.attributes.find("POSITION");
         if (position == primitive.attributes.end()) fail(fmt::format("{} has no POSITION attribute", what));
 
-        const std::vector<float>& positions = decoded<float>(position->second, TINYGLTF_TYPE_VEC3, what + " POSITION");
-        size_t vertex_count = positions.size() / 3;
+        const Elements<float>& positions = decoded<float>(position->second, TINYGLTF_TYPE_VEC3, what + " POSITION");
+        size_t vertex_count = positions.count;
         if (vertex_count > std::numeric_limits<uint32_t>::max()) fail(fmt::format("{} has too many vertices", what));
-        std::vector<uint32_t> triangles = triangulate(mode, cornerIndices(primitive, vertex_count, what), what);
+        std::span<uint32_t> triangles = triangulate(mode, cornerIndices(primitive, vertex_count, what), what);
         if (triangles.empty()) {
             spdlog::warn("{}: skipping {} (it has no triangles)", source_, what);
             return std::nullopt;
         }
-        std::vector<uint32_t> used = compactVertices(triangles, vertex_count);
+        std::span<const uint32_t> used = compactVertices(triangles, vertex_count);
         charge(used.size() * sizeof(Vertex) + triangles.size() * sizeof(uint32_t), what);
-        std::vector<Vertex> vertices(used.size());
+        std::span<Vertex> vertices = scratch(vertices_, used.size());
         for (size_t v = 0; v < used.size(); ++v) {
-            vertices[v].position = glm::make_vec3(&positions[3 * size_t{used[v]}]);
+            vertices[v].position = positions.vec3(used[v]);
             if (!std::isfinite(vertices[v].position.x) || !std::isfinite(vertices[v].position.y) || !std::isfinite(vertices[v].position.z))
                 fail(fmt::format("{} vertex {} has a NaN or infinite position", what, used[v]));
         }
-        if (!readNormals(primitive, used, vertices, what)) computeNormals(vertices, triangles);
+        if (!readNormals(primitive, vertex_count, used, vertices, what)) computeNormals(vertices, triangles);
         return scene_.addMesh(vertices, triangles);
     }
 
     // Renumbers `triangles` to the vertices they use (keeping their order) and returns the old
     // index of each: primitives often share one large vertex accessor.
-    static std::vector<uint32_t> compactVertices(std::vector<uint32_t>& triangles, size_t vertex_count)
+    std::span<const uint32_t> compactVertices(std::span<uint32_t> triangles, size_t vertex_count)
     {
-        std::vector<uint32_t> used;
+        if (remap_.size() < vertex_count) remap_.resize(vertex_count, kUnused);
+        std::span<uint32_t> used;
+        size_t used_count = 0;
         if (vertex_count <= 4 * triangles.size()) {
-            constexpr uint32_t kUnused = std::numeric_limits<uint32_t>::max();
-            std::vector<uint32_t> remap(vertex_count, kUnused);
-            for (uint32_t i : triangles) remap[i] = 0;
-            used.reserve(vertex_count);
+            for (uint32_t i : triangles) remap_[i] = 0;
+            used = scratch(used_, vertex_count);
             for (size_t v = 0; v < vertex_count; ++v) {
-                if (remap[v] == kUnused) continue;
-                remap[v] = static_cast<uint32_t>(used.size());
-                used.push_back(static_cast<uint32_t>(v));
-            }
-            if (used.size() != vertex_count) {  // else the numbering is unchanged
-                for (uint32_t& i : triangles) i = remap[i];
+                if (remap_[v] == kUnused) continue;
+                remap_[v] = static_cast<uint32_t>(used_count);
+                used[used_count++] = static_cast<uint32_t>(v);
             }
         } else {
-            used = triangles;
-            std::sort(used.begin(), used.end());
-            used.erase(std::unique(used.begin(), used.end()), used.end());
-            for (uint32_t& i : triangles)
-                i = static_cast<uint32_t>(std::lower_bound(used.begin(), used.end(), i) - used.begin());
+            // Few of many: visit only what the triangles use.
+            used = scratch(used_, triangles.size());
+            for (uint32_t i : triangles) {
+                if (remap_[i] != kUnused) continue;
+                remap_[i] = 0;
+                used[used_count++] = i;
+            }
+            std::sort(used.begin(), used.begin() + static_cast<std::ptrdiff_t>(used_count));
+            for (size_t k = 0; k < used_count; ++k) remap_[used[k]] = static_cast<uint32_t>(k);
         }
+        used = used.first(used_count);
+        if (used_count != vertex_count) {  // else the numbering is unchanged
+            for (uint32_t& i : triangles) i = remap_[i];
+        }
+        for (uint32_t v : used) remap_[v] = kUnused;
         return used;
     }
 
@@ -1035,17 +1161,16 @@ private:
     }
 
     // Normalizes the file's normals; false when there are none or any is unusable.
-    bool readNormals(const tinygltf::Primitive& primitive, const std::vector<uint32_t>& used, std::vector<Vertex>& vertices,
-                     const std::string& what)
+    bool readNormals(const tinygltf::Primitive& primitive, size_t vertex_count, std::span<const uint32_t> used,
+                     std::span<Vertex> vertices, const std::string& what)
     {
         auto attribute = primitive.attributes.find("NORMAL");
         if (attribute == primitive.attributes.end()) return false;
-        const std::vector<float>& normals = decoded<float>(attribute->second, TINYGLTF_TYPE_VEC3, what + " NORMAL");
-        size_t vertex_count = decoded<float>(primitive.attributes.at("POSITION"), TINYGLTF_TYPE_VEC3, what).size() / 3;
-        if (normals.size() != 3 * vertex_count)
-            fail(fmt::format("{} has {} normals but {} positions", what, normals.size() / 3, vertex_count));
+        const Elements<float>& normals = decoded<float>(attribute->second, TINYGLTF_TYPE_VEC3, what + " NORMAL");
+        if (normals.count != vertex_count)
+            fail(fmt::format("{} has {} normals but {} positions", what, normals.count, vertex_count));
         for (size_t v = 0; v < vertices.size(); ++v) {
-            glm::vec3 n = glm::make_vec3(&normals[3 * size_t{used[v]}]);
+            glm::vec3 n = normals.vec3(used[v]);
             float length = glm::length(n);
             if (!std::isfinite(length) || length < 1e-6f) {
                 spdlog::warn("{}: {} has zero or invalid normals; recomputing them", source_, what);
@@ -1056,14 +1181,20 @@ private:
         return true;
     }
 
-    std::vector<uint32_t> cornerIndices(const tinygltf::Primitive& primitive, size_t vertex_count, const std::string& what)
+    std::span<uint32_t> cornerIndices(const tinygltf::Primitive& primitive, size_t vertex_count, const std::string& what)
     {
         if (primitive.indices < 0) {
-            std::vector<uint32_t> corners(vertex_count);
+            std::span<uint32_t> corners = scratch(corners_, vertex_count);
             for (size_t i = 0; i < vertex_count; ++i) corners[i] = static_cast<uint32_t>(i);
             return corners;
         }
-        std::vector<uint32_t> corners = decoded<uint32_t>(primitive.indices, TINYGLTF_TYPE_SCALAR, what + " indices");
+        const Elements<uint32_t>& indices = decoded<uint32_t>(primitive.indices, TINYGLTF_TYPE_SCALAR, what + " indices");
+        std::span<uint32_t> corners = scratch(corners_, indices.count);
+        if (indices.stride == sizeof(uint32_t)) {
+            std::memcpy(corners.data(), indices.base, corners.size_bytes());
+        } else {
+            for (size_t i = 0; i < corners.size(); ++i) corners[i] = indices.at(i);
+        }
         for (size_t i = 0; i < corners.size(); ++i) {
             if (corners[i] >= vertex_count)
                 fail(fmt::format("{} index {} is {} but it has {} vertices", what, i, corners[i], vertex_count));
@@ -1071,7 +1202,8 @@ private:
         return corners;
     }
 
-    std::vector<uint32_t> triangulate(int mode, std::vector<uint32_t> corners, const std::string& what) const
+    // The triangles of `corners` (which TRIANGLES returns as they are).
+    std::span<uint32_t> triangulate(int mode, std::span<uint32_t> corners, const std::string& what)
     {
         if (mode == TINYGLTF_MODE_TRIANGLES) {
             if (corners.size() % 3 != 0)
@@ -1079,17 +1211,21 @@ private:
             if (corners.size() > std::numeric_limits<uint32_t>::max()) fail(fmt::format("{} has too many indices", what));
             return corners;
         }
-        std::vector<uint32_t> triangles;
         size_t count = corners.size() < 3 ? 0 : corners.size() - 2;
         if (count * 3 > std::numeric_limits<uint32_t>::max()) fail(fmt::format("{} has too many indices", what));
-        triangles.reserve(count * 3);
+        std::span<uint32_t> triangles = scratch(triangles_, count * 3);
         for (size_t i = 0; i < count; ++i) {
+            auto put = [&](uint32_t a, uint32_t b, uint32_t c) {
+                triangles[3 * i] = a;
+                triangles[3 * i + 1] = b;
+                triangles[3 * i + 2] = c;
+            };
             if (mode == TINYGLTF_MODE_TRIANGLE_FAN) {
-                triangles.insert(triangles.end(), {corners[i + 1], corners[i + 2], corners[0]});
+                put(corners[i + 1], corners[i + 2], corners[0]);
             } else if (i % 2 == 0) {  // strips alternate winding
-                triangles.insert(triangles.end(), {corners[i], corners[i + 1], corners[i + 2]});
+                put(corners[i], corners[i + 1], corners[i + 2]);
             } else {
-                triangles.insert(triangles.end(), {corners[i + 1], corners[i], corners[i + 2]});
+                put(corners[i + 1], corners[i], corners[i + 2]);
             }
         }
         return triangles;
@@ -1135,25 +1271,31 @@ private:
         return a;
     }
 
-    // Each accessor is decoded once, however many primitives share it.
+    // Each accessor is read once, however many primitives share it.
     template <typename T>
-    const std::vector<T>& decoded(int index, int expected_type, const std::string& what)
+    const Elements<T>& decoded(int index, int expected_type, const std::string& what)
     {
         auto& cache = cacheFor<T>();
-        auto it = cache.find(index);
-        if (it == cache.end()) it = cache.emplace(index, readAccessor<T>(index, expected_type, what)).first;
-        return it->second;
+        if (index >= 0 && static_cast<size_t>(index) < cache.size() && cache[index]) return *cache[index];
+        Elements<T> elements = readAccessor<T>(index, expected_type, what);  // checks the index
+        std::optional<Elements<T>>& slot = cache[index];
+        slot = std::move(elements);
+        if (!slot->base) {
+            slot->base = reinterpret_cast<const unsigned char*>(slot->decoded.data());
+            slot->stride = slot->components * sizeof(T);
+        }
+        return *slot;
     }
 
     template <typename T>
-    std::map<int, std::vector<T>>& cacheFor()
+    std::vector<std::optional<Elements<T>>>& cacheFor()
     {
         if constexpr (std::is_same_v<T, float>) return float_accessors_;
         else return index_accessors_;
     }
 
     template <typename T>
-    std::vector<T> readAccessor(int index, int expected_type, const std::string& what)
+    Elements<T> readAccessor(int index, int expected_type, const std::string& what)
     {
         const tinygltf::Accessor& a = accessor(index, expected_type, what);
         size_t components = componentCount(a.type);
@@ -1161,12 +1303,15 @@ private:
         size_t element_size = components * component_size;
         if (a.count > std::numeric_limits<uint32_t>::max()) fail(fmt::format("{}: accessor {} has too many elements", what, index));
         charge(uint64_t{a.count} * components * sizeof(T), what);
-        std::vector<T> out;
+        Elements<T> out;
+        out.count = a.count;
+        out.components = components;
+        std::vector<T>& values = out.decoded;
         if (a.bufferView < 0) {
             // No bufferView means zeros (then patched by sparse data).
             if (!a.sparse.isSparse) fail(fmt::format("{}: accessor {} has no bufferView", what, index));
             if (a.count > kMaxUnbackedElements) fail(fmt::format("{}: accessor {} is too large without a bufferView", what, index));
-            out.assign(a.count * components, T{});
+            values.assign(a.count * components, T{});
         } else {
             std::span<const unsigned char> bytes = viewBytes(a.bufferView, what);
             size_t view_stride = model_.bufferViews[a.bufferView].byteStride;
@@ -1174,19 +1319,26 @@ private:
             if (stride < element_size)
                 fail(fmt::format("{}: bufferView {} stride {} is smaller than an element ({} bytes)", what, a.bufferView, stride, element_size));
             checkRange(bytes, a.byteOffset, a.count, stride, element_size, fmt::format("{} accessor {}", what, index));
-            out.resize(a.count * components);
             const unsigned char* base = bytes.data() + a.byteOffset;
             if (isNative<T>(a.componentType)) {
-                // The common case, loading speed matters: elements are already what we want.
-                for (size_t i = 0; i < a.count; ++i) std::memcpy(&out[i * components], base + i * stride, element_size);
+                if (!a.sparse.isSparse) {
+                    // The common case, loading speed matters: the elements are already what we
+                    // want, where they are.
+                    out.base = base;
+                    out.stride = stride;
+                    return out;
+                }
+                resizeLarge(values, a.count * components);
+                for (size_t i = 0; i < a.count; ++i) std::memcpy(&values[i * components], base + i * stride, element_size);
             } else {
+                resizeLarge(values, a.count * components);
                 for (size_t i = 0; i < a.count; ++i) {
                     for (size_t c = 0; c < components; ++c)
-                        out[i * components + c] = decode<T>(base + i * stride + c * component_size, a.componentType, a.normalized);
+                        values[i * components + c] = decode<T>(base + i * stride + c * component_size, a.componentType, a.normalized);
                 }
             }
         }
-        if (a.sparse.isSparse) applySparse(a, index, out, what);
+        if (a.sparse.isSparse) applySparse(a, index, values, what);
         return out;
     }
 
@@ -1220,11 +1372,345 @@ private:
     }
 };
 
-tinygltf::Model parseModel(const GltfBytes& bytes, const std::filesystem::path& path, const std::string& source)
+// Faults in the pages of reserved memory on another thread before the loader writes them: the
+// first touch of hundreds of MiB takes about as long as tinygltf's parse, which it overlaps.
+// The contents are left alone (MADV_POPULATE_WRITE), so the memory may be written meanwhile.
+class Prefault {
+public:
+    Prefault() = default;
+    Prefault(const Prefault&) = delete;
+    Prefault& operator=(const Prefault&) = delete;
+    ~Prefault() { stop(); }
+
+    void start(std::vector<std::span<std::byte>> ranges)
+    {
+#if defined(__linux__) && defined(MADV_POPULATE_WRITE)
+        auto populate = [this, ranges = std::move(ranges)] {
+            constexpr uintptr_t kPiece = uintptr_t{64} << 20;  // between looks at cancel_
+            auto page = static_cast<uintptr_t>(sysconf(_SC_PAGESIZE));
+            for (std::span<std::byte> range : ranges) {
+                uintptr_t begin = (reinterpret_cast<uintptr_t>(range.data()) + page - 1) / page * page;
+                uintptr_t end = (reinterpret_cast<uintptr_t>(range.data()) + range.size()) / page * page;
+                for (uintptr_t at = begin; at < end; at += kPiece) {
+                    if (cancel_ || madvise(reinterpret_cast<void*>(at), std::min(kPiece, end - at), MADV_POPULATE_WRITE) != 0) return;
+                }
+            }
+        };
+        try {
+            thread_ = std::thread(std::move(populate));
+        } catch (const std::system_error&) {
+            // Only a head start: the loader faults the pages in itself.
+        }
+#else
+        static_cast<void>(ranges);
+#endif
+    }
+
+    void stop()
+    {
+        cancel_ = true;
+        if (thread_.joinable()) thread_.join();
+    }
+
+private:
+    std::thread thread_;
+    std::atomic<bool> cancel_{false};
+};
+
+// How many bytes of data buffer `b` will really hold, as far as can be told before tinygltf
+// loads it: the JSON's byteLength is untrusted.
+uint64_t bufferDataBytes(const Json& buffer, const GltfFile& file, const std::filesystem::path& path)
+{
+    auto length = buffer["byteLength"].get<uint64_t>();
+    auto uri = buffer.find("uri");
+    if (uri == buffer.end() || uri->get_ref<const std::string&>().empty()) return file.has_bin ? std::min(length, file.bin_length) : 0;
+    const auto& text = uri->get_ref<const std::string&>();
+    if (text.starts_with("data:")) return std::min<uint64_t>(length, text.size());
+    std::error_code ec;
+    uint64_t size = std::filesystem::file_size(path.parent_path() / urlDecode(text), ec);
+    return ec ? 0 : std::min(length, size);
+}
+
+// Reserves the scene's arrays from the JSON's accessor counts, each geometry (primitives with
+// the same accessors) once, and starts faulting them in: grown mesh by mesh they would be
+// copied again and again. An upper bound, never beyond what the loader's budget allows, and
+// faulted in no further than the file's data goes.
+void reserveScene(const Json& root, const GltfFile& file, const std::filesystem::path& path, Scene& scene, Prefault& prefault)
+{
+    static const Json kNone = Json::array();
+    auto list = [&](const char* key) -> const Json& {
+        auto it = root.find(key);
+        return it == root.end() ? kNone : *it;
+    };
+    // The types are schema-checked by now, the indices are not.
+    const Json& buffers = list("buffers");
+    std::vector<uint64_t> buffer_bytes;
+    uint64_t data_bytes = 0;
+    for (const Json& buffer : buffers) {
+        buffer_bytes.push_back(bufferDataBytes(buffer, file, path));
+        data_bytes += buffer_bytes.back();
+    }
+    const Json& accessors = list("accessors");
+    const Json& views = list("bufferViews");
+    auto count = [&](int64_t index) -> uint64_t {
+        if (index < 0 || static_cast<uint64_t>(index) >= accessors.size()) return 0;
+        const Json& a = accessors[static_cast<size_t>(index)];
+        uint64_t limit = kMaxUnbackedElements;
+        if (auto view = a.find("bufferView"); view != a.end()) {
+            limit = 0;
+            if (view->get<uint64_t>() < views.size()) {
+                const Json& v = views[view->get<size_t>()];
+                auto buffer = v["buffer"].get<uint64_t>();  // in range: checkBufferViewRanges
+                limit = std::min(v["byteLength"].get<uint64_t>(), buffer_bytes[static_cast<size_t>(buffer)]);  // a byte an element at least
+            }
+        }
+        return std::min(a["count"].get<uint64_t>(), limit);
+    };
+    auto member = [](const Json& object, const char* key) -> int64_t {
+        auto it = object.find(key);
+        return it == object.end() ? -1 : it->get<int64_t>();
+    };
+    struct Key {
+        int64_t position, normal, indices, mode;
+        auto operator<=>(const Key&) const = default;
+    };
+    std::vector<Key> keys;
+    for (const Json& mesh : list("meshes")) {
+        for (const Json& primitive : mesh["primitives"]) {
+            const Json& attributes = primitive["attributes"];
+            Key key{member(attributes, "POSITION"), member(attributes, "NORMAL"), member(primitive, "indices"), member(primitive, "mode")};
+            if (key.mode < 0) key.mode = TINYGLTF_MODE_TRIANGLES;
+            if (key.mode >= TINYGLTF_MODE_TRIANGLES && key.mode <= TINYGLTF_MODE_TRIANGLE_FAN) keys.push_back(key);
+        }
+    }
+    std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    uint64_t budget = kBudgetPerDataByte * data_bytes + kBudgetBase;
+    uint64_t vertices = 0;
+    uint64_t indices = 0;
+    for (const Key& key : keys) {
+        uint64_t positions = count(key.position);
+        uint64_t corners = key.indices >= 0 ? count(key.indices) : positions;
+        vertices += std::min(positions, corners);
+        indices += key.mode == TINYGLTF_MODE_TRIANGLES ? corners - corners % 3 : (corners < 3 ? 0 : 3 * (corners - 2));
+        if (vertices * sizeof(Vertex) + indices * sizeof(uint32_t) > budget) return;
+    }
+    uint64_t objects = 0;
+    const Json& meshes = list("meshes");
+    for (const Json& node : list("nodes")) {
+        int64_t mesh = member(node, "mesh");
+        if (mesh >= 0 && static_cast<uint64_t>(mesh) < meshes.size()) objects += meshes[static_cast<size_t>(mesh)]["primitives"].size();
+    }
+    reserveLarge(scene.vertices, static_cast<size_t>(vertices));
+    reserveLarge(scene.indices, static_cast<size_t>(indices));
+    reserveLarge(scene.meshes, keys.size());
+    if (objects * sizeof(Object) <= budget) reserveLarge(scene.objects, static_cast<size_t>(objects));
+    // Decoded geometry is about as large as the data; shared accessors may make the estimate far more.
+    uint64_t limit = 2 * data_bytes;
+    auto vertex_bytes = static_cast<size_t>(std::min<uint64_t>(vertices * sizeof(Vertex), limit));
+    auto index_bytes = static_cast<size_t>(std::min<uint64_t>(indices * sizeof(uint32_t), limit - vertex_bytes));
+    prefault.start({std::as_writable_bytes(std::span(scene.vertices.data(), scene.vertices.capacity())).first(vertex_bytes),
+                    std::as_writable_bytes(std::span(scene.indices.data(), scene.indices.capacity())).first(index_bytes)});
+}
+
+// Finds, in JSON text that is known to be valid, the end of each element of the root object's
+// "buffers" array: the last such member, as parsers keep the last of duplicate keys.
+class BufferScanner {
+public:
+    explicit BufferScanner(std::string_view text) : text_(text) {}
+
+    struct Element {
+        size_t close;  // offset of the element's closing brace
+        bool empty;    // {}
+    };
+
+    // Empty if the root has no "buffers" or the text is not what was expected.
+    std::optional<std::vector<Element>> buffers()
+    {
+        if (text_.starts_with("\xEF\xBB\xBF")) at_ = 3;  // a byte order mark, which parsers skip
+        space();
+        if (!take('{')) return std::nullopt;
+        std::optional<size_t> buffers;
+        space();
+        if (!take('}')) {
+            do {
+                space();
+                std::optional<std::string_view> key = string();
+                space();
+                if (!key || !take(':')) return std::nullopt;
+                space();
+                if (keyIs(*key, "buffers")) buffers = at_;
+                if (!value()) return std::nullopt;
+                space();
+            } while (take(','));
+            if (!take('}')) return std::nullopt;
+        }
+        if (!buffers) return std::nullopt;
+        at_ = *buffers;
+        std::vector<Element> elements;
+        if (!take('[')) return std::nullopt;
+        space();
+        if (take(']')) return elements;
+        do {
+            space();
+            if (peek() != '{') return std::nullopt;
+            size_t open = at_;
+            if (!value()) return std::nullopt;
+            size_t inside = open + 1;
+            while (inside < at_ && isSpace(text_[inside])) ++inside;
+            elements.push_back({at_ - 1, inside == at_ - 1});
+            space();
+        } while (take(','));
+        if (!take(']')) return std::nullopt;
+        return elements;
+    }
+
+private:
+    std::string_view text_;
+    size_t at_ = 0;
+
+    static bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
+    char peek() const { return at_ < text_.size() ? text_[at_] : '\0'; }
+    void space()
+    {
+        while (at_ < text_.size() && isSpace(text_[at_])) ++at_;
+    }
+    bool take(char c)
+    {
+        if (peek() != c) return false;
+        ++at_;
+        return true;
+    }
+
+    // The raw text of a string, escapes and all.
+    std::optional<std::string_view> string()
+    {
+        if (!take('"')) return std::nullopt;
+        size_t start = at_;
+        while (at_ < text_.size() && text_[at_] != '"') at_ += text_[at_] == '\\' ? 2 : 1;
+        if (at_ >= text_.size()) return std::nullopt;
+        return text_.substr(start, at_++ - start);
+    }
+
+    bool value()
+    {
+        char c = peek();
+        if (c == '"') return string().has_value();
+        if (c == '{' || c == '[') {
+            int depth = 0;
+            while (at_ < text_.size()) {
+                c = text_[at_];
+                if (c == '"') {
+                    if (!string()) return false;
+                    continue;
+                }
+                ++at_;
+                if (c == '{' || c == '[') ++depth;
+                if ((c == '}' || c == ']') && --depth == 0) return true;
+            }
+            return false;
+        }
+        size_t start = at_;  // a number, true, false or null
+        while (at_ < text_.size() && !isSpace(text_[at_]) && text_[at_] != ',' && text_[at_] != '}' && text_[at_] != ']') ++at_;
+        return at_ > start;
+    }
+
+    // Whether the raw string `raw` means `name`, which is plain ASCII.
+    static bool keyIs(std::string_view raw, std::string_view name)
+    {
+        if (raw.find('\\') == std::string_view::npos) return raw == name;
+        std::string decoded;
+        for (size_t k = 0; k < raw.size(); ++k) {
+            if (raw[k] != '\\') {
+                decoded += raw[k];
+                continue;
+            }
+            if (++k >= raw.size()) return false;
+            switch (raw[k]) {
+            case 'u': {
+                if (k + 4 >= raw.size()) return false;
+                unsigned code = 0;
+                for (size_t h = 1; h <= 4; ++h) {
+                    char d = raw[k + h];
+                    code = code * 16 + static_cast<unsigned>(d >= 'a' ? d - 'a' + 10 : d >= 'A' ? d - 'A' + 10 : d - '0');
+                }
+                if (code == 0 || code >= 0x80) return false;  // not in `name`
+                decoded += static_cast<char>(code);
+                k += 4;
+                break;
+            }
+            case 'b': decoded += '\b'; break;
+            case 'f': decoded += '\f'; break;
+            case 'n': decoded += '\n'; break;
+            case 'r': decoded += '\r'; break;
+            case 't': decoded += '\t'; break;
+            default: decoded += raw[k]; break;  // " \ /
+            }
+        }
+        return decoded == name;
+    }
+};
+
+// The JSON to hand tinygltf for a GLB: every buffer stored in the BIN chunk (tinygltf takes
+// each without a uri to be) gets a made-up uri that the file callbacks answer from the chunk,
+// added to the file's own text (which tinygltf then reads exactly as the file has it). Checks
+// those buffers as LoadBinaryFromMemory would. Empty when no buffer is in the chunk.
+std::string glbJsonForTinygltf(const Json& root, const GltfFile& file, BinChunkBuffers& bin, const std::string& source)
+{
+    auto buffers = root.find("buffers");
+    if (buffers == root.end()) return {};
+    auto inBinChunk = [](const Json& buffer) {
+        auto uri = buffer.find("uri");
+        return uri == buffer.end() || uri->get_ref<const std::string&>().empty();
+    };
+    if (std::none_of(buffers->begin(), buffers->end(), inBinChunk)) return {};
+    // A name that no URI in the file resolves to, nor any path that tinygltf joins from one.
+    std::vector<std::string> uris;
+    size_t longest = 0;
+    for (const char* list : {"buffers", "images"}) {
+        auto items = root.find(list);
+        if (items == root.end()) continue;
+        for (const Json& item : *items) {
+            auto uri = item.find("uri");
+            if (uri == item.end()) continue;
+            uris.push_back(urlDecode(uri->get_ref<const std::string&>()));
+            longest = std::max(longest, uris.back().size());
+        }
+    }
+    bin.name = "tessera-glb-bin-chunk-buffer-";
+    if (std::any_of(uris.begin(), uris.end(), [&](const std::string& uri) { return uri.find(bin.name) != std::string::npos; }))
+        bin.name.append(longest + 1 - std::min(longest, bin.name.size()), 'x');
+    std::optional<std::vector<BufferScanner::Element>> elements = BufferScanner(file.json).buffers();
+    if (!elements || elements->size() != buffers->size()) fail(source, "cannot find the buffers in the JSON");
+    std::string text;
+    text.reserve(file.json.size() + buffers->size() * (bin.name.size() + 20));
+    size_t copied = 0;
+    bin.lengths.assign(buffers->size(), std::nullopt);
+    for (size_t b = 0; b < buffers->size(); ++b) {
+        const Json& buffer = (*buffers)[b];
+        if (!inBinChunk(buffer)) continue;
+        if (!file.has_bin) fail(source, fmt::format("buffers[{}] has no uri but the file has no BIN chunk", b));
+        auto length = buffer["byteLength"].get<uint64_t>();
+        if (length == 0) fail(source, fmt::format("buffers[{}] in the BIN chunk has byteLength 0", b));
+        if (length > file.bin_length)
+            fail(source, fmt::format("buffers[{}].byteLength {} is more than the BIN chunk holds ({} bytes)", b, length, file.bin_length));
+        bin.lengths[b] = length;
+        // Last in the object, so that it wins over an empty "uri".
+        const BufferScanner::Element& element = (*elements)[b];
+        text.append(file.json, copied, element.close - copied);
+        text += fmt::format("{}\"uri\":\"{}{}\"", element.empty ? "" : ",", bin.name, b);
+        copied = element.close;
+    }
+    text.append(file.json, copied);
+    if (text.size() > std::numeric_limits<unsigned int>::max()) fail(source, "the JSON is over 4 GiB");
+    return text;
+}
+
+tinygltf::Model parseModel(std::string_view json, BinChunkBuffers& bin, const std::filesystem::path& path, const std::string& source)
 {
     tinygltf::TinyGLTF gltf;
     gltf.SetImageLoader(skipImage, nullptr);
-    gltf.SetFsCallbacks(tinygltf::FsCallbacks{fileExists, expandFilePath, readWholeFile, writeWholeFile, nullptr});
+    gltf.SetFsCallbacks(tinygltf::FsCallbacks{fileExists, expandFilePath, readWholeFile, writeWholeFile, &bin});
     std::string base_dir = path.parent_path().string();
     if (base_dir.empty()) base_dir = ".";
     tinygltf::Model model;
@@ -1232,31 +1718,43 @@ tinygltf::Model parseModel(const GltfBytes& bytes, const std::filesystem::path& 
     std::string warn;
     bool ok = false;
     try {
-        if (bytes.binary) {
-            ok = gltf.LoadBinaryFromMemory(&model, &err, &warn, bytes.file.data(), static_cast<unsigned int>(bytes.glb_length), base_dir);
-        } else {
-            ok = gltf.LoadASCIIFromString(&model, &err, &warn, bytes.json.data(), static_cast<unsigned int>(bytes.json.size()), base_dir);
-        }
+        // A GLB too: its container was checked, and its BIN chunk is read through the callbacks.
+        ok = gltf.LoadASCIIFromString(&model, &err, &warn, json.data(), static_cast<unsigned int>(json.size()), base_dir);
     } catch (const std::exception& e) {
         fail(source, std::string("tinygltf failed: ") + e.what());
     }
     if (!warn.empty()) spdlog::debug("{}: tinygltf: {}", source, oneLine(warn));
+    if (!bin.error.empty()) fail(source, bin.error);
     if (!ok) fail(source, err.empty() ? std::string("tinygltf could not load the file") : err);
     return model;
 }
 
-// Checks the JSON ourselves, then lets tinygltf parse it and load the buffers.
-tinygltf::Model loadModel(const std::filesystem::path& path, const std::string& source)
+// Checks the JSON ourselves (reserving the scene's arrays from it), then lets tinygltf parse it
+// and load the buffers, while the BIN chunk is read and the arrays are faulted in beside.
+tinygltf::Model loadModel(const std::filesystem::path& path, const std::string& source, Scene& scene, Prefault& prefault)
 {
-    GltfBytes bytes = readGltfBytes(path, source);
+    GltfFile file = readGltfFile(path, source);
+    BinChunkReader reader;
+    if (file.has_bin) reader.start(file);
+    BinChunkBuffers bin;
+    bin.file = &file;
+    bin.reader = &reader;
+    std::string glb_json;
     {
-        Json root = parseJson(bytes.json, source);
+        Json root = parseJson(file.json, source);
         checkVersion(root, source);
         SchemaChecker(source).check(root);
         checkExtensions(root, source);
         checkBufferViewRanges(root, source);
+        reserveScene(root, file, path, scene, prefault);
+        if (file.binary) {
+            if (!file.bin_problem.empty()) fail(source, "invalid glTF binary: " + file.bin_problem);
+            glb_json = glbJsonForTinygltf(root, file, bin, source);
+            if (glb_json.empty()) reader.stop();  // no buffer is in the chunk
+        }
     }
-    return parseModel(bytes, path, source);
+    if (!glb_json.empty()) std::string().swap(file.json);
+    return parseModel(glb_json.empty() ? std::string_view(file.json) : std::string_view(glb_json), bin, path, source);
 }
 
 }  // namespace
@@ -1264,8 +1762,11 @@ tinygltf::Model loadModel(const std::filesystem::path& path, const std::string& 
 Scene loadGltf(const std::filesystem::path& path)
 {
     std::string source = path.string();
-    tinygltf::Model model = loadModel(path, source);  // the file's bytes are freed by now
-    Scene scene = GltfLoader(model, source).load();
+    Scene scene;
+    Prefault prefault;  // of the scene's arrays, stopped before they could be freed
+    tinygltf::Model model = loadModel(path, source, scene, prefault);  // the file's bytes are freed by now
+    GltfLoader(model, source, scene).load();
+    prefault.stop();
     validateScene(scene, source);
     return scene;
 }
