@@ -16,6 +16,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include "loader_expectations.h"
 #include "loaders/gltf_loader.h"
 #include "loaders/gltf_writer.h"
 #include "util/error.h"
@@ -229,30 +230,12 @@ protected:
 // The error is an InputError, names the file, fits on one line and mentions `fragment`.
 void expectInputError(const fs::path& path, const std::string& fragment = "")
 {
-    try {
-        Scene scene = loadGltf(path);
-        ADD_FAILURE() << path << " loaded with " << scene.objects.size() << " objects";
-    } catch (const InputError& e) {
-        std::string message = e.what();
-        EXPECT_NE(message.find(path.string()), std::string::npos) << message;
-        EXPECT_EQ(message.find('\n'), std::string::npos) << message;
-        EXPECT_EQ(message.find('\r'), std::string::npos) << message;
-        if (!fragment.empty()) {
-            EXPECT_NE(message.find(fragment), std::string::npos) << message;
-        }
-    }
+    test::expectInputErrorFrom(loadGltf, path, fragment);
 }
 
-// Loading either succeeds or throws a one-line InputError; anything else fails the test.
 void expectLoadsOrInputError(const fs::path& path)
 {
-    try {
-        loadGltf(path);
-    } catch (const InputError& e) {
-        std::string message = e.what();
-        ASSERT_NE(message.find(path.string()), std::string::npos) << message;
-        ASSERT_EQ(message.find('\n'), std::string::npos) << message;
-    }
+    test::expectLoadsOrInputErrorFrom(loadGltf, path);
 }
 
 void expectBounds(const Aabb& box, glm::vec3 min, glm::vec3 max, float tolerance = 0.0f)

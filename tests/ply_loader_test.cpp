@@ -16,6 +16,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include "loader_expectations.h"
 #include "loaders/ply_loader.h"
 #include "util/error.h"
 
@@ -143,29 +144,12 @@ void writeText(const fs::path& path, const std::string& text)
 
 void expectInputError(const fs::path& path, const std::string& fragment = "")
 {
-    try {
-        Scene scene = loadPly(path);
-        ADD_FAILURE() << path << " loaded with " << scene.indices.size() / 3 << " triangles";
-    } catch (const InputError& e) {
-        std::string message = e.what();
-        EXPECT_NE(message.find(path.string()), std::string::npos) << message;
-        EXPECT_EQ(message.find('\n'), std::string::npos) << message;
-        EXPECT_EQ(message.find('\r'), std::string::npos) << message;
-        if (!fragment.empty()) {
-            EXPECT_NE(message.find(fragment), std::string::npos) << message;
-        }
-    }
+    test::expectInputErrorFrom(loadPly, path, fragment);
 }
 
 void expectLoadsOrInputError(const fs::path& path)
 {
-    try {
-        loadPly(path);
-    } catch (const InputError& e) {
-        std::string message = e.what();
-        ASSERT_NE(message.find(path.string()), std::string::npos) << message;
-        ASSERT_EQ(message.find('\n'), std::string::npos) << message;
-    }
+    test::expectLoadsOrInputErrorFrom(loadPly, path);
 }
 
 void expectTestScene(const Scene& scene, const fs::path& path)
