@@ -16,7 +16,7 @@ function(tessera_test name)
 endfunction()
 
 tessera_test(scene_test test_scenes.cpp)
-tessera_test(gltf_loader_test)
+tessera_test(gltf_loader_test test_scenes.cpp)
 tessera_test(ply_loader_test)
 tessera_test(plant_test)
 tessera_test(render_region_test VULKAN test_scenes.cpp)

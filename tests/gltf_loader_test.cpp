@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include "loader_expectations.h"
+#include "test_scenes.h"
 #include "loaders/gltf_loader.h"
 #include "loaders/gltf_writer.h"
 #include "util/error.h"
@@ -371,13 +372,8 @@ TEST_F(GltfLoaderTest, PrimitivesSharingAccessorsShareOneMesh)
 
 TEST_F(GltfLoaderTest, WriterOutputRoundTripsWithInstancing)
 {
-    Scene scene;
-    Vertex v[4] = {{{0, 0, 0}, {0, 0, 1}}, {{1, 0, 0}, {0, 0, 1}}, {{1, 1, 0}, {0, 0, 1}}, {{0, 1, 0}, {0, 0, 1}}};
-    uint32_t i[6] = {0, 1, 2, 0, 2, 3};
-    uint32_t quad = scene.addMesh(v, i);
-    scene.addObject(quad, glm::mat4(1.0f), packColor(1, 0, 0));
-    scene.addObject(quad, glm::translate(glm::mat4(1.0f), {5, 0, 0}), packColor(0, 1, 0));
-    scene.addObject(quad, glm::scale(glm::mat4(1.0f), {2, 3, 1}), packColor(1, 0, 0));
+    Scene scene = test::threeQuadInstances();
+    scene.objects[2].color = packColor(1, 0, 0);  // two objects share a material
     for (const char* extension : {".glb", ".gltf"}) {
         SCOPED_TRACE(extension);
         fs::path path = nextPath(extension);

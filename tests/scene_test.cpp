@@ -16,21 +16,10 @@
 namespace tessera {
 namespace {
 
-Scene twoTriangleQuadScene()
-{
-    Scene scene;
-    Vertex v[4] = {{{0, 0, 0}, {0, 0, 1}}, {{1, 0, 0}, {0, 0, 1}}, {{1, 1, 0}, {0, 0, 1}}, {{0, 1, 0}, {0, 0, 1}}};
-    uint32_t i[6] = {0, 1, 2, 0, 2, 3};
-    uint32_t quad = scene.addMesh(v, i);
-    scene.addObject(quad, glm::mat4(1.0f), packColor(1, 0, 0));
-    scene.addObject(quad, glm::translate(glm::mat4(1.0f), {5, 0, 0}), packColor(0, 1, 0));
-    scene.addObject(quad, glm::scale(glm::mat4(1.0f), {2, 3, 1}), packColor(0, 0, 1));
-    return scene;
-}
 
 TEST(SceneStats, CountsInstancesAndStoredGeometrySeparately)
 {
-    Scene scene = twoTriangleQuadScene();
+    Scene scene = test::threeQuadInstances();
     SceneStats s = computeStats(scene.view());
     EXPECT_EQ(s.objects, 3u);
     EXPECT_EQ(s.meshes, 1u);
@@ -46,7 +35,7 @@ TEST(SceneStats, CountsInstancesAndStoredGeometrySeparately)
 
 TEST(SceneStats, FlatteningCopiesSharedMeshesButDrawsTheSame)
 {
-    Scene scene = twoTriangleQuadScene();
+    Scene scene = test::threeQuadInstances();
     Scene flat = flattenInstances(scene.view());
     SceneStats a = computeStats(scene.view()), b = computeStats(flat.view());
     EXPECT_EQ(b.meshes, 3u);
@@ -74,7 +63,7 @@ TEST(Aabb, TransformedBoxContainsEveryTransformedCornerTightly)
 
 TEST(Replicate, CopiesObjectsNotMeshesAndSpreadsThemOnTheGround)
 {
-    Scene scene = twoTriangleQuadScene();
+    Scene scene = test::threeQuadInstances();
     Aabb before = scene.bounds();
     replicateScene(scene, 2, 3);
     EXPECT_EQ(scene.objects.size(), 18u);
@@ -87,17 +76,17 @@ TEST(Replicate, CopiesObjectsNotMeshesAndSpreadsThemOnTheGround)
 
 TEST(Replicate, RejectsZero)
 {
-    Scene scene = twoTriangleQuadScene();
+    Scene scene = test::threeQuadInstances();
     EXPECT_THROW(replicateScene(scene, 0, 3), InputError);
 }
 
 TEST(Validate, RejectsIndexOutOfRangeNanAndEmpty)
 {
-    Scene bad_index = twoTriangleQuadScene();
+    Scene bad_index = test::threeQuadInstances();
     bad_index.indices[4] = 4;
     EXPECT_THROW(validateScene(bad_index, "x"), InputError);
 
-    Scene nan = twoTriangleQuadScene();
+    Scene nan = test::threeQuadInstances();
     nan.vertices[2].position.y = std::numeric_limits<float>::quiet_NaN();
     EXPECT_THROW(validateScene(nan, "x"), InputError);
 
@@ -107,7 +96,7 @@ TEST(Validate, RejectsIndexOutOfRangeNanAndEmpty)
 
 TEST(ComputeNormals, UnitLengthAndFacingTheWinding)
 {
-    Scene scene = twoTriangleQuadScene();
+    Scene scene = test::threeQuadInstances();
     std::vector<Vertex> v(scene.vertices.begin(), scene.vertices.end());
     computeNormals(v, scene.indices);
     for (const Vertex& x : v) EXPECT_NEAR(glm::distance(x.normal, glm::vec3(0, 0, 1)), 0.0f, 1e-6f);

@@ -68,6 +68,18 @@ uint32_t addSphere(Scene& scene, uint32_t rings, uint32_t segments)
 
 }  // namespace
 
+Scene threeQuadInstances()
+{
+    Scene scene;
+    Vertex v[4] = {{{0, 0, 0}, {0, 0, 1}}, {{1, 0, 0}, {0, 0, 1}}, {{1, 1, 0}, {0, 0, 1}}, {{0, 1, 0}, {0, 0, 1}}};
+    uint32_t i[6] = {0, 1, 2, 0, 2, 3};
+    uint32_t quad = scene.addMesh(v, i);
+    scene.addObject(quad, glm::mat4(1.0f), packColor(1, 0, 0));
+    scene.addObject(quad, glm::translate(glm::mat4(1.0f), {5, 0, 0}), packColor(0, 1, 0));
+    scene.addObject(quad, glm::scale(glm::mat4(1.0f), {2, 3, 1}), packColor(0, 0, 1));
+    return scene;
+}
+
 Scene randomScene(uint32_t count, uint64_t seed, float extent)
 {
     Scene scene;
