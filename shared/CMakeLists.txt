@@ -15,6 +15,7 @@ add_library(tessera_shared STATIC
   plant/unit_parts.cpp
   plant/part_cache.cpp
   plant/part_meshes.cpp
+  util/file.cpp
   util/image.cpp
   util/logging.cpp
   util/parse.cpp

@@ -30,6 +30,7 @@
 
 #include "loaders/tinygltf.h"
 #include "util/error.h"
+#include "util/file.h"
 
 #if defined(__linux__)
 #include <sys/mman.h>
@@ -109,36 +110,6 @@ void resizeLarge(std::vector<T>& v, size_t size)
         adviseHugePages(v.data(), size * sizeof(T));
     }
     v.resize(size);
-}
-
-// Opens a regular file for reading; never opens FIFOs or devices, which could block or never end.
-bool openRegularFile(const std::filesystem::path& path, std::ifstream& in, uint64_t& size, std::string& error)
-{
-    std::error_code ec;
-    std::filesystem::file_status status = std::filesystem::status(path, ec);
-    if (ec) {
-        error = ec.message();
-        return false;
-    }
-    if (std::filesystem::is_directory(status)) {
-        error = "is a directory";
-        return false;
-    }
-    if (!std::filesystem::is_regular_file(status)) {
-        error = "is not a regular file";
-        return false;
-    }
-    size = std::filesystem::file_size(path, ec);
-    if (ec) {
-        error = ec.message();
-        return false;
-    }
-    in.open(path, std::ios::binary);
-    if (!in) {
-        error = std::strerror(errno);
-        return false;
-    }
-    return true;
 }
 
 // Reads exactly `size` bytes at `offset`; false if the file has fewer.

@@ -17,6 +17,7 @@
 #include <spdlog/spdlog.h>
 
 #include "util/error.h"
+#include "util/file.h"
 
 namespace tessera {
 namespace {
@@ -109,21 +110,16 @@ bool isInteger(ScalarType type)
     throw InputError(message);
 }
 
-// Reads a regular file whole; never opens FIFOs or devices, which could block or never end.
+// Reads a regular file whole (util/file.h: never FIFOs or devices).
 std::vector<char> readFile(const std::filesystem::path& path, const std::string& source)
 {
-    std::error_code ec;
-    std::filesystem::file_status status = std::filesystem::status(path, ec);
-    if (ec) fail(source, "cannot read file: " + ec.message());
-    if (std::filesystem::is_directory(status)) fail(source, "cannot read file: is a directory");
-    if (!std::filesystem::is_regular_file(status)) fail(source, "cannot read file: not a regular file");
-    uintmax_t size = std::filesystem::file_size(path, ec);
-    if (ec) fail(source, "cannot read file: " + ec.message());
-    std::ifstream in(path, std::ios::binary);
-    if (!in) fail(source, std::string("cannot read file: ") + std::strerror(errno));
+    std::ifstream in;
+    uint64_t size = 0;
+    std::string error;
+    if (!openRegularFile(path, in, size, error)) fail(source, "cannot read file: " + error);
     std::vector<char> bytes(static_cast<size_t>(size));
     in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    if (static_cast<uintmax_t>(in.gcount()) != size) fail(source, "cannot read file: read error");
+    if (static_cast<uint64_t>(in.gcount()) != size) fail(source, "cannot read file: read error");
     return bytes;
 }
 
