@@ -27,10 +27,11 @@ void runExport(const ExportOptions& options)
         failInput("-o {}: expected a .glb or .gltf file name", options.out);
     Scene scene = loadSceneFromOptions(options.scene);
     if (options.flatten) scene = flattenInstances(scene.view());
+    SceneView view = scene.view();
     spdlog::info("writing {}", options.out);
-    writeGltf(scene.view(), out);
-    fmt::print("wrote {} ({} triangles, {} bytes)\n", std::filesystem::absolute(out).string(),
-               computeStats(scene.view()).triangles, std::filesystem::file_size(out));
+    writeGltf(view, out);
+    fmt::print("wrote {} ({} triangles, {} bytes)\n", std::filesystem::absolute(out).string(), computeStats(view).triangles,
+               std::filesystem::file_size(out));
 }
 
 }  // namespace
