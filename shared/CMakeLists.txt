@@ -3,6 +3,16 @@ add_library(tessera_shared STATIC
   scene/scene.cpp
   scene/camera.cpp
   scene/replicate.cpp
+  scene/camera_path.cpp
+  balance/wall_layout.cpp
+  balance/gpu_tree.cpp
+  balance/footprints.cpp
+  balance/strip_split.cpp
+  balance/balancer.cpp
+  transport/shared_segment.cpp
+  transport/shared_barrier.cpp
+  transport/ring_buffer.cpp
+  transport/shm_transport.cpp
   loaders/gltf_loader.cpp
   loaders/gltf_writer.cpp
   loaders/ply_loader.cpp
@@ -19,8 +29,9 @@ add_library(tessera_shared STATIC
   util/image.cpp
   util/logging.cpp
   util/parse.cpp
+  util/thread_pool.cpp
 )
 target_include_directories(tessera_shared PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tessera_shared
-  PUBLIC glm::glm spdlog::spdlog fmt::fmt Threads::Threads
+  PUBLIC glm::glm spdlog::spdlog fmt::fmt Threads::Threads Boost::headers rt
   PRIVATE tessera_warnings TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::STB)
