@@ -6,5 +6,11 @@ add_executable(tessera
   render_command.cpp
   bench_command.cpp
   export_command.cpp
+  wall_run.cpp
+  worker_processes.cpp
+  run_report.cpp
+  bench_wall.cpp
 )
+# The coordinator starts tessera-worker from its own directory.
+add_dependencies(tessera tessera-worker)
 target_link_libraries(tessera PRIVATE tessera_shared tessera_worker CLI11::CLI11 tessera_warnings)

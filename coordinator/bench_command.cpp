@@ -1,5 +1,7 @@
 #include "bench_command.h"
 
+#include "bench_wall.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -86,7 +88,7 @@ void benchLoad(const BenchOptions& options)
 void addBenchCommand(CLI::App& app)
 {
     auto options = std::make_shared<BenchOptions>();
-    CLI::App* bench = app.add_subcommand("bench", "Measure rendering and loading speed");
+    CLI::App* bench = app.add_subcommand("bench", "Measure rendering, loading and wall balancing");
     bench->require_subcommand(1);
 
     CLI::App* raster = bench->add_subcommand("raster", "Full-frame rendering throughput of one scene");
@@ -102,6 +104,8 @@ void addBenchCommand(CLI::App& app)
     load->add_option("file", options->file, "A .gltf, .glb or .ply file")->required();
     load->add_option("--runs", options->frames, "Loads measured")->check(CLI::Range(1u, 1000u))->capture_default_str();
     load->callback([options] { benchLoad(*options); });
+
+    addBenchWallCommand(*bench);
 }
 
 }  // namespace tessera

@@ -8,6 +8,7 @@
 #include "render_command.h"
 #include "util/error.h"
 #include "util/logging.h"
+#include "wall_run.h"
 
 int main(int argc, char** argv)
 {
@@ -33,6 +34,9 @@ int main(int argc, char** argv)
     } catch (const tessera::InputError& e) {
         fmt::print(stderr, "tessera: error: {}\n", e.what());
         return tessera::kExitBadInput;
+    } catch (const tessera::Interrupted&) {
+        fmt::print(stderr, "tessera: interrupted\n");
+        return 130;
     } catch (const std::exception& e) {
         fmt::print(stderr, "tessera: error: {}\n", e.what());
         return 1;

@@ -3,74 +3,183 @@
 #include <charconv>
 #include <filesystem>
 #include <memory>
+#include <thread>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <sys/statvfs.h>
 
-#include "renderer.h"
+#include "run_report.h"
 #include "scene_options.h"
 #include "util/error.h"
-#include "util/image.h"
 #include "util/parse.h"
+#include "wall/run_control.h"
+#include "wall_run.h"
 
 namespace tessera {
 
 namespace {
 
+// Without --tile the 1920x1080 screen is shared among the tiles, so that runs with
+// different worker counts draw the same frame (strong scaling).
+constexpr uint32_t kDefaultScreenWidth = 1920;
+constexpr uint32_t kDefaultScreenHeight = 1080;
+constexpr uint32_t kMinTileSide = 16;
+
 struct RenderOptions {
     SceneOptions scene;
-    uint32_t width = 1920;
-    uint32_t height = 1080;
-    std::string camera;  // empty: the default three-quarter view
-    std::string region;  // empty: the full screen
-    std::string out = "tessera.png";
-    uint32_t device = 0;
+    uint32_t gpus = 0;         // 0: from --wall, else 1
+    std::string wall;          // RxC
+    std::string tile;          // WxH
+    std::string devices;       // I,J,...
+    uint64_t frames = 1;
+    std::string path = "walkthrough";
+    std::string save_path;
+    std::string camera;
+    std::string balance = "strips";
+    uint32_t strips = 2048;
+    double damping = 0.5;
+    uint32_t balance_threads = 0;  // 0: the cores shared among the workers
+    std::string out = "tessera-out";
+    std::string save_frames = "last";
+    bool region_outlines = false;
+    std::string stats;
     bool validation = false;
+    double sync_timeout_s = 120.0;
 };
 
-// "X,Y,W,H" -> a pixel rectangle.
-PixelRect parseRegion(const std::string& text)
+std::vector<uint32_t> parseDevices(const std::string& text, uint32_t workers)
 {
-    uint32_t v[4] = {0, 0, 0, 0};
+    std::vector<uint32_t> devices;
+    if (text.empty()) return devices;
     const char* p = text.data();
-    const char* end = text.data() + text.size();
-    for (int i = 0; i < 4; ++i) {
-        auto [next, ec] = std::from_chars(p, end, v[i]);
-        if (ec != std::errc() || (i < 3 && (next == end || *next != ',')) || (i == 3 && next != end))
-            failInput("--region: expected X,Y,W,H in pixels, got '{}'", text);
+    const char* end = p + text.size();
+    for (;;) {
+        uint32_t value = 0;
+        auto [next, ec] = std::from_chars(p, end, value);
+        if (ec != std::errc() || (next != end && *next != ','))
+            failInput("--device: expected device indices like 0,1,2, got '{}'", text);
+        devices.push_back(value);
+        if (next == end) break;
         p = next + 1;
     }
-    return {v[0], v[1], v[2], v[3]};
+    if (devices.size() == 1) devices.assign(workers, devices[0]);
+    if (devices.size() != workers)
+        failInput("--device {}: names {} devices for {} workers (give one per worker, or one for all)", text, devices.size(), workers);
+    return devices;
+}
+
+WallLayout wallFromOptions(const RenderOptions& options)
+{
+    WallLayout layout;
+    if (!options.wall.empty()) {
+        auto [rows, columns] = parseExtent(options.wall, "--wall (rows x columns)");
+        layout.rows = rows;
+        layout.columns = columns;
+        uint64_t k = uint64_t(rows) * columns;
+        if (options.gpus != 0 && k != options.gpus)
+            failInput("--wall {} has {} tiles but --gpus is {}: one GPU drives one tile", options.wall, k, options.gpus);
+    } else {
+        layout = defaultWallFor(options.gpus == 0 ? 1 : options.gpus);
+    }
+    if (layout.workers() < 1 || layout.workers() > kMaxWorkers)
+        failInput("--gpus/--wall: {} workers; Tessera runs 1 to {}", layout.workers(), kMaxWorkers);
+    if (!options.tile.empty()) {
+        auto [w, h] = parseExtent(options.tile, "--tile");
+        layout.tile_width = w;
+        layout.tile_height = h;
+    } else {
+        layout.tile_width = kDefaultScreenWidth / layout.columns;
+        layout.tile_height = kDefaultScreenHeight / layout.rows;
+    }
+    if (layout.tile_width < kMinTileSide || layout.tile_height < kMinTileSide)
+        failInput("--tile {}x{}: tiles must be at least {}x{} pixels", layout.tile_width, layout.tile_height, kMinTileSide, kMinTileSide);
+    if (uint64_t(layout.tile_width) * layout.columns > 16384 || uint64_t(layout.tile_height) * layout.rows > 16384)
+        failInput("the {}x{} screen is larger than 16384 pixels on a side, which today's workers cannot hold",
+                  uint64_t(layout.tile_width) * layout.columns, uint64_t(layout.tile_height) * layout.rows);
+    return layout;
+}
+
+CameraPath pathFromOptions(const RenderOptions& options, const SceneView& view, float aspect)
+{
+    if (!options.camera.empty()) {
+        if (options.path != "walkthrough") failInput("--camera and --path exclude each other");
+        return CameraPath{{parseCamera(options.camera, view.bounds)}};
+    }
+    if (options.path == "walkthrough") return walkthroughPath(view, aspect);
+    return loadCameraPath(options.path);
+}
+
+// Shared memory lives in /dev/shm (tmpfs); running out there mid-run would be a SIGBUS.
+void checkSharedMemory(const WallLayout& layout, size_t scene_bytes)
+{
+    struct statvfs fs {};
+    if (statvfs("/dev/shm", &fs) != 0) return;
+    double free_bytes = double(fs.f_bavail) * double(fs.f_frsize);
+    double k = layout.workers();
+    double tile = double(layout.tile_width) * layout.tile_height * 4.0;
+    double need = double(scene_bytes) + k * (k - 1.0) * 2.0 * tile + k * tile;
+    if (need > free_bytes)
+        failInput("this run needs about {:.0f} MiB of shared memory and /dev/shm has {:.0f} MiB free", need / (1 << 20),
+                  free_bytes / (1 << 20));
 }
 
 void runRender(const RenderOptions& options)
 {
-    PixelRect region = options.region.empty() ? PixelRect{0, 0, options.width, options.height} : parseRegion(options.region);
-    if (region.empty() || uint64_t(region.x) + region.width > options.width || uint64_t(region.y) + region.height > options.height)
-        failInput("--region {}: must be a non-empty rectangle inside the {}x{} screen", options.region, options.width, options.height);
-    std::filesystem::path out(options.out);
-    if (out.has_parent_path() && !std::filesystem::is_directory(out.parent_path()))
-        failInput("--out {}: directory {} does not exist", options.out, out.parent_path().string());
+    WallRunOptions run;
+    run.layout = wallFromOptions(options);
+    const uint32_t workers = run.layout.workers();
+    run.devices = parseDevices(options.devices, workers);
+    if (options.frames == 0) failInput("--frames: must be at least 1");
+    run.frames = options.frames;
+    run.balance.mode = parseBalanceMode(options.balance);
+    run.balance.strip_count = options.strips;
+    run.balance.time_damping = options.damping;
+    uint32_t cores = std::max(1u, std::thread::hardware_concurrency());
+    run.balance_threads = options.balance_threads != 0 ? options.balance_threads : std::max(1u, cores / workers);
+    run.save_frames = FrameList::parse(options.save_frames);
+    if (run.save_frames.largestNamed() >= run.frames)
+        failInput("--save-frames {}: frame {} is past the run's last frame {}", options.save_frames,
+                  run.save_frames.largestNamed(), run.frames - 1);
+    run.region_outlines = options.region_outlines;
+    run.validation = options.validation;
+    if (!(options.sync_timeout_s > 0.0)) failInput("--sync-timeout: must be positive");
+    run.timeout = std::chrono::milliseconds(int64_t(options.sync_timeout_s * 1000.0));
+    run.log_level = spdlog::level::to_string_view(spdlog::get_level()).data();
+
+    std::error_code ec;
+    std::filesystem::create_directories(options.out, ec);
+    if (!std::filesystem::is_directory(options.out))
+        failInput("--out {}: cannot create the directory{}", options.out, ec ? ": " + ec.message() : "");
+    run.out_dir = std::filesystem::absolute(options.out).string();
+    if (!options.stats.empty()) {
+        std::filesystem::path stats(options.stats);
+        if (stats.has_parent_path() && !std::filesystem::is_directory(stats.parent_path()))
+            failInput("--stats {}: directory {} does not exist", options.stats, stats.parent_path().string());
+    }
 
     Scene scene = loadSceneFromOptions(options.scene);
     SceneView view = scene.view();
-    float aspect = float(options.width) / float(options.height);
-    Camera camera = options.camera.empty() ? defaultCamera(view.bounds, aspect) : parseCamera(options.camera, view.bounds);
+    float aspect = float(run.layout.screenWidth()) / float(run.layout.screenHeight());
+    CameraPath path = pathFromOptions(options, view, aspect);
+    if (!options.save_path.empty()) saveCameraPath(path, options.save_path);
+    checkSharedMemory(run.layout, scene.vertices.size() * sizeof(Vertex) + scene.indices.size() * 4 +
+                                      scene.objects.size() * sizeof(Object));
 
-    Renderer renderer(RendererOptions{options.device, options.validation});
-    spdlog::info("uploading geometry to {}", renderer.deviceName());
-    renderer.setScene(view);
-    spdlog::info("rendering {}x{} region of a {}x{} frame", region.width, region.height, options.width, options.height);
-    ImageRgba8 image = renderer.render(camera, options.width, options.height, region);
-    writePng(out, image);
+    spdlog::info("{} worker(s): {}x{} wall of {}x{} tiles ({}x{} screen), balance {}, {} frame(s)", workers, run.layout.rows,
+                 run.layout.columns, run.layout.tile_width, run.layout.tile_height, run.layout.screenWidth(),
+                 run.layout.screenHeight(), balanceModeName(run.balance.mode), run.frames);
+    WallRunResult result = runWall(run, view, scene.name, path);
+    if (!options.stats.empty()) writeStatsCsv(options.stats, result);
 
-    const RenderStats& stats = renderer.lastStats();
-    fmt::print("rendered {} triangles ({} objects) of {} in {:.1f} ms ({:.1f} ms on the device, {:.2f} M triangles/s)\n",
-               stats.triangles_drawn, stats.objects_drawn, scene.name, stats.frame_ms, stats.gpu_ms,
-               double(stats.triangles_drawn) / (stats.gpu_ms * 1e3));
-    fmt::print("wrote {}\n", std::filesystem::absolute(out).string());
-    if (renderer.validationMessages() > 0)
-        throw std::runtime_error(fmt::format("{} Vulkan validation message(s) reported", renderer.validationMessages()));
+    fmt::print("{}: {} worker(s) on {}, {}x{} wall of {}x{} tiles, balance {}\n", scene.name, workers,
+               result.device_names.empty() ? "?" : result.device_names[0], run.layout.rows, run.layout.columns,
+               run.layout.tile_width, run.layout.tile_height, balanceModeName(run.balance.mode));
+    fmt::print("{}", formatSummary(summarize(result, run.layout)));
+    if (!result.written.empty())
+        fmt::print("wrote {} wall image(s) and their tiles to {} (last: {})\n", result.written.size(), run.out_dir,
+                   std::filesystem::path(result.written.back()).filename().string());
+    if (!options.stats.empty()) fmt::print("wrote {}\n", std::filesystem::absolute(options.stats).string());
 }
 
 }  // namespace
@@ -78,16 +187,33 @@ void runRender(const RenderOptions& options)
 void addRenderCommand(CLI::App& app)
 {
     auto options = std::make_shared<RenderOptions>();
-    CLI::App* command = app.add_subcommand("render", "Render one frame of a scene to a PNG");
+    CLI::App* command = app.add_subcommand("render", "Render frames on a display wall: one worker process per GPU, balanced regions, frame exchange");
     command->add_option("--scene", options->scene.spec, "plant, plant:SIZE[:SEED] or a .gltf/.glb/.ply file (default: plant)");
     addReplicateOption(*command, options->scene);
-    command->add_option("--width", options->width, "Screen width in pixels")->check(CLI::Range(1u, 32768u));
-    command->add_option("--height", options->height, "Screen height in pixels")->check(CLI::Range(1u, 32768u));
-    command->add_option("--camera", options->camera, "EX,EY,EZ,TX,TY,TZ[,FOV] (default: a view of the whole scene)");
-    command->add_option("--region", options->region, "Render only X,Y,W,H of the screen (default: all of it)");
-    command->add_option("--out", options->out, "PNG file to write")->capture_default_str();
-    command->add_option("--device", options->device, "Vulkan device index")->capture_default_str();
-    command->add_flag("--validation", options->validation, "Enable the Khronos validation layer; any message fails the run");
+    command->add_option("--gpus", options->gpus, "Worker processes, one per GPU and monitor tile (1-16; default: from --wall, else 1)")
+        ->check(CLI::Range(1u, kMaxWorkers));
+    command->add_option("--wall", options->wall, "RxC: rows x columns of monitor tiles (default: as square as --gpus allows)");
+    command->add_option("--tile", options->tile, "WxH: pixels per monitor tile (default: 1920x1080 shared among the tiles)");
+    command->add_option("--device", options->devices, "Vulkan device of each worker: I,J,... or one for all (default: round-robin)");
+    command->add_option("--frames", options->frames, "Frames to render; a shorter path loops")->capture_default_str();
+    command->add_option("--path", options->path, "Camera path: walkthrough (1,200 frames from the scene's bounds) or a JSON file")
+        ->capture_default_str();
+    command->add_option("--save-path", options->save_path, "Write the camera path used to this JSON file");
+    command->add_option("--camera", options->camera, "EX,EY,EZ,TX,TY,TZ[,FOV]: one fixed camera instead of a path");
+    command->add_option("--balance", options->balance, "Screen partitioning: even, bisect, time or strips")->capture_default_str();
+    command->add_option("--strips", options->strips, "Strips per split for --balance strips")->check(CLI::Range(2u, 1u << 20))
+        ->capture_default_str();
+    command->add_option("--damping", options->damping, "How far --balance time moves a split toward its target each frame (0-1]")
+        ->check(CLI::Range(0.01, 1.0))->capture_default_str();
+    command->add_option("--balance-threads", options->balance_threads, "Threads per worker for load balancing (default: cores / workers)");
+    command->add_option("--out", options->out, "Directory for wall-FRAME.png and tile-J-FRAME.png")->capture_default_str();
+    command->add_option("--save-frames", options->save_frames, "Frames to write: last, all, none or a list like 0,10,20-30")
+        ->capture_default_str();
+    command->add_flag("--region-outlines", options->region_outlines, "Draw each worker's region borders into the saved images");
+    command->add_option("--stats", options->stats, "Write every worker's per-frame measurements to this CSV file");
+    command->add_flag("--validation", options->validation, "Enable the Khronos validation layer in every worker; any message fails the run");
+    command->add_option("--sync-timeout", options->sync_timeout_s, "Seconds any process waits for another before the run fails")
+        ->capture_default_str();
     command->callback([options] { runRender(*options); });
 }
 

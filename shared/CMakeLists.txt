@@ -25,11 +25,14 @@ add_library(tessera_shared STATIC
   plant/unit_parts.cpp
   plant/part_cache.cpp
   plant/part_meshes.cpp
+  wall/scene_segment.cpp
+  wall/region_outlines.cpp
   util/file.cpp
   util/image.cpp
   util/logging.cpp
   util/parse.cpp
   util/thread_pool.cpp
+  util/frame_list.cpp
 )
 target_include_directories(tessera_shared PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tessera_shared

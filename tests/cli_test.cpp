@@ -1,5 +1,4 @@
 // The tessera executable as a user runs it: real processes, exit codes, one-line errors.
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
@@ -12,64 +11,17 @@
 
 #include <gtest/gtest.h>
 
+#include "tessera_process.h"
 #include "util/image.h"
 
 namespace tessera {
 namespace {
-
-struct ProcessResult {
-    int exit_code = -1;
-    std::string out;
-    std::string err;
-};
-
-std::string slurp(const std::filesystem::path& path)
-{
-    std::ifstream in(path);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-// Forks and execs the tessera binary with `args`, capturing stdout and stderr in files.
-ProcessResult runTessera(const std::vector<std::string>& args)
-{
-    auto dir = std::filesystem::temp_directory_path() / ("tessera-cli-" + std::to_string(getpid()));
-    std::filesystem::create_directories(dir);
-    auto out_path = dir / "out.txt", err_path = dir / "err.txt";
-    pid_t pid = fork();
-    if (pid == 0) {
-        if (!std::freopen(out_path.c_str(), "w", stdout) || !std::freopen(err_path.c_str(), "w", stderr)) _exit(127);
-        std::vector<char*> argv;
-        std::string exe = TESSERA_EXECUTABLE;
-        argv.push_back(exe.data());
-        std::vector<std::string> copy = args;
-        for (auto& a : copy) argv.push_back(a.data());
-        argv.push_back(nullptr);
-        execv(exe.c_str(), argv.data());
-        _exit(127);
-    }
-    int status = 0;
-    waitpid(pid, &status, 0);
-    ProcessResult run;
-    run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    run.out = slurp(out_path);
-    run.err = slurp(err_path);
-    return run;
-}
 
 std::filesystem::path tempFile(const std::string& name, const std::string& content)
 {
     auto path = std::filesystem::temp_directory_path() / ("tessera-cli-" + std::to_string(getpid()) + "-" + name);
     std::ofstream(path) << content;
     return path;
-}
-
-// The error line is the only line on stderr (logging is switched off).
-void expectOneLineError(const ProcessResult& run, const std::string& must_contain)
-{
-    EXPECT_EQ(run.exit_code, 2) << run.err;
-    EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
-    EXPECT_NE(run.err.find(must_contain), std::string::npos) << run.err;
-    EXPECT_NE(run.err.find("error"), std::string::npos) << run.err;
 }
 
 TEST(Cli, InfoPrintsTheTriangleCountAsAPlainNumber)
@@ -121,27 +73,47 @@ TEST(Cli, MissingFileAndBadSpecsAreOneLineErrors)
 
 TEST(Cli, BadRenderOptionsAreOneLineErrors)
 {
-    expectOneLineError(runTessera({"--log-level", "off", "render", "--scene", "plant:10K", "--width", "64", "--height", "64",
-                                   "--region", "60,0,10,10"}),
-                       "--region");
-    expectOneLineError(runTessera({"--log-level", "off", "render", "--scene", "plant:10K", "--camera", "1,2,3"}), "--camera");
-    expectOneLineError(runTessera({"--log-level", "off", "render", "--scene", "plant:10K", "--out", "/nonexistent/dir/x.png"}),
-                       "/nonexistent/dir");
+    auto render = [](std::vector<std::string> extra) {
+        std::vector<std::string> args{"--log-level", "off", "render", "--scene", "plant:10K", "--tile", "64x48"};
+        args.insert(args.end(), extra.begin(), extra.end());
+        return runTessera(args);
+    };
+    expectOneLineError(render({"--camera", "1,2,3"}), "--camera");
+    expectOneLineError(render({"--out", "/proc/no-such-dir/out"}), "--out");
+    expectOneLineError(render({"--gpus", "3", "--wall", "2x2"}), "--wall");
+    expectOneLineError(render({"--wall", "5x4"}), "20 workers");
+    expectOneLineError(render({"--wall", "2by2"}), "--wall");
+    expectOneLineError(render({"--tile", "8x8"}), "--tile");
+    expectOneLineError(render({"--balance", "magic"}), "--balance");
+    expectOneLineError(render({"--frames", "3", "--save-frames", "1,7"}), "--save-frames");
+    expectOneLineError(render({"--save-frames", "2-1"}), "--save-frames");
+    expectOneLineError(render({"--gpus", "2", "--device", "0,0,0"}), "--device");
+    expectOneLineError(render({"--device", "7"}), "--device 7");
+    expectOneLineError(render({"--path", "/nonexistent/path.json"}), "/nonexistent/path.json");
+    expectOneLineError(render({"--stats", "/nonexistent/dir/stats.csv"}), "--stats");
+    ProcessResult too_many = runTessera({"--log-level", "off", "render", "--gpus", "17"});
+    EXPECT_EQ(too_many.exit_code, 2);
     ProcessResult unknown = runTessera({"render", "--no-such-option"});
     EXPECT_EQ(unknown.exit_code, 2);
 }
 
-TEST(Cli, RenderWritesAPngOfTheRequestedSize)
+TEST(Cli, RenderWritesTheWallAndItsTiles)
 {
-    auto out = std::filesystem::temp_directory_path() / ("tessera-cli-" + std::to_string(getpid()) + "-frame.png");
-    std::filesystem::remove(out);
-    ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:100K", "--width", "96", "--height", "64",
-                          "--out", out.string(), "--validation"});
+    auto out = freshTempDir("render-out");
+    ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:100K", "--gpus", "2", "--tile", "48x64",
+                                    "--frames", "2", "--out", out.string(), "--validation"});
     ASSERT_EQ(run.exit_code, 0) << run.err;
-    EXPECT_NE(run.out.find("triangles"), std::string::npos);
-    ImageRgba8 image = readPng(out);
-    EXPECT_EQ(image.width, 96u);
-    EXPECT_EQ(image.height, 64u);
+    EXPECT_NE(run.out.find("frames/s"), std::string::npos) << run.out;
+    EXPECT_NE(run.out.find("balance max/mean"), std::string::npos) << run.out;
+    ImageRgba8 wall = readPng(out / "wall-0001.png");
+    EXPECT_EQ(wall.width, 96u);
+    EXPECT_EQ(wall.height, 64u);
+    for (uint32_t j = 0; j < 2; ++j) {
+        ImageRgba8 tile = readPng(out / ("tile-" + std::to_string(j) + "-0001.png"));
+        ImageRgba8 expected = crop(wall, 48 * j, 0, 48, 64);
+        EXPECT_EQ(compareImages(tile, expected).differing_pixels, 0u) << "tile " << j;
+    }
+    EXPECT_FALSE(std::filesystem::exists(out / "wall-0000.png")) << "by default only the last frame is saved";
 }
 
 }  // namespace

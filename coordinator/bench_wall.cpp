@@ -1,0 +1,93 @@
+#include "bench_wall.h"
+
+#include <filesystem>
+#include <memory>
+#include <thread>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include "run_report.h"
+#include "scene_options.h"
+#include "util/error.h"
+#include "util/parse.h"
+#include "wall/run_control.h"
+#include "wall_run.h"
+
+namespace tessera {
+
+namespace {
+
+struct BenchWallOptions {
+    SceneOptions scene;
+    std::vector<uint32_t> gpus{2, 4};
+    std::vector<std::string> modes{"even", "bisect", "time", "strips"};
+    std::string screen = "960x540";
+    uint64_t frames = kWalkthroughFrames;
+    uint32_t strips = 2048;
+};
+
+void benchWall(const BenchWallOptions& options)
+{
+    auto [screen_w, screen_h] = parseExtent(options.screen, "--screen");
+    std::vector<BalanceMode> modes;
+    for (const std::string& m : options.modes) modes.push_back(parseBalanceMode(m));
+    for (uint32_t k : options.gpus)
+        if (k < 1 || k > kMaxWorkers) failInput("--gpus: {} workers; Tessera runs 1 to {}", k, kMaxWorkers);
+
+    Scene scene = loadSceneFromOptions(options.scene);
+    SceneView view = scene.view();
+    CameraPath path = walkthroughPath(view, float(screen_w) / float(screen_h));
+    std::filesystem::path out = std::filesystem::temp_directory_path() / fmt::format("tessera-bench-wall-{}", getpid());
+    std::filesystem::create_directories(out);
+
+    std::vector<std::string> rows;
+    for (uint32_t k : options.gpus) {
+        for (BalanceMode mode : modes) {
+            WallRunOptions run;
+            run.layout = defaultWallFor(k);
+            run.layout.tile_width = screen_w / run.layout.columns;
+            run.layout.tile_height = screen_h / run.layout.rows;
+            run.frames = options.frames;
+            run.balance.mode = mode;
+            run.balance.strip_count = options.strips;
+            run.balance_threads = std::max(1u, std::thread::hardware_concurrency() / k);
+            run.save_frames = FrameList::parse("none");
+            run.out_dir = out.string();
+            run.log_level = spdlog::level::to_string_view(spdlog::get_level()).data();
+            spdlog::info("{} workers ({}x{}), balance {}: {} frames", k, run.layout.rows, run.layout.columns,
+                         balanceModeName(mode), run.frames);
+            RunSummary s = summarize(runWall(run, view, scene.name, path), run.layout);
+            rows.push_back(fmt::format("| {} ({}x{}) | {} | {:.3f} | {:.3f} (frame {}) | {:.2f} | {:.1f}% | {:.2f} | {:.2f} | {:.2f} | {:.2f} |",
+                                       k, run.layout.rows, run.layout.columns, balanceModeName(mode), s.balance_mean,
+                                       s.balance_worst, s.balance_worst_frame, s.balancer_ms, s.balancer_share * 100.0,
+                                       s.exchange_bytes_per_frame / 1e6, s.sort_last_bytes_per_frame / 1e6,
+                                       s.frames_per_second, s.mean_triangles_per_worker / 1e6));
+        }
+    }
+    std::filesystem::remove_all(out);
+    fmt::print("{}, {}x{} screen, {} frames of the walkthrough\n\n", scene.name, screen_w, screen_h, options.frames);
+    fmt::print("| workers (wall) | balance | triangles max/mean, mean | worst | balancer ms/frame | share of frame | "
+               "exchange MB/frame | sort-last MB/frame | frames/s | M triangles/worker/frame |\n");
+    fmt::print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    for (const std::string& row : rows) fmt::print("{}\n", row);
+}
+
+}  // namespace
+
+void addBenchWallCommand(CLI::App& bench)
+{
+    auto options = std::make_shared<BenchWallOptions>();
+    CLI::App* wall = bench.add_subcommand("wall", "Every balance mode at every worker count over the walkthrough, in one table");
+    wall->add_option("--scene", options->scene.spec, "Scene spec or file")->capture_default_str();
+    addReplicateOption(*wall, options->scene);
+    wall->add_option("--gpus", options->gpus, "Worker counts")->delimiter(',')->capture_default_str();
+    wall->add_option("--balance", options->modes, "Balance modes")->delimiter(',')->capture_default_str();
+    wall->add_option("--screen", options->screen, "WxH of the whole wall, shared among the tiles")->capture_default_str();
+    wall->add_option("--frames", options->frames, "Frames of the walkthrough per run")->capture_default_str();
+    wall->add_option("--strips", options->strips, "Strips per split for the strips mode")->capture_default_str();
+    wall->callback([options] { benchWall(*options); });
+}
+
+}  // namespace tessera

@@ -1,0 +1,87 @@
+#include "run_report.h"
+
+#include <algorithm>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "util/error.h"
+
+namespace tessera {
+
+RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
+{
+    RunSummary s;
+    s.frames = result.frames.size();
+    if (s.frames == 0) return s;
+    s.frames_per_second = result.total_ms > 0.0 ? double(s.frames) / (result.total_ms / 1e3) : 0.0;
+    double frame_ms = 0.0, balance_sum = 0.0, balancer_ms = 0.0, bytes = 0.0, triangles = 0.0;
+    s.balance_worst = 0.0;
+    for (uint64_t f = 0; f < s.frames; ++f) {
+        const auto& workers = result.frames[f];
+        uint64_t most = 0, total = 0;
+        double slowest_balancer = 0.0;
+        for (const WorkerFrameStats& w : workers) {
+            most = std::max(most, w.triangles_submitted);
+            total += w.triangles_submitted;
+            bytes += double(w.bytes_sent);
+            slowest_balancer = std::max(slowest_balancer, w.footprint_ms + w.balance_ms);
+        }
+        double mean = double(total) / double(workers.size());
+        double ratio = mean > 0.0 ? double(most) / mean : 1.0;
+        balance_sum += ratio;
+        if (ratio > s.balance_worst) {
+            s.balance_worst = ratio;
+            s.balance_worst_frame = f;
+        }
+        triangles += mean;
+        balancer_ms += slowest_balancer;
+        frame_ms += f < result.frame_ms.size() ? result.frame_ms[f] : 0.0;
+    }
+    double n = double(s.frames);
+    s.mean_frame_ms = frame_ms / n;
+    s.mean_triangles_per_worker = triangles / n;
+    s.balance_mean = balance_sum / n;
+    s.balancer_ms = balancer_ms / n;
+    s.balancer_share = s.mean_frame_ms > 0.0 ? s.balancer_ms / s.mean_frame_ms : 0.0;
+    s.exchange_bytes_per_frame = bytes / n;
+    double k = double(layout.workers());
+    s.sort_last_bytes_per_frame = k * (k - 1.0) * double(layout.tile_width) * double(layout.tile_height) * 8.0;
+    return s;
+}
+
+void writeStatsCsv(const std::filesystem::path& file, const WallRunResult& result)
+{
+    std::ofstream out(file);
+    if (!out) failInput("--stats {}: cannot be written", file.string());
+    out << "frame,worker,region_x,region_y,region_width,region_height,objects,triangles,balancer_triangles,"
+           "bytes_sent,bytes_received,camera_sync_ms,footprint_ms,balance_ms,render_ms,gpu_ms,send_ms,"
+           "render_sync_ms,receive_ms,display_ms,display_sync_ms,frame_ms\n";
+    for (uint64_t f = 0; f < result.frames.size(); ++f) {
+        double frame_ms = f < result.frame_ms.size() ? result.frame_ms[f] : 0.0;
+        for (uint32_t w = 0; w < result.frames[f].size(); ++w) {
+            const WorkerFrameStats& s = result.frames[f][w];
+            out << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n",
+                               f, w, s.region.x, s.region.y, s.region.width, s.region.height, s.objects_submitted,
+                               s.triangles_submitted, s.balancer_triangles, s.bytes_sent, s.bytes_received,
+                               s.camera_sync_ms, s.footprint_ms, s.balance_ms, s.render_ms, s.gpu_ms, s.send_ms,
+                               s.render_sync_ms, s.receive_ms, s.display_ms, s.display_sync_ms, frame_ms);
+        }
+    }
+    out.flush();
+    if (!out) failInput("--stats {}: write failed", file.string());
+}
+
+std::string formatSummary(const RunSummary& s)
+{
+    return fmt::format(
+        "{} frames at {:.2f} frames/s ({:.1f} ms a frame)\n"
+        "triangles per worker: {:.2f} M a frame; balance max/mean {:.3f} on average, {:.3f} at worst (frame {})\n"
+        "load balancing: {:.2f} ms a frame ({:.1f}% of the frame)\n"
+        "exchange: {:.2f} MB a frame (a direct-send sort-last composite would move {:.2f} MB)\n",
+        s.frames, s.frames_per_second, s.mean_frame_ms, s.mean_triangles_per_worker / 1e6, s.balance_mean,
+        s.balance_worst, s.balance_worst_frame, s.balancer_ms, s.balancer_share * 100.0, s.exchange_bytes_per_frame / 1e6,
+        s.sort_last_bytes_per_frame / 1e6);
+}
+
+}  // namespace tessera

@@ -1,0 +1,63 @@
+#include "util/frame_list.h"
+
+#include <algorithm>
+#include <charconv>
+
+#include "util/error.h"
+
+namespace tessera {
+
+namespace {
+
+uint64_t parseFrame(std::string_view item, std::string_view whole)
+{
+    uint64_t value = 0;
+    auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), value);
+    if (item.empty() || ec != std::errc() || end != item.data() + item.size())
+        failInput("--save-frames: expected last, all, none or frame numbers and ranges like 0,10,20-30, got '{}'", whole);
+    return value;
+}
+
+}  // namespace
+
+FrameList FrameList::parse(std::string_view text)
+{
+    FrameList list;
+    if (text == "none") return list;
+    if (text == "all") {
+        list.all_ = true;
+        return list;
+    }
+    size_t start = 0;
+    while (start <= text.size()) {
+        size_t comma = std::min(text.find(',', start), text.size());
+        std::string_view item = text.substr(start, comma - start);
+        if (item == "last") {
+            list.last_ = true;
+        } else if (size_t dash = item.find('-'); dash != std::string_view::npos) {
+            uint64_t first = parseFrame(item.substr(0, dash), text), last = parseFrame(item.substr(dash + 1), text);
+            if (last < first) failInput("--save-frames: range '{}' ends before it starts", item);
+            list.ranges_.emplace_back(first, last);
+        } else {
+            uint64_t frame = parseFrame(item, text);
+            list.ranges_.emplace_back(frame, frame);
+        }
+        start = comma + 1;
+    }
+    return list;
+}
+
+bool FrameList::contains(uint64_t frame, uint64_t frame_count) const
+{
+    if (all_ || (last_ && frame + 1 == frame_count)) return true;
+    return std::any_of(ranges_.begin(), ranges_.end(), [&](const auto& r) { return frame >= r.first && frame <= r.second; });
+}
+
+uint64_t FrameList::largestNamed() const
+{
+    uint64_t largest = 0;
+    for (const auto& r : ranges_) largest = std::max(largest, r.first);
+    return largest;
+}
+
+}  // namespace tessera

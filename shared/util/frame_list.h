@@ -1,0 +1,30 @@
+#pragma once
+// --save-frames LIST: which frames of a run to write out.
+//
+//   "last" (the default), "all", "none", or a comma list of frame numbers and ranges:
+//   "0,10,100-120". Frames are counted from 0 over the whole run (a looping path keeps
+//   counting).
+
+#include <cstdint>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace tessera {
+
+class FrameList {
+public:
+    static FrameList parse(std::string_view text);  // throws InputError naming --save-frames
+
+    bool contains(uint64_t frame, uint64_t frame_count) const;
+    // The largest frame named explicitly (0 if none), to check it against the run's length.
+    uint64_t largestNamed() const;
+    bool empty() const { return !all_ && !last_ && ranges_.empty(); }
+
+private:
+    bool all_ = false;
+    bool last_ = false;
+    std::vector<std::pair<uint64_t, uint64_t>> ranges_;  // inclusive
+};
+
+}  // namespace tessera

@@ -1,0 +1,32 @@
+#pragma once
+// What a worker measured in one frame: the coordinator collects one record per worker per
+// frame into the run's CSV and its summary (and, later, Chrome traces and breakdowns).
+
+#include <cstdint>
+
+#include "scene/screen_rect.h"
+
+namespace tessera {
+
+struct WorkerFrameStats {
+    uint64_t frame = 0;
+    PixelRect region;                 // what the balancer gave this worker
+    uint64_t objects_submitted = 0;   // objects drawn after culling against the region
+    uint64_t triangles_submitted = 0; // their triangles
+    uint64_t balancer_triangles = 0;  // the balancer's own estimate for the region
+    uint64_t bytes_sent = 0;          // pixel bytes written to other workers' ring buffers
+    uint64_t bytes_received = 0;      // pixel bytes read from them
+    // Milliseconds per step, in frame order.
+    double camera_sync_ms = 0.0;      // waiting at the camera barrier
+    double footprint_ms = 0.0;        // projecting every object's bounds
+    double balance_ms = 0.0;          // the tree walk (strip splits) down to this worker's leaf
+    double render_ms = 0.0;           // culling, drawing and reading back the region
+    double gpu_ms = 0.0;              // of which on the device (timestamps)
+    double send_ms = 0.0;             // writing pieces into the ring buffers
+    double render_sync_ms = 0.0;      // waiting at the render barrier
+    double receive_ms = 0.0;          // assembling the tile from the pieces
+    double display_ms = 0.0;          // showing the tile (display surface, PNG when saved)
+    double display_sync_ms = 0.0;     // waiting at the display barrier
+};
+
+}  // namespace tessera

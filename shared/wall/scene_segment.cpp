@@ -1,0 +1,113 @@
+#include "wall/scene_segment.h"
+
+#include <cstring>
+#include <stdexcept>
+#include <type_traits>
+
+#include <fmt/format.h>
+
+namespace tessera {
+
+namespace {
+
+constexpr uint64_t kMagic = 0x314e4353'53455454ull;  // "TTESSCN1"
+constexpr uint32_t kVersion = 1;
+constexpr size_t kAlign = 64;
+
+static_assert(std::is_trivially_copyable_v<Vertex> && std::is_trivially_copyable_v<Mesh> &&
+              std::is_trivially_copyable_v<Object> && std::is_trivially_copyable_v<Aabb>);
+
+struct Range {
+    uint64_t offset;
+    uint64_t count;
+};
+
+struct SceneHeader {
+    uint64_t magic;
+    uint32_t version;
+    uint32_t header_bytes;
+    uint64_t total_bytes;
+    Aabb bounds;
+    Range name, vertices, indices, meshes, objects;
+};
+
+size_t alignUp(size_t n) { return (n + kAlign - 1) / kAlign * kAlign; }
+
+struct Layout {
+    Range name, vertices, indices, meshes, objects;
+    size_t total = 0;
+};
+
+Layout layoutFor(const SceneView& scene, const std::string& name)
+{
+    Layout l;
+    size_t at = alignUp(sizeof(SceneHeader));
+    auto place = [&](size_t count, size_t element) {
+        Range r{at, count};
+        at = alignUp(at + count * element);
+        return r;
+    };
+    l.name = place(name.size(), 1);
+    l.vertices = place(scene.vertices.size(), sizeof(Vertex));
+    l.indices = place(scene.indices.size(), sizeof(uint32_t));
+    l.meshes = place(scene.meshes.size(), sizeof(Mesh));
+    l.objects = place(scene.objects.size(), sizeof(Object));
+    l.total = at;
+    return l;
+}
+
+template <typename T>
+std::span<const T> spanOf(const std::byte* base, size_t bytes, const Range& r, const char* what)
+{
+    if (r.offset % alignof(T) != 0 || r.offset > bytes || r.count > (bytes - r.offset) / sizeof(T))
+        throw std::runtime_error(fmt::format("scene segment: the {} array does not fit in the {}-byte block", what, bytes));
+    return {reinterpret_cast<const T*>(base + r.offset), size_t(r.count)};
+}
+
+}  // namespace
+
+size_t sceneSegmentBytes(const SceneView& scene, const std::string& name) { return layoutFor(scene, name).total; }
+
+void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const std::string& name)
+{
+    Layout l = layoutFor(scene, name);
+    if (bytes < l.total) throw std::logic_error("writeSceneSegment: block too small");
+    auto* base = static_cast<std::byte*>(memory);
+    SceneHeader header{kMagic, kVersion, uint32_t(sizeof(SceneHeader)), l.total, scene.bounds,
+                       l.name, l.vertices, l.indices, l.meshes, l.objects};
+    std::memcpy(base, &header, sizeof header);
+    std::memcpy(base + l.name.offset, name.data(), name.size());
+    std::memcpy(base + l.vertices.offset, scene.vertices.data(), scene.vertices.size_bytes());
+    std::memcpy(base + l.indices.offset, scene.indices.data(), scene.indices.size_bytes());
+    std::memcpy(base + l.meshes.offset, scene.meshes.data(), scene.meshes.size_bytes());
+    std::memcpy(base + l.objects.offset, scene.objects.data(), scene.objects.size_bytes());
+}
+
+MappedScene readSceneSegment(const void* memory, size_t bytes)
+{
+    if (bytes < sizeof(SceneHeader)) throw std::runtime_error("scene segment: block smaller than its header");
+    const auto* base = static_cast<const std::byte*>(memory);
+    SceneHeader header;
+    std::memcpy(&header, base, sizeof header);
+    if (header.magic != kMagic || header.version != kVersion || header.header_bytes != sizeof(SceneHeader))
+        throw std::runtime_error("scene segment: not a Tessera scene block of this version");
+    if (header.total_bytes > bytes)
+        throw std::runtime_error(fmt::format("scene segment: header says {} bytes, block has {}", header.total_bytes, bytes));
+    MappedScene out;
+    auto name = spanOf<char>(base, bytes, header.name, "name");
+    out.name.assign(name.begin(), name.end());
+    out.view.vertices = spanOf<Vertex>(base, bytes, header.vertices, "vertex");
+    out.view.indices = spanOf<uint32_t>(base, bytes, header.indices, "index");
+    out.view.meshes = spanOf<Mesh>(base, bytes, header.meshes, "mesh");
+    out.view.objects = spanOf<Object>(base, bytes, header.objects, "object");
+    out.view.bounds = header.bounds;
+    // Meshes and objects index each other; a reader must not trust them unchecked.
+    for (const Mesh& m : out.view.meshes)
+        if (m.first_vertex + m.vertex_count > out.view.vertices.size() || m.first_index + m.index_count > out.view.indices.size())
+            throw std::runtime_error("scene segment: a mesh range lies outside the geometry arrays");
+    for (const Object& o : out.view.objects)
+        if (o.mesh >= out.view.meshes.size()) throw std::runtime_error("scene segment: an object names a mesh that does not exist");
+    return out;
+}
+
+}  // namespace tessera

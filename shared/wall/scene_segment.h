@@ -1,0 +1,30 @@
+#pragma once
+// The CPU-resident geometry as one flat block of shared memory: the coordinator writes it
+// once, every worker maps it read-only and reads the scene straight from it (nothing is
+// copied per worker). The block is self-describing and versioned; a reader checks every
+// count and offset against the block's size before it trusts a span.
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "scene/scene.h"
+
+namespace tessera {
+
+// Bytes needed to hold `scene` (header, name and the four arrays, each 64-byte aligned).
+size_t sceneSegmentBytes(const SceneView& scene, const std::string& name);
+
+// Writes `scene` into `memory` (at least sceneSegmentBytes bytes, 64-byte aligned).
+void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const std::string& name);
+
+struct MappedScene {
+    SceneView view;     // spans into the block
+    std::string name;
+};
+
+// Reads a block written by writeSceneSegment; throws std::runtime_error when the block is
+// not one (wrong magic or version) or a count or offset does not fit inside it.
+MappedScene readSceneSegment(const void* memory, size_t bytes);
+
+}  // namespace tessera

@@ -1,0 +1,114 @@
+#include "tessera_process.h"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+namespace tessera {
+
+std::string slurp(const std::filesystem::path& path)
+{
+    std::ifstream in(path);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::filesystem::path freshTempDir(const std::string& name)
+{
+    auto dir = std::filesystem::temp_directory_path() / ("tessera-test-" + std::to_string(getpid()) + "-" + name);
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    return dir;
+}
+
+TesseraProcess::TesseraProcess(const std::vector<std::string>& args)
+{
+    static std::atomic<int> counter{0};
+    auto dir = freshTempDir("process-" + std::to_string(counter++));
+    out_path_ = dir / "out.txt";
+    err_path_ = dir / "err.txt";
+    std::string exe = TESSERA_EXECUTABLE;
+    std::vector<std::string> copy = args;
+    std::vector<char*> argv{exe.data()};
+    for (auto& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    pid_ = fork();
+    if (pid_ == 0) {
+        if (!std::freopen(out_path_.c_str(), "w", stdout) || !std::freopen(err_path_.c_str(), "w", stderr)) _exit(127);
+        execv(exe.c_str(), argv.data());
+        _exit(127);
+    }
+}
+
+TesseraProcess::~TesseraProcess()
+{
+    if (pid_ > 0) {
+        kill(pid_, SIGKILL);
+        waitpid(pid_, nullptr, 0);
+    }
+}
+
+std::string TesseraProcess::err() const { return slurp(err_path_); }
+
+ProcessResult TesseraProcess::wait(std::chrono::milliseconds timeout)
+{
+    ProcessResult run;
+    auto deadline = std::chrono::steady_clock::now() + timeout;
+    int status = 0;
+    pid_t done = 0;
+    while ((done = waitpid(pid_, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() < deadline)
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (done == pid_) {
+        run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        pid_ = -1;
+    } else {
+        ADD_FAILURE() << "tessera (pid " << pid_ << ") still running after " << timeout.count() << " ms";
+        kill(pid_, SIGKILL);
+        waitpid(pid_, nullptr, 0);
+        pid_ = -1;
+    }
+    run.out = slurp(out_path_);
+    run.err = slurp(err_path_);
+    return run;
+}
+
+ProcessResult runTessera(const std::vector<std::string>& args)
+{
+    TesseraProcess process(args);
+    return process.wait();
+}
+
+std::vector<pid_t> childProcesses(pid_t pid)
+{
+    std::vector<pid_t> children;
+    std::istringstream in(slurp("/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/children"));
+    for (pid_t child; in >> child;) children.push_back(child);
+    return children;
+}
+
+std::vector<std::string> segmentsOf(pid_t pid)
+{
+    std::vector<std::string> names;
+    std::string prefix = "tessera-" + std::to_string(pid) + "-";
+    for (const auto& entry : std::filesystem::directory_iterator("/dev/shm"))
+        if (entry.path().filename().string().starts_with(prefix)) names.push_back(entry.path().filename().string());
+    return names;
+}
+
+void expectOneLineError(const ProcessResult& run, const std::string& must_contain)
+{
+    EXPECT_EQ(run.exit_code, 2) << run.err;
+    EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
+    EXPECT_NE(run.err.find(must_contain), std::string::npos) << run.err;
+    EXPECT_NE(run.err.find("error"), std::string::npos) << run.err;
+}
+
+}  // namespace tessera

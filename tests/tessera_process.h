@@ -1,0 +1,55 @@
+#pragma once
+// Running the tessera executable from a test as a user would: a real process, its exit
+// code and what it printed.
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace tessera {
+
+struct ProcessResult {
+    int exit_code = -1;  // 128 + signal when killed
+    std::string out;
+    std::string err;
+};
+
+// A tessera process started in the background; its output goes to files.
+class TesseraProcess {
+public:
+    explicit TesseraProcess(const std::vector<std::string>& args);
+    ~TesseraProcess();  // kills it if still running
+    TesseraProcess(const TesseraProcess&) = delete;
+    TesseraProcess& operator=(const TesseraProcess&) = delete;
+
+    pid_t pid() const { return pid_; }
+    std::string err() const;  // what it wrote to stderr so far
+    // Waits up to `timeout`; kills it and fails the result (exit_code -1) if it is still running.
+    ProcessResult wait(std::chrono::milliseconds timeout = std::chrono::minutes(10));
+
+private:
+    pid_t pid_ = -1;
+    std::filesystem::path out_path_, err_path_;
+};
+
+// Runs tessera with `args` to the end.
+ProcessResult runTessera(const std::vector<std::string>& args);
+
+std::string slurp(const std::filesystem::path& path);
+
+// A fresh directory under the temporary directory, unique to this test process.
+std::filesystem::path freshTempDir(const std::string& name);
+
+// The process ids of `pid`'s children (Linux /proc).
+std::vector<pid_t> childProcesses(pid_t pid);
+
+// Shared-memory segments in /dev/shm named after process `pid`.
+std::vector<std::string> segmentsOf(pid_t pid);
+
+// The error line is the only line on stderr (logging is switched off), exit code 2.
+void expectOneLineError(const ProcessResult& run, const std::string& must_contain);
+
+}  // namespace tessera

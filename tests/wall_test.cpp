@@ -1,0 +1,233 @@
+// The display wall end to end: real coordinator and worker processes, the composite
+// compared bit for bit with a single-worker render, workers killed mid-run.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "loaders/scene_source.h"
+#include "scene/camera_path.h"
+#include "tessera_process.h"
+#include "util/image.h"
+
+namespace tessera {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+// The screen divides evenly for every layout below.
+constexpr uint32_t kScreenWidth = 240, kScreenHeight = 180;
+
+struct Layout {
+    uint32_t rows, columns;
+};
+
+struct CsvRow {
+    uint64_t frame;
+    uint32_t worker, x, y, width, height;
+};
+
+std::vector<CsvRow> readStats(const fs::path& file)
+{
+    std::ifstream in(file);
+    std::string line;
+    std::getline(in, line);
+    EXPECT_TRUE(line.starts_with("frame,worker,region_x,region_y,region_width,region_height,")) << line;
+    std::vector<CsvRow> rows;
+    while (std::getline(in, line)) {
+        std::istringstream fields(line);
+        std::string f;
+        std::vector<uint64_t> v;
+        for (int i = 0; i < 6 && std::getline(fields, f, ','); ++i) v.push_back(std::stoull(f));
+        if (v.size() == 6) rows.push_back({v[0], uint32_t(v[1]), uint32_t(v[2]), uint32_t(v[3]), uint32_t(v[4]), uint32_t(v[5])});
+    }
+    return rows;
+}
+
+// Two frames of the scene's walkthrough, an overview and a close-up, as a path file.
+fs::path twoFramePath(const std::string& spec, const fs::path& dir)
+{
+    Scene scene = loadScene(spec);
+    CameraPath walk = walkthroughPath(scene.view(), float(kScreenWidth) / float(kScreenHeight));
+    CameraPath two{{walk.at(60), walk.at(kWalkthroughFrames / 2 + 90)}};
+    fs::path file = dir / "path.json";
+    saveCameraPath(two, file);
+    return file;
+}
+
+ProcessResult renderWall(const std::string& scene, const fs::path& path, Layout layout, const fs::path& out)
+{
+    uint32_t tile_w = kScreenWidth / layout.columns, tile_h = kScreenHeight / layout.rows;
+    return runTessera({"--log-level", "warn", "render", "--scene", scene, "--wall",
+                       std::to_string(layout.rows) + "x" + std::to_string(layout.columns), "--tile",
+                       std::to_string(tile_w) + "x" + std::to_string(tile_h), "--path", path.string(), "--frames", "2",
+                       "--save-frames", "all", "--out", out.string(), "--stats", (out / "stats.csv").string()});
+}
+
+void expectCompositeEqualsSingleWorker(const std::string& scene, const std::string& label)
+{
+    fs::path dir = freshTempDir("wall-equality-" + label);
+    fs::path path = twoFramePath(scene, dir);
+    ProcessResult single = renderWall(scene, path, {1, 1}, dir / "1x1");
+    ASSERT_EQ(single.exit_code, 0) << single.err;
+
+    const Layout layouts[] = {{1, 2}, {2, 1}, {1, 3}, {2, 2}, {1, 5}, {2, 3}};
+    for (Layout layout : layouts) {
+        std::string name = std::to_string(layout.rows) + "x" + std::to_string(layout.columns);
+        SCOPED_TRACE(label + " on a " + name + " wall");
+        ProcessResult run = renderWall(scene, path, layout, dir / name);
+        ASSERT_EQ(run.exit_code, 0) << run.err;
+
+        std::vector<CsvRow> stats = readStats(dir / name / "stats.csv");
+        uint32_t workers = layout.rows * layout.columns;
+        ASSERT_EQ(stats.size(), 2u * workers);
+        for (uint64_t frame = 0; frame < 2; ++frame) {
+            // The test means something only where the balancer moved regions off the tiles.
+            uint32_t tile_w = kScreenWidth / layout.columns, tile_h = kScreenHeight / layout.rows;
+            bool moved = false;
+            for (const CsvRow& row : stats) {
+                if (row.frame != frame) continue;
+                uint32_t column = row.worker / layout.rows, r = row.worker % layout.rows;
+                moved |= row.x != column * tile_w || row.y != r * tile_h || row.width != tile_w || row.height != tile_h;
+            }
+            EXPECT_TRUE(moved) << "frame " << frame << ": every region equals its tile";
+
+            std::string file = "wall-000" + std::to_string(frame) + ".png";
+            ImageRgba8 expected = readPng(dir / "1x1" / file);
+            ImageRgba8 composite = readPng(dir / name / file);
+            ASSERT_EQ(composite.width, expected.width);
+            ASSERT_EQ(composite.height, expected.height);
+            ImageDifference diff = compareImages(composite, expected);
+            EXPECT_EQ(diff.differing_pixels, 0u) << "frame " << frame << ", max delta " << diff.max_channel_delta;
+        }
+    }
+}
+
+TEST(Wall, CompositeEqualsTheSingleWorkerRenderOnTheDefaultScene)
+{
+    expectCompositeEqualsSingleWorker("plant", "plant");
+}
+
+TEST(Wall, CompositeEqualsTheSingleWorkerRenderOnAGltfFile)
+{
+    // A Khronos CAD sample (Debian's assimp-testmodels, installed by launch/setup).
+    const fs::path engine = "/usr/share/assimp/models/glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb";
+    ASSERT_TRUE(fs::exists(engine)) << engine << " is missing: run launch/setup";
+    expectCompositeEqualsSingleWorker(engine.string(), "engine");
+}
+
+TEST(Wall, RegionsTileTheScreenInEveryFrameAndEveryMode)
+{
+    for (const char* mode : {"even", "bisect", "time", "strips"}) {
+        SCOPED_TRACE(mode);
+        fs::path dir = freshTempDir(std::string("wall-modes-") + mode);
+        ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:300K", "--gpus", "4", "--tile",
+                                        "64x48", "--frames", "6", "--balance", mode, "--save-frames", "none", "--out",
+                                        dir.string(), "--stats", (dir / "stats.csv").string()});
+        ASSERT_EQ(run.exit_code, 0) << run.err;
+        std::vector<CsvRow> stats = readStats(dir / "stats.csv");
+        ASSERT_EQ(stats.size(), 6u * 4u);
+        for (uint64_t frame = 0; frame < 6; ++frame) {
+            std::vector<int> owners(128 * 96, 0);
+            for (const CsvRow& row : stats) {
+                if (row.frame != frame) continue;
+                ASSERT_LE(row.x + row.width, 128u);
+                ASSERT_LE(row.y + row.height, 96u);
+                for (uint32_t y = row.y; y < row.y + row.height; ++y)
+                    for (uint32_t x = row.x; x < row.x + row.width; ++x) ++owners[y * 128 + x];
+            }
+            EXPECT_TRUE(std::all_of(owners.begin(), owners.end(), [](int n) { return n == 1; })) << "frame " << frame;
+        }
+        if (std::string(mode) == "even") {
+            for (const CsvRow& row : stats) EXPECT_EQ(row.width * row.height, 64u * 48u);
+        }
+    }
+}
+
+TEST(Wall, RegionOutlinesMarkTheRegionBorders)
+{
+    fs::path dir = freshTempDir("wall-outlines");
+    auto run = [&](const char* name, bool outlines) {
+        std::vector<std::string> args{"--log-level", "warn", "render", "--scene", "plant:300K", "--gpus", "2", "--tile", "80x60",
+                                      "--out", (dir / name).string()};
+        if (outlines) args.push_back("--region-outlines");
+        return runTessera(args);
+    };
+    ASSERT_EQ(run("plain", false).exit_code, 0);
+    ASSERT_EQ(run("outlined", true).exit_code, 0);
+    ImageDifference diff = compareImages(readPng(dir / "plain" / "wall-0000.png"), readPng(dir / "outlined" / "wall-0000.png"));
+    // Two regions' 2-pixel borders: at least the screen's outer frame.
+    EXPECT_GE(diff.differing_pixels, 2u * (160 + 60));
+}
+
+// Starts a long run and waits until it is rendering frames.
+void waitUntilRendering(TesseraProcess& process)
+{
+    auto deadline = std::chrono::steady_clock::now() + 120s;
+    while (process.err().find("/1000000 (") == std::string::npos && std::chrono::steady_clock::now() < deadline)
+        std::this_thread::sleep_for(50ms);
+    ASSERT_NE(process.err().find("/1000000 ("), std::string::npos) << process.err();
+}
+
+std::vector<std::string> longRun(const std::string& workers)
+{
+    // A long sync timeout: ending within seconds must come from noticing the death.
+    return {"--log-level", "info", "render", "--scene", "plant:200K", "--gpus", workers, "--tile", "64x64", "--frames", "1000000",
+            "--save-frames", "none", "--out", freshTempDir("wall-long-run").string(), "--sync-timeout", "600"};
+}
+
+TEST(Wall, AKilledWorkerEndsTheRunWithAClearErrorAndNoLeftovers)
+{
+    TesseraProcess tessera(longRun("3"));
+    waitUntilRendering(tessera);
+    std::vector<pid_t> workers = childProcesses(tessera.pid());
+    ASSERT_EQ(workers.size(), 3u);
+    EXPECT_FALSE(segmentsOf(tessera.pid()).empty());
+    ASSERT_EQ(kill(workers[1], SIGKILL), 0);
+
+    ProcessResult result = tessera.wait(30s);
+    EXPECT_EQ(result.exit_code, 1) << result.err;
+    std::string expected = "worker 1 (pid " + std::to_string(workers[1]) + ") was killed by signal 9";
+    EXPECT_NE(result.err.find(expected), std::string::npos) << result.err;
+    EXPECT_TRUE(segmentsOf(tessera.pid()).empty());
+    for (pid_t w : workers) EXPECT_NE(kill(w, 0), 0) << "worker " << w << " still runs";
+}
+
+TEST(Wall, CtrlCStopsTheRunCleanly)
+{
+    TesseraProcess tessera(longRun("2"));
+    waitUntilRendering(tessera);
+    std::vector<pid_t> workers = childProcesses(tessera.pid());
+    ASSERT_EQ(kill(tessera.pid(), SIGINT), 0);
+    ProcessResult result = tessera.wait(30s);
+    EXPECT_EQ(result.exit_code, 130) << result.err;
+    EXPECT_TRUE(segmentsOf(tessera.pid()).empty());
+    for (pid_t w : workers) EXPECT_NE(kill(w, 0), 0) << "worker " << w << " still runs";
+}
+
+TEST(Wall, AStaleSegmentOfAKilledRunIsRemovedAtStart)
+{
+    // A process that is gone for sure: a child that has exited and been reaped.
+    pid_t dead = fork();
+    if (dead == 0) _exit(0);
+    waitpid(dead, nullptr, 0);
+    fs::path stale = "/dev/shm/tessera-" + std::to_string(dead) + "-control-0123abcd";
+    std::ofstream(stale) << "left over";
+    ASSERT_TRUE(fs::exists(stale));
+    ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:10K", "--tile", "32x32", "--out",
+                                    freshTempDir("wall-stale").string()});
+    EXPECT_EQ(run.exit_code, 0) << run.err;
+    EXPECT_FALSE(fs::exists(stale));
+}
+
+}  // namespace
+}  // namespace tessera
