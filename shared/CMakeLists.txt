@@ -13,6 +13,7 @@ add_library(tessera_shared STATIC
   transport/shared_barrier.cpp
   transport/ring_buffer.cpp
   transport/shm_transport.cpp
+  transport/futex_wait.cpp
   loaders/gltf_loader.cpp
   loaders/gltf_writer.cpp
   loaders/ply_loader.cpp
