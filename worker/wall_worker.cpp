@@ -62,6 +62,7 @@ public:
     }
 
     WorkerStatus& status() { return control_->status[rank_]; }
+    bool aborted() const { return transport_.aborted(); }
 
     void run()
     {
@@ -237,7 +238,9 @@ int runWallWorker(const std::string& control_segment, uint32_t rank, uint32_t co
         worker->run();
         return kWorkerExitOk;
     } catch (const SyncError& e) {
-        // Someone else failed first (or the run was interrupted); the coordinator reports it.
+        // Someone else failed first (or the run was interrupted): the coordinator reports
+        // that. A wait that timed out on its own is this worker's failure to report.
+        if (!worker || !worker->aborted()) return fail(e, kWorkerExitFailed);
         spdlog::debug("stopping: {}", e.what());
         return kWorkerExitAborted;
     } catch (const InputError& e) {

@@ -97,6 +97,9 @@ public:
     // left in the ring (the run is over anyway).
     PixelRect receivePiece(uint32_t sender, uint64_t frame, ImageRgba8& target, const PixelRect& target_rect) override;
     void abort() override;
+    // Whether anybody aborted the run: tells a wait that ended because of someone else's
+    // failure from one that timed out on a hung partner.
+    bool aborted() const { return header_->abort_flag.load(std::memory_order_acquire) != 0; }
 
 private:
     RingBuffer& ring(uint32_t sender, uint32_t receiver);
