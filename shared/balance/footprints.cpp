@@ -1,0 +1,88 @@
+#include "balance/footprints.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+
+namespace tessera {
+
+// Below this many objects a loop is not worth waking the pool for.
+static constexpr size_t kMinChunk = 4096;
+
+uint64_t trianglesIn(std::span<const ObjectFootprint> footprints, const PixelRect& region)
+{
+    uint64_t sum = 0;
+    for (const ObjectFootprint& f : footprints)
+        if (overlaps(f, region)) sum += f.triangles;
+    return sum;
+}
+
+// Both overloads: `triangles_of(i)` gives object i's T.
+template <typename TrianglesOf>
+static std::vector<ObjectFootprint> footprintsOf(std::span<const Object> objects, TrianglesOf triangles_of,
+                                                 const glm::mat4& view_projection, uint32_t width, uint32_t height,
+                                                 ThreadPool& pool)
+{
+    PixelRect screen{0, 0, width, height};
+    float w = float(width), h = float(height);
+    return parallelGather<ObjectFootprint>(pool, objects.size(), kMinChunk, [&](size_t i, std::vector<ObjectFootprint>& out) {
+        uint32_t t = triangles_of(i);
+        if (t == 0) return;
+        ScreenExtent extent = projectBox(objects[i].world_bounds, view_projection, width, height);
+        ObjectFootprint f{0.0f, 0.0f, w, h, t, uint32_t(i)};
+        switch (extent.kind) {
+        case ScreenExtent::Kind::Outside: return;
+        case ScreenExtent::Kind::Unbounded: break;
+        case ScreenExtent::Kind::Partial:
+            // A non-finite corner (a degenerate matrix) is taken as covering everything.
+            if (std::isfinite(extent.min.x) && std::isfinite(extent.min.y) && std::isfinite(extent.max.x) &&
+                std::isfinite(extent.max.y)) {
+                f.x0 = std::clamp(extent.min.x, 0.0f, w);
+                f.y0 = std::clamp(extent.min.y, 0.0f, h);
+                f.x1 = std::clamp(extent.max.x, 0.0f, w);
+                f.y1 = std::clamp(extent.max.y, 0.0f, h);
+                if (!overlaps(f, screen)) return;  // touches the screen's far edge only
+            }
+            break;
+        }
+        out.push_back(f);
+    });
+}
+
+std::vector<ObjectFootprint> computeFootprints(std::span<const Object> objects, std::span<const Mesh> meshes,
+                                               const glm::mat4& view_projection, uint32_t screen_width,
+                                               uint32_t screen_height, ThreadPool& pool)
+{
+    auto triangles_of = [&](size_t i) {
+        assert(objects[i].mesh < meshes.size());
+        return meshes[objects[i].mesh].triangleCount();
+    };
+    return footprintsOf(objects, triangles_of, view_projection, screen_width, screen_height, pool);
+}
+
+std::vector<ObjectFootprint> computeFootprints(std::span<const Object> objects, std::span<const uint32_t> triangles,
+                                               const glm::mat4& view_projection, uint32_t screen_width,
+                                               uint32_t screen_height, ThreadPool& pool)
+{
+    assert(triangles.size() == objects.size());
+    auto triangles_of = [&](size_t i) { return triangles[i]; };
+    return footprintsOf(objects, triangles_of, view_projection, screen_width, screen_height, pool);
+}
+
+std::vector<ObjectFootprint> footprintsIn(std::span<const ObjectFootprint> footprints, const PixelRect& region,
+                                          ThreadPool& pool)
+{
+    std::vector<ObjectFootprint> out;
+    footprintsIn(footprints, region, pool, out);
+    return out;
+}
+
+void footprintsIn(std::span<const ObjectFootprint> footprints, const PixelRect& region, ThreadPool& pool,
+                  std::vector<ObjectFootprint>& out)
+{
+    parallelFilter(
+        pool, footprints.size(), kMinChunk, out, [&](size_t i) { return overlaps(footprints[i], region); },
+        [&](size_t i) { return footprints[i]; });
+}
+
+}  // namespace tessera
