@@ -205,7 +205,8 @@ void addRenderCommand(CLI::App& app)
         ->capture_default_str();
     command->add_option("--damping", options->damping, "How far --balance time moves a split toward its target each frame (0-1]")
         ->check(CLI::Range(0.01, 1.0))->capture_default_str();
-    command->add_option("--balance-threads", options->balance_threads, "Threads per worker for load balancing (default: cores / workers)");
+    command->add_option("--balance-threads", options->balance_threads, "Threads per worker for load balancing (default: cores / workers)")
+        ->check(CLI::Range(0u, 256u));
     command->add_option("--out", options->out, "Directory for wall-FRAME.png and tile-J-FRAME.png")->capture_default_str();
     command->add_option("--save-frames", options->save_frames, "Frames to write: last, all, none or a list like 0,10,20-30")
         ->capture_default_str();

@@ -4,6 +4,7 @@ add_library(tessera_shared STATIC
   scene/camera.cpp
   scene/replicate.cpp
   scene/camera_path.cpp
+  scene/walkthrough.cpp
   balance/wall_layout.cpp
   balance/gpu_tree.cpp
   balance/footprints.cpp

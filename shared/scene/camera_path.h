@@ -70,6 +70,10 @@ inline constexpr uint32_t kWalkthroughFrames = 1200;
 // towards the cluster.
 CameraPath walkthroughPath(const SceneView& scene, float aspect, uint32_t frames = kWalkthroughFrames);
 
+// The near plane every frame of a path gets for a scene of diagonal `size`: defaultCamera's
+// rule, capped at 1% of the size (walkthrough.cpp; camera_path.cpp for files without "near").
+float pathNearPlane(float size);
+
 // Reads a path in the format above. Throws InputError "FILE: problem" on anything else: a
 // missing file, a directory or FIFO, bad JSON, a wrong format or version, a missing or
 // mistyped field, a non-finite number, position == target, up zero or parallel to the view
