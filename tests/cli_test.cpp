@@ -99,7 +99,7 @@ TEST(Cli, BadRenderOptionsAreOneLineErrors)
 
 TEST(Cli, RenderWritesTheWallAndItsTiles)
 {
-    auto out = freshTempDir("render-out");
+    ScopedTempDir out("render-out");
     ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:100K", "--gpus", "2", "--tile", "48x64",
                                     "--frames", "2", "--out", out.string(), "--validation"});
     ASSERT_EQ(run.exit_code, 0) << run.err;

@@ -29,6 +29,15 @@ std::filesystem::path freshTempDir(const std::string& name)
     return dir;
 }
 
+ScopedTempDir::~ScopedTempDir()
+{
+    std::error_code ec;
+    if (::testing::Test::HasFailure())
+        std::fprintf(stderr, "kept %s for inspection\n", path_.c_str());
+    else
+        std::filesystem::remove_all(path_, ec);
+}
+
 TesseraProcess::TesseraProcess(const std::vector<std::string>& args)
 {
     static std::atomic<int> counter{0};
@@ -54,6 +63,8 @@ TesseraProcess::~TesseraProcess()
         kill(pid_, SIGKILL);
         waitpid(pid_, nullptr, 0);
     }
+    std::error_code ec;
+    std::filesystem::remove_all(out_path_.parent_path(), ec);
 }
 
 std::string TesseraProcess::err() const { return slurp(err_path_); }

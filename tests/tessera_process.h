@@ -43,6 +43,22 @@ std::string slurp(const std::filesystem::path& path);
 // A fresh directory under the temporary directory, unique to this test process.
 std::filesystem::path freshTempDir(const std::string& name);
 
+// A fresh directory that is removed at the end of the test, unless the test failed (then it
+// is kept, and named in the log, for a look at what the run wrote).
+class ScopedTempDir {
+public:
+    explicit ScopedTempDir(const std::string& name) : path_(freshTempDir(name)) {}
+    ~ScopedTempDir();
+    ScopedTempDir(const ScopedTempDir&) = delete;
+    ScopedTempDir& operator=(const ScopedTempDir&) = delete;
+    const std::filesystem::path& path() const { return path_; }
+    std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+    std::string string() const { return path_.string(); }
+
+private:
+    std::filesystem::path path_;
+};
+
 // The process ids of `pid`'s children (Linux /proc).
 std::vector<pid_t> childProcesses(pid_t pid);
 

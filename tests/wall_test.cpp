@@ -54,7 +54,7 @@ std::vector<CsvRow> readStats(const fs::path& file)
 }
 
 // Two frames of the scene's walkthrough, an overview and a close-up, as a path file.
-fs::path twoFramePath(const std::string& spec, const fs::path& dir)
+fs::path twoFramePath(const std::string& spec, const ScopedTempDir& dir)
 {
     Scene scene = loadScene(spec);
     CameraPath walk = walkthroughPath(scene.view(), float(kScreenWidth) / float(kScreenHeight));
@@ -75,7 +75,7 @@ ProcessResult renderWall(const std::string& scene, const fs::path& path, Layout 
 
 void expectCompositeEqualsSingleWorker(const std::string& scene, const std::string& label)
 {
-    fs::path dir = freshTempDir("wall-equality-" + label);
+    ScopedTempDir dir("wall-equality-" + label);
     fs::path path = twoFramePath(scene, dir);
     ProcessResult single = renderWall(scene, path, {1, 1}, dir / "1x1");
     ASSERT_EQ(single.exit_code, 0) << single.err;
@@ -129,7 +129,7 @@ TEST(Wall, RegionsTileTheScreenInEveryFrameAndEveryMode)
 {
     for (const char* mode : {"even", "bisect", "time", "strips"}) {
         SCOPED_TRACE(mode);
-        fs::path dir = freshTempDir(std::string("wall-modes-") + mode);
+        ScopedTempDir dir(std::string("wall-modes-") + mode);
         ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:300K", "--gpus", "4", "--tile",
                                         "64x48", "--frames", "6", "--balance", mode, "--save-frames", "none", "--out",
                                         dir.string(), "--stats", (dir / "stats.csv").string()});
@@ -155,7 +155,7 @@ TEST(Wall, RegionsTileTheScreenInEveryFrameAndEveryMode)
 
 TEST(Wall, RegionOutlinesMarkTheRegionBorders)
 {
-    fs::path dir = freshTempDir("wall-outlines");
+    ScopedTempDir dir("wall-outlines");
     auto run = [&](const char* name, bool outlines) {
         std::vector<std::string> args{"--log-level", "warn", "render", "--scene", "plant:300K", "--gpus", "2", "--tile", "80x60",
                                       "--out", (dir / name).string()};
@@ -178,16 +178,17 @@ void waitUntilRendering(TesseraProcess& process)
     ASSERT_NE(process.err().find("/1000000 ("), std::string::npos) << process.err();
 }
 
-std::vector<std::string> longRun(const std::string& workers)
+std::vector<std::string> longRun(const std::string& workers, const ScopedTempDir& out)
 {
     // A long sync timeout: ending within seconds must come from noticing the death.
     return {"--log-level", "info", "render", "--scene", "plant:200K", "--gpus", workers, "--tile", "64x64", "--frames", "1000000",
-            "--save-frames", "none", "--out", freshTempDir("wall-long-run").string(), "--sync-timeout", "600"};
+            "--save-frames", "none", "--out", out.string(), "--sync-timeout", "600"};
 }
 
 TEST(Wall, AKilledWorkerEndsTheRunWithAClearErrorAndNoLeftovers)
 {
-    TesseraProcess tessera(longRun("3"));
+    ScopedTempDir out("wall-killed-worker");
+    TesseraProcess tessera(longRun("3", out));
     waitUntilRendering(tessera);
     std::vector<pid_t> workers = childProcesses(tessera.pid());
     ASSERT_EQ(workers.size(), 3u);
@@ -204,7 +205,8 @@ TEST(Wall, AKilledWorkerEndsTheRunWithAClearErrorAndNoLeftovers)
 
 TEST(Wall, CtrlCStopsTheRunCleanly)
 {
-    TesseraProcess tessera(longRun("2"));
+    ScopedTempDir out("wall-interrupted");
+    TesseraProcess tessera(longRun("2", out));
     waitUntilRendering(tessera);
     std::vector<pid_t> workers = childProcesses(tessera.pid());
     ASSERT_EQ(kill(tessera.pid(), SIGINT), 0);
@@ -223,8 +225,8 @@ TEST(Wall, AStaleSegmentOfAKilledRunIsRemovedAtStart)
     fs::path stale = "/dev/shm/tessera-" + std::to_string(dead) + "-control-0123abcd";
     std::ofstream(stale) << "left over";
     ASSERT_TRUE(fs::exists(stale));
-    ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:10K", "--tile", "32x32", "--out",
-                                    freshTempDir("wall-stale").string()});
+    ScopedTempDir out("wall-stale");
+    ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:10K", "--tile", "32x32", "--out", out.string()});
     EXPECT_EQ(run.exit_code, 0) << run.err;
     EXPECT_FALSE(fs::exists(stale));
 }
