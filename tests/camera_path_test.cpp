@@ -165,33 +165,32 @@ void expectDeterministicStart(const SceneView& scene, const CameraPath& path, co
     EXPECT_EQ(path.frames[0].fov_y_degrees, overview.fov_y_degrees);
 }
 
-TEST(Walkthrough, PlantIsSmoothLoopedAndExercisesTheBalancer)
+// The walkthrough of `view` is valid, smooth, looped and deterministic, and has at least the
+// given numbers of close-ups, off-centre close-ups and frames inside with much behind the eye.
+void expectBalancerWalkthrough(const SceneView& view, uint32_t close_ups, uint32_t off_centre, uint32_t inside)
 {
-    Scene plant = loadScene("plant:200K");
-    SceneView view = plant.view();
     CameraPath path = walkthroughPath(view, kAspect);
     expectValidSmoothPath(path, view.bounds, kWalkthroughFrames);
+    BalancerFrames count = countBalancerFrames(view, path);
+    EXPECT_GE(count.close_ups, close_ups);
+    EXPECT_GE(count.off_centre_close_ups, off_centre);
+    EXPECT_GE(count.inside_with_quarter_behind, inside);
+    expectDeterministicStart(view, path, view.bounds);
+}
+
+TEST(Walkthrough, PlantIsSmoothLoopedAndExercisesTheBalancer)
+{
     // The thresholds sit well below what the path gives and above what it gives without its
     // off-centre look (334 -> 146 such close-ups) or its way through the scene (163 -> 0).
-    BalancerFrames count = countBalancerFrames(view, path);
-    EXPECT_GE(count.close_ups, kWalkthroughFrames / 10);
-    EXPECT_GE(count.off_centre_close_ups, kWalkthroughFrames / 6);
-    EXPECT_GE(count.inside_with_quarter_behind, kWalkthroughFrames / 10);
-    expectDeterministicStart(view, path, view.bounds);
+    Scene plant = loadScene("plant:200K");
+    expectBalancerWalkthrough(plant.view(), kWalkthroughFrames / 10, kWalkthroughFrames / 6, kWalkthroughFrames / 10);
 }
 
 TEST(Walkthrough, RandomSceneIsSmoothLoopedAndExercisesTheBalancer)
 {
-    Scene scene = test::randomScene(300, 11);
-    SceneView view = scene.view();
-    CameraPath path = walkthroughPath(view, kAspect);
-    expectValidSmoothPath(path, view.bounds, kWalkthroughFrames);
     // Objects everywhere, no real cluster: the crowd is seldom off to one side.
-    BalancerFrames count = countBalancerFrames(view, path);
-    EXPECT_GE(count.close_ups, kWalkthroughFrames / 10);
-    EXPECT_GE(count.off_centre_close_ups, kWalkthroughFrames / 40);
-    EXPECT_GE(count.inside_with_quarter_behind, kWalkthroughFrames / 4);
-    expectDeterministicStart(view, path, view.bounds);
+    Scene scene = test::randomScene(300, 11);
+    expectBalancerWalkthrough(scene.view(), kWalkthroughFrames / 10, kWalkthroughFrames / 40, kWalkthroughFrames / 4);
 }
 
 TEST(Walkthrough, AtLoopsThePath)
