@@ -2,7 +2,6 @@
 
 #include <filesystem>
 #include <memory>
-#include <thread>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -52,10 +51,8 @@ void benchWall(const BenchWallOptions& options)
             run.frames = options.frames;
             run.balance.mode = mode;
             run.balance.strip_count = options.strips;
-            run.balance_threads = std::max(1u, std::thread::hardware_concurrency() / k);
             run.save_frames = FrameList::parse("none");
             run.out_dir = out.string();
-            run.log_level = spdlog::level::to_string_view(spdlog::get_level()).data();
             spdlog::info("{} workers ({}x{}), balance {}: {} frames", k, run.layout.rows, run.layout.columns,
                          balanceModeName(mode), run.frames);
             RunSummary s = summarize(runWall(run, view, scene.name, path), run.layout);

@@ -3,7 +3,6 @@
 #include <charconv>
 #include <filesystem>
 #include <memory>
-#include <thread>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -135,8 +134,7 @@ void runRender(const RenderOptions& options)
     run.balance.mode = parseBalanceMode(options.balance);
     run.balance.strip_count = options.strips;
     run.balance.time_damping = options.damping;
-    uint32_t cores = std::max(1u, std::thread::hardware_concurrency());
-    run.balance_threads = options.balance_threads != 0 ? options.balance_threads : std::max(1u, cores / workers);
+    run.balance_threads = options.balance_threads;
     run.save_frames = FrameList::parse(options.save_frames);
     if (run.save_frames.largestNamed() >= run.frames)
         failInput("--save-frames {}: frame {} is past the run's last frame {}", options.save_frames,
@@ -145,7 +143,6 @@ void runRender(const RenderOptions& options)
     run.validation = options.validation;
     if (!(options.sync_timeout_s > 0.0)) failInput("--sync-timeout: must be positive");
     run.timeout = std::chrono::milliseconds(int64_t(options.sync_timeout_s * 1000.0));
-    run.log_level = spdlog::level::to_string_view(spdlog::get_level()).data();
 
     std::error_code ec;
     std::filesystem::create_directories(options.out, ec);

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cstring>
 #include <filesystem>
@@ -159,7 +160,9 @@ private:
         c->balance_mode = uint32_t(options_.balance.mode);
         c->strip_count = options_.balance.strip_count;
         c->time_damping = options_.balance.time_damping;
-        c->balance_threads = options_.balance_threads;
+        c->balance_threads = options_.balance_threads != 0
+                                 ? options_.balance_threads
+                                 : std::max(1u, std::thread::hardware_concurrency() / workers_);
         c->validation = options_.validation;
         c->region_outlines = options_.region_outlines;
         for (uint32_t w = 0; w < workers_; ++w) c->device_index[w] = options_.devices.empty() ? kAutoDevice : options_.devices[w];
@@ -174,10 +177,12 @@ private:
     void startWorkers()
     {
         std::string executable = executableDirectory() + "/tessera-worker";
+        // Workers log at the coordinator's level.
+        std::string log_level(spdlog::level::to_string_view(spdlog::get_level()).data());
         std::vector<std::vector<std::string>> arguments;
         for (uint32_t w = 0; w < workers_; ++w)
             arguments.push_back({"--control", control_->name(), "--rank", std::to_string(w), "--coordinator",
-                                 std::to_string(getpid()), "--log-level", options_.log_level});
+                                 std::to_string(getpid()), "--log-level", log_level});
         processes_.start(executable, arguments);
         spdlog::info("started {} worker process(es)", workers_);
     }

@@ -31,13 +31,12 @@ struct WallRunOptions {
     std::vector<uint32_t> devices;  // one per worker; kAutoDevice: round-robin over what exists
     uint64_t frames = 1;
     BalanceSettings balance;
-    uint32_t balance_threads = 1;
+    uint32_t balance_threads = 0;  // per worker; 0: the machine's cores shared among the workers
     std::string out_dir;
     FrameList save_frames;
     bool region_outlines = false;
     bool validation = false;
     std::chrono::milliseconds timeout{120'000};
-    std::string log_level = "info";
 };
 
 struct WallRunResult {
