@@ -40,7 +40,7 @@ Aabb Scene::bounds() const
 
 SceneView Scene::view() const
 {
-    return SceneView{vertices, indices, meshes, objects, bounds()};
+    return SceneView{vertices, indices, meshes, objects, bounds(), collapse_to, lod_steps};
 }
 
 Scene flattenInstances(const SceneView& scene)
@@ -53,6 +53,13 @@ Scene flattenInstances(const SceneView& scene)
         const Mesh& m = scene.meshes[o.mesh];
         uint32_t mesh = flat.addMesh(scene.vertices.subspan(m.first_vertex, m.vertex_count),
                                      scene.indices.subspan(m.first_index, m.index_count));
+        if (scene.hasLod()) {
+            auto collapse = scene.collapse_to.subspan(m.first_vertex, m.vertex_count);
+            auto steps = scene.lod_steps.subspan(m.first_vertex, m.vertex_count);
+            flat.collapse_to.insert(flat.collapse_to.end(), collapse.begin(), collapse.end());
+            flat.lod_steps.insert(flat.lod_steps.end(), steps.begin(), steps.end());
+            flat.meshes[mesh].min_vertex_count = m.min_vertex_count;
+        }
         flat.addObject(mesh, o.transform, o.color);
     }
     return flat;

@@ -9,6 +9,13 @@
 // mapped from a cache file.
 //
 // Indices are mesh-local: index i of mesh m refers to vertices[m.first_vertex + i].
+//
+// Level of detail (filled by preprocessing, shared/lod/): a prepared mesh stores its vertices
+// in collapse order and its triangles in the order they vanish (last to vanish first), so that
+// the LOD with vNum vertices is the first tNum triangles, each index i remapped by
+// `while (i >= vNum) i = collapse_to[i]` (lod/lod_prefix.h). The two LOD arrays run parallel
+// to the vertex array: for vertex v of a mesh, collapse_to[v] < v is the vertex v collapses
+// into (v itself for the coarsest LOD's vertices), and lod_steps[v] describes vNum = v + 1.
 
 #include <cstdint>
 #include <span>
@@ -27,15 +34,26 @@ struct Vertex {
 };
 static_assert(sizeof(Vertex) == 24);
 
+struct LodStep {
+    uint32_t triangles;   // tNum: how many of the mesh's triangles the LOD draws
+    uint32_t referenced;  // 1 + the largest index those triangles store before remapping: the
+                          // collapse_to entries [vNum, referenced) are what remapping reads
+};
+static_assert(sizeof(LodStep) == 8);
+
 struct Mesh {
-    uint64_t first_vertex = 0;  // into Scene::vertices
+    uint64_t first_vertex = 0;  // into Scene::vertices (and the LOD arrays)
     uint64_t first_index = 0;   // into Scene::indices; a multiple of 3
     uint32_t vertex_count = 0;
     uint32_t index_count = 0;   // 3 per triangle
     Aabb bounds;                // mesh space
+    uint32_t min_vertex_count = 0;  // vNum of the coarsest LOD; 0 while the mesh has no LOD
+    uint32_t reserved = 0;
 
     uint32_t triangleCount() const { return index_count / 3; }
+    bool hasLod() const { return min_vertex_count != 0; }
 };
+static_assert(sizeof(Mesh) == 56);
 
 // Packs an sRGB-ish base colour as RGBA8 (R in the low byte).
 constexpr uint32_t packColor(float r, float g, float b, float a = 1.0f)
@@ -62,6 +80,10 @@ struct SceneView {
     std::span<const Mesh> meshes;
     std::span<const Object> objects;
     Aabb bounds;
+    std::span<const uint32_t> collapse_to;  // empty, or parallel to vertices
+    std::span<const LodStep> lod_steps;     // empty, or parallel to vertices
+
+    bool hasLod() const { return !collapse_to.empty(); }
 };
 
 class Scene {
@@ -71,6 +93,8 @@ public:
     std::vector<uint32_t> indices;
     std::vector<Mesh> meshes;
     std::vector<Object> objects;
+    std::vector<uint32_t> collapse_to;  // LOD arrays: empty until preprocessing fills them
+    std::vector<LodStep> lod_steps;
 
     // Appends a mesh; indices are mesh-local and must be < vertices.size(). Returns its index.
     uint32_t addMesh(std::span<const Vertex> mesh_vertices, std::span<const uint32_t> mesh_indices);

@@ -1,0 +1,38 @@
+#pragma once
+// What a LOD of a prepared mesh is (scene/scene.h): the first tNum triangles of the mesh, each
+// index remapped along the collapse chain until it falls below vNum. The GPU's reformation
+// shader runs the same loop; this is the CPU reference that tests and tools use.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "scene/scene.h"
+
+namespace tessera {
+
+// The vertex that `index` has become in the LOD with `vnum` vertices. collapse_to[v] < v for
+// every collapsed vertex, so the loop ends.
+inline uint32_t collapsedIndex(std::span<const uint32_t> collapse_to, uint32_t index, uint32_t vnum)
+{
+    while (index >= vnum) index = collapse_to[index];
+    return index;
+}
+
+// The LOD step of a prepared mesh with `vnum` vertices, min_vertex_count <= vnum <= vertex_count.
+inline LodStep lodStepOf(const SceneView& scene, const Mesh& mesh, uint32_t vnum)
+{
+    return scene.lod_steps[mesh.first_vertex + vnum - 1];
+}
+
+// The remapped indices (mesh-local, 3 per triangle) of the LOD of `mesh` with `vnum` vertices.
+inline std::vector<uint32_t> lodIndices(const SceneView& scene, const Mesh& mesh, uint32_t vnum)
+{
+    auto collapse = scene.collapse_to.subspan(mesh.first_vertex, mesh.vertex_count);
+    uint32_t triangles = lodStepOf(scene, mesh, vnum).triangles;
+    std::vector<uint32_t> out(size_t(triangles) * 3);
+    for (size_t i = 0; i < out.size(); ++i) out[i] = collapsedIndex(collapse, scene.indices[mesh.first_index + i], vnum);
+    return out;
+}
+
+}  // namespace tessera
