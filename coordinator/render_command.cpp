@@ -39,6 +39,8 @@ struct RenderOptions {
     uint32_t strips = 2048;
     double damping = 0.5;
     uint32_t balance_threads = 0;  // 0: the cores shared among the workers
+    std::string budget = std::to_string(kDefaultTriangleBudget);
+    std::string device_memory;     // empty: what the device reports
     std::string out = "tessera-out";
     std::string save_frames = "last";
     bool region_outlines = false;
@@ -135,6 +137,8 @@ void runRender(const RenderOptions& options)
     run.balance.strip_count = options.strips;
     run.balance.time_damping = options.damping;
     run.balance_threads = options.balance_threads;
+    run.triangle_budget = parseTriangleBudget(options.budget, "--budget");
+    if (!options.device_memory.empty()) run.device_memory = parseBytes(options.device_memory, "--device-memory");
     run.save_frames = FrameList::parse(options.save_frames);
     if (run.save_frames.largestNamed() >= run.frames)
         failInput("--save-frames {}: frame {} is past the run's last frame {}", options.save_frames,
@@ -204,6 +208,10 @@ void addRenderCommand(CLI::App& app)
         ->check(CLI::Range(0.01, 1.0))->capture_default_str();
     command->add_option("--balance-threads", options->balance_threads, "Threads per worker for load balancing (default: cores / workers)")
         ->check(CLI::Range(0u, 256u));
+    command->add_option("--budget", options->budget, "Triangle budget N shared among the visible objects by LOD selection, or full")
+        ->capture_default_str();
+    command->add_option("--device-memory", options->device_memory,
+                        "Device memory each worker may allocate, e.g. 512M or 2G (default: what the device reports)");
     command->add_option("--out", options->out, "Directory for wall-FRAME.png and tile-J-FRAME.png")->capture_default_str();
     command->add_option("--save-frames", options->save_frames, "Frames to write: last, all, none or a list like 0,10,20-30")
         ->capture_default_str();

@@ -163,6 +163,8 @@ private:
         c->balance_threads = options_.balance_threads != 0
                                  ? options_.balance_threads
                                  : std::max(1u, std::thread::hardware_concurrency() / workers_);
+        c->triangle_budget = options_.triangle_budget;
+        c->device_memory = options_.device_memory;
         c->validation = options_.validation;
         c->region_outlines = options_.region_outlines;
         for (uint32_t w = 0; w < workers_; ++w) c->device_index[w] = options_.devices.empty() ? kAutoDevice : options_.devices[w];

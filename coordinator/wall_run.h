@@ -11,6 +11,7 @@
 
 #include "balance/balancer.h"
 #include "balance/wall_layout.h"
+#include "lod/lod_selection.h"
 #include "scene/camera_path.h"
 #include "scene/scene.h"
 #include "util/frame_list.h"
@@ -32,6 +33,8 @@ struct WallRunOptions {
     uint64_t frames = 1;
     BalanceSettings balance;
     uint32_t balance_threads = 0;  // per worker; 0: the machine's cores shared among the workers
+    uint64_t triangle_budget = kDefaultTriangleBudget;  // N of LOD selection; kFullDetail: everything
+    uint64_t device_memory = 0;    // per worker, bytes; 0: what the device reports
     std::string out_dir;
     FrameList save_frames;
     bool region_outlines = false;

@@ -1,6 +1,6 @@
 # Shaders are name.stage.glsl; each is compiled to SPIR-V at build time and embedded as a
 # uint32_t array (kShader_<name>_<stage>) in a generated header under ${binary}/shaders.
-set(TESSERA_SHADERS mesh.vert.glsl mesh.frag.glsl)
+set(TESSERA_SHADERS mesh.vert.glsl mesh.frag.glsl reform.comp.glsl)
 set(generated_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(generated_headers)
 foreach(shader ${TESSERA_SHADERS})
@@ -13,7 +13,7 @@ foreach(shader ${TESSERA_SHADERS})
     COMMAND ${CMAKE_COMMAND} -E make_directory ${generated_dir}
     COMMAND ${GLSLANG_VALIDATOR} --quiet -V --target-env vulkan1.2 -S ${stage} -I${CMAKE_CURRENT_SOURCE_DIR}
             --vn kShader_${name}_${stage} -o ${header} ${CMAKE_CURRENT_SOURCE_DIR}/${shader}
-    DEPENDS ${shader} config.h
+    DEPENDS ${shader} config.h buffers.h
     COMMENT "glslang ${shader}")
   list(APPEND generated_headers ${header})
 endforeach()

@@ -27,6 +27,7 @@ add_library(tessera_shared STATIC
   plant/unit_parts.cpp
   plant/part_cache.cpp
   plant/part_meshes.cpp
+  lod/lod_selection.cpp
   wall/scene_segment.cpp
   wall/region_outlines.cpp
   util/file.cpp

@@ -141,11 +141,12 @@ TEST(PlantDeterminism, DifferentSeedsGiveDifferentScenes)
 }
 
 // Pins the exact output so a platform, compiler or library that computes differently is caught.
-// If the generator is changed on purpose, update the constant (the failure message prints it).
+// If the generator (or the Mesh layout) is changed on purpose, update the constant (the failure
+// message prints it).
 TEST(PlantDeterminism, MatchesGoldenHash)
 {
     Scene s = generatePlant({300'000, 5});
-    EXPECT_EQ(hashScene(s), 0x4b3439c25b737cf7ull) << std::hex << "hash 0x" << hashScene(s);
+    EXPECT_EQ(hashScene(s), 0x04a096aae94f58b7ull) << std::hex << "hash 0x" << hashScene(s);
 }
 
 TEST_F(PlantTest, PassesValidation) { EXPECT_NO_THROW(validateScene(scene(), "plant")); }

@@ -4,7 +4,8 @@ add_library(tessera_worker STATIC
   device.cpp
   resources.cpp
   pipeline.cpp
-  gpu_scene.cpp
+  geometry_residency.cpp
+  device_geometry.cpp
   renderer.cpp
 )
 target_include_directories(tessera_worker PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -144,13 +144,28 @@ void createDevice(Device& result, const DeviceOptions& options)
                   VK_API_VERSION_MAJOR(result.properties.apiVersion), VK_API_VERSION_MINOR(result.properties.apiVersion));
 
     VkPhysicalDeviceVulkan13Features supported13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
+    VkPhysicalDeviceVulkan12Features supported12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+    supported12.pNext = &supported13;
     VkPhysicalDeviceFeatures2 supported{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
-    supported.pNext = &supported13;
+    supported.pNext = &supported12;
     vkGetPhysicalDeviceFeatures2(result.physical, &supported);
     if (!supported.features.multiDrawIndirect || !supported.features.drawIndirectFirstInstance ||
-        !supported13.dynamicRendering || !supported13.synchronization2)
-        failInput("Vulkan device '{}' lacks multiDrawIndirect, drawIndirectFirstInstance, dynamicRendering or synchronization2",
+        !supported.features.shaderInt64 || !supported12.bufferDeviceAddress || !supported13.dynamicRendering ||
+        !supported13.synchronization2)
+        failInput("Vulkan device '{}' lacks multiDrawIndirect, drawIndirectFirstInstance, shaderInt64, bufferDeviceAddress, "
+                  "dynamicRendering or synchronization2",
                   result.properties.deviceName);
+    VkPhysicalDeviceMaintenance4Properties maintenance4{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_4_PROPERTIES};
+    VkPhysicalDeviceVulkan11Properties properties11{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_PROPERTIES};
+    properties11.pNext = &maintenance4;
+    VkPhysicalDeviceProperties2 properties2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+    properties2.pNext = &properties11;
+    vkGetPhysicalDeviceProperties2(result.physical, &properties2);
+    result.max_allocation_bytes = properties11.maxMemoryAllocationSize;
+    result.max_buffer_bytes = maintenance4.maxBufferSize;
+    for (uint32_t h = 0; h < result.memory.memoryHeapCount; ++h)
+        if (result.memory.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT)
+            result.device_local_bytes = std::max<uint64_t>(result.device_local_bytes, result.memory.memoryHeaps[h].size);
 
     result.queue_family = graphicsQueueFamily(result.physical);
     if (result.queue_family == UINT32_MAX) failInput("Vulkan device '{}' has no graphics queue", result.properties.deviceName);
@@ -164,10 +179,14 @@ void createDevice(Device& result, const DeviceOptions& options)
     VkPhysicalDeviceVulkan13Features enabled13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
     enabled13.dynamicRendering = VK_TRUE;
     enabled13.synchronization2 = VK_TRUE;
+    VkPhysicalDeviceVulkan12Features enabled12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+    enabled12.pNext = &enabled13;
+    enabled12.bufferDeviceAddress = VK_TRUE;  // the shaders reach the page pool and frame records by address
     VkPhysicalDeviceFeatures2 enabled{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
-    enabled.pNext = &enabled13;
+    enabled.pNext = &enabled12;
     enabled.features.multiDrawIndirect = VK_TRUE;
     enabled.features.drawIndirectFirstInstance = VK_TRUE;
+    enabled.features.shaderInt64 = VK_TRUE;
 
     VkDeviceCreateInfo info{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
     info.pNext = &enabled;

@@ -25,16 +25,22 @@ struct Device {
     uint32_t index = 0;
     VkPhysicalDeviceProperties properties{};
     VkPhysicalDeviceMemoryProperties memory{};
+    uint64_t device_local_bytes = 0;    // the largest device-local heap: the default memory budget
+    uint64_t max_allocation_bytes = 0;  // maxMemoryAllocationSize
+    uint64_t max_buffer_bytes = 0;      // maxBufferSize
     bool validation = false;
     PFN_vkSetDebugUtilsObjectNameEXT set_object_name = nullptr;
     PFN_vkCmdBeginDebugUtilsLabelEXT begin_label = nullptr;
     PFN_vkCmdEndDebugUtilsLabelEXT end_label = nullptr;
     // Warnings and errors reported by the validation layer; the tests require zero.
     std::unique_ptr<std::atomic<uint64_t>> validation_messages = std::make_unique<std::atomic<uint64_t>>(0);
+    // Device memory allocated through createBuffer/createImage and not yet freed.
+    std::unique_ptr<std::atomic<uint64_t>> allocated_bytes = std::make_unique<std::atomic<uint64_t>>(0);
 };
 
 // Creates instance, debug messenger and device. Throws InputError for a device index that
-// does not exist or a device without what Tessera needs (Vulkan 1.3, multi-draw indirect),
+// does not exist or a device without what Tessera needs (Vulkan 1.3, multi-draw indirect, buffer
+// device addresses, 64-bit shader integers),
 // VulkanError for failed calls.
 void createDevice(Device& result, const DeviceOptions& options);
 void destroyDevice(Device& device);

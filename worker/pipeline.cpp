@@ -5,6 +5,7 @@
 #include "config.h"
 #include "mesh_frag.spv.h"
 #include "mesh_vert.spv.h"
+#include "reform_comp.spv.h"
 #include "scene/scene.h"
 #include "vk_check.h"
 
@@ -22,27 +23,40 @@ static VkShaderModule createShader(const Device& device, const uint32_t (&code)[
     return module;
 }
 
-void createMeshPipeline(MeshPipeline& result, const Device& device)
+static VkPipelineLayout createPushOnlyLayout(const Device& device, VkShaderStageFlags stages, uint32_t bytes,
+                                             const char* name)
 {
-    VkDescriptorSetLayoutBinding objects{};
-    objects.binding = TESSERA_OBJECT_BINDING;
-    objects.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER_DYNAMIC;
-    objects.descriptorCount = 1;
-    objects.stageFlags = VK_SHADER_STAGE_VERTEX_BIT;
-    VkDescriptorSetLayoutCreateInfo set_info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    set_info.bindingCount = 1;
-    set_info.pBindings = &objects;
-    VK_CHECK(vkCreateDescriptorSetLayout(device.device, &set_info, nullptr, &result.set_layout));
-    nameObject(device, VK_OBJECT_TYPE_DESCRIPTOR_SET_LAYOUT, result.set_layout, "mesh objects layout");
+    VkPushConstantRange push{stages, 0, bytes};
+    VkPipelineLayoutCreateInfo info{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+    info.pushConstantRangeCount = 1;
+    info.pPushConstantRanges = &push;
+    VkPipelineLayout layout = VK_NULL_HANDLE;
+    VK_CHECK(vkCreatePipelineLayout(device.device, &info, nullptr, &layout));
+    nameObject(device, VK_OBJECT_TYPE_PIPELINE_LAYOUT, layout, name);
+    return layout;
+}
 
-    VkPushConstantRange push{VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(gpu::FrameConstants)};
-    VkPipelineLayoutCreateInfo layout_info{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-    layout_info.setLayoutCount = 1;
-    layout_info.pSetLayouts = &result.set_layout;
-    layout_info.pushConstantRangeCount = 1;
-    layout_info.pPushConstantRanges = &push;
-    VK_CHECK(vkCreatePipelineLayout(device.device, &layout_info, nullptr, &result.layout));
-    nameObject(device, VK_OBJECT_TYPE_PIPELINE_LAYOUT, result.layout, "mesh pipeline layout");
+void createReformPipeline(Pipeline& result, const Device& device)
+{
+    result.layout = createPushOnlyLayout(device, VK_SHADER_STAGE_COMPUTE_BIT, sizeof(gpu::ReformConstants),
+                                         "reform pipeline layout");
+    VkShaderModule module = createShader(device, kShader_reform_comp, "reform.comp");
+    VkComputePipelineCreateInfo info{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    info.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
+    info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+    info.stage.module = module;
+    info.stage.pName = "main";
+    info.layout = result.layout;
+    VkResult r = vkCreateComputePipelines(device.device, VK_NULL_HANDLE, 1, &info, nullptr, &result.pipeline);
+    vkDestroyShaderModule(device.device, module, nullptr);
+    VK_CHECK(r);
+    nameObject(device, VK_OBJECT_TYPE_PIPELINE, result.pipeline, "reform pipeline");
+}
+
+void createMeshPipeline(Pipeline& result, const Device& device)
+{
+    result.layout = createPushOnlyLayout(device, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT,
+                                         sizeof(gpu::FrameConstants), "mesh pipeline layout");
 
     VkShaderModule vert = createShader(device, kShader_mesh_vert, "mesh.vert");
     VkShaderModule frag = createShader(device, kShader_mesh_frag, "mesh.frag");
@@ -119,12 +133,11 @@ void createMeshPipeline(MeshPipeline& result, const Device& device)
     nameObject(device, VK_OBJECT_TYPE_PIPELINE, result.pipeline, "mesh pipeline");
 }
 
-void destroyMeshPipeline(MeshPipeline& pipeline, const Device& device)
+void destroyPipeline(Pipeline& pipeline, const Device& device)
 {
     if (pipeline.pipeline) vkDestroyPipeline(device.device, pipeline.pipeline, nullptr);
     if (pipeline.layout) vkDestroyPipelineLayout(device.device, pipeline.layout, nullptr);
-    if (pipeline.set_layout) vkDestroyDescriptorSetLayout(device.device, pipeline.set_layout, nullptr);
-    pipeline = MeshPipeline{};
+    pipeline = Pipeline{};
 }
 
 }  // namespace tessera

@@ -1,5 +1,7 @@
 #pragma once
-// The mesh pipeline: one graphics pipeline drawing every object with its ObjectData.
+// The two pipelines of a frame: reformation (compute: the selected prefixes' indices, remapped
+// to pool positions) and the mesh pipeline (draws every chunk with its object's DrawJob). Both
+// take everything through push constants and buffer device addresses: no descriptor sets.
 
 #include <vulkan/vulkan.h>
 
@@ -10,13 +12,13 @@ namespace tessera {
 inline constexpr VkFormat kColorFormat = VK_FORMAT_R8G8B8A8_UNORM;
 inline constexpr VkFormat kDepthFormat = VK_FORMAT_D32_SFLOAT;
 
-struct MeshPipeline {
-    VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
+struct Pipeline {
     VkPipelineLayout layout = VK_NULL_HANDLE;
     VkPipeline pipeline = VK_NULL_HANDLE;
 };
 
-void createMeshPipeline(MeshPipeline& result, const Device& device);
-void destroyMeshPipeline(MeshPipeline& pipeline, const Device& device);
+void createMeshPipeline(Pipeline& result, const Device& device);
+void createReformPipeline(Pipeline& result, const Device& device);
+void destroyPipeline(Pipeline& pipeline, const Device& device);
 
 }  // namespace tessera

@@ -8,7 +8,7 @@
 
 #include "config.h"
 #include "device.h"
-#include "gpu_scene.h"
+#include "device_geometry.h"
 #include "pipeline.h"
 #include "resources.h"
 #include "util/error.h"
@@ -26,43 +26,34 @@ static double msSince(Clock::time_point start)
 
 struct Renderer::Impl {
     Device device;
-    MeshPipeline pipeline;
+    Pipeline mesh_pipeline;
+    Pipeline reform_pipeline;
     CommandContext frame;
-    VkDescriptorPool descriptor_pool = VK_NULL_HANDLE;
-    VkDescriptorSet object_set = VK_NULL_HANDLE;
+    CommandContext upload;  // staging copies, where the pool is not host-visible
     VkQueryPool timestamps = VK_NULL_HANDLE;
-    GpuScene gpu_scene;
+    DeviceGeometry geometry;
     SceneView scene;
     bool has_scene = false;
-    Buffer indirect;  // VkDrawIndexedIndirectCommand per drawn object, rewritten every frame
+    uint64_t budget = 0;
     Buffer readback;  // the region's pixels, tightly packed
     Image color;      // full-screen extent: see renderer.h
     Image depth;
+    ThreadPool pool{1};
+    LodSelection full_detail;  // what render() draws without a selection
+    FrameDemand demand;
     RenderStats stats;
 
     explicit Impl(const RendererOptions& options)
     {
         createDevice(device, DeviceOptions{options.device_index, options.validation});
-        createMeshPipeline(pipeline, device);
+        budget = options.device_memory ? options.device_memory : device.device_local_bytes;
+        createMeshPipeline(mesh_pipeline, device);
+        createReformPipeline(reform_pipeline, device);
         createCommandContext(frame, device, "frame commands");
-
-        VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER_DYNAMIC, 1};
-        VkDescriptorPoolCreateInfo pool{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-        pool.maxSets = 1;
-        pool.poolSizeCount = 1;
-        pool.pPoolSizes = &size;
-        VK_CHECK(vkCreateDescriptorPool(device.device, &pool, nullptr, &descriptor_pool));
-        nameObject(device, VK_OBJECT_TYPE_DESCRIPTOR_POOL, descriptor_pool, "descriptor pool");
-        VkDescriptorSetAllocateInfo alloc{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-        alloc.descriptorPool = descriptor_pool;
-        alloc.descriptorSetCount = 1;
-        alloc.pSetLayouts = &pipeline.set_layout;
-        VK_CHECK(vkAllocateDescriptorSets(device.device, &alloc, &object_set));
-        nameObject(device, VK_OBJECT_TYPE_DESCRIPTOR_SET, object_set, "object set");
-
+        createCommandContext(upload, device, "upload commands");
         VkQueryPoolCreateInfo query{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
         query.queryType = VK_QUERY_TYPE_TIMESTAMP;
-        query.queryCount = 2;
+        query.queryCount = 3;
         VK_CHECK(vkCreateQueryPool(device.device, &query, nullptr, &timestamps));
         nameObject(device, VK_OBJECT_TYPE_QUERY_POOL, timestamps, "frame timestamps");
     }
@@ -70,81 +61,66 @@ struct Renderer::Impl {
     ~Impl()
     {
         if (device.device) vkDeviceWaitIdle(device.device);
-        destroyGpuScene(gpu_scene, device);
-        destroyBuffer(indirect, device);
+        destroyTargets();
+        if (timestamps) vkDestroyQueryPool(device.device, timestamps, nullptr);
+        destroyCommandContext(upload, device);
+        destroyCommandContext(frame, device);
+        destroyPipeline(reform_pipeline, device);
+        destroyPipeline(mesh_pipeline, device);
+        destroyDevice(device);
+    }
+
+    void destroyTargets()
+    {
+        destroyDeviceGeometry(geometry, device);
         destroyBuffer(readback, device);
         destroyImage(color, device);
         destroyImage(depth, device);
-        if (timestamps) vkDestroyQueryPool(device.device, timestamps, nullptr);
-        if (descriptor_pool) vkDestroyDescriptorPool(device.device, descriptor_pool, nullptr);
-        destroyCommandContext(frame, device);
-        destroyMeshPipeline(pipeline, device);
-        destroyDevice(device);
     }
 
     void setScene(const SceneView& view)
     {
         VK_CHECK(vkDeviceWaitIdle(device.device));
-        destroyGpuScene(gpu_scene, device);
-        destroyBuffer(indirect, device);
-        createGpuScene(gpu_scene, device, frame, view);
-        createBuffer(indirect, device, view.objects.size() * sizeof(VkDrawIndexedIndirectCommand),
-                     VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, MemoryUse::Upload, "indirect draws");
-
-        VkDescriptorBufferInfo buffer{gpu_scene.objects.buffer, 0,
-                                      std::min<VkDeviceSize>(gpu_scene.objects.size,
-                                                             VkDeviceSize(gpu_scene.chunk_objects) * sizeof(gpu::ObjectData))};
-        VkWriteDescriptorSet write{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-        write.dstSet = object_set;
-        write.dstBinding = TESSERA_OBJECT_BINDING;
-        write.descriptorCount = 1;
-        write.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER_DYNAMIC;
-        write.pBufferInfo = &buffer;
-        vkUpdateDescriptorSets(device.device, 1, &write, 0, nullptr);
+        destroyTargets();
         scene = view;
         has_scene = true;
     }
 
+    // The render targets and, in what the budget leaves, the device geometry: made when the
+    // screen size changes (which drops what was resident).
     void ensureTargets(uint32_t width, uint32_t height)
     {
+        if (!has_scene) failInput("render: no scene set");
         if (color.extent.width == width && color.extent.height == height) return;
         VK_CHECK(vkDeviceWaitIdle(device.device));
-        destroyImage(color, device);
-        destroyImage(depth, device);
-        destroyBuffer(readback, device);
+        destroyTargets();
+        uint64_t before = device.allocated_bytes->load(std::memory_order_relaxed);
         createImage(color, device, {width, height}, kColorFormat,
                     VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT, VK_IMAGE_ASPECT_COLOR_BIT, "color target");
         createImage(depth, device, {width, height}, kDepthFormat, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
                     VK_IMAGE_ASPECT_DEPTH_BIT, "depth target");
         createBuffer(readback, device, VkDeviceSize(width) * height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, MemoryUse::Readback,
                      "region readback");
+        uint64_t targets = device.allocated_bytes->load(std::memory_order_relaxed) - before;
+        if (targets >= budget) {
+            destroyTargets();
+            failInput("device memory budget {:.1f} MiB: the {}x{} render targets alone take {:.1f} MiB",
+                      double(budget) / double(1 << 20), width, height, double(targets) / double(1 << 20));
+        }
+        createDeviceGeometry(geometry, device, scene, budget - targets);
     }
 
-    // Writes one indirect command per object that may cover the region, grouped by object
-    // chunk; returns where each chunk's commands start (chunk c: [starts[c], starts[c+1])).
-    std::vector<uint32_t> cull(const glm::mat4& view_projection, uint32_t width, uint32_t height, const PixelRect& region)
+    const LodSelection& fullDetail(const Camera& camera, uint32_t width, uint32_t height)
     {
-        auto* commands = static_cast<VkDrawIndexedIndirectCommand*>(indirect.data);
-        uint32_t chunk_count = uint32_t((scene.objects.size() + gpu_scene.chunk_objects - 1) / gpu_scene.chunk_objects);
-        std::vector<uint32_t> starts(chunk_count + 1, 0);
-        uint32_t count = 0;
-        stats.objects_drawn = stats.triangles_drawn = 0;
-        for (uint32_t c = 0; c < chunk_count; ++c) {
-            starts[c] = count;
-            uint64_t begin = uint64_t(c) * gpu_scene.chunk_objects;
-            uint64_t end = std::min<uint64_t>(begin + gpu_scene.chunk_objects, scene.objects.size());
-            for (uint64_t i = begin; i < end; ++i) {
-                const Object& object = scene.objects[i];
-                if (!mayCover(projectBox(object.world_bounds, view_projection, width, height), region)) continue;
-                const Mesh& mesh = scene.meshes[object.mesh];
-                commands[count++] = {mesh.index_count, 1, uint32_t(mesh.first_index), int32_t(mesh.first_vertex),
-                                     uint32_t(i - begin)};
-                stats.triangles_drawn += mesh.triangleCount();
-            }
-        }
-        starts[chunk_count] = count;
-        stats.objects_drawn = count;
-        return starts;
+        selectLod(scene, camera, width, height, kFullDetail, pool, full_detail);
+        return full_detail;
+    }
+
+    bool fits(const LodSelection& lod, uint32_t width, uint32_t height, const PixelRect& region)
+    {
+        ensureTargets(width, height);
+        planFrame(scene, lod, region, demand);
+        return tessera::fits(geometry, demand);
     }
 
     void label(VkCommandBuffer commands, const char* name)
@@ -159,29 +135,61 @@ struct Renderer::Impl {
         if (device.end_label) device.end_label(commands);
     }
 
-    void recordDraws(VkCommandBuffer commands, const std::vector<uint32_t>& starts, const gpu::FrameConstants& constants)
+    void recordReformation(VkCommandBuffer commands, uint32_t chunk_count)
     {
-        vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline.pipeline);
-        vkCmdPushConstants(commands, pipeline.layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
+        // Geometry copied in by the upload context (or the host) before this submission, and
+        // last frame's draws reading the output pages that this dispatch overwrites.
+        VkMemoryBarrier2 before{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
+        before.srcStageMask = VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT | VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT;
+        before.srcAccessMask = VK_ACCESS_2_TRANSFER_WRITE_BIT | VK_ACCESS_2_HOST_WRITE_BIT;
+        before.dstStageMask = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
+        before.dstAccessMask = VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT;
+        VkDependencyInfo dependency{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
+        dependency.memoryBarrierCount = 1;
+        dependency.pMemoryBarriers = &before;
+        vkCmdPipelineBarrier2(commands, &dependency);
+
+        if (chunk_count > 0) {
+            label(commands, "mesh reformation");
+            gpu::ReformConstants constants{geometry.pool.address, geometry.page_table.address, geometry.jobs.address,
+                                           geometry.chunks.address, chunk_count};
+            vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, reform_pipeline.pipeline);
+            vkCmdPushConstants(commands, reform_pipeline.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(constants), &constants);
+            uint32_t x = std::min<uint32_t>(chunk_count, TESSERA_MAX_GROUPS_X);
+            vkCmdDispatch(commands, x, (chunk_count + x - 1) / x, 1);
+            endLabel(commands);
+        }
+
+        VkMemoryBarrier2 after{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
+        after.srcStageMask = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT;
+        after.srcAccessMask = VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_TRANSFER_WRITE_BIT | VK_ACCESS_2_HOST_WRITE_BIT;
+        after.dstStageMask = VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT | VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT |
+                             VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT;
+        after.dstAccessMask = VK_ACCESS_2_INDEX_READ_BIT | VK_ACCESS_2_VERTEX_ATTRIBUTE_READ_BIT |
+                              VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT;
+        dependency.pMemoryBarriers = &after;
+        vkCmdPipelineBarrier2(commands, &dependency);
+    }
+
+    void recordDraws(VkCommandBuffer commands, uint32_t chunk_count, const gpu::FrameConstants& constants)
+    {
+        if (chunk_count == 0) return;
+        vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_GRAPHICS, mesh_pipeline.pipeline);
+        vkCmdPushConstants(commands, mesh_pipeline.layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                            sizeof(constants), &constants);
         VkDeviceSize zero = 0;
-        vkCmdBindVertexBuffers(commands, TESSERA_VERTEX_BINDING, 1, &gpu_scene.vertices.buffer, &zero);
-        vkCmdBindIndexBuffer(commands, gpu_scene.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
+        // Reformed indices are pool positions of vertices: the pool is both buffers.
+        vkCmdBindVertexBuffers(commands, TESSERA_VERTEX_BINDING, 1, &geometry.pool.buffer, &zero);
+        vkCmdBindIndexBuffer(commands, geometry.pool.buffer, 0, VK_INDEX_TYPE_UINT32);
         uint32_t max_draws = std::max(1u, device.properties.limits.maxDrawIndirectCount);
-        for (size_t c = 0; c + 1 < starts.size(); ++c) {
-            if (starts[c] == starts[c + 1]) continue;
-            uint32_t offset = uint32_t(c * gpu_scene.chunk_objects * sizeof(gpu::ObjectData));
-            vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline.layout, TESSERA_OBJECT_SET, 1,
-                                    &object_set, 1, &offset);
-            for (uint32_t first = starts[c]; first < starts[c + 1]; first += max_draws) {
-                uint32_t count = std::min(max_draws, starts[c + 1] - first);
-                vkCmdDrawIndexedIndirect(commands, indirect.buffer, VkDeviceSize(first) * sizeof(VkDrawIndexedIndirectCommand),
-                                         count, sizeof(VkDrawIndexedIndirectCommand));
-            }
+        for (uint32_t first = 0; first < chunk_count; first += max_draws) {
+            uint32_t count = std::min(max_draws, chunk_count - first);
+            vkCmdDrawIndexedIndirect(commands, geometry.indirect.buffer, VkDeviceSize(first) * sizeof(VkDrawIndexedIndirectCommand),
+                                     count, sizeof(VkDrawIndexedIndirectCommand));
         }
     }
 
-    ImageRgba8 render(const Camera& camera, uint32_t width, uint32_t height, const PixelRect& region)
+    ImageRgba8 render(const Camera& camera, uint32_t width, uint32_t height, const PixelRect& region, const LodSelection* lod)
     {
         auto start = Clock::now();
         if (!has_scene) failInput("render: no scene set");
@@ -189,17 +197,34 @@ struct Renderer::Impl {
             failInput("render: region {}x{}+{}+{} does not lie inside the {}x{} screen", region.width, region.height, region.x,
                       region.y, width, height);
         ensureTargets(width, height);
+        const LodSelection& selection = lod ? *lod : fullDetail(camera, width, height);
 
         gpu::FrameConstants constants{};
         constants.view_projection = viewProjection(camera, float(width) / float(height));
         constants.light_direction = glm::vec4(glm::normalize(glm::vec3(0.35f, 0.8f, 0.48f)), 0.0f);
+        constants.jobs = geometry.jobs.address;
         auto cull_start = Clock::now();
-        std::vector<uint32_t> starts = cull(constants.view_projection, width, height, region);
+        planFrame(scene, selection, region, demand);
         stats.cull_ms = msSince(cull_start);
+        if (!tessera::fits(geometry, demand))
+            failInput("the frame needs {:.1f} MiB of device geometry ({} objects, {} triangles) but the {:.1f} MiB budget "
+                      "leaves {:.1f} MiB: lower --budget or raise --device-memory",
+                      double((demand.geometry_pages + demand.chunks) * kPageBytes) / double(1 << 20), demand.objects.size(),
+                      demand.triangles, double(budget) / double(1 << 20),
+                      double(uint64_t(geometry.residency.poolPages()) * kPageBytes) / double(1 << 20));
+        auto upload_start = Clock::now();
+        StreamStats streamed = streamFrame(geometry, device, upload, scene, selection, demand);
+        stats.upload_ms = msSince(upload_start);
+        stats.objects_drawn = streamed.jobs;
+        stats.triangles_drawn = demand.triangles;
+        stats.uploaded_bytes = streamed.uploaded_bytes;
+        stats.resident_bytes = geometry.residency.residentBytes();
 
         VkCommandBuffer commands = beginCommands(device, frame);
-        vkCmdResetQueryPool(commands, timestamps, 0, 2);
+        vkCmdResetQueryPool(commands, timestamps, 0, 3);
         vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_TOP_OF_PIPE_BIT, timestamps, 0);
+        recordReformation(commands, streamed.chunks);
+        vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, timestamps, 1);
         label(commands, "region render");
 
         VkImageMemoryBarrier2 to_attachment[2] = {{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2},
@@ -248,7 +273,7 @@ struct Renderer::Impl {
         VkViewport viewport{0.0f, 0.0f, float(width), float(height), 0.0f, 1.0f};  // the full screen, always
         vkCmdSetViewport(commands, 0, 1, &viewport);
         vkCmdSetScissor(commands, 0, 1, &area);
-        recordDraws(commands, starts, constants);
+        recordDraws(commands, streamed.chunks, constants);
         vkCmdEndRendering(commands);
 
         VkImageMemoryBarrier2 to_copy{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
@@ -280,13 +305,16 @@ struct Renderer::Impl {
         host_dependency.pMemoryBarriers = &to_host;
         vkCmdPipelineBarrier2(commands, &host_dependency);
         endLabel(commands);
-        vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, timestamps, 1);
+        vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, timestamps, 2);
         submitAndWait(device, frame);
+        finishFrame(geometry);
 
-        uint64_t ticks[2] = {0, 0};
-        VK_CHECK(vkGetQueryPoolResults(device.device, timestamps, 0, 2, sizeof(ticks), ticks, sizeof(uint64_t),
+        uint64_t ticks[3] = {0, 0, 0};
+        VK_CHECK(vkGetQueryPoolResults(device.device, timestamps, 0, 3, sizeof(ticks), ticks, sizeof(uint64_t),
                                        VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
-        stats.gpu_ms = double(ticks[1] - ticks[0]) * double(device.properties.limits.timestampPeriod) * 1e-6;
+        double period = double(device.properties.limits.timestampPeriod) * 1e-6;
+        stats.reform_ms = double(ticks[1] - ticks[0]) * period;
+        stats.gpu_ms = double(ticks[2] - ticks[0]) * period;
 
         ImageRgba8 image(region.width, region.height);
         std::memcpy(image.pixels.data(), readback.data, image.pixels.size());
@@ -298,14 +326,21 @@ struct Renderer::Impl {
 Renderer::Renderer(const RendererOptions& options) : impl_(std::make_unique<Impl>(options)) {}
 Renderer::~Renderer() = default;
 void Renderer::setScene(const SceneView& scene) { impl_->setScene(scene); }
-ImageRgba8 Renderer::render(const Camera& camera, uint32_t screen_width, uint32_t screen_height, const PixelRect& region)
+bool Renderer::fits(const LodSelection& lod, uint32_t screen_width, uint32_t screen_height, const PixelRect& region)
 {
-    return impl_->render(camera, screen_width, screen_height, region);
+    return impl_->fits(lod, screen_width, screen_height, region);
+}
+ImageRgba8 Renderer::render(const Camera& camera, uint32_t screen_width, uint32_t screen_height, const PixelRect& region,
+                            const LodSelection* lod)
+{
+    return impl_->render(camera, screen_width, screen_height, region, lod);
 }
 const RenderStats& Renderer::lastStats() const { return impl_->stats; }
 bool Renderer::validationEnabled() const { return impl_->device.validation; }
 uint64_t Renderer::validationMessages() const { return impl_->device.validation_messages->load(std::memory_order_relaxed); }
 std::string Renderer::deviceName() const { return impl_->device.properties.deviceName; }
-uint64_t Renderer::residentBytes() const { return impl_->gpu_scene.resident_bytes; }
+std::span<const MeshPrefix> Renderer::residentSet() const { return impl_->geometry.residency.residentSet(); }
+uint64_t Renderer::memoryBudget() const { return impl_->budget; }
+uint64_t Renderer::allocatedBytes() const { return impl_->device.allocated_bytes->load(std::memory_order_relaxed); }
 
 }  // namespace tessera

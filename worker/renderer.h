@@ -12,8 +12,11 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 
+#include "lod/lod_selection.h"
+#include "mesh_prefix.h"
 #include "scene/camera.h"
 #include "scene/scene.h"
 #include "scene/screen_rect.h"
@@ -23,14 +26,20 @@ namespace tessera {
 
 struct RendererOptions {
     uint32_t device_index = 0;
-    bool validation = false;  // also on with TESSERA_VALIDATION=1
+    bool validation = false;     // also on with TESSERA_VALIDATION=1
+    uint64_t device_memory = 0;  // the most device memory the renderer allocates, in bytes;
+                                 // 0: the device's largest device-local heap
 };
 
 struct RenderStats {
     uint64_t objects_drawn = 0;    // objects that survived culling against the region
-    uint64_t triangles_drawn = 0;  // their triangles, as submitted
-    double cull_ms = 0.0;          // CPU: culling and writing the indirect commands
-    double gpu_ms = 0.0;           // device timestamps around the render pass and readback
+    uint64_t triangles_drawn = 0;  // their selected triangles, as submitted
+    uint64_t resident_bytes = 0;   // geometry pages resident after the frame
+    uint64_t uploaded_bytes = 0;   // geometry streamed into device memory for the frame
+    double cull_ms = 0.0;          // CPU: culling against the region and planning the frame
+    double upload_ms = 0.0;        // CPU: streaming the missing geometry, writing the draw records
+    double reform_ms = 0.0;        // device timestamps around mesh reformation
+    double gpu_ms = 0.0;           // device timestamps around reformation, render pass and readback
     double frame_ms = 0.0;         // CPU wall time of the whole render() call
 };
 
@@ -41,19 +50,30 @@ public:
     Renderer(const Renderer&) = delete;
     Renderer& operator=(const Renderer&) = delete;
 
-    // Uploads the scene's geometry. The arrays behind `scene` must stay alive while the
-    // renderer draws them (culling reads the objects' bounds on the CPU).
+    // Takes the scene the renderer draws from. Nothing is uploaded yet: each frame streams
+    // the geometry it lacks. The arrays behind `scene` must stay alive while the renderer
+    // draws them.
     void setScene(const SceneView& scene);
 
+    // Whether the frame `lod` selects for `region` fits the device memory budget (the
+    // selected geometry of the objects covering the region, and their reformed indices).
+    bool fits(const LodSelection& lod, uint32_t screen_width, uint32_t screen_height, const PixelRect& region);
+
     // Renders `region` (inside the screen) of a screen_width x screen_height frame seen by
-    // `camera`, and returns the region's pixels.
-    ImageRgba8 render(const Camera& camera, uint32_t screen_width, uint32_t screen_height, const PixelRect& region);
+    // `camera` with the LODs of `lod` (selected for that camera and screen), or at full detail
+    // without one, and returns the region's pixels. Throws InputError when the frame does not
+    // fit the budget (see fits()).
+    ImageRgba8 render(const Camera& camera, uint32_t screen_width, uint32_t screen_height, const PixelRect& region,
+                      const LodSelection* lod = nullptr);
 
     const RenderStats& lastStats() const;
+    // What of each mesh the device holds now (after the last frame): the last frame's need.
+    std::span<const MeshPrefix> residentSet() const;
+    uint64_t memoryBudget() const;    // bytes the renderer never allocates past
+    uint64_t allocatedBytes() const;  // bytes of device memory it holds now
     bool validationEnabled() const;
     uint64_t validationMessages() const;
     std::string deviceName() const;
-    uint64_t residentBytes() const;
 
 private:
     struct Impl;

@@ -20,7 +20,7 @@ static uint32_t findMemoryType(const Device& device, uint32_t type_bits, VkMemor
 }
 
 static VkDeviceMemory allocate(const Device& device, const VkMemoryRequirements& requirements, MemoryUse use,
-                               const std::string& name, bool& host_visible)
+                               const std::string& name, bool& host_visible, bool device_address = false)
 {
     VkMemoryPropertyFlags required = 0, preferred = 0;
     switch (use) {
@@ -44,7 +44,10 @@ static VkDeviceMemory allocate(const Device& device, const VkMemoryRequirements&
                   double(requirements.size) / double(1ull << 30), device.properties.deviceName, double(heap) / double(1ull << 30));
     host_visible = memory_type.propertyFlags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT;
 
+    VkMemoryAllocateFlagsInfo flags{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_FLAGS_INFO};
+    flags.flags = VK_MEMORY_ALLOCATE_DEVICE_ADDRESS_BIT;
     VkMemoryAllocateInfo info{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+    if (device_address) info.pNext = &flags;
     info.allocationSize = requirements.size;
     info.memoryTypeIndex = type;
     VkDeviceMemory memory = VK_NULL_HANDLE;
@@ -54,6 +57,7 @@ static VkDeviceMemory allocate(const Device& device, const VkMemoryRequirements&
                   device.properties.deviceName, vkResultName(r));
     VK_CHECK(r);
     nameObject(device, VK_OBJECT_TYPE_DEVICE_MEMORY, memory, name + " memory");
+    device.allocated_bytes->fetch_add(requirements.size, std::memory_order_relaxed);
     return memory;
 }
 
@@ -72,7 +76,8 @@ void createBuffer(Buffer& result, const Device& device, VkDeviceSize size, VkBuf
     vkGetBufferMemoryRequirements(device.device, result.buffer, &requirements);
     bool host_visible = false;
     try {
-        result.memory = allocate(device, requirements, use, name, host_visible);
+        result.memory = allocate(device, requirements, use, name, host_visible,
+                                 (usage & VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT) != 0);
     } catch (...) {
         vkDestroyBuffer(device.device, result.buffer, nullptr);
         result.buffer = VK_NULL_HANDLE;
@@ -80,13 +85,22 @@ void createBuffer(Buffer& result, const Device& device, VkDeviceSize size, VkBuf
     }
     VK_CHECK(vkBindBufferMemory(device.device, result.buffer, result.memory, 0));
     result.size = size;
+    result.allocated = requirements.size;
+    if (usage & VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT) {
+        VkBufferDeviceAddressInfo address{VK_STRUCTURE_TYPE_BUFFER_DEVICE_ADDRESS_INFO};
+        address.buffer = result.buffer;
+        result.address = vkGetBufferDeviceAddress(device.device, &address);
+    }
     if (host_visible) VK_CHECK(vkMapMemory(device.device, result.memory, 0, VK_WHOLE_SIZE, 0, &result.data));
 }
 
 void destroyBuffer(Buffer& buffer, const Device& device)
 {
     if (buffer.buffer) vkDestroyBuffer(device.device, buffer.buffer, nullptr);
-    if (buffer.memory) vkFreeMemory(device.device, buffer.memory, nullptr);
+    if (buffer.memory) {
+        vkFreeMemory(device.device, buffer.memory, nullptr);
+        device.allocated_bytes->fetch_sub(buffer.allocated, std::memory_order_relaxed);
+    }
     buffer = Buffer{};
 }
 
@@ -115,6 +129,7 @@ void createImage(Image& result, const Device& device, VkExtent2D extent, VkForma
     vkGetImageMemoryRequirements(device.device, result.image, &requirements);
     bool host_visible = false;
     result.memory = allocate(device, requirements, MemoryUse::DeviceLocal, name, host_visible);
+    result.allocated = requirements.size;
     VK_CHECK(vkBindImageMemory(device.device, result.image, result.memory, 0));
 
     VkImageViewCreateInfo view{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
@@ -132,7 +147,10 @@ void destroyImage(Image& image, const Device& device)
 {
     if (image.view) vkDestroyImageView(device.device, image.view, nullptr);
     if (image.image) vkDestroyImage(device.device, image.image, nullptr);
-    if (image.memory) vkFreeMemory(device.device, image.memory, nullptr);
+    if (image.memory) {
+        vkFreeMemory(device.device, image.memory, nullptr);
+        device.allocated_bytes->fetch_sub(image.allocated, std::memory_order_relaxed);
+    }
     image = Image{};
 }
 

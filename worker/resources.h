@@ -14,6 +14,8 @@ struct Buffer {
     VkDeviceMemory memory = VK_NULL_HANDLE;
     VkDeviceSize size = 0;
     void* data = nullptr;  // persistently mapped when the memory is host-visible
+    VkDeviceSize allocated = 0;  // bytes of device memory behind it
+    VkDeviceAddress address = 0;  // with VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT
 };
 
 // Memory preference for a buffer.
@@ -23,8 +25,9 @@ enum class MemoryUse {
     Readback,     // what the CPU reads back: host-visible, cached where possible
 };
 
-// Creates a buffer; throws InputError when the device cannot hold `size` bytes in one
-// allocation (naming the need and the limit), VulkanError for failed calls.
+// Creates a buffer (with a device address when `usage` asks for one); throws InputError when
+// the device cannot hold `size` bytes in one allocation (naming the need and the limit),
+// VulkanError for failed calls. Every allocation is counted in Device::allocated_bytes.
 void createBuffer(Buffer& result, const Device& device, VkDeviceSize size, VkBufferUsageFlags usage, MemoryUse use,
                   const std::string& name);
 void destroyBuffer(Buffer& buffer, const Device& device);
@@ -35,6 +38,7 @@ struct Image {
     VkImageView view = VK_NULL_HANDLE;
     VkFormat format = VK_FORMAT_UNDEFINED;
     VkExtent2D extent{};
+    VkDeviceSize allocated = 0;
 };
 
 void createImage(Image& result, const Device& device, VkExtent2D extent, VkFormat format, VkImageUsageFlags usage,

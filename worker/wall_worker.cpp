@@ -15,6 +15,7 @@
 #include "balance/balancer.h"
 #include "balance/footprints.h"
 #include "balance/wall_layout.h"
+#include "lod/lod_selection.h"
 #include "device.h"
 #include "renderer.h"
 #include "transport/shared_segment.h"
@@ -68,12 +69,12 @@ public:
     {
         uint32_t device = control_->device_index[rank_];
         if (device == UINT32_MAX) device = rank_ % uint32_t(std::max<size_t>(1, listDevices().size()));
-        Renderer renderer(RendererOptions{device, control_->validation != 0});
+        Renderer renderer(RendererOptions{device, control_->validation != 0, control_->device_memory});
         copyText(status().device_name, renderer.deviceName());
         renderer.setScene(scene_.view);
-        spdlog::info("{} objects resident on {} ({:.1f} MiB); tile {}x{} at {},{}", scene_.view.objects.size(),
-                     renderer.deviceName(), double(renderer.residentBytes()) / (1 << 20), tile_rect_.width,
-                     tile_rect_.height, tile_rect_.x, tile_rect_.y);
+        spdlog::info("{} objects on {} with a {:.1f} MiB device memory budget; tile {}x{} at {},{}",
+                     scene_.view.objects.size(), renderer.deviceName(), double(renderer.memoryBudget()) / (1 << 20),
+                     tile_rect_.width, tile_rect_.height, tile_rect_.x, tile_rect_.y);
         status().state.store(uint32_t(WorkerState::Ready), std::memory_order_release);
 
         for (;;) {
@@ -117,23 +118,33 @@ private:
         stats.frame = f;
 
         auto step = Clock::now();
-        glm::mat4 view_projection = viewProjection(command.camera, float(screen_w) / float(screen_h));
-        std::vector<ObjectFootprint> footprints =
-            computeFootprints(scene_.view.objects, scene_.view.meshes, view_projection, screen_w, screen_h, pool_);
-        stats.footprint_ms = msSince(step);
+        const uint64_t budget = control_->triangle_budget;
+        selectLod(scene_.view, command.camera, screen_w, screen_h, budget, pool_, lod_);
+        stats.lod_ms = msSince(step);
         step = Clock::now();
-        PixelRect region = balancer_.regionOf(rank_, footprints, std::span<const double>(control_->last_render_ms, workers));
+        PixelRect region = balancer_.regionOf(rank_, lod_.footprints, std::span<const double>(control_->last_render_ms, workers));
         stats.balance_ms = msSince(step);
         stats.region = region;
         stats.balancer_triangles = balancer_.lastStats().triangles;
         control_->regions[f % 2][rank_] = region;
 
-        ImageRgba8 pixels = renderer.render(command.camera, screen_w, screen_h, region);
+        step = Clock::now();
+        if (!renderer.fits(lod_, screen_w, screen_h, region)) degradeToFit(renderer, command, region, f);
+        stats.lod_ms += msSince(step);
+        stats.lod_budget = lod_.budget;
+        stats.selected_triangles = lod_.selected_triangles;
+
+        ImageRgba8 pixels = renderer.render(command.camera, screen_w, screen_h, region, &lod_);
         const RenderStats& rs = renderer.lastStats();
         stats.render_ms = rs.frame_ms;
+        stats.upload_ms = rs.upload_ms;
+        stats.reform_ms = rs.reform_ms;
         stats.gpu_ms = rs.gpu_ms;
         stats.objects_submitted = rs.objects_drawn;
         stats.triangles_submitted = rs.triangles_drawn;
+        stats.resident_bytes = rs.resident_bytes;
+        stats.uploaded_bytes = rs.uploaded_bytes;
+        stats.device_bytes = renderer.allocatedBytes();
 
         step = Clock::now();
         uint64_t own_area = 0;
@@ -179,6 +190,27 @@ private:
         control_->stats[f % 2][rank_].display_sync_ms = msSince(step);
     }
 
+    // The region's selection does not fit the device memory budget: lower N (by bisection) to
+    // the largest that fits. The region stays what the balancer gave.
+    void degradeToFit(Renderer& renderer, const FrameCommand& command, const PixelRect& region, uint64_t frame)
+    {
+        const uint32_t screen_w = layout_.screenWidth(), screen_h = layout_.screenHeight();
+        uint64_t asked = lod_.budget, too_many = std::min(lod_.budget, lod_.selected_triangles), fitting = 0;
+        while (too_many - fitting > std::max<uint64_t>(1, too_many / 64)) {
+            uint64_t mid = fitting + (too_many - fitting) / 2;
+            selectLod(scene_.view, command.camera, screen_w, screen_h, mid, pool_, lod_);
+            (renderer.fits(lod_, screen_w, screen_h, region) ? fitting : too_many) = mid;
+        }
+        selectLod(scene_.view, command.camera, screen_w, screen_h, std::max<uint64_t>(fitting, 1), pool_, lod_);
+        if (!renderer.fits(lod_, screen_w, screen_h, region))
+            failInput("--device-memory {:.1f} MiB cannot hold even the coarsest LODs of the region", double(renderer.memoryBudget()) / (1 << 20));
+        auto log_level = degraded_frames_++ == 0 ? spdlog::level::warn : spdlog::level::debug;
+        spdlog::log(log_level, "frame {}: the selection of {} triangles does not fit the {:.1f} MiB device memory budget; "
+                               "lowered to {} triangles",
+                    frame, asked == kFullDetail ? std::string("full") : std::to_string(asked),
+                    double(renderer.memoryBudget()) / (1 << 20), lod_.selected_triangles);
+    }
+
     void pastePiece(const ImageRgba8& source, const PixelRect& source_rect, const PixelRect& piece)
     {
         for (uint32_t y = 0; y < piece.height; ++y)
@@ -216,6 +248,8 @@ private:
     ShmTransport transport_;
     ThreadPool pool_;
     Balancer balancer_;
+    LodSelection lod_;
+    uint64_t degraded_frames_ = 0;
     PixelRect tile_rect_;
     ImageRgba8 tile_;
 };

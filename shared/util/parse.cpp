@@ -27,6 +27,30 @@ uint64_t parseCount(std::string_view text, std::string_view what)
     return static_cast<uint64_t>(std::llround(value * scale));
 }
 
+uint64_t parseBytes(std::string_view text, std::string_view what)
+{
+    std::string_view digits = text;
+    if (digits.ends_with("iB")) digits.remove_suffix(2);
+    else if (digits.ends_with("B")) digits.remove_suffix(1);
+    double scale = 1.0;
+    if (!digits.empty()) {
+        switch (digits.back()) {
+        case 'k': case 'K': scale = 1024.0; break;
+        case 'm': case 'M': scale = 1024.0 * 1024.0; break;
+        case 'g': case 'G': scale = 1024.0 * 1024.0 * 1024.0; break;
+        case 't': case 'T': scale = 1024.0 * 1024.0 * 1024.0 * 1024.0; break;
+        default: break;
+        }
+        if (scale != 1.0) digits.remove_suffix(1);
+    }
+    double value = 0.0;
+    auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+    if (ec != std::errc() || end != digits.data() + digits.size() || digits.empty() || !std::isfinite(value) ||
+        !(value > 0.0) || value * scale > 1e18)
+        failInput("{}: expected a size such as 512M, 2G or 300000000 (bytes), got '{}'", what, text);
+    return static_cast<uint64_t>(std::llround(value * scale));
+}
+
 static uint32_t parsePositive(std::string_view text, std::string_view what, std::string_view whole)
 {
     uint32_t value = 0;

@@ -12,16 +12,23 @@ struct WorkerFrameStats {
     uint64_t frame = 0;
     PixelRect region;                 // what the balancer gave this worker
     uint64_t objects_submitted = 0;   // objects drawn after culling against the region
-    uint64_t triangles_submitted = 0; // their triangles
+    uint64_t triangles_submitted = 0; // their selected triangles
     uint64_t balancer_triangles = 0;  // the balancer's own estimate for the region
+    uint64_t lod_budget = 0;          // N the frame was selected with (lower than asked when degraded)
+    uint64_t selected_triangles = 0;  // the whole screen's selection under it
+    uint64_t resident_bytes = 0;      // geometry held in device memory after the frame
+    uint64_t uploaded_bytes = 0;      // geometry streamed into device memory for the frame
+    uint64_t device_bytes = 0;        // device memory allocated in all
     uint64_t bytes_sent = 0;          // pixel bytes written to other workers' ring buffers
     uint64_t bytes_received = 0;      // pixel bytes read from them
     // Milliseconds per step, in frame order.
     double camera_sync_ms = 0.0;      // waiting at the camera barrier
-    double footprint_ms = 0.0;        // projecting every object's bounds
+    double lod_ms = 0.0;              // LOD selection: frustum culling, footprints, budget sharing
     double balance_ms = 0.0;          // the tree walk (strip splits) down to this worker's leaf
-    double render_ms = 0.0;           // culling, drawing and reading back the region
-    double gpu_ms = 0.0;              // of which on the device (timestamps)
+    double render_ms = 0.0;           // culling, streaming, reformation, drawing, readback
+    double upload_ms = 0.0;           // of which streaming geometry and writing draw records
+    double reform_ms = 0.0;           // of which mesh reformation on the device (timestamps)
+    double gpu_ms = 0.0;              // of which on the device in all (timestamps)
     double send_ms = 0.0;             // writing pieces into the ring buffers
     double render_sync_ms = 0.0;      // waiting at the render barrier
     double receive_ms = 0.0;          // assembling the tile from the pieces

@@ -28,7 +28,7 @@ inline constexpr int kWorkerExitFailed = 1;     // the reason is in its WorkerSt
 inline constexpr int kWorkerExitBadInput = 2;   // likewise; the run's input was wrong
 inline constexpr int kWorkerExitAborted = 3;    // the run was aborted by someone else
 inline constexpr uint64_t kRunControlMagic = 0x314c5254'53455454ull;  // "TTESTRL1"
-inline constexpr uint32_t kRunControlVersion = 1;
+inline constexpr uint32_t kRunControlVersion = 2;
 
 // The frame every worker renders next, or the order to stop.
 struct FrameCommand {
@@ -59,6 +59,9 @@ struct RunControl {
     uint32_t strip_count;
     double time_damping;
     uint32_t balance_threads;
+    // Level of detail and device memory.
+    uint64_t triangle_budget;   // N; kFullDetail (lod/lod_selection.h) for everything
+    uint64_t device_memory;     // per worker, bytes; 0: what the device reports
     // Rendering and display.
     uint32_t validation;
     uint32_t region_outlines;

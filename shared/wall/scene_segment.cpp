@@ -11,11 +11,12 @@ namespace tessera {
 namespace {
 
 constexpr uint64_t kMagic = 0x314e4353'53455454ull;  // "TTESSCN1"
-constexpr uint32_t kVersion = 1;
+constexpr uint32_t kVersion = 2;
 constexpr size_t kAlign = 64;
 
 static_assert(std::is_trivially_copyable_v<Vertex> && std::is_trivially_copyable_v<Mesh> &&
-              std::is_trivially_copyable_v<Object> && std::is_trivially_copyable_v<Aabb>);
+              std::is_trivially_copyable_v<Object> && std::is_trivially_copyable_v<Aabb> &&
+              std::is_trivially_copyable_v<LodStep>);
 
 struct Range {
     uint64_t offset;
@@ -28,13 +29,13 @@ struct SceneHeader {
     uint32_t header_bytes;
     uint64_t total_bytes;
     Aabb bounds;
-    Range name, vertices, indices, meshes, objects;
+    Range name, vertices, indices, meshes, objects, collapse_to, lod_steps;
 };
 
 size_t alignUp(size_t n) { return (n + kAlign - 1) / kAlign * kAlign; }
 
 struct Layout {
-    Range name, vertices, indices, meshes, objects;
+    Range name, vertices, indices, meshes, objects, collapse_to, lod_steps;
     size_t total = 0;
 };
 
@@ -52,6 +53,8 @@ Layout layoutFor(const SceneView& scene, const std::string& name)
     l.indices = place(scene.indices.size(), sizeof(uint32_t));
     l.meshes = place(scene.meshes.size(), sizeof(Mesh));
     l.objects = place(scene.objects.size(), sizeof(Object));
+    l.collapse_to = place(scene.collapse_to.size(), sizeof(uint32_t));
+    l.lod_steps = place(scene.lod_steps.size(), sizeof(LodStep));
     l.total = at;
     return l;
 }
@@ -74,13 +77,19 @@ void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const
     if (bytes < l.total) throw std::logic_error("writeSceneSegment: block too small");
     auto* base = static_cast<std::byte*>(memory);
     SceneHeader header{kMagic, kVersion, uint32_t(sizeof(SceneHeader)), l.total, scene.bounds,
-                       l.name, l.vertices, l.indices, l.meshes, l.objects};
+                       l.name, l.vertices, l.indices, l.meshes, l.objects, l.collapse_to, l.lod_steps};
     std::memcpy(base, &header, sizeof header);
-    std::memcpy(base + l.name.offset, name.data(), name.size());
-    std::memcpy(base + l.vertices.offset, scene.vertices.data(), scene.vertices.size_bytes());
-    std::memcpy(base + l.indices.offset, scene.indices.data(), scene.indices.size_bytes());
-    std::memcpy(base + l.meshes.offset, scene.meshes.data(), scene.meshes.size_bytes());
-    std::memcpy(base + l.objects.offset, scene.objects.data(), scene.objects.size_bytes());
+    // memcpy from an empty vector's null data() is undefined even for 0 bytes.
+    auto copy = [&](const Range& r, const void* data, size_t size) {
+        if (size > 0) std::memcpy(base + r.offset, data, size);
+    };
+    copy(l.name, name.data(), name.size());
+    copy(l.vertices, scene.vertices.data(), scene.vertices.size_bytes());
+    copy(l.indices, scene.indices.data(), scene.indices.size_bytes());
+    copy(l.meshes, scene.meshes.data(), scene.meshes.size_bytes());
+    copy(l.objects, scene.objects.data(), scene.objects.size_bytes());
+    copy(l.collapse_to, scene.collapse_to.data(), scene.collapse_to.size_bytes());
+    copy(l.lod_steps, scene.lod_steps.data(), scene.lod_steps.size_bytes());
 }
 
 MappedScene readSceneSegment(const void* memory, size_t bytes)
@@ -101,10 +110,18 @@ MappedScene readSceneSegment(const void* memory, size_t bytes)
     out.view.meshes = spanOf<Mesh>(base, bytes, header.meshes, "mesh");
     out.view.objects = spanOf<Object>(base, bytes, header.objects, "object");
     out.view.bounds = header.bounds;
+    out.view.collapse_to = spanOf<uint32_t>(base, bytes, header.collapse_to, "collapse");
+    out.view.lod_steps = spanOf<LodStep>(base, bytes, header.lod_steps, "LOD step");
+    bool has_lod = !out.view.collapse_to.empty();
+    if ((has_lod && out.view.collapse_to.size() != out.view.vertices.size()) ||
+        out.view.lod_steps.size() != out.view.collapse_to.size())
+        throw std::runtime_error("scene segment: the LOD arrays do not run parallel to the vertices");
     // Meshes and objects index each other; a reader must not trust them unchecked.
     for (const Mesh& m : out.view.meshes)
         if (m.first_vertex + m.vertex_count > out.view.vertices.size() || m.first_index + m.index_count > out.view.indices.size())
             throw std::runtime_error("scene segment: a mesh range lies outside the geometry arrays");
+        else if (has_lod && (m.min_vertex_count == 0 || m.min_vertex_count > m.vertex_count))
+            throw std::runtime_error("scene segment: a mesh's coarsest LOD does not fit its vertex count");
     for (const Object& o : out.view.objects)
         if (o.mesh >= out.view.meshes.size()) throw std::runtime_error("scene segment: an object names a mesh that does not exist");
     return out;

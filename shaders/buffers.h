@@ -1,0 +1,10 @@
+// Buffer-reference types the shaders address the pool and the frame's records through.
+#ifndef TESSERA_SHADERS_BUFFERS_H
+#define TESSERA_SHADERS_BUFFERS_H
+#extension GL_EXT_buffer_reference : require
+
+layout(buffer_reference, std430, buffer_reference_align = 4) buffer Words { uint words[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer DrawJobs { DrawJob jobs[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer DrawChunks { DrawChunk chunks[]; };
+
+#endif

@@ -1,0 +1,200 @@
+#include "device_geometry.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include <spdlog/spdlog.h>
+
+#include "config.h"
+#include "util/error.h"
+#include "vk_check.h"
+
+namespace tessera {
+
+namespace {
+
+constexpr uint64_t kStagingBytes = 16ull << 20;
+constexpr uint64_t kAllocationSlack = 64ull << 10;  // per buffer: alignment the driver may add
+constexpr uint32_t kMinPoolPages = 64;
+constexpr uint64_t kChunkRecordBytes = sizeof(gpu::DrawChunk) + sizeof(VkDrawIndexedIndirectCommand);
+
+uint32_t chunksOf(uint32_t triangles)
+{
+    return (triangles + TESSERA_PAGE_TRIANGLES - 1) / TESSERA_PAGE_TRIANGLES;
+}
+
+gpu::DrawJob drawJobOf(const Object& object)
+{
+    gpu::DrawJob job{};
+    glm::mat4 rows = glm::transpose(object.transform);
+    for (int r = 0; r < 3; ++r) job.model_rows[r] = rows[r];
+    job.color = glm::vec4(float(object.color & 0xff), float((object.color >> 8) & 0xff), float((object.color >> 16) & 0xff),
+                          float(object.color >> 24)) / 255.0f;
+    return job;
+}
+
+// Carries out the residency's page writes: straight into the pool where it is mapped,
+// otherwise through the staging buffer, a batch of copies per fill.
+void executeWrites(DeviceGeometry& g, const Device& device, CommandContext& upload)
+{
+    if (g.writes.empty()) return;
+    auto* pool = static_cast<std::byte*>(g.pool.data);
+    if (pool) {
+        for (const PageWrite& w : g.writes) std::memcpy(pool + uint64_t(w.page) * kPageBytes + w.offset, w.source, w.bytes);
+        return;
+    }
+    std::vector<VkBufferCopy> copies;
+    VkDeviceSize used = 0;
+    auto flush = [&] {
+        if (copies.empty()) return;
+        VkCommandBuffer commands = beginCommands(device, upload);
+        vkCmdCopyBuffer(commands, g.staging.buffer, g.pool.buffer, uint32_t(copies.size()), copies.data());
+        submitAndWait(device, upload);
+        copies.clear();
+        used = 0;
+    };
+    for (const PageWrite& w : g.writes) {
+        if (used + w.bytes > g.staging.size) flush();
+        std::memcpy(static_cast<std::byte*>(g.staging.data) + used, w.source, w.bytes);
+        copies.push_back({used, uint64_t(w.page) * kPageBytes + w.offset, w.bytes});
+        used += (w.bytes + 15) / 16 * 16;
+    }
+    flush();
+}
+
+}  // namespace
+
+void planFrame(const SceneView& scene, const LodSelection& lod, const PixelRect& region, FrameDemand& out)
+{
+    out.objects.clear();
+    out.needs.assign(scene.meshes.size(), MeshPrefix{});
+    out.geometry_pages = out.chunks = out.triangles = 0;
+    for (const ObjectFootprint& f : lod.footprints) {
+        ScreenExtent extent{ScreenExtent::Kind::Partial, {f.x0, f.y0}, {f.x1, f.y1}};
+        if (!mayCover(extent, region)) continue;
+        uint32_t vnum = lod.vertices[f.object], tnum = lod.triangles[f.object];
+        uint32_t m = scene.objects[f.object].mesh;
+        const Mesh& mesh = scene.meshes[m];
+        MeshPrefix& need = out.needs[m];
+        need.vertices = std::max(need.vertices, vnum);
+        need.triangles = std::max(need.triangles, tnum);
+        if (mesh.hasLod() && scene.hasLod()) {
+            // Indices in [vNum, referenced) follow collapse_to: those entries must be there.
+            uint32_t referenced = scene.lod_steps[mesh.first_vertex + vnum - 1].referenced;
+            if (referenced > vnum) need.collapse = std::max(need.collapse, referenced);
+        }
+        out.objects.push_back(f.object);
+        out.chunks += chunksOf(tnum);
+        out.triangles += tnum;
+    }
+    for (const MeshPrefix& need : out.needs) out.geometry_pages += pagesFor(need);
+}
+
+void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneView& scene, uint64_t budget_bytes)
+{
+    g.residency.reset(scene, 0);
+    uint64_t table_bytes = std::max<uint64_t>(16, uint64_t(g.residency.tableEntries()) * sizeof(uint32_t));
+    uint64_t slack = 6 * kAllocationSlack;
+    if (budget_bytes < table_bytes + slack)
+        failInput("device memory budget: {:.1f} MiB left for geometry cannot even hold the page table ({:.1f} MiB)",
+                  double(budget_bytes) / double(1 << 20), double(table_bytes) / double(1 << 20));
+    uint64_t rest = budget_bytes - table_bytes - slack;
+
+    // A tenth for the frame records, shared between jobs and chunks; no more jobs than objects.
+    uint64_t records = rest / 10;
+    g.job_capacity = uint32_t(std::min<uint64_t>({scene.objects.size(), records / 2 / sizeof(gpu::DrawJob), UINT32_MAX}));
+    g.job_capacity = std::max(g.job_capacity, 1u);
+    g.chunk_capacity = uint32_t(std::min<uint64_t>((records - g.job_capacity * sizeof(gpu::DrawJob)) / kChunkRecordBytes, UINT32_MAX));
+    g.chunk_capacity = std::max(g.chunk_capacity, 1u);
+    uint64_t staging_reserve = std::min<uint64_t>(kStagingBytes, rest / 20);
+
+    // The pool: the rest, but no more than one buffer can be, nor than the whole scene needs.
+    uint64_t full_pages = g.chunk_capacity;
+    for (const Mesh& mesh : scene.meshes)
+        full_pages += pagesFor({mesh.vertex_count, scene.hasLod() ? mesh.vertex_count : 0, mesh.triangleCount()});
+    uint64_t pool_bytes = rest - std::min(rest, records + staging_reserve);
+    pool_bytes = std::min({pool_bytes, full_pages * kPageBytes, uint64_t(UINT32_MAX) * kPageBytes});
+    if (device.max_allocation_bytes) pool_bytes = std::min(pool_bytes, device.max_allocation_bytes);
+    if (device.max_buffer_bytes) pool_bytes = std::min(pool_bytes, device.max_buffer_bytes);
+    uint32_t pool_pages = uint32_t(pool_bytes / kPageBytes);
+    if (pool_pages < kMinPoolPages)
+        failInput("device memory budget: {:.1f} MiB left for geometry is too small for a useful page pool",
+                  double(budget_bytes) / double(1 << 20));
+
+    uint64_t before = device.allocated_bytes->load(std::memory_order_relaxed);
+    const VkBufferUsageFlags address = VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
+    createBuffer(g.pool, device, uint64_t(pool_pages) * kPageBytes,
+                 VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_INDEX_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT | address,
+                 MemoryUse::DeviceLocal, "geometry page pool");
+    createBuffer(g.page_table, device, table_bytes, address, MemoryUse::Upload, "geometry page table");
+    createBuffer(g.jobs, device, uint64_t(g.job_capacity) * sizeof(gpu::DrawJob), address, MemoryUse::Upload, "draw jobs");
+    createBuffer(g.chunks, device, uint64_t(g.chunk_capacity) * sizeof(gpu::DrawChunk), address, MemoryUse::Upload,
+                 "draw chunks");
+    createBuffer(g.indirect, device, uint64_t(g.chunk_capacity) * sizeof(VkDrawIndexedIndirectCommand),
+                 VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, MemoryUse::Upload, "indirect draws");
+    if (!g.pool.data)
+        createBuffer(g.staging, device, staging_reserve, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryUse::Upload, "upload staging");
+    g.allocated_bytes = device.allocated_bytes->load(std::memory_order_relaxed) - before;
+    g.residency.reset(scene, pool_pages);
+    spdlog::debug("device geometry: {} pages ({:.1f} MiB) of pool, {} jobs, {} chunks, {:.1f} MiB in all", pool_pages,
+                  double(pool_pages) * kPageBytes / double(1 << 20), g.job_capacity, g.chunk_capacity,
+                  double(g.allocated_bytes) / double(1 << 20));
+}
+
+void destroyDeviceGeometry(DeviceGeometry& g, const Device& device)
+{
+    for (Buffer* b : {&g.pool, &g.page_table, &g.jobs, &g.chunks, &g.indirect, &g.staging}) destroyBuffer(*b, device);
+    g = DeviceGeometry{};
+}
+
+bool fits(const DeviceGeometry& g, const FrameDemand& demand)
+{
+    return demand.geometry_pages + demand.chunks <= g.residency.poolPages() && demand.objects.size() <= g.job_capacity &&
+           demand.chunks <= g.chunk_capacity;
+}
+
+StreamStats streamFrame(DeviceGeometry& g, const Device& device, CommandContext& upload, const SceneView& scene,
+                        const LodSelection& lod, const FrameDemand& demand)
+{
+    if (!fits(g, demand)) throw std::logic_error("streamFrame: the demand does not fit the device geometry");
+    StreamStats stats;
+    g.writes.clear();
+    stats.uploaded_bytes = g.residency.update(demand.needs, g.writes);
+    executeWrites(g, device, upload);
+    auto [begin, end] = g.residency.takeDirtyRange();
+    if (begin < end)
+        std::memcpy(static_cast<uint32_t*>(g.page_table.data) + begin, g.residency.pageTable().data() + begin,
+                    size_t(end - begin) * sizeof(uint32_t));
+
+    std::span<const uint32_t> output = g.residency.allocateTransient(uint32_t(demand.chunks));
+    auto* jobs = static_cast<gpu::DrawJob*>(g.jobs.data);
+    auto* chunks = static_cast<gpu::DrawChunk*>(g.chunks.data);
+    auto* draws = static_cast<VkDrawIndexedIndirectCommand*>(g.indirect.data);
+    uint32_t c = 0;
+    for (uint32_t j = 0; j < demand.objects.size(); ++j) {
+        uint32_t o = demand.objects[j];
+        const Object& object = scene.objects[o];
+        gpu::DrawJob job = drawJobOf(object);
+        job.vertex_count = lod.vertices[o];
+        job.vertex_pages = g.residency.vertexTable(object.mesh);
+        job.collapse_pages = g.residency.collapseTable(object.mesh);
+        job.triangle_pages = g.residency.triangleTable(object.mesh);
+        jobs[j] = job;
+        uint32_t triangles = lod.triangles[o];
+        for (uint32_t first = 0; first < triangles; first += TESSERA_PAGE_TRIANGLES, ++c) {
+            uint32_t count = std::min<uint32_t>(TESSERA_PAGE_TRIANGLES, triangles - first);
+            chunks[c] = {j, first, count, output[c]};
+            draws[c] = {count * 3, 1, output[c] * TESSERA_PAGE_WORDS, 0, j};
+        }
+    }
+    stats.jobs = uint32_t(demand.objects.size());
+    stats.chunks = c;
+    return stats;
+}
+
+void finishFrame(DeviceGeometry& g)
+{
+    g.residency.releaseTransient();
+}
+
+}  // namespace tessera

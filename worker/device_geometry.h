@@ -1,0 +1,69 @@
+#pragma once
+// A worker's device-side geometry under its memory budget (ALGORITHMS.md 5): the page pool
+// that GeometryResidency manages, the page table the reformation shader reads, and the
+// frame's draw records (a DrawJob per drawn object, a DrawChunk and an indirect draw per page
+// of its selected triangles). Everything is allocated once, when the budget is split; a frame
+// whose demand does not fit is refused by fits(), never allocated for.
+
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "balance/footprints.h"
+#include "geometry_residency.h"
+#include "lod/lod_selection.h"
+#include "resources.h"
+#include "scene/scene.h"
+#include "scene/screen_rect.h"
+
+namespace tessera {
+
+// What one frame of one region asks of the device.
+struct FrameDemand {
+    std::vector<uint32_t> objects;   // drawn: selected and covering the region, in object order
+    std::vector<MeshPrefix> needs;   // per mesh: the longest prefixes its drawn objects use
+    uint64_t geometry_pages = 0;     // pages the needs occupy
+    uint64_t chunks = 0;             // draw chunks (one output page each)
+    uint64_t triangles = 0;          // selected triangles of the drawn objects
+};
+
+// The objects of `lod` that may cover `region` (their footprints within a pixel of it: the
+// margin covers rounding between the projection and the rasteriser) and what they need.
+void planFrame(const SceneView& scene, const LodSelection& lod, const PixelRect& region, FrameDemand& out);
+
+struct DeviceGeometry {
+    Buffer pool;        // pages; also the vertex and index buffer of the draws
+    Buffer page_table;  // uint per entry, host-written
+    Buffer jobs, chunks, indirect;  // the frame's records, host-written
+    Buffer staging;     // only where the pool is not host-visible
+    GeometryResidency residency;
+    uint32_t job_capacity = 0;
+    uint32_t chunk_capacity = 0;
+    uint64_t allocated_bytes = 0;   // all of the above
+    std::vector<PageWrite> writes;  // scratch
+};
+
+// Splits `budget_bytes` among the page table, the frame records, a staging buffer where needed
+// and the pool, never allocating more in total. Throws InputError when the budget cannot hold
+// the page table and a useful pool.
+void createDeviceGeometry(DeviceGeometry& result, const Device& device, const SceneView& scene, uint64_t budget_bytes);
+void destroyDeviceGeometry(DeviceGeometry& geometry, const Device& device);
+
+// Whether `demand` fits: its geometry plus its output pages in the pool, its records in theirs.
+bool fits(const DeviceGeometry& geometry, const FrameDemand& demand);
+
+struct StreamStats {
+    uint64_t uploaded_bytes = 0;  // geometry copied into the pool this frame
+    uint32_t jobs = 0;
+    uint32_t chunks = 0;
+};
+
+// Makes the resident set equal the demand's needs (copying only what is missing, through
+// `upload` where the pool is not mapped), then writes the frame's jobs, chunks and indirect
+// draws. Requires fits(). The chunks' output pages stay allocated until finishFrame().
+StreamStats streamFrame(DeviceGeometry& geometry, const Device& device, CommandContext& upload, const SceneView& scene,
+                        const LodSelection& lod, const FrameDemand& demand);
+void finishFrame(DeviceGeometry& geometry);
+
+}  // namespace tessera
