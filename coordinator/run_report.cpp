@@ -20,8 +20,16 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
     for (uint64_t f = 0; f < s.frames; ++f) {
         const auto& workers = result.frames[f];
         uint64_t most = 0, total = 0;
-        double slowest_balancer = 0.0;
+        double slowest_balancer = 0.0, slowest_lod = 0.0;
+        bool degraded = false;
+        if (!workers.empty()) s.selected_triangles += double(workers[0].selected_triangles);
         for (const WorkerFrameStats& w : workers) {
+            slowest_lod = std::max(slowest_lod, w.lod_ms);
+            s.uploaded_bytes += double(w.uploaded_bytes);
+            s.selection_bytes += double(w.selection_bytes);
+            s.resident_bytes_max = std::max(s.resident_bytes_max, double(w.resident_bytes));
+            s.device_bytes_max = std::max(s.device_bytes_max, double(w.device_bytes));
+            degraded = degraded || w.degraded;
             most = std::max(most, w.triangles_submitted);
             total += w.triangles_submitted;
             bytes += double(w.bytes_sent);
@@ -36,6 +44,8 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
         }
         triangles += mean;
         balancer_ms += slowest_balancer;
+        s.lod_ms += slowest_lod;
+        s.degraded_frames += degraded ? 1 : 0;
         frame_ms += f < result.frame_ms.size() ? result.frame_ms[f] : 0.0;
     }
     double n = double(s.frames);
@@ -45,6 +55,11 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
     s.balancer_ms = balancer_ms / n;
     s.balancer_share = s.mean_frame_ms > 0.0 ? s.balancer_ms / s.mean_frame_ms : 0.0;
     s.exchange_bytes_per_frame = bytes / n;
+    s.coherence_ratio = s.selection_bytes > 0.0 ? s.uploaded_bytes / s.selection_bytes : 0.0;
+    s.selected_triangles /= n;
+    s.lod_ms /= n;
+    s.uploaded_bytes /= n;
+    s.selection_bytes /= n;
     double k = double(layout.workers());
     s.sort_last_bytes_per_frame = k * (k - 1.0) * double(layout.tile_width) * double(layout.tile_height) * 8.0;
     return s;
@@ -55,17 +70,17 @@ void writeStatsCsv(const std::filesystem::path& file, const WallRunResult& resul
     std::ofstream out(file);
     if (!out) failInput("--stats {}: cannot be written", file.string());
     out << "frame,worker,region_x,region_y,region_width,region_height,objects,triangles,balancer_triangles,"
-           "lod_budget,selected_triangles,resident_bytes,uploaded_bytes,device_bytes,"
+           "lod_budget,selected_triangles,degraded,resident_bytes,uploaded_bytes,selection_bytes,device_bytes,"
            "bytes_sent,bytes_received,camera_sync_ms,lod_ms,balance_ms,render_ms,upload_ms,reform_ms,gpu_ms,send_ms,"
            "render_sync_ms,receive_ms,display_ms,display_sync_ms,frame_ms\n";
     for (uint64_t f = 0; f < result.frames.size(); ++f) {
         double frame_ms = f < result.frame_ms.size() ? result.frame_ms[f] : 0.0;
         for (uint32_t w = 0; w < result.frames[f].size(); ++w) {
             const WorkerFrameStats& s = result.frames[f][w];
-            out << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},", f, w, s.region.x, s.region.y,
+            out << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},", f, w, s.region.x, s.region.y,
                                s.region.width, s.region.height, s.objects_submitted, s.triangles_submitted,
-                               s.balancer_triangles, s.lod_budget, s.selected_triangles, s.resident_bytes,
-                               s.uploaded_bytes, s.device_bytes, s.bytes_sent, s.bytes_received);
+                               s.balancer_triangles, s.lod_budget, s.selected_triangles, s.degraded, s.resident_bytes,
+                               s.uploaded_bytes, s.selection_bytes, s.device_bytes, s.bytes_sent, s.bytes_received);
             out << fmt::format("{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n",
                                s.camera_sync_ms, s.lod_ms, s.balance_ms, s.render_ms, s.upload_ms, s.reform_ms, s.gpu_ms,
                                s.send_ms, s.render_sync_ms, s.receive_ms, s.display_ms, s.display_sync_ms, frame_ms);
@@ -81,10 +96,16 @@ std::string formatSummary(const RunSummary& s)
         "{} frames at {:.2f} frames/s ({:.1f} ms a frame)\n"
         "triangles per worker: {:.2f} M a frame; balance max/mean {:.3f} on average, {:.3f} at worst (frame {})\n"
         "load balancing: {:.2f} ms a frame ({:.1f}% of the frame)\n"
-        "exchange: {:.2f} MB a frame (a direct-send sort-last composite would move {:.2f} MB)\n",
+        "exchange: {:.2f} MB a frame (a direct-send sort-last composite would move {:.2f} MB)\n"
+        "LOD: {:.2f} M triangles selected a frame, selection {:.2f} ms{}\n"
+        "streaming: {:.2f} MB uploaded a frame against {:.2f} MB to re-upload the selections (ratio {:.3f}); "
+        "at most {:.1f} MiB resident, {:.1f} MiB of device memory per worker\n",
         s.frames, s.frames_per_second, s.mean_frame_ms, s.mean_triangles_per_worker / 1e6, s.balance_mean,
         s.balance_worst, s.balance_worst_frame, s.balancer_ms, s.balancer_share * 100.0, s.exchange_bytes_per_frame / 1e6,
-        s.sort_last_bytes_per_frame / 1e6);
+        s.sort_last_bytes_per_frame / 1e6, s.selected_triangles / 1e6, s.lod_ms,
+        s.degraded_frames ? fmt::format(" ({} frame(s) lowered to fit device memory)", s.degraded_frames) : std::string(),
+        s.uploaded_bytes / 1e6, s.selection_bytes / 1e6, s.coherence_ratio, s.resident_bytes_max / double(1 << 20),
+        s.device_bytes_max / double(1 << 20));
 }
 
 }  // namespace tessera

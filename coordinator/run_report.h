@@ -27,6 +27,15 @@ struct RunSummary {
     // What a direct-send sort-last composite would move per frame: every worker sends colour
     // and depth (8 bytes a pixel) of every other worker's tile.
     double sort_last_bytes_per_frame = 0.0;
+    // Level of detail and out-of-core, per frame.
+    double selected_triangles = 0.0;  // the whole screen's selection (worker 0's, the same everywhere)
+    double lod_ms = 0.0;              // the slowest worker's LOD selection
+    double uploaded_bytes = 0.0;      // streamed into device memory, all workers
+    double selection_bytes = 0.0;     // what re-uploading every worker's selection would stream
+    double coherence_ratio = 0.0;     // uploaded / selection: what frame coherence saves
+    double resident_bytes_max = 0.0;  // the most any worker held
+    double device_bytes_max = 0.0;    // the most device memory any worker allocated
+    uint64_t degraded_frames = 0;     // frames in which some worker lowered N to fit its memory
 };
 
 RunSummary summarize(const WallRunResult& result, const WallLayout& layout);

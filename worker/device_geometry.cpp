@@ -68,7 +68,7 @@ void planFrame(const SceneView& scene, const LodSelection& lod, const PixelRect&
 {
     out.objects.clear();
     out.needs.assign(scene.meshes.size(), MeshPrefix{});
-    out.geometry_pages = out.chunks = out.triangles = 0;
+    out.geometry_pages = out.chunks = out.triangles = out.bytes = 0;
     for (const ObjectFootprint& f : lod.footprints) {
         ScreenExtent extent{ScreenExtent::Kind::Partial, {f.x0, f.y0}, {f.x1, f.y1}};
         if (!mayCover(extent, region)) continue;
@@ -87,7 +87,11 @@ void planFrame(const SceneView& scene, const LodSelection& lod, const PixelRect&
         out.chunks += chunksOf(tnum);
         out.triangles += tnum;
     }
-    for (const MeshPrefix& need : out.needs) out.geometry_pages += pagesFor(need);
+    for (const MeshPrefix& need : out.needs) {
+        out.geometry_pages += pagesFor(need);
+        out.bytes += uint64_t(need.vertices) * sizeof(Vertex) + uint64_t(need.collapse) * sizeof(uint32_t) +
+                     uint64_t(need.triangles) * 3 * sizeof(uint32_t);
+    }
 }
 
 void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneView& scene, uint64_t budget_bytes)

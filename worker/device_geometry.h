@@ -26,6 +26,7 @@ struct FrameDemand {
     uint64_t geometry_pages = 0;     // pages the needs occupy
     uint64_t chunks = 0;             // draw chunks (one output page each)
     uint64_t triangles = 0;          // selected triangles of the drawn objects
+    uint64_t bytes = 0;              // what the needs hold: the cost of uploading them afresh
 };
 
 // The objects of `lod` that may cover `region` (their footprints within a pixel of it: the

@@ -218,6 +218,7 @@ struct Renderer::Impl {
         stats.objects_drawn = streamed.jobs;
         stats.triangles_drawn = demand.triangles;
         stats.uploaded_bytes = streamed.uploaded_bytes;
+        stats.selection_bytes = demand.bytes;
         stats.resident_bytes = geometry.residency.residentBytes();
 
         VkCommandBuffer commands = beginCommands(device, frame);

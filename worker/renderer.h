@@ -36,6 +36,7 @@ struct RenderStats {
     uint64_t triangles_drawn = 0;  // their selected triangles, as submitted
     uint64_t resident_bytes = 0;   // geometry pages resident after the frame
     uint64_t uploaded_bytes = 0;   // geometry streamed into device memory for the frame
+    uint64_t selection_bytes = 0;  // the geometry the frame needs: what uploading it afresh would cost
     double cull_ms = 0.0;          // CPU: culling against the region and planning the frame
     double upload_ms = 0.0;        // CPU: streaming the missing geometry, writing the draw records
     double reform_ms = 0.0;        // device timestamps around mesh reformation

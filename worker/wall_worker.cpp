@@ -129,7 +129,10 @@ private:
         control_->regions[f % 2][rank_] = region;
 
         step = Clock::now();
-        if (!renderer.fits(lod_, screen_w, screen_h, region)) degradeToFit(renderer, command, region, f);
+        if (!renderer.fits(lod_, screen_w, screen_h, region)) {
+            degradeToFit(renderer, command, region, f);
+            stats.degraded = 1;
+        }
         stats.lod_ms += msSince(step);
         stats.lod_budget = lod_.budget;
         stats.selected_triangles = lod_.selected_triangles;
@@ -144,6 +147,7 @@ private:
         stats.triangles_submitted = rs.triangles_drawn;
         stats.resident_bytes = rs.resident_bytes;
         stats.uploaded_bytes = rs.uploaded_bytes;
+        stats.selection_bytes = rs.selection_bytes;
         stats.device_bytes = renderer.allocatedBytes();
 
         step = Clock::now();
