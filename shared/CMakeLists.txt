@@ -35,6 +35,9 @@ add_library(tessera_shared STATIC
   util/parse.cpp
   util/thread_pool.cpp
   util/frame_list.cpp
+  lod/simplify_mesh.cpp
+  lod/prepare_lod.cpp
+  lod/hausdorff.cpp
 )
 target_include_directories(tessera_shared PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tessera_shared

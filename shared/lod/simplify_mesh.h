@@ -1,0 +1,48 @@
+#pragma once
+// The LOD of one mesh by half-edge collapse (ALGORITHMS.md 4): a greedy sequence of
+// collapses, cheapest quadric error first, run down to the coarsest mesh it can reach, and
+// the mesh's arrays reordered so that every LOD of the sequence is a prefix (scene/scene.h,
+// lod/lod_prefix.h).
+//
+// Topology is that of positions: vertices with equal positions are one point of the surface.
+// A point with one normal is manifold (interior), border (on one boundary loop) or locked; a
+// point with two normals on one seam line is a seam; anything else (three or more normals,
+// a seam meeting a boundary, non-manifold edges) is locked. Border points move only along
+// their boundary, seam points only along their seam, and both vertices of a seam point move
+// in the same collapse onto the two vertices of the target point, side by side, so the seam
+// never opens (but see below). Collapses that flip a triangle or break the link condition
+// (would make the surface non-manifold) are rejected.
+
+#include <cstdint>
+#include <span>
+
+#include "scene/scene.h"
+
+namespace tessera {
+
+// Simplifies one mesh and reorders it in place.
+//
+// `vertices` (the mesh's, any order) are permuted into collapse order: the vertex collapsed
+// first gets the highest index, the coarsest mesh's vertices the lowest ones. `indices` (3
+// per triangle, each < vertices.size()) are renumbered accordingly and their triangles
+// reordered by when they vanish: the coarsest mesh's first, then the others in the order
+// opposite to their collapse, then the triangles that are degenerate on input (two equal
+// positions), which no LOD draws.
+//
+// Writes `collapse_to` and `lod_steps`, each vertices.size() long: collapse_to[v] < v is the
+// vertex v collapses into (v itself for v < the returned count), and lod_steps[v] describes
+// the LOD with vNum = v + 1 (entries below the coarsest LOD repeat the coarsest one).
+// Unreferenced vertices collapse first, then exact duplicates (same position and normal)
+// into their first copy, at no error.
+//
+// Returns min_vertex_count, the vNum of the coarsest LOD (at least 1 for a mesh with vertices,
+// 0 for one without). For every vNum in [min_vertex_count, vertices.size()], the first
+// lod_steps[vNum - 1].triangles triangles, each index remapped by collapsedIndex(), hold no
+// index >= vNum and no triangle with two equal indices.
+//
+// Caveat: the two vertices of a seam point take adjacent indices; at the one vNum between them
+// the seam point has moved on one side only, which leaves a sliver-sized crack for that vNum.
+uint32_t simplifyMesh(std::span<Vertex> vertices, std::span<uint32_t> indices, std::span<uint32_t> collapse_to,
+                      std::span<LodStep> lod_steps);
+
+}  // namespace tessera

@@ -1,0 +1,470 @@
+// LOD preprocessing: the prefix invariant at every vNum, manifoldness, error growth, the scene
+// pass and its validation.
+#include <algorithm>
+#include <bit>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <unordered_map>
+
+#include <gtest/gtest.h>
+
+#include "loaders/scene_source.h"
+#include "lod/hausdorff.h"
+#include "lod/lod_prefix.h"
+#include "lod/prepare_lod.h"
+#include "lod/simplify_mesh.h"
+#include "lod_meshes.h"
+#include "util/error.h"
+
+namespace tessera {
+namespace {
+
+using test::TestMesh;
+
+const char* kEngine = "/usr/share/assimp/models/glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb";
+
+struct Lod {
+    TestMesh mesh;  // reordered
+    std::vector<uint32_t> collapse;
+    std::vector<LodStep> steps;
+    uint32_t min = 0;
+
+    TriangleMesh full() const { return {mesh.vertices, mesh.indices}; }
+};
+
+Lod simplify(TestMesh mesh)
+{
+    Lod lod{std::move(mesh), {}, {}, 0};
+    lod.collapse.resize(lod.mesh.vertices.size());
+    lod.steps.resize(lod.mesh.vertices.size());
+    lod.min = simplifyMesh(lod.mesh.vertices, lod.mesh.indices, lod.collapse, lod.steps);
+    return lod;
+}
+
+// The LOD with vnum vertices, straight from the definition (lod/lod_prefix.h).
+std::vector<uint32_t> lodAt(std::span<const uint32_t> indices, std::span<const uint32_t> collapse,
+                            std::span<const LodStep> steps, uint32_t vnum)
+{
+    std::vector<uint32_t> out(size_t(steps[vnum - 1].triangles) * 3);
+    for (size_t i = 0; i < out.size(); ++i) out[i] = collapsedIndex(collapse, indices[i], vnum);
+    return out;
+}
+
+// Walks vNum from vertex_count down to min, applying one collapse per step: at every vNum the
+// drawn triangles have no index >= vNum and none with two equal indices, the ones dropped at
+// this step are exactly those the collapse made degenerate, and the steps match the arrays.
+void expectValidPrefixes(std::span<const uint32_t> indices, std::span<const uint32_t> collapse,
+                         std::span<const LodStep> steps, uint32_t min, const std::string& what)
+{
+    uint32_t n = uint32_t(collapse.size()), triangles = uint32_t(indices.size() / 3);
+    ASSERT_EQ(steps.size(), n) << what;
+    if (n == 0) {
+        EXPECT_EQ(min, 0u) << what;
+        return;
+    }
+    ASSERT_GE(min, 1u) << what;
+    ASSERT_LE(min, n) << what;
+    ASSERT_LE(steps[n - 1].triangles, triangles) << what;
+    for (uint32_t v = 0; v < min; ++v) ASSERT_EQ(collapse[v], v) << what;
+
+    std::vector<uint32_t> current(indices.begin(), indices.begin() + size_t(steps[n - 1].triangles) * 3);
+    std::vector<std::vector<uint32_t>> corners_at(n);
+    uint32_t referenced = 0;
+    for (uint32_t c = 0; c < current.size(); ++c) {
+        ASSERT_LT(current[c], n) << what;
+        corners_at[current[c]].push_back(c);
+        referenced = std::max(referenced, current[c] + 1);
+    }
+    auto degenerate = [&](uint32_t t) {
+        return current[3 * t] == current[3 * t + 1] || current[3 * t + 1] == current[3 * t + 2] ||
+               current[3 * t] == current[3 * t + 2];
+    };
+    for (uint32_t t = 0; t < current.size() / 3; ++t) ASSERT_FALSE(degenerate(t)) << what << " triangle " << t;
+    ASSERT_EQ(steps[n - 1].referenced, referenced) << what;
+
+    for (uint32_t vnum = n - 1; vnum >= min; --vnum) {
+        uint32_t gone = vnum, into = collapse[gone];  // the vertex that leaves at this step
+        ASSERT_LT(into, gone) << what;
+        uint32_t alive = steps[vnum - 1].triangles, before = steps[vnum].triangles;
+        ASSERT_LE(alive, before) << what << " vNum " << vnum;
+        ASSERT_LE(steps[vnum - 1].referenced, steps[vnum].referenced) << what << " vNum " << vnum;
+        for (uint32_t c : corners_at[gone]) {
+            current[c] = into;
+            corners_at[into].push_back(c);
+        }
+        for (uint32_t c : corners_at[gone])
+            if (c / 3 < alive) {
+                ASSERT_FALSE(degenerate(c / 3)) << what << " vNum " << vnum << " triangle " << c / 3;
+            }
+        corners_at[gone].clear();
+        corners_at[gone].shrink_to_fit();
+        for (uint32_t t = alive; t < before; ++t)
+            ASSERT_TRUE(degenerate(t)) << what << " vNum " << vnum << ": triangle " << t << " dropped while drawable";
+        if (vnum == 1) break;
+    }
+    // The steps' referenced counts, from the stored indices.
+    referenced = 0;
+    uint32_t t = 0;
+    for (uint32_t vnum = min; vnum <= n; ++vnum) {
+        for (; t < steps[vnum - 1].triangles; ++t)
+            for (int k = 0; k < 3; ++k) referenced = std::max(referenced, indices[3 * t + k] + 1);
+        ASSERT_EQ(steps[vnum - 1].referenced, referenced) << what << " vNum " << vnum;
+    }
+}
+
+void expectValidPrefixes(const Lod& lod, const std::string& what)
+{
+    expectValidPrefixes(lod.mesh.indices, lod.collapse, lod.steps, lod.min, what);
+}
+
+// The position each vertex stands for: vertices at one position are one point of the surface.
+std::vector<uint32_t> pointIds(std::span<const Vertex> vertices)
+{
+    std::map<std::array<float, 3>, uint32_t> ids;
+    std::vector<uint32_t> out;
+    for (const Vertex& v : vertices) {
+        auto [it, fresh] = ids.try_emplace({v.position.x, v.position.y, v.position.z}, uint32_t(ids.size()));
+        out.push_back(it->second);
+    }
+    return out;
+}
+
+// Every edge of the surface (by positions) in at most two triangles, in opposite directions.
+void expectManifold(std::span<const uint32_t> lod, std::span<const uint32_t> point, const std::string& what)
+{
+    std::unordered_map<uint64_t, uint32_t> directed;
+    for (size_t t = 0; t < lod.size(); t += 3)
+        for (int k = 0; k < 3; ++k) {
+            uint32_t a = point[lod[t + k]], b = point[lod[t + (k + 1) % 3]];
+            ASSERT_NE(a, b) << what << ": triangle " << t / 3 << " degenerate in positions";
+            ASSERT_EQ(directed[uint64_t(a) << 32 | b]++, 0u) << what << ": edge " << a << "-" << b << " twice";
+        }
+}
+
+// Whether vNum falls between the two vertices of a seam point, which collapse one after the
+// other: there one side of the seam has moved and the other not (simplify_mesh.h).
+bool midSeam(const Lod& lod, std::span<const uint32_t> point, uint32_t vnum)
+{
+    return vnum < lod.mesh.vertices.size() && vnum > lod.min && point[vnum] == point[vnum - 1];
+}
+
+std::vector<uint32_t> sampledVnums(const Lod& lod, uint32_t count)
+{
+    std::vector<uint32_t> out;
+    uint32_t n = uint32_t(lod.mesh.vertices.size());
+    for (uint32_t i = 0; i <= count; ++i) out.push_back(n - uint32_t(uint64_t(n - lod.min) * i / count));
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+}
+
+TestMesh meshOf(const Scene& scene, uint32_t m)
+{
+    const Mesh& mesh = scene.meshes[m];
+    TestMesh out;
+    out.vertices.assign(scene.vertices.begin() + std::ptrdiff_t(mesh.first_vertex),
+                        scene.vertices.begin() + std::ptrdiff_t(mesh.first_vertex + mesh.vertex_count));
+    out.indices.assign(scene.indices.begin() + std::ptrdiff_t(mesh.first_index),
+                       scene.indices.begin() + std::ptrdiff_t(mesh.first_index + mesh.index_count));
+    return out;
+}
+
+std::vector<TestMesh> randomMeshes(uint64_t seed)
+{
+    std::vector<TestMesh> out;
+    uint32_t w = 2 + uint32_t(seed * 7 % 17), h = 1 + uint32_t(seed * 5 % 13);
+    out.push_back(test::randomGrid(w, h, seed));
+    out.push_back(test::randomTorus(3 + w, 3 + h, seed));
+    out.push_back(test::seamedCube(1 + uint32_t(seed % 6), seed));
+    out.push_back(test::holedGrid(w + 3, h + 3, 0.3f, seed));
+    return out;
+}
+
+TEST(SimplifyMesh, EveryPrefixOfRandomMeshesIsValid)
+{
+    for (uint64_t seed = 1; seed <= 60; ++seed) {
+        std::vector<TestMesh> meshes = randomMeshes(seed);
+        for (size_t i = 0; i < meshes.size(); ++i) {
+            TestMesh noisy = meshes[i];
+            test::addNoise(noisy, seed);
+            expectValidPrefixes(simplify(meshes[i]), fmt::format("seed {} mesh {}", seed, i));
+            expectValidPrefixes(simplify(noisy), fmt::format("seed {} noisy mesh {}", seed, i));
+        }
+        expectValidPrefixes(simplify(test::randomSoup(12 + uint32_t(seed % 20), 40, seed)),
+                            fmt::format("seed {} soup", seed));
+        if (HasFatalFailure()) return;
+    }
+}
+
+TEST(SimplifyMesh, KeepsVerticesAndTrianglesAsPermutations)
+{
+    TestMesh mesh = test::seamedCube(4, 3);
+    test::addNoise(mesh, 3);
+    Lod lod = simplify(mesh);
+    auto key = [](const Vertex& v) {
+        return std::array<float, 6>{v.position.x, v.position.y, v.position.z, v.normal.x, v.normal.y, v.normal.z};
+    };
+    std::multiset<std::array<float, 6>> before, after;
+    for (const Vertex& v : mesh.vertices) before.insert(key(v));
+    for (const Vertex& v : lod.mesh.vertices) after.insert(key(v));
+    EXPECT_EQ(before, after);
+    auto triangles = [&](const TestMesh& m) {
+        std::multiset<std::array<float, 9>> out;
+        for (size_t t = 0; t < m.indices.size(); t += 3) {
+            std::array<float, 9> tri;
+            for (int k = 0; k < 3; ++k)
+                for (int a = 0; a < 3; ++a) tri[3 * k + a] = m.vertices[m.indices[t + k]].position[a];
+            out.insert(tri);
+        }
+        return out;
+    };
+    EXPECT_EQ(triangles(mesh), triangles(lod.mesh));
+}
+
+TEST(SimplifyMesh, UnreferencedCollapseFirstAndDegenerateTrianglesComeLast)
+{
+    TestMesh mesh = test::randomGrid(6, 5, 9);
+    mesh.vertices.push_back({{50, 50, 50}, {0, 1, 0}});   // unreferenced
+    mesh.indices.insert(mesh.indices.begin(), {3, 3, 4});  // degenerate, first on input
+    Lod lod = simplify(mesh);
+    uint32_t n = uint32_t(lod.mesh.vertices.size()), triangles = uint32_t(lod.mesh.indices.size() / 3);
+    EXPECT_EQ(lod.mesh.vertices[n - 1].position, glm::vec3(50, 50, 50));
+    EXPECT_EQ(lod.steps[n - 1].triangles, triangles - 1);
+    EXPECT_EQ(lod.steps[n - 2].triangles, triangles - 1);  // removing it changed nothing
+    const uint32_t* last = &lod.mesh.indices[3 * (triangles - 1)];
+    EXPECT_TRUE(last[0] == last[1] || last[1] == last[2] || last[0] == last[2]);
+}
+
+TEST(SimplifyMesh, ClosedMeshesReachATetrahedronAndGridsAFewTriangles)
+{
+    Lod torus = simplify(test::randomTorus(12, 8, 4));
+    EXPECT_LE(torus.steps[torus.min - 1].triangles, 40u);  // genus one: no tetrahedron
+    Lod sphere = simplify(test::seamedCube(3, 4));
+    // Locked corners (three normals) stay: 8 corners, and the seams between them.
+    EXPECT_LE(sphere.min, 8u * 3u + 12u * 2u);
+    Lod grid = simplify(test::randomGrid(10, 10, 4));
+    EXPECT_LE(grid.steps[grid.min - 1].triangles, 8u);
+}
+
+TEST(SimplifyMesh, ManifoldInputStaysManifoldAtEverySampledLod)
+{
+    for (uint64_t seed = 1; seed <= 12; ++seed) {
+        std::vector<TestMesh> meshes = randomMeshes(seed);
+        meshes.pop_back();  // the holed grid has bowties on input
+        for (size_t i = 0; i < meshes.size(); ++i) {
+            Lod lod = simplify(meshes[i]);
+            std::vector<uint32_t> point = pointIds(lod.mesh.vertices);
+            for (uint32_t vnum : sampledVnums(lod, 25))
+                if (!midSeam(lod, point, vnum))
+                    expectManifold(lodAt(lod.mesh.indices, lod.collapse, lod.steps, vnum), point,
+                               fmt::format("seed {} mesh {} vNum {}", seed, i, vnum));
+            if (HasFatalFailure()) return;
+        }
+    }
+}
+
+TEST(SimplifyMesh, ErrorGrowsAsVerticesFall)
+{
+    for (uint64_t seed = 1; seed <= 4; ++seed) {
+        std::vector<TestMesh> meshes = randomMeshes(seed);
+        meshes.push_back(test::randomTorus(40, 24, seed));
+        for (size_t i = 0; i < meshes.size(); ++i) {
+            Lod lod = simplify(meshes[i]);
+            Aabb box;
+            for (const Vertex& v : lod.mesh.vertices) box.extend(v.position);
+            double previous = 0, tolerance = 0.02 * box.diagonal();
+            for (uint32_t vnum : sampledVnums(lod, 8)) {
+                std::vector<uint32_t> indices = lodAt(lod.mesh.indices, lod.collapse, lod.steps, vnum);
+                double error = hausdorffDistance(lod.full(), {lod.mesh.vertices, indices}, 20000);
+                EXPECT_GE(error, previous - tolerance) << "seed " << seed << " mesh " << i << " vNum " << vnum;
+                previous = std::max(previous, error);
+            }
+            EXPECT_LT(hausdorffDistance(lod.full(), lod.full(), 20000), 1e-5 * box.diagonal());
+        }
+    }
+}
+
+TEST(SimplifyMesh, DeterministicAndIndependentOfInputCopies)
+{
+    TestMesh mesh = test::randomTorus(20, 10, 5);
+    test::addNoise(mesh, 5);
+    Lod a = simplify(mesh), b = simplify(mesh);
+    EXPECT_EQ(a.mesh.indices, b.mesh.indices);
+    EXPECT_EQ(a.collapse, b.collapse);
+    EXPECT_EQ(0, std::memcmp(a.steps.data(), b.steps.data(), a.steps.size() * sizeof(LodStep)));
+}
+
+TEST(Hausdorff, MeasuresAKnownOffset)
+{
+    TestMesh flat = test::randomGrid(4, 4, 1), lifted;
+    for (Vertex& v : flat.vertices) v.position.y = 0;
+    lifted = flat;
+    for (Vertex& v : lifted.vertices) v.position.y = 0.25f;
+    EXPECT_NEAR(hausdorffDistance({flat.vertices, flat.indices}, {lifted.vertices, lifted.indices}), 0.25, 1e-6);
+    // Half the grid: the far corner of the missing half is 4 * sqrt(2) / 2 from the diagonal.
+    TestMesh half = flat;
+    half.indices.resize(half.indices.size() / 2);
+    double one = oneSidedHausdorff({half.vertices, half.indices}, {flat.vertices, flat.indices});
+    EXPECT_LT(one, 1e-5);
+    EXPECT_GT(oneSidedHausdorff({flat.vertices, flat.indices}, {half.vertices, half.indices}), 1.0);
+}
+
+void expectSceneLodValid(const Scene& scene, bool manifold_sample)
+{
+    SceneView view = scene.view();
+    for (uint32_t m = 0; m < scene.meshes.size(); ++m) {
+        const Mesh& mesh = scene.meshes[m];
+        expectValidPrefixes(view.indices.subspan(mesh.first_index, mesh.index_count),
+                            view.collapse_to.subspan(mesh.first_vertex, mesh.vertex_count),
+                            view.lod_steps.subspan(mesh.first_vertex, mesh.vertex_count), mesh.min_vertex_count,
+                            fmt::format("{} mesh {}", scene.name, m));
+        if (::testing::Test::HasFatalFailure()) return;
+        (void)manifold_sample;
+    }
+}
+
+TEST(PrepareLod, EveryPrefixOfThePlantsMeshesIsValid)
+{
+    Scene scene = loadScene("plant");
+    prepareLod(scene, 0);
+    validateLod(scene.view(), scene.name);
+    expectSceneLodValid(scene, false);
+}
+
+TEST(PrepareLod, EveryPrefixOfTheEngineIsValidAndErrorGrows)
+{
+    if (!std::filesystem::exists(kEngine)) GTEST_SKIP() << kEngine << " missing (assimp-testmodels)";
+    Scene scene = loadScene(kEngine);
+    prepareLod(scene, 0);
+    validateLod(scene.view(), scene.name);
+    expectSceneLodValid(scene, false);
+    uint32_t largest = 0;
+    for (uint32_t m = 0; m < scene.meshes.size(); ++m)
+        if (scene.meshes[m].index_count > scene.meshes[largest].index_count) largest = m;
+    const Mesh& mesh = scene.meshes[largest];
+    SceneView view = scene.view();
+    TriangleMesh full{view.vertices.subspan(mesh.first_vertex, mesh.vertex_count),
+                      view.indices.subspan(mesh.first_index, mesh.index_count)};
+    double previous = 0, tolerance = 0.02 * mesh.bounds.diagonal();
+    for (uint32_t i = 0; i <= 6; ++i) {
+        uint32_t vnum = mesh.vertex_count - uint32_t(uint64_t(mesh.vertex_count - mesh.min_vertex_count) * i / 6);
+        std::vector<uint32_t> indices = lodIndices(view, mesh, vnum);
+        double error = hausdorffDistance(full, {full.vertices, indices}, 50000);
+        EXPECT_GE(error, previous - tolerance) << "vNum " << vnum;
+        previous = std::max(previous, error);
+    }
+}
+
+TEST(PrepareLod, MatchesPerMeshSimplificationWhateverTheThreads)
+{
+    Scene original = loadScene("plant:500K");
+    Scene one = original, two = original, three = original;
+    prepareLod(one, 1);
+    prepareLod(two, 2);
+    prepareLod(three, 3);
+    for (const Scene* s : {&two, &three}) {
+        ASSERT_EQ(0, std::memcmp(one.vertices.data(), s->vertices.data(), one.vertices.size() * sizeof(Vertex)));
+        ASSERT_EQ(one.indices, s->indices);
+        ASSERT_EQ(one.collapse_to, s->collapse_to);
+        ASSERT_EQ(0, std::memcmp(one.lod_steps.data(), s->lod_steps.data(), one.lod_steps.size() * sizeof(LodStep)));
+        for (size_t m = 0; m < one.meshes.size(); ++m)
+            ASSERT_EQ(one.meshes[m].min_vertex_count, s->meshes[m].min_vertex_count);
+    }
+    for (uint32_t m = 0; m < original.meshes.size(); m += 7) {
+        Lod lod = simplify(meshOf(original, m));
+        TestMesh prepared = meshOf(one, m);
+        ASSERT_EQ(lod.min, one.meshes[m].min_vertex_count) << "mesh " << m;
+        ASSERT_EQ(lod.mesh.indices, prepared.indices) << "mesh " << m;
+        ASSERT_EQ(0, std::memcmp(lod.mesh.vertices.data(), prepared.vertices.data(),
+                                 prepared.vertices.size() * sizeof(Vertex)));
+        const Mesh& mesh = one.meshes[m];
+        ASSERT_TRUE(std::equal(lod.collapse.begin(), lod.collapse.end(),
+                               one.collapse_to.begin() + std::ptrdiff_t(mesh.first_vertex)));
+    }
+}
+
+class ValidateLod : public ::testing::Test {
+protected:
+    void SetUp() override
+    {
+        TestMesh grid = test::randomGrid(5, 4, 2), torus = test::randomTorus(8, 6, 2);
+        scene.addMesh(grid.vertices, grid.indices);
+        scene.addMesh(torus.vertices, torus.indices);
+        prepareLod(scene, 1);
+        validateLod(scene.view(), "good");
+    }
+    void expectRejected(const std::string& why)
+    {
+        EXPECT_THROW(validateLod(scene.view(), "bad"), InputError) << why;
+    }
+    Scene scene;
+    uint64_t torus_first() const { return scene.meshes[1].first_vertex; }
+};
+
+TEST_F(ValidateLod, AcceptsASceneWithoutLod)
+{
+    Scene plain;
+    TestMesh grid = test::randomGrid(2, 2, 1);
+    plain.addMesh(grid.vertices, grid.indices);
+    EXPECT_NO_THROW(validateLod(plain.view(), "plain"));
+    plain.meshes[0].min_vertex_count = 1;
+    EXPECT_THROW(validateLod(plain.view(), "plain"), InputError);
+}
+
+TEST_F(ValidateLod, RejectsArraysOfTheWrongSize)
+{
+    scene.lod_steps.pop_back();
+    expectRejected("short lod_steps");
+    scene.lod_steps.push_back({});
+    scene.collapse_to.push_back(0);
+    expectRejected("long collapse_to");
+}
+
+TEST_F(ValidateLod, RejectsAMinimumOutOfRange)
+{
+    scene.meshes[1].min_vertex_count = 0;
+    expectRejected("zero");
+    scene.meshes[1].min_vertex_count = scene.meshes[1].vertex_count + 1;
+    expectRejected("above the vertex count");
+}
+
+TEST_F(ValidateLod, RejectsCollapsesThatDoNotGoDown)
+{
+    const Mesh& mesh = scene.meshes[1];
+    uint32_t v = mesh.vertex_count - 1;
+    scene.collapse_to[torus_first() + v] = v;
+    expectRejected("collapse into itself");
+    scene.collapse_to[torus_first() + v] = v + 5;
+    expectRejected("collapse upwards");
+}
+
+TEST_F(ValidateLod, RejectsCoarsestVerticesThatMove)
+{
+    scene.collapse_to[torus_first() + 1] = 0;
+    expectRejected("coarsest vertex 1 collapses");
+}
+
+TEST_F(ValidateLod, RejectsStepsBeyondTheMesh)
+{
+    const Mesh& mesh = scene.meshes[1];
+    scene.lod_steps[torus_first() + mesh.vertex_count - 1].triangles = mesh.triangleCount() + 1;
+    expectRejected("too many triangles");
+    scene.lod_steps[torus_first() + mesh.vertex_count - 1] = {mesh.triangleCount(), mesh.vertex_count + 1};
+    expectRejected("references past the mesh");
+}
+
+TEST_F(ValidateLod, RejectsStepsThatShrinkAsVerticesGrow)
+{
+    const Mesh& mesh = scene.meshes[1];
+    uint32_t vnum = mesh.vertex_count - 1;
+    scene.lod_steps[torus_first() + vnum - 1].triangles = scene.lod_steps[torus_first() + vnum].triangles + 1;
+    expectRejected("triangles shrink");
+    scene = Scene{};
+    SetUp();
+    scene.lod_steps[torus_first() + vnum - 1].referenced = scene.lod_steps[torus_first() + vnum].referenced + 1;
+    expectRejected("referenced shrinks");
+}
+
+}  // namespace
+}  // namespace tessera
