@@ -10,7 +10,10 @@ add_executable(tessera
   worker_processes.cpp
   run_report.cpp
   bench_wall.cpp
+  bench_simplify.cpp
 )
 # The coordinator starts tessera-worker from its own directory.
 add_dependencies(tessera tessera-worker)
-target_link_libraries(tessera PRIVATE tessera_shared tessera_worker CLI11::CLI11 tessera_warnings)
+# meshoptimizer: only for `bench simplify`'s comparison (Debian ships its CMake config).
+find_package(meshoptimizer REQUIRED)
+target_link_libraries(tessera PRIVATE tessera_shared tessera_worker CLI11::CLI11 meshoptimizer::meshoptimizer tessera_warnings)

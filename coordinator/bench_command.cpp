@@ -1,5 +1,6 @@
 #include "bench_command.h"
 
+#include "bench_simplify.h"
 #include "bench_wall.h"
 
 #include <algorithm>
@@ -88,7 +89,7 @@ void benchLoad(const BenchOptions& options)
 void addBenchCommand(CLI::App& app)
 {
     auto options = std::make_shared<BenchOptions>();
-    CLI::App* bench = app.add_subcommand("bench", "Measure rendering, loading and wall balancing");
+    CLI::App* bench = app.add_subcommand("bench", "Measure rendering, loading, wall balancing and LOD simplification");
     bench->require_subcommand(1);
 
     CLI::App* raster = bench->add_subcommand("raster", "Full-frame rendering throughput of one scene");
@@ -106,6 +107,7 @@ void addBenchCommand(CLI::App& app)
     load->callback([options] { benchLoad(*options); });
 
     addBenchWallCommand(*bench);
+    addBenchSimplifyCommand(*bench);
 }
 
 }  // namespace tessera

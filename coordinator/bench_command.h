@@ -3,7 +3,7 @@
 
 namespace tessera {
 
-// `tessera bench raster|load|wall`: the measurements behind docs/RESULTS.md.
+// `tessera bench raster|load|wall|simplify`: the measurements behind docs/RESULTS.md.
 void addBenchCommand(CLI::App& app);
 
 }  // namespace tessera
