@@ -135,7 +135,7 @@ private:
     uint32_t point(uint32_t corner) const { return pos_of_[tw_[corner]]; }
     void classify();
     void gatherCorners(uint32_t p, std::vector<uint32_t>& out);
-    bool best(uint32_t p, Candidate& result);
+    bool best(uint32_t p, bool validate, Candidate& result);
     bool flips(uint32_t p, const Candidate& c) const;
     bool linkBroken(uint32_t p, const Candidate& c);
     void evaluate(uint32_t p);
@@ -153,9 +153,11 @@ private:
     std::vector<uint8_t> alive_;       // per point
     std::vector<uint8_t> wedges_;      // per point: how many vertices (distinct normals) it has
     std::vector<uint32_t> version_;    // per point
+    std::vector<uint32_t> best_target_;  // per point: where its queued entry collapses it
+    std::vector<float> queued_cost_;     // per point: at what cost
     std::vector<uint32_t> mark_, slot_;  // per point: scratch for neighbour sets
     uint32_t stamp_ = 0;
-    std::vector<uint32_t> corners_, other_corners_, ring_;
+    std::vector<uint32_t> corners_, other_corners_, ring_, neighbours_;
     std::vector<Candidate> candidates_;
     std::vector<QueueEntry> queue_;
 };
@@ -210,6 +212,8 @@ Simplifier::Simplifier(std::span<const Vertex> vertices, std::span<const uint32_
         }
     quadric_.assign(n_, Quadric{});
     version_.assign(n_, 0);
+    best_target_.assign(n_, kNone);
+    queued_cost_.assign(n_, 0.0f);
     mark_.assign(n_, 0);
     slot_.assign(n_, 0);
     classify();
@@ -321,8 +325,9 @@ void Simplifier::gatherCorners(uint32_t p, std::vector<uint32_t>& out)
     }
 }
 
-// The cheapest valid collapse of point p, if any. Leaves p's neighbours marked with stamp_.
-bool Simplifier::best(uint32_t p, Candidate& result)
+// The cheapest collapse of point p, if any; with `validate`, the cheapest that neither flips a
+// triangle nor breaks the link condition (dearer: it walks the target's triangles too).
+bool Simplifier::best(uint32_t p, bool validate, Candidate& result)
 {
     if (!alive_[p] || kind_[p] == Kind::Locked) return false;
     gatherCorners(p, corners_);
@@ -362,6 +367,13 @@ bool Simplifier::best(uint32_t p, Candidate& result)
         candidates_[valid++] = c;
     }
     candidates_.resize(valid);
+    if (!validate) {
+        if (valid == 0) return false;
+        result = *std::min_element(candidates_.begin(), candidates_.end(), [](const Candidate& a, const Candidate& b) {
+            return a.cost != b.cost ? a.cost < b.cost : a.target < b.target;
+        });
+        return true;
+    }
     std::sort(candidates_.begin(), candidates_.end(), [](const Candidate& a, const Candidate& b) {
         return a.cost != b.cost ? a.cost < b.cost : a.target < b.target;
     });
@@ -414,9 +426,13 @@ bool Simplifier::linkBroken(uint32_t p, const Candidate& c)
 
 void Simplifier::evaluate(uint32_t p)
 {
-    ++version_[p];
     Candidate c;
-    if (!best(p, c)) return;
+    bool found = best(p, false, c);
+    if (found && c.target == best_target_[p] && float(c.cost) == queued_cost_[p]) return;  // its entry stands
+    ++version_[p];
+    best_target_[p] = found ? c.target : kNone;
+    if (!found) return;
+    queued_cost_[p] = float(c.cost);
     queue_.push_back(QueueEntry{float(c.cost), p, version_[p]});
     std::push_heap(queue_.begin(), queue_.end());
 }
@@ -430,10 +446,17 @@ void Simplifier::collapse(uint32_t p, const Candidate& c)
         order.push_back(c.from[j]);
     }
     auto mapped = [&](uint32_t v) { return c.from[0] == v ? c.to[0] : c.to[1]; };
+    ++stamp_;
+    neighbours_.clear();
+    auto touched = [&](uint32_t y) {
+        if (y != c.target && mark_[y] != stamp_) mark_[y] = stamp_, neighbours_.push_back(y);
+    };
     for (uint32_t corner = head_[p]; corner != kNone;) {
         uint32_t following = next_[corner], t = corner / 3, k = corner % 3;
         if (!dead_[t]) {
-            if (point(3 * t + (k + 1) % 3) == c.target || point(3 * t + (k + 2) % 3) == c.target) {
+            uint32_t b = point(3 * t + (k + 1) % 3), d = point(3 * t + (k + 2) % 3);
+            touched(b), touched(d);
+            if (b == c.target || d == c.target) {
                 dead_[t] = 1;
                 death[t] = tw_[corner];
             } else {
@@ -449,18 +472,18 @@ void Simplifier::collapse(uint32_t p, const Candidate& c)
     ++version_[p];
     quadric_[c.target].add(quadric_[p]);
 
+    // Who needs a new cost: p's neighbours (their triangles changed) and the target's
+    // neighbours that meant to collapse into it (it got dearer). The target's other neighbours
+    // keep their choice: only costs into the target grew.
     gatherCorners(c.target, ring_);
-    ++stamp_;
-    size_t corners = ring_.size();
-    for (size_t i = 0; i < corners; ++i) {
-        uint32_t t = ring_[i] / 3;
+    for (uint32_t corner : ring_) {
+        uint32_t t = corner / 3;
         for (uint32_t j = 0; j < 3; ++j) {
             uint32_t y = point(3 * t + j);
-            if (y != c.target && mark_[y] != stamp_) mark_[y] = stamp_, ring_.push_back(y);
+            if (best_target_[y] == c.target) touched(y);
         }
     }
-    std::vector<uint32_t> neighbours(ring_.begin() + std::ptrdiff_t(corners), ring_.end());
-    for (uint32_t y : neighbours) evaluate(y);
+    for (uint32_t y : neighbours_) evaluate(y);
     evaluate(c.target);
 }
 
@@ -473,15 +496,18 @@ void Simplifier::run()
         QueueEntry entry = queue_.back();
         queue_.pop_back();
         if (!alive_[entry.point] || entry.version != version_[entry.point]) continue;
-        // Only p's target's surroundings can have changed since p was evaluated (p's own would
-        // have re-evaluated it), which may have broken the link condition: check again.
+        // Queued costs skip the validity checks (most collapses that are cheapest are valid); here
+        // the cheapest valid one must still cost what was queued, or p goes back in line.
         Candidate c;
-        if (!best(entry.point, c)) {
+        if (!best(entry.point, true, c)) {
             ++version_[entry.point];
+            best_target_[entry.point] = kNone;
             continue;
         }
         if (float(c.cost) > entry.cost) {
             ++version_[entry.point];
+            best_target_[entry.point] = c.target;
+            queued_cost_[entry.point] = float(c.cost);
             queue_.push_back(QueueEntry{float(c.cost), entry.point, version_[entry.point]});
             std::push_heap(queue_.begin(), queue_.end());
             continue;
