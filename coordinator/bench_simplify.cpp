@@ -80,9 +80,9 @@ void benchSimplify(const BenchSimplifyOptions& options)
             if (std::filesystem::exists(file))
                 addLargestMeshes(loadScene(file), std::filesystem::path(file).stem().string(), 2, cases);
 
-    fmt::print("| mesh | triangles | ours s | meshopt s (3 runs) |");
+    fmt::print("| mesh | triangles | ours: coarsest | ours s | meshopt s (3 runs) |");
     for (double level : kLevels) fmt::print(" {0:g}%: ours tris | error | meshopt tris | error |", level * 100);
-    fmt::print("\n|---|---:|---:|---:|");
+    fmt::print("\n|---|---:|---:|---:|---:|");
     for (size_t i = 0; i < std::size(kLevels); ++i) fmt::print("---:|---:|---:|---:|");
     fmt::print("\n");
 
@@ -137,7 +137,7 @@ void benchSimplify(const BenchSimplifyOptions& options)
         }
         meshopt_seconds += meshopt_s;
 
-        fmt::print("| {} | {} | {:.3f} | {:.3f} |", c.name, triangles, ours_s, meshopt_s);
+        fmt::print("| {} | {} | {} | {:.3f} | {:.3f} |", c.name, triangles, steps[min - 1].triangles, ours_s, meshopt_s);
         for (size_t i = 0; i < levels.size(); ++i) {
             const Level& l = levels[i];
             fmt::print(" {} | {:.4f} | {} | {:.4f} |", l.ours_triangles, l.ours_error, l.meshopt_triangles,
@@ -147,10 +147,10 @@ void benchSimplify(const BenchSimplifyOptions& options)
         }
         fmt::print("\n");
     }
-    fmt::print("| **all {} meshes** | {} | {:.3f} | {:.3f} |", cases.size(), total_triangles, ours_seconds,
+    fmt::print("| **all {} meshes** | {} | | {:.3f} | {:.3f} |", cases.size(), total_triangles, ours_seconds,
                meshopt_seconds);
     for (size_t i = 0; i < std::size(kLevels); ++i)
-        fmt::print(" | ours/meshopt error x{:.2f} (geo. mean) | | {} worse by >10% |",
+        fmt::print(" | error ours/meshopt x{:.2f} (geometric mean) | | {} meshes worse by >10% |",
                    std::exp(log_ratio[i] / double(std::max<size_t>(1, cases.size()))), worse[i]);
     fmt::print("\n\nours: every LOD at once (one collapse sequence, the prefix at the largest vNum drawing at most "
                "meshopt's count); meshopt: one meshopt_simplify per level, target_error 1.0. Error: symmetric "

@@ -132,7 +132,7 @@ public:
     std::vector<uint32_t> canonical;      // per vertex: the first vertex with its position and normal
 
 private:
-    uint32_t point(uint32_t corner) const { return pos_of_[tw_[corner]]; }
+    uint32_t point(uint32_t corner) const { return tp_[corner]; }
     void classify();
     void gatherCorners(uint32_t p, std::vector<uint32_t>& out);
     bool best(uint32_t p, bool validate, Candidate& result);
@@ -145,10 +145,12 @@ private:
     uint32_t n_ = 0, m_ = 0;
     std::vector<uint32_t> pos_of_;     // per vertex: the first vertex at its position ("point")
     std::vector<uint32_t> tw_;         // per corner: current vertex (exact duplicates merged)
+    std::vector<uint32_t> tp_;         // per corner: its point, pos_of_[tw_] kept at hand
     std::vector<uint32_t> head_, next_;  // per point / per corner: lists of the corners at a point
     std::vector<uint8_t> dead_;        // per triangle
     std::vector<glm::dvec3> position_; // per point, relative to the mesh's centre
     std::vector<Quadric> quadric_;     // per point
+    std::vector<double> self_error_;   // per point: its quadric at itself, what collapsing into it adds
     std::vector<Kind> kind_;           // per point
     std::vector<uint8_t> alive_;       // per point
     std::vector<uint8_t> wedges_;      // per point: how many vertices (distinct normals) it has
@@ -172,6 +174,7 @@ Simplifier::Simplifier(std::span<const Vertex> vertices, std::span<const uint32_
         for (int i = 0; i < 3; ++i) w[i] = floatKey(vertices[v].position[i]), w[3 + i] = floatKey(vertices[v].normal[i]);
     });
     tw_.resize(size_t(m_) * 3);
+    tp_.resize(size_t(m_) * 3);
     dead_.assign(m_, 0);
     input_degenerate.assign(m_, 0);
     death.assign(m_, kNone);
@@ -181,6 +184,7 @@ Simplifier::Simplifier(std::span<const Vertex> vertices, std::span<const uint32_
         for (int k = 0; k < 3; ++k) {
             assert(indices[3 * t + k] < n_);
             tw_[3 * t + k] = canonical[indices[3 * t + k]];
+            tp_[3 * t + k] = pos_of_[tw_[3 * t + k]];
         }
         uint32_t a = point(3 * t), b = point(3 * t + 1), c = point(3 * t + 2);
         if (a == b || b == c || a == c) {
@@ -217,6 +221,8 @@ Simplifier::Simplifier(std::span<const Vertex> vertices, std::span<const uint32_
     mark_.assign(n_, 0);
     slot_.assign(n_, 0);
     classify();
+    self_error_.resize(n_);
+    for (uint32_t v = 0; v < n_; ++v) self_error_[v] = quadric_[v].error(position_[v]);
 }
 
 // Finds boundary, seam and non-manifold edges through a table of position-space edges, adds
@@ -363,7 +369,7 @@ bool Simplifier::best(uint32_t p, bool validate, Candidate& result)
         ok &= kind_[p] == Kind::Border ? c.edge_triangles == 1 : c.edge_triangles == 2;
         if (!ok) continue;
         const glm::dvec3& q = position_[c.target];
-        c.cost = quadric_[p].error(q) + quadric_[c.target].error(q);
+        c.cost = quadric_[p].error(q) + self_error_[c.target];
         candidates_[valid++] = c;
     }
     candidates_.resize(valid);
@@ -461,6 +467,7 @@ void Simplifier::collapse(uint32_t p, const Candidate& c)
                 death[t] = tw_[corner];
             } else {
                 tw_[corner] = mapped(tw_[corner]);
+                tp_[corner] = c.target;
                 next_[corner] = head_[c.target];
                 head_[c.target] = corner;
             }
@@ -471,6 +478,7 @@ void Simplifier::collapse(uint32_t p, const Candidate& c)
     alive_[p] = 0;
     ++version_[p];
     quadric_[c.target].add(quadric_[p]);
+    self_error_[c.target] = quadric_[c.target].error(position_[c.target]);
 
     // Who needs a new cost: p's neighbours (their triangles changed) and the target's
     // neighbours that meant to collapse into it (it got dearer). The target's other neighbours
