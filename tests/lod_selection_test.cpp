@@ -7,6 +7,7 @@
 
 #include "lod/lod_prefix.h"
 #include "lod/lod_selection.h"
+#include "lod/prepare_lod.h"
 #include "plant/plant.h"
 #include "scene/camera_path.h"
 #include "synthetic_lod.h"
@@ -186,6 +187,30 @@ TEST(LodSelection, SceneWithoutLodIsDrawnAtFullDetailOrDropped)
     for (size_t o = 0; o < view.objects.size(); ++o) {
         if (lod.vertices[o]) { ASSERT_EQ(lod.triangles[o], view.meshes[view.objects[o].mesh].triangleCount()); }
     }
+}
+
+TEST(LodSelection, NeverStopsBetweenTheTwoVerticesOfASeamPoint)
+{
+    Scene scene = generatePlant({500'000, 6});
+    prepareLod(scene, 2);
+    SceneView view = scene.view();
+    ThreadPool pool(2);
+    LodSelection lod;
+    uint64_t checked = 0;
+    for (const Camera& camera : someCameras(view, 6)) {
+        for (uint64_t budget : {uint64_t(3'000), uint64_t(30'000), uint64_t(150'000)}) {
+            selectLod(view, camera, kWidth, kHeight, budget, pool, lod);
+            for (const ObjectFootprint& f : lod.footprints) {
+                const Mesh& mesh = view.meshes[view.objects[f.object].mesh];
+                uint32_t vnum = lod.vertices[f.object];
+                if (vnum == mesh.vertex_count || vnum == mesh.min_vertex_count) continue;
+                const Vertex* v = view.vertices.data() + mesh.first_vertex;
+                ASSERT_NE(v[vnum].position, v[vnum - 1].position) << "object " << f.object << " vNum " << vnum;
+                ++checked;
+            }
+        }
+    }
+    EXPECT_GT(checked, 200u);
 }
 
 TEST(LodSelection, BudgetTextIsParsedOrRejected)

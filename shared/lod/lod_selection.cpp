@@ -53,7 +53,13 @@ uint32_t vertexCountFor(const SceneView& scene, const Mesh& mesh, uint32_t share
     const LodStep* first = steps + mesh.min_vertex_count - 1;
     const LodStep* last = steps + mesh.vertex_count;
     const LodStep* above = std::upper_bound(first, last, share, [](uint32_t s, const LodStep& step) { return s < step.triangles; });
-    return above == first ? mesh.min_vertex_count : uint32_t(above - steps);
+    uint32_t vnum = above == first ? mesh.min_vertex_count : uint32_t(above - steps);
+    // The two vertices of a seam point collapse one after the other (lod/simplify_mesh.h):
+    // stopping between them would move one side of the seam and open a crack.
+    const Vertex* vertices = scene.vertices.data() + mesh.first_vertex;
+    while (vnum > mesh.min_vertex_count && vnum < mesh.vertex_count && vertices[vnum].position == vertices[vnum - 1].position)
+        --vnum;
+    return vnum;
 }
 
 }  // namespace

@@ -41,7 +41,8 @@ namespace tessera {
 // index >= vNum and no triangle with two equal indices.
 //
 // Caveat: the two vertices of a seam point take adjacent indices; at the one vNum between them
-// the seam point has moved on one side only, which leaves a sliver-sized crack for that vNum.
+// the seam point has moved on one side only, which leaves a sliver-sized crack for that vNum;
+// LOD selection (lod_selection.cpp) never stops there.
 uint32_t simplifyMesh(std::span<Vertex> vertices, std::span<uint32_t> indices, std::span<uint32_t> collapse_to,
                       std::span<LodStep> lod_steps);
 
