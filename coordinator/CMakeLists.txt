@@ -11,6 +11,7 @@ add_executable(tessera
   run_report.cpp
   bench_wall.cpp
   bench_simplify.cpp
+  bench_lod.cpp
 )
 # The coordinator starts tessera-worker from its own directory.
 add_dependencies(tessera tessera-worker)

@@ -1,6 +1,7 @@
 #include "bench_command.h"
 
 #include "bench_simplify.h"
+#include "bench_lod.h"
 #include "bench_wall.h"
 
 #include <algorithm>
@@ -108,6 +109,7 @@ void addBenchCommand(CLI::App& app)
 
     addBenchWallCommand(*bench);
     addBenchSimplifyCommand(*bench);
+    addBenchLodCommand(*bench);
 }
 
 }  // namespace tessera

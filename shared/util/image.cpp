@@ -1,6 +1,8 @@
 #include "util/image.h"
 
 #include <cassert>
+#include <cmath>
+#include <limits>
 #include <cstdlib>
 #include <cstring>
 
@@ -62,6 +64,21 @@ ImageDifference compareImages(const ImageRgba8& a, const ImageRgba8& b, uint32_t
     }
     diff.mean_abs_delta = pixel_count ? double(sum) / double(pixel_count * 3) : 0.0;
     return diff;
+}
+
+double psnr(const ImageRgba8& image, const ImageRgba8& reference)
+{
+    assert(image.width == reference.width && image.height == reference.height);
+    uint64_t squared = 0;
+    size_t pixel_count = size_t(image.width) * image.height;
+    for (size_t p = 0; p < pixel_count; ++p)
+        for (int c = 0; c < 3; ++c) {
+            int d = int(image.pixels[p * 4 + c]) - int(reference.pixels[p * 4 + c]);
+            squared += uint64_t(d * d);
+        }
+    if (squared == 0 || pixel_count == 0) return std::numeric_limits<double>::infinity();
+    double mse = double(squared) / double(pixel_count * 3);
+    return 10.0 * std::log10(255.0 * 255.0 / mse);
 }
 
 }  // namespace tessera

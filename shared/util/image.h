@@ -36,4 +36,8 @@ struct ImageDifference {
 // Compares two images of the same size, RGB only (alpha ignored).
 ImageDifference compareImages(const ImageRgba8& a, const ImageRgba8& b, uint32_t threshold = 0);
 
+// Peak signal-to-noise ratio of `image` against `reference` (same size), RGB, in dB;
+// infinity for identical images.
+double psnr(const ImageRgba8& image, const ImageRgba8& reference);
+
 }  // namespace tessera

@@ -1,0 +1,196 @@
+#include "bench_lod.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <thread>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "lod/lod_selection.h"
+#include "renderer.h"
+#include "run_report.h"
+#include "scene_options.h"
+#include "util/error.h"
+#include "util/parse.h"
+#include "wall/run_control.h"
+#include "wall_run.h"
+
+namespace tessera {
+
+namespace {
+
+struct BenchLodOptions {
+    SceneOptions scene;
+    std::vector<std::string> budgets{"250K", "500K", "1M", "2M", "4M"};
+    uint32_t gpus = 4;
+    std::string screen = "960x540";
+    uint64_t frames = 120;          // of the walkthrough, evenly spaced
+    uint32_t quality_frames = 6;    // of those, for PSNR
+    std::string device_memory;      // per worker; empty: what the device reports
+    bool compare = false;
+    uint64_t compare_frames = 24;
+};
+
+// `count` cameras evenly spaced along the full walkthrough.
+CameraPath sampledWalkthrough(const SceneView& view, float aspect, uint64_t count)
+{
+    CameraPath full = walkthroughPath(view, aspect);
+    CameraPath sampled;
+    for (uint64_t i = 0; i < count; ++i) sampled.frames.push_back(full.at(i * full.frames.size() / count));
+    return sampled;
+}
+
+// A frame of `lod` rendered by `renderer`, in as many tiles as the device memory needs.
+ImageRgba8 renderInTiles(Renderer& renderer, const Camera& camera, uint32_t w, uint32_t h, const LodSelection& lod)
+{
+    for (uint32_t n = 1; n <= 16; n *= 2) {
+        std::vector<PixelRect> tiles;
+        for (uint32_t ty = 0; ty < n; ++ty)
+            for (uint32_t tx = 0; tx < n; ++tx)
+                tiles.push_back({tx * w / n, ty * h / n, (tx + 1) * w / n - tx * w / n, (ty + 1) * h / n - ty * h / n});
+        if (!std::all_of(tiles.begin(), tiles.end(), [&](const PixelRect& t) { return renderer.fits(lod, w, h, t); })) continue;
+        ImageRgba8 image(w, h);
+        for (const PixelRect& t : tiles) paste(image, renderer.render(camera, w, h, t, &lod), t.x, t.y);
+        return image;
+    }
+    failInput("bench lod: a frame at N={} does not fit device memory even in 256 tiles", lod.budget);
+}
+
+struct QualityRow {
+    double mean_psnr = 0.0, worst_psnr = std::numeric_limits<double>::infinity();
+};
+
+std::vector<QualityRow> measureQuality(const SceneView& view, const CameraPath& path, uint32_t w, uint32_t h,
+                                       const std::vector<uint64_t>& budgets, uint32_t frames)
+{
+    Renderer renderer(RendererOptions{});
+    renderer.setScene(view);
+    ThreadPool pool(std::max(1u, std::thread::hardware_concurrency()));
+    std::vector<QualityRow> rows(budgets.size());
+    LodSelection lod;
+    for (uint32_t q = 0; q < frames; ++q) {
+        const Camera& camera = path.at(uint64_t(q) * path.frames.size() / frames);
+        selectLod(view, camera, w, h, kFullDetail, pool, lod);
+        spdlog::info("quality frame {}/{}: full detail, {:.1f} M triangles", q + 1, frames, double(lod.selected_triangles) / 1e6);
+        ImageRgba8 reference = renderInTiles(renderer, camera, w, h, lod);
+        for (size_t b = 0; b < budgets.size(); ++b) {
+            selectLod(view, camera, w, h, budgets[b], pool, lod);
+            double p = psnr(renderInTiles(renderer, camera, w, h, lod), reference);
+            double capped = std::min(p, 99.0);  // identical images: report 99 dB, not infinity
+            rows[b].mean_psnr += capped / frames;
+            rows[b].worst_psnr = std::min(rows[b].worst_psnr, capped);
+        }
+    }
+    return rows;
+}
+
+WallRunOptions wallRun(const BenchLodOptions& options, uint32_t w, uint32_t h, uint64_t frames, const std::string& out)
+{
+    WallRunOptions run;
+    run.layout = defaultWallFor(options.gpus);
+    run.layout.tile_width = w / run.layout.columns;
+    run.layout.tile_height = h / run.layout.rows;
+    run.frames = frames;
+    run.save_frames = FrameList::parse("none");
+    run.out_dir = out;
+    if (!options.device_memory.empty()) run.device_memory = parseBytes(options.device_memory, "--device-memory");
+    return run;
+}
+
+std::string budgetName(uint64_t budget) { return budget == kFullDetail ? "full" : fmt::format("{:.2f}M", double(budget) / 1e6); }
+
+void benchLod(const BenchLodOptions& options)
+{
+    auto [w, h] = parseExtent(options.screen, "--screen");
+    if (options.gpus < 1 || options.gpus > kMaxWorkers) failInput("--gpus: Tessera runs 1 to {} workers", kMaxWorkers);
+    if (options.frames == 0 || options.compare_frames == 0) failInput("--frames: must be at least 1");
+    std::vector<uint64_t> budgets;
+    for (const std::string& b : options.budgets) budgets.push_back(parseTriangleBudget(b, "--budgets"));
+
+    Scene scene = loadSceneFromOptions(options.scene);
+    SceneView view = scene.view();
+    if (!view.hasLod()) failInput("bench lod: {} has no LOD data (use a cache, or let the scene be prepared)", scene.name);
+    float aspect = float(w) / float(h);
+    CameraPath path = sampledWalkthrough(view, aspect, options.frames);
+    std::filesystem::path out = std::filesystem::temp_directory_path() / fmt::format("tessera-bench-lod-{}", getpid());
+    std::filesystem::create_directories(out);
+
+    std::vector<std::string> rows;
+    for (uint64_t budget : budgets) {
+        WallRunOptions run = wallRun(options, w, h, path.frames.size(), out.string());
+        run.triangle_budget = budget;
+        spdlog::info("N = {}: {} workers, {} frames", budgetName(budget), options.gpus, run.frames);
+        RunSummary s = summarize(runWall(run, view, scene.name, path), run.layout);
+        rows.push_back(fmt::format("| {} | {:.2f} | {:.2f} | {:.1f} | {:.2f} | {:.2f} | {:.3f} | {:.1f} | {:.1f} | {} |",
+                                   budgetName(budget), s.selected_triangles / 1e6, s.frames_per_second, s.lod_ms,
+                                   s.uploaded_bytes / 1e6, s.selection_bytes / 1e6, s.coherence_ratio,
+                                   s.resident_bytes_max / double(1 << 20), s.device_bytes_max / double(1 << 20),
+                                   s.degraded_frames));
+    }
+    std::vector<QualityRow> quality = measureQuality(view, path, w, h, budgets, options.quality_frames);
+
+    std::vector<std::string> compare_rows;
+    if (options.compare) {
+        CameraPath short_path = sampledWalkthrough(view, aspect, options.compare_frames);
+        struct Variant {
+            const char* name;
+            uint64_t budget;
+            BalanceMode mode;
+        };
+        for (Variant v : {Variant{"LOD and balancing", kDefaultTriangleBudget, BalanceMode::Strips},
+                          Variant{"LOD only (even split)", kDefaultTriangleBudget, BalanceMode::Even},
+                          Variant{"balancing only (full detail)", kFullDetail, BalanceMode::Strips}}) {
+            WallRunOptions run = wallRun(options, w, h, short_path.frames.size(), out.string());
+            run.triangle_budget = v.budget;
+            run.balance.mode = v.mode;
+            spdlog::info("{}: {} workers, {} frames", v.name, options.gpus, run.frames);
+            RunSummary s = summarize(runWall(run, view, scene.name, short_path), run.layout);
+            compare_rows.push_back(fmt::format("| {} | {} | {} | {:.3f} | {:.1f} | {:.3f} | {:.2f} |", v.name,
+                                               budgetName(v.budget), balanceModeName(v.mode), s.frames_per_second,
+                                               s.mean_frame_ms, s.balance_mean, s.mean_triangles_per_worker / 1e6));
+        }
+    }
+    std::filesystem::remove_all(out);
+
+    fmt::print("{}, {} workers, {}x{} screen, {} frames evenly spaced along the walkthrough; PSNR over {} of them\n\n",
+               scene.name, options.gpus, w, h, path.frames.size(), options.quality_frames);
+    fmt::print("| N | M triangles selected | frames/s | LOD ms | uploaded MB/frame | re-upload MB/frame | coherence ratio | "
+               "resident MiB (max) | device MiB (max) | degraded frames | PSNR dB mean | PSNR dB worst |\n");
+    fmt::print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    for (size_t b = 0; b < rows.size(); ++b)
+        fmt::print("{} {:.2f} | {:.2f} |\n", rows[b], quality[b].mean_psnr, quality[b].worst_psnr);
+    if (!compare_rows.empty()) {
+        fmt::print("\n{} frames evenly spaced along the walkthrough\n\n", options.compare_frames);
+        fmt::print("| variant | N | balance | frames/s | ms/frame | triangles max/mean | M triangles/worker/frame |\n");
+        fmt::print("|---|---|---|---:|---:|---:|---:|\n");
+        for (const std::string& row : compare_rows) fmt::print("{}\n", row);
+    }
+}
+
+}  // namespace
+
+void addBenchLodCommand(CLI::App& bench)
+{
+    auto options = std::make_shared<BenchLodOptions>();
+    CLI::App* lod = bench.add_subcommand("lod", "Frames/s, streaming and PSNR against the triangle budget N; LOD against balancing");
+    lod->add_option("--scene", options->scene.spec, "Scene spec, file or cache")->capture_default_str();
+    addReplicateOption(*lod, options->scene);
+    lod->add_option("--budgets", options->budgets, "Triangle budgets N")->delimiter(',')->capture_default_str();
+    lod->add_option("--gpus", options->gpus, "Workers")->capture_default_str();
+    lod->add_option("--screen", options->screen, "WxH of the whole wall, shared among the tiles")->capture_default_str();
+    lod->add_option("--frames", options->frames, "Frames per run, evenly spaced along the walkthrough")->capture_default_str();
+    lod->add_option("--quality-frames", options->quality_frames, "Frames compared with full detail for PSNR")
+        ->check(CLI::Range(1u, 1000u))->capture_default_str();
+    lod->add_option("--device-memory", options->device_memory, "Device memory per worker (default: what the device reports)");
+    lod->add_flag("--compare", options->compare, "Also run LOD and balancing, LOD only and balancing only");
+    lod->add_option("--compare-frames", options->compare_frames, "Frames of each comparison run")->capture_default_str();
+    lod->callback([options] { benchLod(*options); });
+}
+
+}  // namespace tessera
