@@ -22,6 +22,7 @@ find_package(Threads REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # header-only: Interprocess
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
 add_library(tessera_warnings INTERFACE)

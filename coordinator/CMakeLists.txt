@@ -3,6 +3,7 @@ add_executable(tessera
   main.cpp
   scene_options.cpp
   info_command.cpp
+  prep_command.cpp
   render_command.cpp
   bench_command.cpp
   export_command.cpp

@@ -94,6 +94,7 @@ void addBenchCommand(CLI::App& app)
     CLI::App* raster = bench->add_subcommand("raster", "Full-frame rendering throughput of one scene");
     raster->add_option("--scene", options->scene.spec, "Scene spec or file")->capture_default_str();
     addReplicateOption(*raster, options->scene);
+    addCacheOptions(*raster, options->scene);
     raster->add_option("--width", options->width)->check(CLI::Range(1u, 32768u))->capture_default_str();
     raster->add_option("--height", options->height)->check(CLI::Range(1u, 32768u))->capture_default_str();
     raster->add_option("--frames", options->frames, "Frames measured after one warm-up frame")
@@ -101,7 +102,7 @@ void addBenchCommand(CLI::App& app)
     raster->callback([options] { benchRaster(*options); });
 
     CLI::App* load = bench->add_subcommand("load", "Loading speed of a scene file");
-    load->add_option("file", options->file, "A .gltf, .glb or .ply file")->required();
+    load->add_option("file", options->file, "A .gltf, .glb, .ply or .tcache file")->required();
     load->add_option("--runs", options->frames, "Loads measured")->check(CLI::Range(1u, 1000u))->capture_default_str();
     load->callback([options] { benchLoad(*options); });
 

@@ -79,6 +79,7 @@ void addBenchWallCommand(CLI::App& bench)
     CLI::App* wall = bench.add_subcommand("wall", "Every balance mode at every worker count over the walkthrough, in one table");
     wall->add_option("--scene", options->scene.spec, "Scene spec or file")->capture_default_str();
     addReplicateOption(*wall, options->scene);
+    addCacheOptions(*wall, options->scene);
     wall->add_option("--gpus", options->gpus, "Worker counts")->delimiter(',')->capture_default_str();
     wall->add_option("--balance", options->modes, "Balance modes")->delimiter(',')->capture_default_str();
     wall->add_option("--screen", options->screen, "WxH of the whole wall, shared among the tiles")->capture_default_str();

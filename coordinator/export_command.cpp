@@ -42,6 +42,7 @@ void addExportCommand(CLI::App& app)
     CLI::App* command = app.add_subcommand("export", "Write a scene as glTF 2.0");
     command->add_option("scene", options->scene.spec, "Scene spec or file")->required();
     addReplicateOption(*command, options->scene);
+    options->scene.preprocess = false;  // glTF holds no LOD
     command->add_option("-o,--out", options->out, "Output .glb or .gltf")->required();
     command->add_flag("--flatten", options->flatten, "Give every object its own copy of its mesh, as most CAD exports do");
     command->callback([options] { runExport(*options); });

@@ -15,7 +15,8 @@ static std::string mebibytes(uint64_t bytes)
 
 static void printInfo(const SceneOptions& options)
 {
-    Scene scene = loadSceneFromOptions(options);
+    PreparedScene prepared = prepareSceneFromOptions(options);
+    const Scene& scene = prepared.scene;
     SceneStats s = computeStats(scene.view());
     fmt::print("scene       {}\n", scene.name);
     fmt::print("objects     {}\n", s.objects);
@@ -28,14 +29,27 @@ static void printInfo(const SceneOptions& options)
                s.bounds.min.x, s.bounds.min.y, s.bounds.min.z, s.bounds.max.x, s.bounds.max.y, s.bounds.max.z,
                s.bounds.size().x, s.bounds.size().y, s.bounds.size().z);
     fmt::print("memory      {} ({} if every instance were a copy)\n", mebibytes(s.memory_bytes), mebibytes(s.flat_memory_bytes));
+    if (scene.collapse_to.empty()) {
+        fmt::print("lod         none\n");
+    } else {
+        size_t with_lod = 0;
+        uint64_t coarsest = 0;
+        for (const Mesh& m : scene.meshes) {
+            with_lod += m.hasLod();
+            coarsest += m.hasLod() ? m.min_vertex_count : m.vertex_count;
+        }
+        fmt::print("lod         {} of {} meshes, {} vertices at the coarsest\n", with_lod, scene.meshes.size(), coarsest);
+    }
+    fmt::print("cache       {}\n", describeOrigin(prepared));
 }
 
 void addInfoCommand(CLI::App& app)
 {
     auto options = std::make_shared<SceneOptions>();
-    CLI::App* command = app.add_subcommand("info", "Print a scene's objects, triangles, vertices, bounds and memory");
-    command->add_option("scene", options->spec, "plant, plant:SIZE[:SEED] or a .gltf/.glb/.ply file (default: plant)");
+    CLI::App* command = app.add_subcommand("info", "Print a scene's objects, triangles, vertices, bounds, memory, LOD and cache");
+    command->add_option("scene", options->spec, "plant, plant:SIZE[:SEED], a .gltf/.glb/.ply file or a .tcache cache (default: plant)");
     addReplicateOption(*command, *options);
+    addCacheOptions(*command, *options);
     command->callback([options] { printInfo(*options); });
 }
 

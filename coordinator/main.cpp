@@ -5,6 +5,7 @@
 #include "bench_command.h"
 #include "export_command.h"
 #include "info_command.h"
+#include "prep_command.h"
 #include "render_command.h"
 #include "util/error.h"
 #include "util/logging.h"
@@ -19,6 +20,7 @@ int main(int argc, char** argv)
     app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
     app.parse_complete_callback([&] { tessera::initLogging("tessera", log_level); });
     tessera::addInfoCommand(app);
+    tessera::addPrepCommand(app);
     tessera::addRenderCommand(app);
     tessera::addBenchCommand(app);
     tessera::addExportCommand(app);

@@ -185,8 +185,9 @@ void addRenderCommand(CLI::App& app)
 {
     auto options = std::make_shared<RenderOptions>();
     CLI::App* command = app.add_subcommand("render", "Render frames on a display wall: one worker process per GPU, balanced regions, frame exchange");
-    command->add_option("--scene", options->scene.spec, "plant, plant:SIZE[:SEED] or a .gltf/.glb/.ply file (default: plant)");
+    command->add_option("--scene", options->scene.spec, "plant, plant:SIZE[:SEED], a .gltf/.glb/.ply file or a .tcache cache (default: plant)");
     addReplicateOption(*command, options->scene);
+    addCacheOptions(*command, options->scene);
     command->add_option("--gpus", options->gpus, "Worker processes, one per GPU and monitor tile (1-16; default: from --wall, else 1)")
         ->check(CLI::Range(1u, kMaxWorkers));
     command->add_option("--wall", options->wall, "RxC: rows x columns of monitor tiles (default: as square as --gpus allows)");

@@ -4,7 +4,7 @@
 
 #include <spdlog/spdlog.h>
 
-#include "loaders/scene_source.h"
+#include "scene/replicate.h"
 #include "util/parse.h"
 
 namespace tessera {
@@ -14,16 +14,29 @@ void addReplicateOption(CLI::App& command, SceneOptions& options)
     command.add_option("--replicate", options.replicate, "Lay the scene out as an RxC array of copies (e.g. 5x7)");
 }
 
-Scene loadSceneFromOptions(const SceneOptions& options)
+void addCacheOptions(CLI::App& command, SceneOptions& options)
+{
+    command.add_option("--cache", options.cache_dir,
+                       "Directory of preprocessed-scene caches (default: $TESSERA_CACHE_DIR, $XDG_CACHE_HOME/tessera or ~/.cache/tessera)");
+    command.add_flag("--no-cache", options.no_cache, "Preprocess the scene in memory; read and write no cache");
+}
+
+PreparedScene prepareSceneFromOptions(const SceneOptions& options)
 {
     auto [rows, cols] = parseExtent(options.replicate, "--replicate");
     auto start = std::chrono::steady_clock::now();
     spdlog::info("loading scene {}", options.spec);
-    Scene scene = loadScene(options.spec);
-    replicateScene(scene, rows, cols);
+    SceneCachePolicy policy;
+    policy.enabled = !options.no_cache && options.preprocess;
+    policy.preprocess = options.preprocess;
+    policy.dir = options.cache_dir;
+    PreparedScene prepared = prepareScene(options.spec, policy);
+    replicateScene(prepared.scene, rows, cols);
     double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    spdlog::info("scene ready in {:.2f} s: {} objects, {} meshes", seconds, scene.objects.size(), scene.meshes.size());
-    return scene;
+    spdlog::info("scene ready in {:.2f} s: {} objects, {} meshes", seconds, prepared.scene.objects.size(), prepared.scene.meshes.size());
+    return prepared;
 }
+
+Scene loadSceneFromOptions(const SceneOptions& options) { return std::move(prepareSceneFromOptions(options).scene); }
 
 }  // namespace tessera

@@ -19,6 +19,8 @@ add_library(tessera_shared STATIC
   loaders/gltf_writer.cpp
   loaders/ply_loader.cpp
   loaders/scene_source.cpp
+  cache/scene_cache.cpp
+  cache/cached_scene.cpp
   plant/plant_generator.cpp
   plant/process_unit.cpp
   plant/tank_farm.cpp
@@ -39,4 +41,4 @@ add_library(tessera_shared STATIC
 target_include_directories(tessera_shared PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tessera_shared
   PUBLIC glm::glm spdlog::spdlog fmt::fmt Threads::Threads Boost::headers rt
-  PRIVATE tessera_warnings TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::STB)
+  PRIVATE tessera_warnings TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::STB PkgConfig::XXHASH)

@@ -1742,4 +1742,28 @@ Scene loadGltf(const std::filesystem::path& path)
     return scene;
 }
 
+std::vector<std::filesystem::path> gltfExternalFiles(const std::filesystem::path& path)
+{
+    std::vector<std::filesystem::path> files;
+    try {
+        GltfFile file = readGltfFile(path, path.string());
+        Json json = Json::parse(file.json, nullptr, false);
+        if (!json.is_object()) return files;
+        auto buffers = json.find("buffers");
+        if (buffers == json.end() || !buffers->is_array()) return files;
+        std::filesystem::path base = path.parent_path();
+        for (const Json& buffer : *buffers) {
+            if (!buffer.is_object()) continue;
+            auto uri = buffer.find("uri");
+            if (uri == buffer.end() || !uri->is_string()) continue;
+            const std::string& text = uri->get_ref<const std::string&>();
+            if (text.starts_with("data:")) continue;
+            files.push_back(base / urlDecode(text));
+        }
+    } catch (const InputError&) {
+        files.clear();
+    }
+    return files;
+}
+
 }  // namespace tessera

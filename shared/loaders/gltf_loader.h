@@ -13,11 +13,17 @@
 // nothing to draw) throws InputError("FILE: problem"), never crashes or hangs.
 
 #include <filesystem>
+#include <vector>
 
 #include "scene/scene.h"
 
 namespace tessera {
 
 Scene loadGltf(const std::filesystem::path& path);
+
+// The external files a .gltf or .glb reads its buffers from (each buffer uri that is not a
+// data: URI, percent-decoded and resolved against the file's directory, as loadGltf does), in
+// buffer order. Empty for a file that cannot be read or parsed (loadGltf reports why).
+std::vector<std::filesystem::path> gltfExternalFiles(const std::filesystem::path& path);
 
 }  // namespace tessera

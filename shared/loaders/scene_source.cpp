@@ -4,15 +4,15 @@
 #include <cctype>
 #include <filesystem>
 
+#include "cache/scene_cache.h"
 #include "loaders/gltf_loader.h"
 #include "loaders/ply_loader.h"
-#include "plant/plant.h"
 #include "util/error.h"
 #include "util/parse.h"
 
 namespace tessera {
 
-static Scene loadPlantSpec(const std::string& spec)
+static PlantParams parsePlantSpec(const std::string& spec)
 {
     PlantParams params;
     std::string_view rest = std::string_view(spec).substr(5);  // after "plant"
@@ -26,23 +26,44 @@ static Scene loadPlantSpec(const std::string& spec)
     }
     if (params.triangles < 1000) failInput("scene '{}': a plant needs at least 1000 triangles", spec);
     if (params.triangles > 2'000'000'000ull) failInput("scene '{}': at most 2G triangles", spec);
-    Scene scene = generatePlant(params);
-    scene.name = spec;
-    return scene;
+    return params;
+}
+
+SceneSpec parseSceneSpec(const std::string& spec)
+{
+    SceneSpec out;
+    if (spec == "plant" || spec.starts_with("plant:")) {
+        out.format = SceneFormat::plant;
+        out.plant = parsePlantSpec(spec);
+        return out;
+    }
+    out.file = spec;
+    std::string ext = out.file.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(out.file, ec))
+        failInput("{}: no such file (scenes are plant, plant:SIZE[:SEED], or a .gltf, .glb, .ply or .tcache file)", spec);
+    if (ext == kSceneCacheExtension || isSceneCacheFile(out.file)) out.format = SceneFormat::cache;
+    else if (ext == ".gltf" || ext == ".glb") out.format = SceneFormat::gltf;
+    else if (ext == ".ply") out.format = SceneFormat::ply;
+    else failInput("{}: unknown scene format '{}' (expected .gltf, .glb, .ply or .tcache)", spec, ext);
+    return out;
 }
 
 Scene loadScene(const std::string& spec)
 {
-    if (spec == "plant" || spec.starts_with("plant:")) return loadPlantSpec(spec);
-    std::filesystem::path path(spec);
-    std::string ext = path.extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec))
-        failInput("{}: no such file (scenes are plant, plant:SIZE[:SEED], or a .gltf, .glb or .ply file)", spec);
-    if (ext == ".gltf" || ext == ".glb") return loadGltf(path);
-    if (ext == ".ply") return loadPly(path);
-    failInput("{}: unknown scene format '{}' (expected .gltf, .glb or .ply)", spec, ext);
+    SceneSpec what = parseSceneSpec(spec);
+    switch (what.format) {
+    case SceneFormat::plant: {
+        Scene scene = generatePlant(what.plant);
+        scene.name = spec;
+        return scene;
+    }
+    case SceneFormat::gltf: return loadGltf(what.file);
+    case SceneFormat::ply: return loadPly(what.file);
+    case SceneFormat::cache: return loadSceneCache(what.file);
+    }
+    failInput("{}: unknown scene format", spec);
 }
 
 }  // namespace tessera

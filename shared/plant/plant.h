@@ -14,6 +14,9 @@
 namespace tessera {
 
 inline constexpr uint64_t kDefaultPlantTriangles = 20'000'000;
+// Bump whenever generatePlant's output for some PlantParams changes: preprocessed-scene
+// caches of plants are keyed by it (cache/scene_cache.h).
+inline constexpr uint32_t kPlantGeneratorVersion = 1;
 
 struct PlantParams {
     uint64_t triangles = kDefaultPlantTriangles;  // target; the result has at least this many

@@ -1,0 +1,87 @@
+#include "prep_command.h"
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <thread>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "cache/cached_scene.h"
+#include "cache/scene_cache.h"
+#include "loaders/scene_source.h"
+#include "util/error.h"
+
+namespace tessera {
+
+namespace {
+
+struct PrepOptions {
+    std::string spec;
+    std::string out;
+    std::string cache_dir;
+    uint32_t threads = 0;
+};
+
+double secondsSince(std::chrono::steady_clock::time_point start)
+{
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void runPrep(const PrepOptions& options)
+{
+    auto start = std::chrono::steady_clock::now();
+    uint64_t hash = sceneInputHash(options.spec);
+    std::filesystem::path out = options.out;
+    if (out.empty()) {
+        std::filesystem::path dir = options.cache_dir.empty() ? defaultSceneCacheDir() : std::filesystem::path(options.cache_dir);
+        if (dir.empty()) failInput("no cache directory (none of TESSERA_CACHE_DIR, XDG_CACHE_HOME and HOME is set): name one with -o");
+        std::error_code ec;
+        std::filesystem::create_directories(dir, ec);
+        if (!std::filesystem::is_directory(dir))
+            failInput("cache directory {}: cannot create it{}", dir.string(), ec ? " (" + ec.message() + ")" : "");
+        out = sceneCachePath(dir, hash);
+    } else if (std::filesystem::is_directory(out)) {
+        failInput("-o {}: is a directory (name the cache file)", options.out);
+    }
+
+    spdlog::info("loading scene {}", options.spec);
+    Scene scene = loadScene(options.spec);
+    double load_s = secondsSince(start);
+    auto lod_start = std::chrono::steady_clock::now();
+    uint32_t threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+    preprocessScene(scene, threads);
+    double lod_s = secondsSince(lod_start);
+    auto write_start = std::chrono::steady_clock::now();
+    uint64_t bytes = writeSceneCache(out, scene, options.spec, hash);
+    double write_s = secondsSince(write_start);
+
+    SceneStats s = computeStats(scene.view());
+    size_t lod_meshes = 0;
+    for (const Mesh& m : scene.meshes) lod_meshes += m.hasLod();
+    fmt::print("wrote {}\n", std::filesystem::absolute(out).string());
+    fmt::print("scene       {}\n", options.spec);
+    fmt::print("objects     {}\n", s.objects);
+    fmt::print("meshes      {}\n", s.meshes);
+    fmt::print("triangles   {} drawn, {} stored\n", s.triangles, s.stored_triangles);
+    if (scene.collapse_to.empty()) fmt::print("lod         none (this build has no simplifier)\n");
+    else fmt::print("lod         {} of {} meshes, {} steps\n", lod_meshes, s.meshes, scene.lod_steps.size());
+    fmt::print("bytes       {} ({:.1f} MiB)\n", bytes, double(bytes) / (1 << 20));
+    fmt::print("seconds     {:.2f} (load {:.2f}, lod {:.2f}, write {:.2f})\n", secondsSince(start), load_s, lod_s, write_s);
+}
+
+}  // namespace
+
+void addPrepCommand(CLI::App& app)
+{
+    auto options = std::make_shared<PrepOptions>();
+    CLI::App* command = app.add_subcommand("prep", "Preprocess a scene (LOD) into a cache file that render, info and bench load directly");
+    command->add_option("scene", options->spec, "plant, plant:SIZE[:SEED] or a .gltf/.glb/.ply file")->required();
+    command->add_option("-o,--out", options->out, "The cache file to write (default: in the cache directory, where render looks)");
+    command->add_option("--cache", options->cache_dir, "Cache directory for the default -o");
+    command->add_option("--threads", options->threads, "Preprocessing threads (default: every core)")->check(CLI::Range(0u, 1024u));
+    command->callback([options] { runPrep(*options); });
+}
+
+}  // namespace tessera

@@ -1,0 +1,134 @@
+#include "cache/cached_scene.h"
+
+#include <chrono>
+#include <cstdlib>
+#include <system_error>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "cache/scene_cache.h"
+#include "loaders/scene_source.h"
+#include "util/error.h"
+
+namespace tessera {
+
+std::filesystem::path defaultSceneCacheDir()
+{
+    auto env = [](const char* name) -> std::string {
+        const char* value = std::getenv(name);
+        return value ? value : "";
+    };
+    if (std::string dir = env("TESSERA_CACHE_DIR"); !dir.empty()) return dir;
+    // The XDG base directory specification ignores relative paths.
+    if (std::filesystem::path xdg = env("XDG_CACHE_HOME"); xdg.is_absolute()) return xdg / "tessera";
+    if (std::string home = env("HOME"); !home.empty()) return std::filesystem::path(home) / ".cache" / "tessera";
+    return {};
+}
+
+std::filesystem::path sceneCachePath(const std::filesystem::path& dir, uint64_t input_hash)
+{
+    return dir / fmt::format("{:016x}{}", input_hash, kSceneCacheExtension);
+}
+
+void preprocessScene(Scene& scene, uint32_t threads)
+{
+    if (!scene.collapse_to.empty()) return;
+    (void)threads;  // no simplifier in this build yet (kLodPreprocessVersion == 0)
+}
+
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point start)
+{
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+Scene loadAndPreprocess(const std::string& spec, uint32_t threads)
+{
+    Scene scene = loadScene(spec);
+    preprocessScene(scene, threads);
+    return scene;
+}
+
+}  // namespace
+
+PreparedScene prepareScene(const std::string& spec, const SceneCachePolicy& policy)
+{
+    PreparedScene out;
+    SceneSpec what = parseSceneSpec(spec);
+    auto start = std::chrono::steady_clock::now();
+    if (what.format == SceneFormat::cache) {
+        SceneCacheInfo info;
+        out.scene = loadSceneCache(what.file, &info);
+        out.origin = SceneOrigin::cache_named;
+        out.cache = what.file;
+        spdlog::info("using cache {} (built from {}) in {:.2f} s", what.file.string(), info.source, secondsSince(start));
+        return out;
+    }
+    if (!policy.enabled) {
+        out.scene = policy.preprocess ? loadAndPreprocess(spec, policy.threads) : loadScene(spec);
+        out.note = "--no-cache";
+        return out;
+    }
+    std::filesystem::path dir = policy.dir.empty() ? defaultSceneCacheDir() : policy.dir;
+    if (dir.empty()) {
+        out.note = "no cache directory: none of TESSERA_CACHE_DIR, XDG_CACHE_HOME and HOME is set";
+        spdlog::warn("{}; continuing without a cache", out.note);
+        out.scene = loadAndPreprocess(spec, policy.threads);
+        return out;
+    }
+
+    uint64_t hash = sceneInputHash(spec);
+    std::filesystem::path path = sceneCachePath(dir, hash);
+    SceneCacheRead read = readSceneCache(path, hash);
+    if (read.ok()) {
+        out.scene = std::move(read.scene);
+        out.scene.name = spec;  // the cache may have been built from a copy elsewhere
+        out.origin = SceneOrigin::cache_used;
+        out.cache = path;
+        spdlog::info("using cache {} in {:.2f} s", path.string(), secondsSince(start));
+        return out;
+    }
+    if (read.status != SceneCacheStatus::missing) {
+        out.note = read.error;
+        spdlog::warn("{}; rebuilding it", read.error);
+    }
+    out.scene = loadAndPreprocess(spec, policy.threads);
+
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (!std::filesystem::is_directory(dir)) {
+        out.origin = SceneOrigin::preprocessed;
+        out.note = fmt::format("cache directory {}: cannot create it{}", dir.string(), ec ? " (" + ec.message() + ")" : "");
+        spdlog::warn("{}; continuing without a cache", out.note);
+        return out;
+    }
+    try {
+        auto write_start = std::chrono::steady_clock::now();
+        uint64_t bytes = writeSceneCache(path, out.scene, spec, hash);
+        out.origin = read.status == SceneCacheStatus::missing ? SceneOrigin::cache_built : SceneOrigin::cache_rebuilt;
+        out.cache = path;
+        spdlog::info("wrote cache {} ({:.1f} MiB) in {:.2f} s", path.string(), double(bytes) / (1 << 20), secondsSince(write_start));
+    } catch (const InputError& e) {
+        out.origin = SceneOrigin::preprocessed;
+        out.note = e.what();
+        spdlog::warn("{}; continuing without a cache", e.what());
+    }
+    return out;
+}
+
+std::string describeOrigin(const PreparedScene& prepared)
+{
+    std::string path = prepared.cache.string();
+    switch (prepared.origin) {
+    case SceneOrigin::cache_named: return fmt::format("{} (named as the scene)", path);
+    case SceneOrigin::cache_used: return fmt::format("{} (reused)", path);
+    case SceneOrigin::cache_built: return fmt::format("{} (built now)", path);
+    case SceneOrigin::cache_rebuilt: return fmt::format("{} (rebuilt: {})", path, prepared.note);
+    case SceneOrigin::preprocessed: return fmt::format("none ({})", prepared.note.empty() ? "not cached" : prepared.note);
+    }
+    return "?";
+}
+
+}  // namespace tessera

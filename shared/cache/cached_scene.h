@@ -1,0 +1,63 @@
+#pragma once
+// Where preprocessed scenes are cached and when a cache is reused (cache/scene_cache.h holds
+// the file format).
+//
+// A command that loads a scene asks prepareScene for it. A cache named as the scene is loaded
+// as it is (a damaged one is an InputError). Otherwise the scene is preprocessed once per
+// input: its cache lives in the cache directory under the input's content hash
+// (sceneInputHash) and is
+//   valid        loaded ("using cache ...")
+//   missing      built: loaded from the source, preprocessed (LOD), written
+//   damaged, stale or of another format version
+//                reported in one warning line, rebuilt and overwritten; never trusted
+// An unusable cache directory is a warning and the scene is preprocessed in memory.
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "scene/scene.h"
+
+namespace tessera {
+
+struct SceneCachePolicy {
+    bool enabled = true;            // false: preprocess in memory, read and write no cache
+    bool preprocess = true;         // false (with enabled false): the scene as loaded
+    std::filesystem::path dir;      // empty: defaultSceneCacheDir()
+    uint32_t threads = 0;           // for preprocessing; 0: every core
+};
+
+enum class SceneOrigin {
+    preprocessed,  // loaded and preprocessed in memory, no cache involved
+    cache_named,   // the scene named was a cache
+    cache_used,    // a valid cache of the input was found
+    cache_built,   // no cache was found; one was written
+    cache_rebuilt, // the cache was damaged or stale; it was written anew
+};
+
+struct PreparedScene {
+    Scene scene;
+    SceneOrigin origin = SceneOrigin::preprocessed;
+    std::filesystem::path cache;  // the cache read or written; empty if none
+    std::string note;             // why no cache was written, or why one was rebuilt
+};
+
+// $TESSERA_CACHE_DIR, else $XDG_CACHE_HOME/tessera (when absolute), else $HOME/.cache/tessera;
+// empty when none of them is set.
+std::filesystem::path defaultSceneCacheDir();
+
+// The cache file of the input with `input_hash` in `dir`.
+std::filesystem::path sceneCachePath(const std::filesystem::path& dir, uint64_t input_hash);
+
+// Preprocessing in memory (what a cache stores): the LOD arrays, when this build has a
+// simplifier (kLodPreprocessVersion > 0). A scene that has them already is left alone.
+void preprocessScene(Scene& scene, uint32_t threads);
+
+// The scene `spec` names, preprocessed, from or into the cache as `policy` says. Throws
+// InputError for a bad spec, a bad source file or a damaged cache named as the scene.
+PreparedScene prepareScene(const std::string& spec, const SceneCachePolicy& policy);
+
+// One line for `tessera info`: "cache /path (reused)", "none (--no-cache)", ...
+std::string describeOrigin(const PreparedScene& prepared);
+
+}  // namespace tessera

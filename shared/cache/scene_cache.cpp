@@ -1,0 +1,686 @@
+#include "cache/scene_cache.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <bit>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <type_traits>
+#include <vector>
+
+#include <fmt/format.h>
+#include <xxhash.h>
+
+#include "loaders/gltf_loader.h"
+#include "loaders/scene_source.h"
+#include "plant/plant.h"
+#include "util/error.h"
+
+namespace tessera {
+
+static_assert(std::endian::native == std::endian::little, "the cache format is little-endian");
+static_assert(std::is_trivially_copyable_v<Vertex> && std::is_trivially_copyable_v<Mesh> &&
+              std::is_trivially_copyable_v<Object> && std::is_trivially_copyable_v<LodStep>);
+
+namespace {
+
+// Reads and hashes go in pieces small enough to be hashed while still in the cache.
+constexpr size_t kPiece = size_t{1} << 20;
+constexpr uint64_t kMaxNameBytes = uint64_t{1} << 16;
+
+struct SectionType {
+    SceneCacheSectionKind kind;
+    const char* name;
+    uint32_t element_bytes;
+};
+
+// The order in which writeSceneCache lays the sections out; the index is a section's slot.
+constexpr std::array<SectionType, kSceneCacheSectionCount> kSectionTypes{{
+    {SceneCacheSectionKind::name, "name", 1},
+    {SceneCacheSectionKind::meshes, "meshes", sizeof(Mesh)},
+    {SceneCacheSectionKind::objects, "objects", sizeof(Object)},
+    {SceneCacheSectionKind::vertices, "vertices", sizeof(Vertex)},
+    {SceneCacheSectionKind::indices, "indices", sizeof(uint32_t)},
+    {SceneCacheSectionKind::collapse_to, "collapse_to", sizeof(uint32_t)},
+    {SceneCacheSectionKind::lod_steps, "lod_steps", sizeof(LodStep)},
+}};
+enum Slot : size_t { kName, kMeshes, kObjects, kVertices, kIndices, kCollapseTo, kLodSteps };
+
+int slotOf(uint32_t kind)
+{
+    for (size_t i = 0; i < kSectionTypes.size(); ++i)
+        if (uint32_t(kSectionTypes[i].kind) == kind) return int(i);
+    return -1;
+}
+
+uint64_t alignUp(uint64_t n) { return (n + kSceneCacheAlign - 1) / kSceneCacheAlign * kSceneCacheAlign; }
+
+constexpr uint64_t kTableBytes = uint64_t{kSceneCacheSectionCount} * sizeof(SceneCacheSection);
+
+uint64_t checksumOf(const void* data, size_t bytes) { return XXH3_64bits(data, bytes); }
+
+uint64_t headerChecksum(const SceneCacheHeader& h) { return checksumOf(&h, offsetof(SceneCacheHeader, header_checksum)); }
+
+// ---- writing ---------------------------------------------------------------------------------
+
+struct Encoded {
+    SceneCacheHeader header{};
+    std::vector<std::byte> metadata;  // header, table, source spec and zeros up to the first section
+    std::array<std::span<const std::byte>, kSceneCacheSectionCount> data;
+    std::array<SceneCacheSection, kSceneCacheSectionCount> table{};
+};
+
+template <typename T>
+std::span<const std::byte> bytesOf(const std::vector<T>& v)
+{
+    return std::as_bytes(std::span<const T>(v));
+}
+
+Encoded encode(const Scene& scene, const std::string& source_spec, uint64_t input_hash)
+{
+    Encoded e;
+    std::string source = source_spec.substr(0, kSceneCacheMaxSourceBytes);
+    e.data[kName] = std::as_bytes(std::span<const char>(scene.name.data(), std::min<size_t>(scene.name.size(), kMaxNameBytes)));
+    e.data[kMeshes] = bytesOf(scene.meshes);
+    e.data[kObjects] = bytesOf(scene.objects);
+    e.data[kVertices] = bytesOf(scene.vertices);
+    e.data[kIndices] = bytesOf(scene.indices);
+    e.data[kCollapseTo] = bytesOf(scene.collapse_to);
+    e.data[kLodSteps] = bytesOf(scene.lod_steps);
+    uint64_t metadata_end = sizeof(SceneCacheHeader) + kTableBytes + source.size();
+    uint64_t at = alignUp(metadata_end);
+    for (size_t i = 0; i < kSectionTypes.size(); ++i) {
+        SceneCacheSection& s = e.table[i];
+        s.kind = uint32_t(kSectionTypes[i].kind);
+        s.element_bytes = kSectionTypes[i].element_bytes;
+        s.offset = at;
+        s.bytes = e.data[i].size();
+        s.count = s.bytes / s.element_bytes;
+        s.checksum = checksumOf(e.data[i].data(), e.data[i].size());
+        at = alignUp(at + s.bytes);
+    }
+    uint64_t total = e.table.back().offset + e.table.back().bytes;
+
+    SceneCacheHeader& h = e.header;
+    std::memcpy(h.magic, kSceneCacheMagic, sizeof h.magic);
+    h.version = kSceneCacheVersion;
+    h.header_bytes = sizeof(SceneCacheHeader);
+    h.total_bytes = total;
+    h.input_hash = input_hash;
+    h.lod_version = kLodPreprocessVersion;
+    h.flags = scene.collapse_to.empty() ? 0 : kSceneCacheHasLod;
+    h.table_offset = sizeof(SceneCacheHeader);
+    h.section_count = kSceneCacheSectionCount;
+    h.section_entry_bytes = sizeof(SceneCacheSection);
+    h.source_bytes = uint32_t(source.size());
+
+    e.metadata.assign(size_t(e.table.front().offset), std::byte{0});
+    std::byte* table = e.metadata.data() + sizeof(SceneCacheHeader);
+    std::memcpy(table, e.table.data(), kTableBytes);
+    std::memcpy(table + kTableBytes, source.data(), source.size());
+    h.table_checksum = checksumOf(table, kTableBytes + source.size());
+    h.header_checksum = headerChecksum(h);
+    std::memcpy(e.metadata.data(), &h, sizeof h);
+    return e;
+}
+
+// Calls write(bytes) for the whole file in order, zero padding included.
+template <typename Write>
+void emit(const Encoded& e, Write&& write)
+{
+    static const std::array<std::byte, kSceneCacheAlign> zeros{};
+    write(std::span<const std::byte>(e.metadata));
+    uint64_t at = e.metadata.size();
+    for (size_t i = 0; i < e.table.size(); ++i) {
+        const SceneCacheSection& s = e.table[i];
+        while (at < s.offset) {
+            size_t n = size_t(std::min<uint64_t>(s.offset - at, zeros.size()));
+            write(std::span<const std::byte>(zeros.data(), n));
+            at += n;
+        }
+        for (size_t done = 0; done < e.data[i].size(); done += kPiece * 64)
+            write(e.data[i].subspan(done, std::min(kPiece * 64, e.data[i].size() - done)));
+        at += s.bytes;
+    }
+}
+
+std::string errnoText() { return std::strerror(errno); }
+
+// ---- reading ---------------------------------------------------------------------------------
+
+// Where a cache's bytes come from: memory or a file descriptor.
+class ByteSource {
+public:
+    virtual ~ByteSource() = default;
+    virtual uint64_t size() const = 0;
+    // Exactly `bytes` bytes at `offset`, which the caller has checked lie inside size().
+    virtual bool read(uint64_t offset, void* out, size_t bytes) = 0;
+};
+
+class MemorySource final : public ByteSource {
+public:
+    explicit MemorySource(std::span<const std::byte> bytes) : bytes_(bytes) {}
+    uint64_t size() const override { return bytes_.size(); }
+    bool read(uint64_t offset, void* out, size_t bytes) override
+    {
+        if (offset > bytes_.size() || bytes > bytes_.size() - offset) return false;
+        if (bytes) std::memcpy(out, bytes_.data() + offset, bytes);
+        return true;
+    }
+
+private:
+    std::span<const std::byte> bytes_;
+};
+
+class FileSource final : public ByteSource {
+public:
+    FileSource(int fd, uint64_t size) : fd_(fd), size_(size) {}
+    ~FileSource() override { ::close(fd_); }
+    FileSource(const FileSource&) = delete;
+    FileSource& operator=(const FileSource&) = delete;
+    uint64_t size() const override { return size_; }
+    bool read(uint64_t offset, void* out, size_t bytes) override
+    {
+        auto* p = static_cast<char*>(out);
+        while (bytes > 0) {
+            ssize_t n = ::pread(fd_, p, bytes, off_t(offset));
+            if (n < 0 && errno == EINTR) continue;
+            if (n <= 0) return false;  // an error, or the file shrank under us
+            p += n;
+            offset += uint64_t(n);
+            bytes -= size_t(n);
+        }
+        return true;
+    }
+
+private:
+    int fd_;
+    uint64_t size_;
+};
+
+// Opens a regular file for reading without blocking on a FIFO; -1 with `error` otherwise.
+int openRegular(const std::filesystem::path& path, uint64_t& size, std::string& error, bool& missing)
+{
+    missing = false;
+    int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+    if (fd < 0) {
+        missing = errno == ENOENT;
+        error = errnoText();
+        return -1;
+    }
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        error = S_ISDIR(st.st_mode) ? "is a directory" : "is not a regular file";
+        ::close(fd);
+        return -1;
+    }
+    size = uint64_t(st.st_size);
+    return fd;
+}
+
+class Reader {
+public:
+    Reader(ByteSource& source, const std::string& label, std::optional<uint64_t> expected)
+        : source_(source), label_(label), expected_(expected)
+    {
+    }
+
+    SceneCacheRead run()
+    {
+        try {
+            readAll();
+            result_.status = SceneCacheStatus::ok;
+        } catch (const Problem&) {
+            result_.scene = Scene();
+        }
+        return std::move(result_);
+    }
+
+private:
+    struct Problem {};
+
+    template <typename... Args>
+    [[noreturn]] void fail(SceneCacheStatus status, fmt::format_string<Args...> format, Args&&... args)
+    {
+        result_.status = status;
+        result_.error = fmt::format("tessera-cache {}: {}", label_, fmt::format(format, std::forward<Args>(args)...));
+        throw Problem{};
+    }
+
+    void readExactly(uint64_t offset, void* out, size_t bytes, const char* what)
+    {
+        if (!source_.read(offset, out, bytes)) fail(SceneCacheStatus::unreadable, "cannot read the {} (read error)", what);
+    }
+
+    void readAll()
+    {
+        const uint64_t size = source_.size();
+        readHeader(size);
+        if (expected_ && header_.input_hash != *expected_)
+            fail(SceneCacheStatus::stale, "stale: built from another input than {} (input hash {:016x}, expected {:016x})",
+                 result_.info.source.empty() ? "the one named" : result_.info.source, header_.input_hash, *expected_);
+        checkSections(size);
+        checkPadding(size);
+        readSections();
+        checkScene();
+    }
+
+    void readHeader(uint64_t size)
+    {
+        char magic[sizeof kSceneCacheMagic] = {};
+        size_t head = size_t(std::min<uint64_t>(size, sizeof magic));
+        readExactly(0, magic, head, "header");
+        if (std::memcmp(magic, kSceneCacheMagic, head) != 0 || size == 0)
+            fail(SceneCacheStatus::not_a_cache, "not a Tessera scene cache (wrong magic)");
+        if (size < sizeof(SceneCacheHeader))
+            fail(SceneCacheStatus::damaged, "truncated: {} bytes, less than the {}-byte header (file damaged)", size,
+                 sizeof(SceneCacheHeader));
+        readExactly(0, &header_, sizeof header_, "header");
+        const SceneCacheHeader& h = header_;
+        if (h.version != kSceneCacheVersion)
+            fail(SceneCacheStatus::version, "cache format version {}, but this build reads version {} (rebuild it with tessera prep)",
+                 h.version, kSceneCacheVersion);
+        if (h.header_bytes != sizeof(SceneCacheHeader))
+            fail(SceneCacheStatus::damaged, "header size {} is not {} (file damaged)", h.header_bytes, sizeof(SceneCacheHeader));
+        if (headerChecksum(h) != h.header_checksum) fail(SceneCacheStatus::damaged, "header checksum mismatch (file damaged)");
+        if (h.total_bytes > size)
+            fail(SceneCacheStatus::damaged, "truncated: the header says {} bytes, the file has {} (file damaged)", h.total_bytes, size);
+        if (h.total_bytes < size)
+            fail(SceneCacheStatus::damaged, "{} bytes, but the header says {} (trailing data)", size, h.total_bytes);
+        if (h.table_offset != sizeof(SceneCacheHeader) || h.section_count != kSceneCacheSectionCount ||
+            h.section_entry_bytes != sizeof(SceneCacheSection))
+            fail(SceneCacheStatus::damaged, "section table of {} entries of {} bytes at {} is not this version's", h.section_count,
+                 h.section_entry_bytes, h.table_offset);
+        if (h.source_bytes > kSceneCacheMaxSourceBytes)
+            fail(SceneCacheStatus::damaged, "source spec of {} bytes is longer than {}", h.source_bytes, kSceneCacheMaxSourceBytes);
+        if ((h.flags & ~kSceneCacheHasLod) != 0) fail(SceneCacheStatus::damaged, "unknown flags {:#x}", h.flags);
+        if (h.reserved0 != 0 || std::any_of(std::begin(h.reserved), std::end(h.reserved), [](uint64_t r) { return r != 0; }))
+            fail(SceneCacheStatus::damaged, "reserved header fields are not zero");
+        metadata_end_ = h.table_offset + kTableBytes + h.source_bytes;
+        if (metadata_end_ > size) fail(SceneCacheStatus::damaged, "truncated inside the section table (file damaged)");
+        std::vector<std::byte> table(size_t(kTableBytes + h.source_bytes));
+        readExactly(h.table_offset, table.data(), table.size(), "section table");
+        if (checksumOf(table.data(), table.size()) != h.table_checksum)
+            fail(SceneCacheStatus::damaged, "section table checksum mismatch (file damaged)");
+        std::memcpy(entries_.data(), table.data(), size_t(kTableBytes));
+        result_.info.source.assign(reinterpret_cast<const char*>(table.data() + kTableBytes), h.source_bytes);
+        result_.info.input_hash = h.input_hash;
+        result_.info.lod_version = h.lod_version;
+        result_.info.has_lod = (h.flags & kSceneCacheHasLod) != 0;
+        result_.info.bytes = h.total_bytes;
+    }
+
+    void checkSections(uint64_t size)
+    {
+        std::array<bool, kSceneCacheSectionCount> seen{};
+        for (const SceneCacheSection& s : entries_) {
+            int slot = slotOf(s.kind);
+            if (slot < 0) fail(SceneCacheStatus::damaged, "unknown section kind {}", s.kind);
+            const SectionType& type = kSectionTypes[size_t(slot)];
+            if (seen[size_t(slot)]) fail(SceneCacheStatus::damaged, "section '{}' appears twice", type.name);
+            seen[size_t(slot)] = true;
+            if (s.element_bytes != type.element_bytes)
+                fail(SceneCacheStatus::damaged, "section '{}' has {}-byte elements, expected {}", type.name, s.element_bytes,
+                     type.element_bytes);
+            if (s.bytes % s.element_bytes != 0 || s.count != s.bytes / s.element_bytes)
+                fail(SceneCacheStatus::damaged, "section '{}' holds {} bytes, not {} elements of {} bytes", type.name, s.bytes, s.count,
+                     s.element_bytes);
+            if (s.offset % kSceneCacheAlign != 0)
+                fail(SceneCacheStatus::damaged, "section '{}' at offset {} is not {}-byte aligned", type.name, s.offset, kSceneCacheAlign);
+            if (s.offset < metadata_end_)
+                fail(SceneCacheStatus::damaged, "section '{}' at offset {} overlaps the header", type.name, s.offset);
+            if (s.offset > size || s.bytes > size - s.offset)
+                fail(SceneCacheStatus::damaged, "section '{}' ({} bytes at {}) runs past the end of the {}-byte file", type.name, s.bytes,
+                     s.offset, size);
+            if (s.reserved != 0) fail(SceneCacheStatus::damaged, "section '{}': reserved field is not zero", type.name);
+            sections_[size_t(slot)] = s;
+        }
+        std::array<size_t, kSceneCacheSectionCount> order{};
+        for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+        std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return sections_[a].offset < sections_[b].offset; });
+        for (size_t i = 1; i < order.size(); ++i) {
+            const SceneCacheSection& a = sections_[order[i - 1]];
+            const SceneCacheSection& b = sections_[order[i]];
+            if (a.bytes > 0 && b.bytes > 0 && a.offset + a.bytes > b.offset)
+                fail(SceneCacheStatus::damaged, "sections '{}' and '{}' overlap", kSectionTypes[order[i - 1]].name,
+                     kSectionTypes[order[i]].name);
+        }
+        if (sections_[kName].bytes > kMaxNameBytes)
+            fail(SceneCacheStatus::damaged, "scene name of {} bytes is longer than {}", sections_[kName].bytes, kMaxNameBytes);
+        if (sections_[kMeshes].count > UINT32_MAX) fail(SceneCacheStatus::damaged, "{} meshes, more than objects can address", sections_[kMeshes].count);
+        uint64_t vertices = sections_[kVertices].count;
+        uint64_t collapse = sections_[kCollapseTo].count, steps = sections_[kLodSteps].count;
+        if (result_.info.has_lod ? (collapse != vertices || steps != vertices) : (collapse != 0 || steps != 0))
+            fail(SceneCacheStatus::damaged, "LOD arrays of {} and {} entries do not match {} vertices{}", collapse, steps, vertices,
+                 result_.info.has_lod ? "" : " without LOD");
+        if (result_.info.has_lod && vertices == 0) fail(SceneCacheStatus::damaged, "LOD flag set without vertices");
+    }
+
+    // Every byte outside the header, table and sections is zero, so that no bit of the file
+    // goes unchecked.
+    void checkPadding(uint64_t size)
+    {
+        std::array<size_t, kSceneCacheSectionCount> order{};
+        for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+        std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return sections_[a].offset < sections_[b].offset; });
+        std::vector<std::byte> buffer;
+        auto checkZero = [&](uint64_t from, uint64_t to) {
+            while (from < to) {
+                size_t n = size_t(std::min<uint64_t>(to - from, kPiece));
+                buffer.resize(n);
+                readExactly(from, buffer.data(), n, "padding");
+                auto nonzero = std::find_if(buffer.begin(), buffer.end(), [](std::byte b) { return b != std::byte{0}; });
+                if (nonzero != buffer.end())
+                    fail(SceneCacheStatus::damaged, "non-zero byte in the padding at offset {} (file damaged)",
+                         from + uint64_t(nonzero - buffer.begin()));
+                from += n;
+            }
+        };
+        uint64_t at = metadata_end_;
+        for (size_t i : order) {
+            const SceneCacheSection& s = sections_[i];
+            if (s.offset > at) checkZero(at, s.offset);
+            at = std::max(at, s.offset + s.bytes);
+        }
+        checkZero(at, size);
+    }
+
+    // Reads a section into `out` (exactly its bytes long), hashing each piece as it arrives.
+    void readSection(size_t slot, void* out)
+    {
+        const SceneCacheSection& s = sections_[slot];
+        std::unique_ptr<XXH3_state_t, decltype(&XXH3_freeState)> state(XXH3_createState(), &XXH3_freeState);
+        if (!state) throw std::bad_alloc();
+        XXH3_64bits_reset(state.get());
+        auto* p = static_cast<std::byte*>(out);
+        for (uint64_t done = 0; done < s.bytes; done += kPiece) {
+            size_t n = size_t(std::min<uint64_t>(s.bytes - done, kPiece));
+            readExactly(s.offset + done, p + done, n, kSectionTypes[slot].name);
+            XXH3_64bits_update(state.get(), p + done, n);
+        }
+        if (XXH3_64bits_digest(state.get()) != s.checksum)
+            fail(SceneCacheStatus::damaged, "section '{}' checksum mismatch (file damaged)", kSectionTypes[slot].name);
+    }
+
+    template <typename T>
+    void readArray(size_t slot, std::vector<T>& out)
+    {
+        out.resize(size_t(sections_[slot].count));
+        readSection(slot, out.data());
+    }
+
+    void readSections()
+    {
+        Scene& scene = result_.scene;
+        scene.name.resize(size_t(sections_[kName].bytes));
+        readSection(kName, scene.name.data());
+        readArray(kMeshes, scene.meshes);
+        readArray(kObjects, scene.objects);
+        readArray(kVertices, scene.vertices);
+        readArray(kIndices, scene.indices);
+        readArray(kCollapseTo, scene.collapse_to);
+        readArray(kLodSteps, scene.lod_steps);
+    }
+
+    static bool finite(const Aabb& b)
+    {
+        for (int i = 0; i < 3; ++i)
+            if (!std::isfinite(b.min[i]) || !std::isfinite(b.max[i])) return false;
+        return true;
+    }
+
+    // What a well-formed file may still get wrong: ranges that overflow or leave the arrays,
+    // and LOD chains that would not end. validateScene checks the rest.
+    void checkScene()
+    {
+        const Scene& scene = result_.scene;
+        const bool lod = result_.info.has_lod;
+        for (size_t m = 0; m < scene.meshes.size(); ++m) {
+            const Mesh& mesh = scene.meshes[m];
+            if (mesh.first_vertex > scene.vertices.size() || mesh.vertex_count > scene.vertices.size() - mesh.first_vertex ||
+                mesh.first_index > scene.indices.size() || mesh.index_count > scene.indices.size() - mesh.first_index)
+                fail(SceneCacheStatus::damaged, "mesh {} lies outside the geometry arrays", m);
+            if (mesh.first_index % 3 != 0 || mesh.index_count % 3 != 0)
+                fail(SceneCacheStatus::damaged, "mesh {} does not start and end on a whole triangle", m);
+            if (!mesh.bounds.empty() && !finite(mesh.bounds)) fail(SceneCacheStatus::damaged, "mesh {} has non-finite bounds", m);
+            if (mesh.min_vertex_count > mesh.vertex_count || (!lod && mesh.min_vertex_count != 0))
+                fail(SceneCacheStatus::damaged, "mesh {} has a coarsest LOD of {} vertices of {}{}", m, mesh.min_vertex_count,
+                     mesh.vertex_count, lod ? "" : " in a scene without LOD");
+            if (lod && mesh.hasLod()) checkLod(m, mesh);
+        }
+        for (size_t o = 0; o < scene.objects.size(); ++o) {
+            const Object& object = scene.objects[o];
+            if (!object.world_bounds.empty() && !finite(object.world_bounds))
+                fail(SceneCacheStatus::damaged, "object {} has non-finite bounds", o);
+        }
+        try {
+            validateScene(scene, "");
+        } catch (const InputError& e) {
+            std::string what = e.what();
+            if (what.starts_with(": ")) what.erase(0, 2);
+            fail(SceneCacheStatus::damaged, "{}", what);
+        }
+        // TODO(lod): validateLod(scene.view(), label) from lod/prepare_lod.h once it exists.
+    }
+
+    void checkLod(size_t m, const Mesh& mesh)
+    {
+        const Scene& scene = result_.scene;
+        const uint32_t* collapse = scene.collapse_to.data() + mesh.first_vertex;
+        const LodStep* steps = scene.lod_steps.data() + mesh.first_vertex;
+        for (uint32_t v = 0; v < mesh.vertex_count; ++v) {
+            bool coarsest = v < mesh.min_vertex_count;
+            if (coarsest ? collapse[v] != v : collapse[v] >= v)
+                fail(SceneCacheStatus::damaged, "mesh {} vertex {} collapses to {}, which the LOD order forbids", m, v, collapse[v]);
+            if (steps[v].triangles > mesh.triangleCount() || steps[v].referenced > mesh.vertex_count)
+                fail(SceneCacheStatus::damaged, "mesh {} LOD step {} ({} triangles, {} vertices referenced) exceeds the mesh", m, v,
+                     steps[v].triangles, steps[v].referenced);
+        }
+    }
+
+    ByteSource& source_;
+    const std::string& label_;
+    std::optional<uint64_t> expected_;
+    SceneCacheRead result_;
+    SceneCacheHeader header_{};
+    uint64_t metadata_end_ = 0;
+    std::array<SceneCacheSection, kSceneCacheSectionCount> entries_{};   // as the table lists them
+    std::array<SceneCacheSection, kSceneCacheSectionCount> sections_{};  // by slot
+};
+
+// ---- input hashing ---------------------------------------------------------------------------
+
+class Hasher {
+public:
+    Hasher() : state_(XXH3_createState(), &XXH3_freeState)
+    {
+        if (!state_) throw std::bad_alloc();
+        XXH3_64bits_reset(state_.get());
+    }
+    void add(const void* data, size_t bytes) { XXH3_64bits_update(state_.get(), data, bytes); }
+    void add(std::string_view text)
+    {
+        uint64_t n = text.size();
+        add(&n, sizeof n);
+        add(text.data(), text.size());
+    }
+    void add(uint64_t value) { add(&value, sizeof value); }
+
+    // The file's bytes; false if it cannot be read whole.
+    bool addFile(const std::filesystem::path& path, std::string& error)
+    {
+        uint64_t size = 0;
+        bool missing = false;
+        int fd = openRegular(path, size, error, missing);
+        if (fd < 0) return false;
+        FileSource file(fd, size);
+        ::posix_fadvise(fd, 0, 0, POSIX_FADV_SEQUENTIAL);
+        add(size);
+        std::vector<std::byte> buffer(std::min<uint64_t>(size, kPiece * 4));
+        for (uint64_t done = 0; done < size; done += buffer.size()) {
+            size_t n = size_t(std::min<uint64_t>(size - done, buffer.size()));
+            if (!file.read(done, buffer.data(), n)) {
+                error = "read error";
+                return false;
+            }
+            add(buffer.data(), n);
+        }
+        return true;
+    }
+
+    uint64_t digest() const { return XXH3_64bits_digest(state_.get()); }
+
+private:
+    std::unique_ptr<XXH3_state_t, decltype(&XXH3_freeState)> state_;
+};
+
+}  // namespace
+
+uint64_t sceneInputHash(const std::string& spec)
+{
+    SceneSpec what = parseSceneSpec(spec);
+    Hasher h;
+    h.add("tessera scene input");
+    h.add(kSceneCacheVersion);
+    h.add(kLodPreprocessVersion);
+    std::string error;
+    switch (what.format) {
+    case SceneFormat::plant:
+        h.add(fmt::format("plant:{}:{} generator {}", what.plant.triangles, what.plant.seed, kPlantGeneratorVersion));
+        break;
+    case SceneFormat::gltf:
+        h.add("gltf");
+        if (!h.addFile(what.file, error)) failInput("{}: cannot read file: {}", spec, error);
+        // External buffers are part of the input; a missing one makes loading fail anyway.
+        for (const std::filesystem::path& buffer : gltfExternalFiles(what.file)) {
+            h.add(buffer.string());
+            if (!h.addFile(buffer, error)) h.add("missing");
+        }
+        break;
+    case SceneFormat::ply:
+        h.add("ply");
+        if (!h.addFile(what.file, error)) failInput("{}: cannot read file: {}", spec, error);
+        break;
+    case SceneFormat::cache:
+        // A cache is loaded as it is; its own input hash names what it holds.
+        h.add("cache");
+        if (!h.addFile(what.file, error)) failInput("{}: cannot read file: {}", spec, error);
+        break;
+    }
+    return h.digest();
+}
+
+bool isSceneCacheFile(const std::filesystem::path& path)
+{
+    uint64_t size = 0;
+    std::string error;
+    bool missing = false;
+    int fd = openRegular(path, size, error, missing);
+    if (fd < 0) return false;
+    FileSource file(fd, size);
+    char magic[sizeof kSceneCacheMagic];
+    return size >= sizeof magic && file.read(0, magic, sizeof magic) && std::memcmp(magic, kSceneCacheMagic, sizeof magic) == 0;
+}
+
+std::vector<std::byte> encodeSceneCache(const Scene& scene, const std::string& source, uint64_t input_hash)
+{
+    Encoded e = encode(scene, source, input_hash);
+    std::vector<std::byte> out;
+    out.reserve(size_t(e.header.total_bytes));
+    emit(e, [&](std::span<const std::byte> bytes) { out.insert(out.end(), bytes.begin(), bytes.end()); });
+    return out;
+}
+
+uint64_t writeSceneCache(const std::filesystem::path& path, const Scene& scene, const std::string& source, uint64_t input_hash)
+{
+    auto failWrite = [&](const std::string& why) { failInput("tessera-cache {}: cannot write: {}", path.string(), why); };
+    Encoded e = encode(scene, source, input_hash);
+    std::filesystem::path dir = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+
+    // A name of our own beside the target: the rename below is atomic only within a file system.
+    static std::atomic<uint32_t> counter{0};
+    std::filesystem::path temp;
+    int fd = -1;
+    for (int attempt = 0; fd < 0; ++attempt) {
+        temp = dir / fmt::format(".{}.tmp-{}-{}", path.filename().string(), ::getpid(), counter++);
+        fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+        if (fd < 0 && (errno != EEXIST || attempt > 100)) failWrite(errnoText());
+    }
+    bool ok = true;
+    std::string why;
+    emit(e, [&](std::span<const std::byte> bytes) {
+        const auto* p = reinterpret_cast<const char*>(bytes.data());
+        size_t left = bytes.size();
+        while (ok && left > 0) {
+            ssize_t n = ::write(fd, p, left);
+            if (n < 0 && errno == EINTR) continue;
+            if (n <= 0) {
+                ok = false;
+                why = n < 0 ? errnoText() : "short write";
+                break;
+            }
+            p += n;
+            left -= size_t(n);
+        }
+    });
+    auto check = [&](bool success) {
+        if (ok && !success) {
+            ok = false;
+            why = errnoText();
+        }
+    };
+    if (ok) check(::fsync(fd) == 0);
+    check(::close(fd) == 0);
+    if (ok) check(::rename(temp.c_str(), path.c_str()) == 0);
+    if (!ok) {
+        ::unlink(temp.c_str());
+        failWrite(why);
+    }
+    // The rename itself lasts once the directory is on disk.
+    if (int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); dfd >= 0) {
+        ::fsync(dfd);
+        ::close(dfd);
+    }
+    return e.header.total_bytes;
+}
+
+SceneCacheRead readSceneCache(const std::filesystem::path& path, std::optional<uint64_t> expected_input_hash)
+{
+    std::string label = path.string();
+    uint64_t size = 0;
+    std::string error;
+    bool missing = false;
+    int fd = openRegular(path, size, error, missing);
+    if (fd < 0) {
+        SceneCacheRead out;
+        out.status = missing ? SceneCacheStatus::missing : SceneCacheStatus::unreadable;
+        out.error = fmt::format("tessera-cache {}: cannot read: {}", label, error);
+        return out;
+    }
+    ::posix_fadvise(fd, 0, 0, POSIX_FADV_SEQUENTIAL);
+    FileSource file(fd, size);
+    return Reader(file, label, expected_input_hash).run();
+}
+
+SceneCacheRead decodeSceneCache(std::span<const std::byte> bytes, const std::string& label, std::optional<uint64_t> expected_input_hash)
+{
+    MemorySource memory(bytes);
+    return Reader(memory, label, expected_input_hash).run();
+}
+
+Scene loadSceneCache(const std::filesystem::path& path, SceneCacheInfo* info)
+{
+    SceneCacheRead read = readSceneCache(path);
+    if (!read.ok()) throw InputError(read.error);
+    if (info) *info = read.info;
+    return std::move(read.scene);
+}
+
+}  // namespace tessera

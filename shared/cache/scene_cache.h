@@ -1,0 +1,157 @@
+#pragma once
+// The preprocessed-scene cache: a scene (with its LOD arrays, when preprocessing filled them)
+// as one versioned binary file that loads with a few large reads and no parsing.
+//
+// Layout (little-endian; every number is the host's own, and only little-endian hosts exist
+// for Tessera):
+//
+//   [0, 128)            SceneCacheHeader: magic "TESSCACH", format version, header size,
+//                       total size (the file's size, exactly), the input's content hash, the
+//                       LOD preprocessing version, flags, the section table's place and
+//                       checksum, the source spec's length, and last the header checksum
+//   [128, ...)          the section table: kSceneCacheSectionCount SceneCacheSection entries
+//                       (kind, element size, offset, size, element count, checksum)
+//   then                the source spec (what the cache was built from), source_bytes long,
+//                       covered by the table checksum
+//   at 4096 * k         the sections, one per SceneCacheSectionKind, each at an offset that is a
+//                       multiple of kSceneCacheAlign (so that a mapping of the file can be used
+//                       in place, and copied page by page into the shared-memory scene block),
+//                       in any order, never overlapping; every byte between them is zero
+//
+// Checksums are XXH3-64 (xxHash) of the bytes they cover: the header's covers the header
+// before its own field, the table's covers the table and the source spec, each section's its
+// bytes. A cache is a file from outside the program: the reader checks everything (magic,
+// version, sizes against the file's size, each section's bounds, alignment, overlap, element
+// size and count, every checksum, the zero padding, and then the scene's invariants) before it
+// hands out a scene, and reports the first problem as one line naming the file.
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+
+#include "scene/scene.h"
+
+namespace tessera {
+
+inline constexpr char kSceneCacheMagic[8] = {'T', 'E', 'S', 'S', 'C', 'A', 'C', 'H'};
+inline constexpr uint32_t kSceneCacheVersion = 1;  // bump with any change to the layout below
+inline constexpr uint64_t kSceneCacheAlign = 4096;
+inline constexpr uint32_t kSceneCacheSectionCount = 7;
+inline constexpr uint32_t kSceneCacheMaxSourceBytes = 2048;  // longer specs are stored cut short
+inline constexpr const char* kSceneCacheExtension = ".tcache";
+
+// The version of LOD preprocessing (shared/lod/): part of every input hash, so that a new
+// simplifier invalidates the caches of the old one. 0: no LOD preprocessing in this build.
+inline constexpr uint32_t kLodPreprocessVersion = 0;
+
+enum class SceneCacheSectionKind : uint32_t {
+    name = 1,         // char: Scene::name
+    vertices = 2,     // Vertex
+    indices = 3,      // uint32_t
+    meshes = 4,       // Mesh
+    objects = 5,      // Object
+    collapse_to = 6,  // uint32_t; empty without LOD, else parallel to vertices
+    lod_steps = 7,    // LodStep; empty without LOD, else parallel to vertices
+};
+
+inline constexpr uint32_t kSceneCacheHasLod = 1u << 0;  // SceneCacheHeader::flags
+
+struct SceneCacheHeader {
+    char magic[8];
+    uint32_t version;
+    uint32_t header_bytes;      // sizeof(SceneCacheHeader)
+    uint64_t total_bytes;       // the file's size
+    uint64_t input_hash;        // sceneInputHash of what it was built from
+    uint32_t lod_version;       // kLodPreprocessVersion of the build that wrote it
+    uint32_t flags;             // kSceneCacheHasLod
+    uint64_t table_offset;      // = header_bytes
+    uint32_t section_count;     // kSceneCacheSectionCount
+    uint32_t section_entry_bytes;  // sizeof(SceneCacheSection)
+    uint64_t table_checksum;    // over the table and the source spec after it
+    uint32_t source_bytes;      // the source spec's length, at most kSceneCacheMaxSourceBytes
+    uint32_t reserved0;
+    uint64_t reserved[6];       // zero
+    uint64_t header_checksum;   // over every byte before this field
+};
+static_assert(sizeof(SceneCacheHeader) == 128);
+
+struct SceneCacheSection {
+    uint32_t kind;           // SceneCacheSectionKind
+    uint32_t element_bytes;  // sizeof the element type
+    uint64_t offset;         // from the start of the file, a multiple of kSceneCacheAlign
+    uint64_t bytes;          // = count * element_bytes
+    uint64_t count;
+    uint64_t checksum;       // over the section's bytes
+    uint64_t reserved;       // zero
+};
+static_assert(sizeof(SceneCacheSection) == 48);
+
+// The element types are stored as they lie in memory; a change of any is a format change.
+static_assert(sizeof(Vertex) == 24 && sizeof(Mesh) == 56 && sizeof(Object) == 96 && sizeof(LodStep) == 8,
+              "scene layout changed: bump kSceneCacheVersion");
+
+// The content hash of the input that `spec` names (a plant spec or a scene file, as
+// loaders/scene_source.h reads them), mixed with the cache format, plant generator and LOD
+// preprocessing versions. For a file: XXH3 of its bytes and, for glTF, of every external
+// buffer it references (by uri, resolved as the loader does; a missing one hashes as missing).
+// For a plant: its canonical spec (plant:TRIANGLES:SEED). Reads the whole file; throws
+// InputError for a spec that names nothing loadable.
+uint64_t sceneInputHash(const std::string& spec);
+
+// True if `path` is a regular file that begins with kSceneCacheMagic (what it is, whatever
+// its name says). False for anything unreadable.
+bool isSceneCacheFile(const std::filesystem::path& path);
+
+// Writes `scene` as a cache at `path` atomically: into a temporary file beside it, fsync'd,
+// then renamed over `path`, so that a crash never leaves a partial cache under that name.
+// `source` is the spec it came from (stored for `tessera info`). Returns the bytes written.
+// Throws InputError ("tessera-cache PATH: cannot write: REASON") when the file cannot be made.
+uint64_t writeSceneCache(const std::filesystem::path& path, const Scene& scene, const std::string& source,
+                         uint64_t input_hash);
+
+// The bytes writeSceneCache writes, in memory (for tests and for shared memory).
+std::vector<std::byte> encodeSceneCache(const Scene& scene, const std::string& source, uint64_t input_hash);
+
+enum class SceneCacheStatus {
+    ok,
+    missing,     // no file (not a problem when a cache is looked up)
+    unreadable,  // the system would not let us read it
+    not_a_cache, // wrong magic
+    version,     // another format version
+    damaged,     // truncated, corrupt or inconsistent
+    stale,       // a valid cache of another input than the one expected
+};
+
+struct SceneCacheInfo {
+    uint64_t input_hash = 0;
+    uint32_t lod_version = 0;
+    bool has_lod = false;
+    uint64_t bytes = 0;
+    std::string source;  // the spec it was built from
+};
+
+struct SceneCacheRead {
+    SceneCacheStatus status = SceneCacheStatus::missing;
+    std::string error;  // one line, "tessera-cache FILE: problem", unless ok
+    Scene scene;        // the whole scene when ok, else empty
+    SceneCacheInfo info;
+
+    bool ok() const { return status == SceneCacheStatus::ok; }
+};
+
+// Reads and validates the cache at `path`. With `expected_input_hash`, a cache of any other
+// input is `stale`. Never throws for anything the file contains (std::bad_alloc aside).
+SceneCacheRead readSceneCache(const std::filesystem::path& path, std::optional<uint64_t> expected_input_hash = std::nullopt);
+
+// The same for a cache held in memory; `label` names it in errors.
+SceneCacheRead decodeSceneCache(std::span<const std::byte> bytes, const std::string& label,
+                                std::optional<uint64_t> expected_input_hash = std::nullopt);
+
+// readSceneCache for a cache the user named: returns the scene or throws InputError with the
+// reader's one line.
+Scene loadSceneCache(const std::filesystem::path& path, SceneCacheInfo* info = nullptr);
+
+}  // namespace tessera
