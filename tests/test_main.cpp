@@ -1,7 +1,12 @@
 // main() of every test executable: the whole suite runs with the Khronos validation layer
 // on and one lavapipe raster thread (two tests in parallel then fit the machine's 2 cores).
-// A value already in the environment wins.
+// A value already in the environment wins. Scene caches go to a directory of this test
+// process's own (removed at the end), never into the user's cache.
+#include <unistd.h>
+
 #include <cstdlib>
+#include <filesystem>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -18,6 +23,14 @@ int main(int argc, char** argv)
 #ifdef TESSERA_TEST_WITHOUT_LEAK_CHECK
     setenv("ASAN_OPTIONS", "detect_leaks=0", 0);  // for the processes the CLI tests start
 #endif
+    std::filesystem::path cache_dir;
+    if (!std::getenv("TESSERA_CACHE_DIR")) {
+        cache_dir = std::filesystem::temp_directory_path() / ("tessera-test-cache-" + std::to_string(getpid()));
+        setenv("TESSERA_CACHE_DIR", cache_dir.c_str(), 1);
+    }
     ::testing::InitGoogleTest(&argc, argv);
-    return RUN_ALL_TESTS();
+    int result = RUN_ALL_TESTS();
+    std::error_code ec;
+    if (!cache_dir.empty()) std::filesystem::remove_all(cache_dir, ec);
+    return result;
 }

@@ -211,7 +211,7 @@ int openRegular(const std::filesystem::path& path, uint64_t& size, std::string& 
     missing = false;
     int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
     if (fd < 0) {
-        missing = errno == ENOENT;
+        missing = errno == ENOENT || errno == ENOTDIR;
         error = errnoText();
         return -1;
     }
@@ -543,6 +543,8 @@ private:
 
 }  // namespace
 
+uint64_t sceneCacheChecksum(const void* data, size_t bytes) { return checksumOf(data, bytes); }
+
 uint64_t sceneInputHash(const std::string& spec)
 {
     SceneSpec what = parseSceneSpec(spec);
@@ -559,8 +561,9 @@ uint64_t sceneInputHash(const std::string& spec)
         h.add("gltf");
         if (!h.addFile(what.file, error)) failInput("{}: cannot read file: {}", spec, error);
         // External buffers are part of the input; a missing one makes loading fail anyway.
+        // Their uris are in the file's bytes already; where the file lies is no part of it.
         for (const std::filesystem::path& buffer : gltfExternalFiles(what.file)) {
-            h.add(buffer.string());
+            h.add("buffer");
             if (!h.addFile(buffer, error)) h.add("missing");
         }
         break;

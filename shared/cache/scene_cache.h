@@ -31,6 +31,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "scene/scene.h"
 
@@ -92,6 +93,9 @@ static_assert(sizeof(SceneCacheSection) == 48);
 // The element types are stored as they lie in memory; a change of any is a format change.
 static_assert(sizeof(Vertex) == 24 && sizeof(Mesh) == 56 && sizeof(Object) == 96 && sizeof(LodStep) == 8,
               "scene layout changed: bump kSceneCacheVersion");
+
+// The checksum the format uses (XXH3-64), for tools and tests that patch a cache.
+uint64_t sceneCacheChecksum(const void* data, size_t bytes);
 
 // The content hash of the input that `spec` names (a plant spec or a scene file, as
 // loaders/scene_source.h reads them), mixed with the cache format, plant generator and LOD
