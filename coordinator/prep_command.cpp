@@ -65,8 +65,10 @@ void runPrep(const PrepOptions& options)
     fmt::print("objects     {}\n", s.objects);
     fmt::print("meshes      {}\n", s.meshes);
     fmt::print("triangles   {} drawn, {} stored\n", s.triangles, s.stored_triangles);
-    if (scene.collapse_to.empty()) fmt::print("lod         none (this build has no simplifier)\n");
-    else fmt::print("lod         {} of {} meshes, {} steps\n", lod_meshes, s.meshes, scene.lod_steps.size());
+    uint64_t coarsest = 0;
+    for (const Mesh& m : scene.meshes) coarsest += m.hasLod() ? m.min_vertex_count : m.vertex_count;
+    fmt::print("lod         {} of {} meshes, {} steps, {} of {} stored vertices at the coarsest\n", lod_meshes, s.meshes,
+               scene.lod_steps.size(), coarsest, s.stored_vertices);
     fmt::print("bytes       {} ({:.1f} MiB)\n", bytes, double(bytes) / (1 << 20));
     fmt::print("seconds     {:.2f} (load {:.2f}, lod {:.2f}, write {:.2f})\n", secondsSince(start), load_s, lod_s, write_s);
 }

@@ -471,19 +471,19 @@ TEST(SceneCacheCorruption, SealedSceneLiesAreCaughtByTheSceneChecks)
     {
         CacheBytes d = c;
         d.setElement<uint32_t>(K::collapse_to, 2, 3);  // upwards: remapping would never end
-        expectRejected(d.decode(), "collapses to 3");
+        expectRejected(d.decode(), "vertex 2 collapses into 3");
     }
     {
         CacheBytes d = c;
         d.setElement(K::lod_steps, 1, LodStep{3, 4});  // more triangles than the mesh's 2
-        expectRejected(d.decode(), "exceeds the mesh");
+        expectRejected(d.decode(), "draws 3 triangles");
     }
     {
         CacheBytes d = c;
         Mesh m = d.element<Mesh>(K::meshes, 0);
         m.min_vertex_count = 5;
         d.setElement(K::meshes, 0, m);
-        expectRejected(d.decode(), "coarsest LOD");
+        expectRejected(d.decode(), "min_vertex_count 5 outside");
     }
 }
 
@@ -594,6 +594,7 @@ TEST(SceneCacheAuto, BuiltOnceThenReusedUntouched)
     ScopedTempDir dir("cache-auto");
     PreparedScene first = prepareScene("plant:20K", policyIn(dir.path()));
     EXPECT_EQ(first.origin, SceneOrigin::cache_built);
+    EXPECT_TRUE(first.scene.view().hasLod()) << "the cache holds the preprocessed scene";
     ASSERT_EQ(first.cache, sceneCachePath(dir.path(), sceneInputHash("plant:20K")));
     auto written = std::filesystem::last_write_time(first.cache);
     struct stat before {};

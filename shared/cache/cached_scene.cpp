@@ -9,6 +9,7 @@
 
 #include "cache/scene_cache.h"
 #include "loaders/scene_source.h"
+#include "lod/prepare_lod.h"
 #include "util/error.h"
 
 namespace tessera {
@@ -34,7 +35,7 @@ std::filesystem::path sceneCachePath(const std::filesystem::path& dir, uint64_t 
 void preprocessScene(Scene& scene, uint32_t threads)
 {
     if (!scene.collapse_to.empty()) return;
-    (void)threads;  // no simplifier in this build yet (kLodPreprocessVersion == 0)
+    prepareLod(scene, threads);
 }
 
 namespace {

@@ -49,8 +49,8 @@ std::filesystem::path defaultSceneCacheDir();
 // The cache file of the input with `input_hash` in `dir`.
 std::filesystem::path sceneCachePath(const std::filesystem::path& dir, uint64_t input_hash);
 
-// Preprocessing in memory (what a cache stores): the LOD arrays, when this build has a
-// simplifier (kLodPreprocessVersion > 0). A scene that has them already is left alone.
+// Preprocessing in memory (what a cache stores): prepareLod (lod/prepare_lod.h), on `threads`
+// threads (0: every core). A scene that has LOD arrays already is left alone.
 void preprocessScene(Scene& scene, uint32_t threads);
 
 // The scene `spec` names, preprocessed, from or into the cache as `policy` says. Throws

@@ -20,6 +20,7 @@
 
 #include "loaders/gltf_loader.h"
 #include "loaders/scene_source.h"
+#include "lod/prepare_lod.h"
 #include "plant/plant.h"
 #include "util/error.h"
 
@@ -436,12 +437,12 @@ private:
         return true;
     }
 
-    // What a well-formed file may still get wrong: ranges that overflow or leave the arrays,
-    // and LOD chains that would not end. validateScene checks the rest.
+    // What a well-formed file may still get wrong: ranges that overflow or leave the arrays
+    // (before validateScene and validateLod, which add first + count), bounds that are not
+    // numbers; then the scene's and the LOD's own invariants (LOD chains that would not end).
     void checkScene()
     {
         const Scene& scene = result_.scene;
-        const bool lod = result_.info.has_lod;
         for (size_t m = 0; m < scene.meshes.size(); ++m) {
             const Mesh& mesh = scene.meshes[m];
             if (mesh.first_vertex > scene.vertices.size() || mesh.vertex_count > scene.vertices.size() - mesh.first_vertex ||
@@ -450,38 +451,20 @@ private:
             if (mesh.first_index % 3 != 0 || mesh.index_count % 3 != 0)
                 fail(SceneCacheStatus::damaged, "mesh {} does not start and end on a whole triangle", m);
             if (!mesh.bounds.empty() && !finite(mesh.bounds)) fail(SceneCacheStatus::damaged, "mesh {} has non-finite bounds", m);
-            if (mesh.min_vertex_count > mesh.vertex_count || (!lod && mesh.min_vertex_count != 0))
-                fail(SceneCacheStatus::damaged, "mesh {} has a coarsest LOD of {} vertices of {}{}", m, mesh.min_vertex_count,
-                     mesh.vertex_count, lod ? "" : " in a scene without LOD");
-            if (lod && mesh.hasLod()) checkLod(m, mesh);
         }
         for (size_t o = 0; o < scene.objects.size(); ++o) {
             const Object& object = scene.objects[o];
             if (!object.world_bounds.empty() && !finite(object.world_bounds))
                 fail(SceneCacheStatus::damaged, "object {} has non-finite bounds", o);
         }
+        // Both report "SOURCE: problem"; with an empty source the problem is what is left.
         try {
             validateScene(scene, "");
+            validateLod(scene.view(), "");
         } catch (const InputError& e) {
             std::string what = e.what();
             if (what.starts_with(": ")) what.erase(0, 2);
             fail(SceneCacheStatus::damaged, "{}", what);
-        }
-        // TODO(lod): validateLod(scene.view(), label) from lod/prepare_lod.h once it exists.
-    }
-
-    void checkLod(size_t m, const Mesh& mesh)
-    {
-        const Scene& scene = result_.scene;
-        const uint32_t* collapse = scene.collapse_to.data() + mesh.first_vertex;
-        const LodStep* steps = scene.lod_steps.data() + mesh.first_vertex;
-        for (uint32_t v = 0; v < mesh.vertex_count; ++v) {
-            bool coarsest = v < mesh.min_vertex_count;
-            if (coarsest ? collapse[v] != v : collapse[v] >= v)
-                fail(SceneCacheStatus::damaged, "mesh {} vertex {} collapses to {}, which the LOD order forbids", m, v, collapse[v]);
-            if (steps[v].triangles > mesh.triangleCount() || steps[v].referenced > mesh.vertex_count)
-                fail(SceneCacheStatus::damaged, "mesh {} LOD step {} ({} triangles, {} vertices referenced) exceeds the mesh", m, v,
-                     steps[v].triangles, steps[v].referenced);
         }
     }
 

@@ -44,9 +44,10 @@ inline constexpr uint32_t kSceneCacheSectionCount = 7;
 inline constexpr uint32_t kSceneCacheMaxSourceBytes = 2048;  // longer specs are stored cut short
 inline constexpr const char* kSceneCacheExtension = ".tcache";
 
-// The version of LOD preprocessing (shared/lod/): part of every input hash, so that a new
-// simplifier invalidates the caches of the old one. 0: no LOD preprocessing in this build.
-inline constexpr uint32_t kLodPreprocessVersion = 0;
+// The version of LOD preprocessing (lod/prepare_lod.h): part of every input hash, so that a
+// new simplifier invalidates the caches of the old one. Bump with any change to prepareLod's
+// or simplifyMesh's output.
+inline constexpr uint32_t kLodPreprocessVersion = 1;
 
 enum class SceneCacheSectionKind : uint32_t {
     name = 1,         // char: Scene::name
