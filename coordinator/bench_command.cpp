@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "cache/cached_scene.h"
 #include "loaders/scene_source.h"
 #include "renderer.h"
 #include "scene_options.h"
@@ -27,6 +28,7 @@ struct BenchOptions {
     uint32_t height = 1080;
     uint32_t frames = 5;
     std::string file;
+    bool prep = false;
 };
 
 double median(std::vector<double> values)
@@ -65,21 +67,25 @@ void benchRaster(const BenchOptions& options)
 
 void benchLoad(const BenchOptions& options)
 {
-    std::error_code ec;
-    uint64_t bytes = std::filesystem::file_size(options.file, ec);
-    if (ec) failInput("{}: cannot read ({})", options.file, ec.message());
+    uint64_t bytes = 0;  // a plant is generated, not read
+    if (parseSceneSpec(options.file).format != SceneFormat::plant) {
+        std::error_code ec;
+        bytes = std::filesystem::file_size(options.file, ec);
+        if (ec) failInput("{}: cannot read ({})", options.file, ec.message());
+    }
     std::vector<double> seconds;
     uint64_t triangles = 0;
     for (uint32_t f = 0; f < options.frames; ++f) {
         auto start = std::chrono::steady_clock::now();
         Scene scene = loadScene(options.file);
+        if (options.prep) preprocessScene(scene, 0);
         seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
         triangles = computeStats(scene.view()).triangles;
         spdlog::info("load {}/{}: {:.2f} s", f + 1, options.frames, seconds.back());
     }
     double s = median(seconds);
-    fmt::print("load file={} bytes={} triangles={} runs={} median_s={:.3f} mib_per_s={:.1f} mtriangles_per_s={:.2f}\n",
-               options.file, bytes, triangles, options.frames, s, double(bytes) / double(1 << 20) / s,
+    fmt::print("load file={} prep={} bytes={} triangles={} runs={} median_s={:.3f} mib_per_s={:.1f} mtriangles_per_s={:.2f}\n",
+               options.file, options.prep ? "lod" : "none", bytes, triangles, options.frames, s, double(bytes) / double(1 << 20) / s,
                double(triangles) / s * 1e-6);
 }
 
@@ -101,8 +107,9 @@ void addBenchCommand(CLI::App& app)
         ->check(CLI::Range(1u, 100000u))->capture_default_str();
     raster->callback([options] { benchRaster(*options); });
 
-    CLI::App* load = bench->add_subcommand("load", "Loading speed of a scene file");
-    load->add_option("file", options->file, "A .gltf, .glb, .ply or .tcache file")->required();
+    CLI::App* load = bench->add_subcommand("load", "Loading speed of a scene file, cache or plant (no cache involved)");
+    load->add_option("file", options->file, "A .gltf, .glb, .ply or .tcache file, or a plant spec")->required();
+    load->add_flag("--prep", options->prep, "Also preprocess (LOD) what was loaded, as render does without a cache");
     load->add_option("--runs", options->frames, "Loads measured")->check(CLI::Range(1u, 1000u))->capture_default_str();
     load->callback([options] { benchLoad(*options); });
 

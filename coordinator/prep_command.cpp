@@ -44,6 +44,8 @@ void runPrep(const PrepOptions& options)
         out = sceneCachePath(dir, hash);
     } else if (std::filesystem::is_directory(out)) {
         failInput("-o {}: is a directory (name the cache file)", options.out);
+    } else if (out.has_parent_path() && !std::filesystem::is_directory(out.parent_path())) {
+        failInput("-o {}: directory {} does not exist", options.out, out.parent_path().string());
     }
 
     spdlog::info("loading scene {}", options.spec);

@@ -1,6 +1,7 @@
 #include "cache/scene_cache.h"
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -11,7 +12,10 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <memory>
+#include <system_error>
+#include <thread>
 #include <type_traits>
 #include <vector>
 
@@ -35,6 +39,8 @@ namespace {
 // Reads and hashes go in pieces small enough to be hashed while still in the cache.
 constexpr size_t kPiece = size_t{1} << 20;
 constexpr uint64_t kMaxNameBytes = uint64_t{1} << 16;
+// Below this a second thread costs more than it saves.
+constexpr uint64_t kParallelBytes = uint64_t{32} << 20;
 
 struct SectionType {
     SceneCacheSectionKind kind;
@@ -153,6 +159,20 @@ void emit(const Encoded& e, Write&& write)
 }
 
 std::string errnoText() { return std::strerror(errno); }
+
+void adviseHugePages(const void* data, size_t size)
+{
+#if defined(MADV_HUGEPAGE)
+    constexpr uintptr_t kHugePage = uintptr_t{2} << 20;
+    if (size < 4 * kHugePage) return;
+    uintptr_t begin = (reinterpret_cast<uintptr_t>(data) + kHugePage - 1) & ~(kHugePage - 1);
+    uintptr_t end = (reinterpret_cast<uintptr_t>(data) + size) & ~(kHugePage - 1);
+    if (end > begin) static_cast<void>(::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE));
+#else
+    static_cast<void>(data);
+    static_cast<void>(size);
+#endif
+}
 
 // ---- reading ---------------------------------------------------------------------------------
 
@@ -393,8 +413,11 @@ private:
         checkZero(at, size);
     }
 
+    enum class SectionProblem { none, read_error, checksum };
+
     // Reads a section into `out` (exactly its bytes long), hashing each piece as it arrives.
-    void readSection(size_t slot, void* out)
+    // Touches nothing but `out`: sections are read on two threads.
+    SectionProblem loadSection(size_t slot, void* out) const
     {
         const SceneCacheSection& s = sections_[slot];
         std::unique_ptr<XXH3_state_t, decltype(&XXH3_freeState)> state(XXH3_createState(), &XXH3_freeState);
@@ -403,31 +426,76 @@ private:
         auto* p = static_cast<std::byte*>(out);
         for (uint64_t done = 0; done < s.bytes; done += kPiece) {
             size_t n = size_t(std::min<uint64_t>(s.bytes - done, kPiece));
-            readExactly(s.offset + done, p + done, n, kSectionTypes[slot].name);
+            if (!source_.read(s.offset + done, p + done, n)) return SectionProblem::read_error;
             XXH3_64bits_update(state.get(), p + done, n);
         }
-        if (XXH3_64bits_digest(state.get()) != s.checksum)
-            fail(SceneCacheStatus::damaged, "section '{}' checksum mismatch (file damaged)", kSectionTypes[slot].name);
+        return XXH3_64bits_digest(state.get()) == s.checksum ? SectionProblem::none : SectionProblem::checksum;
     }
 
+    // Large arrays go on transparent huge pages before they are first touched: faulting in
+    // 4 KiB pages one by one costs more than reading the file (as gltf_loader.cpp does).
     template <typename T>
-    void readArray(size_t slot, std::vector<T>& out)
+    SectionProblem loadArray(size_t slot, std::vector<T>& out) const
     {
-        out.resize(size_t(sections_[slot].count));
-        readSection(slot, out.data());
+        size_t count = size_t(sections_[slot].count);
+        out.clear();
+        out.reserve(count);
+        adviseHugePages(out.data(), count * sizeof(T));
+        out.resize(count);
+        return loadSection(slot, out.data());
+    }
+
+    void check(size_t slot, SectionProblem problem)
+    {
+        if (problem == SectionProblem::read_error)
+            fail(SceneCacheStatus::unreadable, "cannot read section '{}' (read error)", kSectionTypes[slot].name);
+        if (problem == SectionProblem::checksum)
+            fail(SceneCacheStatus::damaged, "section '{}' checksum mismatch (file damaged)", kSectionTypes[slot].name);
     }
 
     void readSections()
     {
         Scene& scene = result_.scene;
+        // The vertices, usually the largest section, are read on a second thread beside the
+        // rest: most of a large load is the kernel clearing fresh pages, which then runs on
+        // two cores.
+        SectionProblem vertex_problem = SectionProblem::none;
+        std::exception_ptr vertex_error;
+        std::thread helper;
+        if (sections_[kVertices].bytes >= kParallelBytes) {
+            try {
+                helper = std::thread([&] {
+                    try {
+                        vertex_problem = loadArray(kVertices, scene.vertices);
+                    } catch (...) {
+                        vertex_error = std::current_exception();
+                    }
+                });
+            } catch (const std::system_error&) {
+            }
+        }
+        struct Join {
+            std::thread& t;
+            ~Join()
+            {
+                if (t.joinable()) t.join();
+            }
+        } join{helper};
+        const bool vertices_apart = helper.joinable();
+
         scene.name.resize(size_t(sections_[kName].bytes));
-        readSection(kName, scene.name.data());
-        readArray(kMeshes, scene.meshes);
-        readArray(kObjects, scene.objects);
-        readArray(kVertices, scene.vertices);
-        readArray(kIndices, scene.indices);
-        readArray(kCollapseTo, scene.collapse_to);
-        readArray(kLodSteps, scene.lod_steps);
+        check(kName, loadSection(kName, scene.name.data()));
+        check(kMeshes, loadArray(kMeshes, scene.meshes));
+        check(kObjects, loadArray(kObjects, scene.objects));
+        if (!vertices_apart) check(kVertices, loadArray(kVertices, scene.vertices));
+        check(kIndices, loadArray(kIndices, scene.indices));
+        check(kCollapseTo, loadArray(kCollapseTo, scene.collapse_to));
+        check(kLodSteps, loadArray(kLodSteps, scene.lod_steps));
+        if (vertices_apart) {
+            helper.join();
+            if (vertex_error) std::rethrow_exception(vertex_error);
+            check(kVertices, vertex_problem);
+        }
     }
 
     static bool finite(const Aabb& b)
