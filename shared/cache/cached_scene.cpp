@@ -35,7 +35,15 @@ std::filesystem::path sceneCachePath(const std::filesystem::path& dir, uint64_t 
 void preprocessScene(Scene& scene, uint32_t threads)
 {
     if (!scene.collapse_to.empty()) return;
-    prepareLod(scene, threads);
+    // A scene the simplifier cannot take (meshes sharing vertices) still renders, at full detail.
+    try {
+        prepareLod(scene, threads);
+    } catch (const InputError& e) {
+        spdlog::warn("{}; continuing without LOD", e.what());
+        scene.collapse_to.clear();
+        scene.lod_steps.clear();
+        for (Mesh& m : scene.meshes) m.min_vertex_count = 0;
+    }
 }
 
 namespace {

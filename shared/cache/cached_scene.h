@@ -50,7 +50,8 @@ std::filesystem::path defaultSceneCacheDir();
 std::filesystem::path sceneCachePath(const std::filesystem::path& dir, uint64_t input_hash);
 
 // Preprocessing in memory (what a cache stores): prepareLod (lod/prepare_lod.h), on `threads`
-// threads (0: every core). A scene that has LOD arrays already is left alone.
+// threads (0: every core). A scene that has LOD arrays already is left alone; one that
+// prepareLod refuses is left without LOD, with a warning.
 void preprocessScene(Scene& scene, uint32_t threads);
 
 // The scene `spec` names, preprocessed, from or into the cache as `policy` says. Throws
