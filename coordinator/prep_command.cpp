@@ -32,7 +32,12 @@ double secondsSince(std::chrono::steady_clock::time_point start)
 void runPrep(const PrepOptions& options)
 {
     auto start = std::chrono::steady_clock::now();
-    uint64_t hash = sceneInputHash(options.spec);
+    // A cache given as the scene is checked and written anew as what it was built from.
+    SceneCacheInfo cached;
+    const bool from_cache = parseSceneSpec(options.spec).format == SceneFormat::cache;
+    Scene scene = from_cache ? loadSceneCache(options.spec, &cached) : Scene();
+    uint64_t hash = from_cache ? cached.input_hash : sceneInputHash(options.spec);
+    std::string source = from_cache ? cached.source : options.spec;
     std::filesystem::path out = options.out;
     if (out.empty()) {
         std::filesystem::path dir = options.cache_dir.empty() ? defaultSceneCacheDir() : std::filesystem::path(options.cache_dir);
@@ -48,22 +53,24 @@ void runPrep(const PrepOptions& options)
         failInput("-o {}: directory {} does not exist", options.out, out.parent_path().string());
     }
 
-    spdlog::info("loading scene {}", options.spec);
-    Scene scene = loadScene(options.spec);
+    if (!from_cache) {
+        spdlog::info("loading scene {}", options.spec);
+        scene = loadScene(options.spec);
+    }
     double load_s = secondsSince(start);
     auto lod_start = std::chrono::steady_clock::now();
     uint32_t threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
     preprocessScene(scene, threads);
     double lod_s = secondsSince(lod_start);
     auto write_start = std::chrono::steady_clock::now();
-    uint64_t bytes = writeSceneCache(out, scene, options.spec, hash);
+    uint64_t bytes = writeSceneCache(out, scene, source, hash);
     double write_s = secondsSince(write_start);
 
     SceneStats s = computeStats(scene.view());
     size_t lod_meshes = 0;
     for (const Mesh& m : scene.meshes) lod_meshes += m.hasLod();
     fmt::print("wrote {}\n", std::filesystem::absolute(out).string());
-    fmt::print("scene       {}\n", options.spec);
+    fmt::print("scene       {}\n", source);
     fmt::print("objects     {}\n", s.objects);
     fmt::print("meshes      {}\n", s.meshes);
     fmt::print("triangles   {} drawn, {} stored\n", s.triangles, s.stored_triangles);
@@ -81,7 +88,7 @@ void addPrepCommand(CLI::App& app)
 {
     auto options = std::make_shared<PrepOptions>();
     CLI::App* command = app.add_subcommand("prep", "Preprocess a scene (LOD) into a cache file that render, info and bench load directly");
-    command->add_option("scene", options->spec, "plant, plant:SIZE[:SEED] or a .gltf/.glb/.ply file")->required();
+    command->add_option("scene", options->spec, "plant, plant:SIZE[:SEED], a .gltf/.glb/.ply file, or a cache to check and copy")->required();
     command->add_option("-o,--out", options->out, "The cache file to write (default: in the cache directory, where render looks)");
     command->add_option("--cache", options->cache_dir, "Cache directory for the default -o");
     command->add_option("--threads", options->threads, "Preprocessing threads (default: every core)")->check(CLI::Range(0u, 1024u));

@@ -693,6 +693,27 @@ TEST(SceneCacheCli, PrepWritesWhereInfoAndRenderLook)
     EXPECT_NE(info.out.find("lod "), std::string::npos) << info.out;
 }
 
+TEST(SceneCacheCli, PrepWritesTheSameBytesWhateverTheThreads)
+{
+    ScopedTempDir dir("cache-cli-threads");
+    ASSERT_EQ(runTessera({"--log-level", "off", "prep", "plant:20K", "--threads", "1", "-o", (dir / "1.tcache").string()}).exit_code, 0);
+    ASSERT_EQ(runTessera({"--log-level", "off", "prep", "plant:20K", "--threads", "3", "-o", (dir / "3.tcache").string()}).exit_code, 0);
+    EXPECT_EQ(readBytes(dir / "1.tcache"), readBytes(dir / "3.tcache"));
+}
+
+TEST(SceneCacheCli, PrepOfACacheChecksItAndPutsItWhereRenderLooks)
+{
+    ScopedTempDir dir("cache-cli-import");
+    auto cache = dir / "p.tcache";
+    ASSERT_EQ(runTessera({"--log-level", "off", "prep", "plant:20K", "-o", cache.string()}).exit_code, 0);
+    ProcessResult copy = runTessera({"--log-level", "off", "prep", cache.string(), "--cache", (dir / "auto").string()});
+    ASSERT_EQ(copy.exit_code, 0) << copy.err;
+    EXPECT_EQ(readBytes(sceneCachePath(dir / "auto", sceneInputHash("plant:20K"))), readBytes(cache));
+    flipByte(cache, 4096 + 10);
+    expectOneLineError(runTessera({"--log-level", "off", "prep", cache.string(), "--cache", (dir / "auto").string()}),
+                       "(file damaged)");
+}
+
 TEST(SceneCacheCli, InfoReportsBuiltReusedRebuiltAndNone)
 {
     ScopedTempDir dir("cache-cli-info");

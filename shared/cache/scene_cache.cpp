@@ -285,8 +285,8 @@ private:
         const uint64_t size = source_.size();
         readHeader(size);
         if (expected_ && header_.input_hash != *expected_)
-            fail(SceneCacheStatus::stale, "stale: built from another input than {} (input hash {:016x}, expected {:016x})",
-                 result_.info.source.empty() ? "the one named" : result_.info.source, header_.input_hash, *expected_);
+            fail(SceneCacheStatus::stale, "stale: built from {} with input hash {:016x}, not from this input ({:016x})",
+                 result_.info.source.empty() ? "another input" : result_.info.source, header_.input_hash, *expected_);
         checkSections(size);
         checkPadding(size);
         readSections();
