@@ -751,7 +751,7 @@ TEST(SceneCacheCli, ReplicateAppliesAfterTheCache)
     ASSERT_TRUE(std::regex_search(one.out, a, objects)) << one.out;
     ASSERT_TRUE(std::regex_search(six.out, b, objects)) << six.out;
     EXPECT_EQ(std::stoull(b[1]), 6 * std::stoull(a[1]));
-    EXPECT_NE(one.out.find("(named as the scene)"), std::string::npos) << one.out;
+    EXPECT_NE(one.out.find("(named as the scene; built from plant:20K)"), std::string::npos) << one.out;
 }
 
 TEST(SceneCacheCli, ADamagedCacheNamedAsTheSceneExitsWith2AndOneLine)

@@ -72,6 +72,7 @@ PreparedScene prepareScene(const std::string& spec, const SceneCachePolicy& poli
         out.scene = loadSceneCache(what.file, &info);
         out.origin = SceneOrigin::cache_named;
         out.cache = what.file;
+        out.note = info.source;
         spdlog::info("using cache {} (built from {}) in {:.2f} s", what.file.string(), info.source, secondsSince(start));
         return out;
     }
@@ -131,7 +132,7 @@ std::string describeOrigin(const PreparedScene& prepared)
 {
     std::string path = prepared.cache.string();
     switch (prepared.origin) {
-    case SceneOrigin::cache_named: return fmt::format("{} (named as the scene)", path);
+    case SceneOrigin::cache_named: return fmt::format("{} (named as the scene; built from {})", path, prepared.note);
     case SceneOrigin::cache_used: return fmt::format("{} (reused)", path);
     case SceneOrigin::cache_built: return fmt::format("{} (built now)", path);
     case SceneOrigin::cache_rebuilt: return fmt::format("{} (rebuilt: {})", path, prepared.note);

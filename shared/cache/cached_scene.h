@@ -39,7 +39,8 @@ struct PreparedScene {
     Scene scene;
     SceneOrigin origin = SceneOrigin::preprocessed;
     std::filesystem::path cache;  // the cache read or written; empty if none
-    std::string note;             // why no cache was written, or why one was rebuilt
+    std::string note;             // why no cache was written, why one was rebuilt, or what a
+                                  // cache named as the scene was built from
 };
 
 // $TESSERA_CACHE_DIR, else $XDG_CACHE_HOME/tessera (when absolute), else $HOME/.cache/tessera;
