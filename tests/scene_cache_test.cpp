@@ -11,7 +11,6 @@
 #include <fstream>
 #include <limits>
 #include <optional>
-#include <regex>
 #include <string>
 #include <vector>
 
@@ -59,7 +58,9 @@ template <typename T>
 void expectSameBytes(const std::vector<T>& a, const std::vector<T>& b, const char* what)
 {
     ASSERT_EQ(a.size(), b.size()) << what;
-    EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(T)), 0) << what;
+    if (!a.empty()) {  // memcmp takes no null pointer, even for no bytes
+        EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(T)), 0) << what;
+    }
 }
 
 void expectBitExact(const Scene& a, const Scene& b)
@@ -738,6 +739,13 @@ TEST(SceneCacheCli, InfoReportsBuiltReusedRebuiltAndNone)
     EXPECT_NE(info({"--no-cache"}).out.find("cache       none (--no-cache)"), std::string::npos);
 }
 
+// The number on info's "objects" line.
+uint64_t objectsIn(const std::string& info)
+{
+    size_t at = info.find("objects ");
+    return at == std::string::npos ? 0 : std::stoull(info.substr(info.find_first_not_of(' ', at + 8)));
+}
+
 TEST(SceneCacheCli, ReplicateAppliesAfterTheCache)
 {
     ScopedTempDir dir("cache-cli-replicate");
@@ -746,11 +754,8 @@ TEST(SceneCacheCli, ReplicateAppliesAfterTheCache)
     ProcessResult six = runTessera({"--log-level", "off", "info", (dir / "p.tcache").string(), "--replicate", "2x3"});
     ASSERT_EQ(one.exit_code, 0) << one.err;
     ASSERT_EQ(six.exit_code, 0) << six.err;
-    std::smatch a, b;
-    std::regex objects(R"(objects\s+(\d+))");
-    ASSERT_TRUE(std::regex_search(one.out, a, objects)) << one.out;
-    ASSERT_TRUE(std::regex_search(six.out, b, objects)) << six.out;
-    EXPECT_EQ(std::stoull(b[1]), 6 * std::stoull(a[1]));
+    EXPECT_EQ(objectsIn(six.out), 6 * objectsIn(one.out));
+    EXPECT_GT(objectsIn(one.out), 0u);
     EXPECT_NE(one.out.find("(named as the scene; built from plant:20K)"), std::string::npos) << one.out;
 }
 
