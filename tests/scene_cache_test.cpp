@@ -213,6 +213,25 @@ TEST(SceneCacheFormat, FileRoundTripWritesTheEncodedBytesAndLeavesNoTemporaryFil
     EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), std::filesystem::directory_iterator()), 1);
 }
 
+TEST(SceneCacheFormat, AFailedWriteIsOneLineAndLeavesTheOldCacheAlone)
+{
+    ScopedTempDir dir("cache-write-fail");
+    try {
+        writeSceneCache(dir / "missing" / "s.tcache", tinyScene(false), "tiny", 1);
+        ADD_FAILURE() << "wrote into a directory that does not exist";
+    } catch (const InputError& e) {
+        std::string what = e.what();
+        EXPECT_TRUE(what.starts_with("tessera-cache " + (dir / "missing" / "s.tcache").string() + ": cannot write: ")) << what;
+        EXPECT_EQ(what.find('\n'), std::string::npos);
+    }
+    // A cache that cannot be replaced (the name is a directory now) stays what it was, and no
+    // temporary file is left beside it.
+    std::filesystem::create_directory(dir / "s.tcache");
+    EXPECT_THROW(writeSceneCache(dir / "s.tcache", tinyScene(false), "tiny", 1), InputError);
+    EXPECT_TRUE(std::filesystem::is_directory(dir / "s.tcache"));
+    EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), std::filesystem::directory_iterator()), 1);
+}
+
 TEST(SceneCacheFormat, SectionsArePageAlignedAndTheHeaderDescribesTheFile)
 {
     CacheBytes c = encodeTiny(true);
