@@ -22,8 +22,9 @@
 // before its own field, the table's covers the table and the source spec, each section's its
 // bytes. A cache is a file from outside the program: the reader checks everything (magic,
 // version, sizes against the file's size, each section's bounds, alignment, overlap, element
-// size and count, every checksum, the zero padding, and then the scene's invariants) before it
-// hands out a scene, and reports the first problem as one line naming the file.
+// size and count, every checksum, the zero padding, and then the scene's invariants: ranges,
+// validateScene, validateLod) before it hands out a scene, and reports the first problem as
+// one line naming the file. No partial scene is ever handed out.
 
 #include <cstddef>
 #include <cstdint>
