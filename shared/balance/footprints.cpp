@@ -17,47 +17,62 @@ uint64_t trianglesIn(std::span<const ObjectFootprint> footprints, const PixelRec
     return sum;
 }
 
-// Both overloads: `triangles_of(i)` gives object i's T.
+// Every overload: `triangles_of(i)` gives object i's T. Each object's footprint is written to
+// its own slot in parallel, then the kept ones are packed in object order.
 template <typename TrianglesOf>
-static std::vector<ObjectFootprint> footprintsOf(std::span<const Object> objects, TrianglesOf triangles_of,
-                                                 const glm::mat4& view_projection, uint32_t width, uint32_t height,
-                                                 ThreadPool& pool)
+static void footprintsOf(std::span<const Object> objects, TrianglesOf triangles_of, const glm::mat4& view_projection,
+                         uint32_t width, uint32_t height, ThreadPool& pool, FootprintScratch& scratch,
+                         std::vector<ObjectFootprint>& out)
 {
     PixelRect screen{0, 0, width, height};
     float w = float(width), h = float(height);
-    return parallelGather<ObjectFootprint>(pool, objects.size(), kMinChunk, [&](size_t i, std::vector<ObjectFootprint>& out) {
-        uint32_t t = triangles_of(i);
-        if (t == 0) return;
-        ScreenExtent extent = projectBox(objects[i].world_bounds, view_projection, width, height);
-        ObjectFootprint f{0.0f, 0.0f, w, h, t, uint32_t(i)};
-        switch (extent.kind) {
-        case ScreenExtent::Kind::Outside: return;
-        case ScreenExtent::Kind::Unbounded: break;
-        case ScreenExtent::Kind::Partial:
+    scratch.all.resize(objects.size());
+    scratch.kept.resize(objects.size());
+    pool.parallelFor(objects.size(), kMinChunk, [&](size_t begin, size_t end, uint32_t) {
+        for (size_t i = begin; i < end; ++i) {
+            scratch.kept[i] = 0;
+            uint32_t t = triangles_of(i);
+            if (t == 0) continue;
+            ScreenExtent extent = projectBox(objects[i].world_bounds, view_projection, width, height);
+            ObjectFootprint f{0.0f, 0.0f, w, h, t, uint32_t(i)};
+            if (extent.kind == ScreenExtent::Kind::Outside) continue;
             // A non-finite corner (a degenerate matrix) is taken as covering everything.
-            if (std::isfinite(extent.min.x) && std::isfinite(extent.min.y) && std::isfinite(extent.max.x) &&
-                std::isfinite(extent.max.y)) {
+            if (extent.kind == ScreenExtent::Kind::Partial && std::isfinite(extent.min.x) && std::isfinite(extent.min.y) &&
+                std::isfinite(extent.max.x) && std::isfinite(extent.max.y)) {
                 f.x0 = std::clamp(extent.min.x, 0.0f, w);
                 f.y0 = std::clamp(extent.min.y, 0.0f, h);
                 f.x1 = std::clamp(extent.max.x, 0.0f, w);
                 f.y1 = std::clamp(extent.max.y, 0.0f, h);
-                if (!overlaps(f, screen)) return;  // touches the screen's far edge only
+                if (!overlaps(f, screen)) continue;  // touches the screen's far edge only
             }
-            break;
+            scratch.all[i] = f;
+            scratch.kept[i] = 1;
         }
-        out.push_back(f);
     });
+    out.clear();
+    for (size_t i = 0; i < objects.size(); ++i)
+        if (scratch.kept[i]) out.push_back(scratch.all[i]);
+}
+
+void computeFootprints(std::span<const Object> objects, std::span<const Mesh> meshes, const glm::mat4& view_projection,
+                       uint32_t screen_width, uint32_t screen_height, ThreadPool& pool, FootprintScratch& scratch,
+                       std::vector<ObjectFootprint>& out)
+{
+    auto triangles_of = [&](size_t i) {
+        assert(objects[i].mesh < meshes.size());
+        return meshes[objects[i].mesh].triangleCount();
+    };
+    footprintsOf(objects, triangles_of, view_projection, screen_width, screen_height, pool, scratch, out);
 }
 
 std::vector<ObjectFootprint> computeFootprints(std::span<const Object> objects, std::span<const Mesh> meshes,
                                                const glm::mat4& view_projection, uint32_t screen_width,
                                                uint32_t screen_height, ThreadPool& pool)
 {
-    auto triangles_of = [&](size_t i) {
-        assert(objects[i].mesh < meshes.size());
-        return meshes[objects[i].mesh].triangleCount();
-    };
-    return footprintsOf(objects, triangles_of, view_projection, screen_width, screen_height, pool);
+    FootprintScratch scratch;
+    std::vector<ObjectFootprint> out;
+    computeFootprints(objects, meshes, view_projection, screen_width, screen_height, pool, scratch, out);
+    return out;
 }
 
 std::vector<ObjectFootprint> computeFootprints(std::span<const Object> objects, std::span<const uint32_t> triangles,
@@ -66,7 +81,10 @@ std::vector<ObjectFootprint> computeFootprints(std::span<const Object> objects, 
 {
     assert(triangles.size() == objects.size());
     auto triangles_of = [&](size_t i) { return triangles[i]; };
-    return footprintsOf(objects, triangles_of, view_projection, screen_width, screen_height, pool);
+    FootprintScratch scratch;
+    std::vector<ObjectFootprint> out;
+    footprintsOf(objects, triangles_of, view_projection, screen_width, screen_height, pool, scratch, out);
+    return out;
 }
 
 std::vector<ObjectFootprint> footprintsIn(std::span<const ObjectFootprint> footprints, const PixelRect& region,

@@ -55,6 +55,15 @@ uint64_t trianglesIn(std::span<const ObjectFootprint> footprints, const PixelRec
 std::vector<ObjectFootprint> computeFootprints(std::span<const Object> objects, std::span<const Mesh> meshes,
                                                const glm::mat4& view_projection, uint32_t screen_width,
                                                uint32_t screen_height, ThreadPool& pool);
+// The same into `out`, reusing its capacity and `scratch`'s: for every frame, where fresh
+// memory costs page faults (docs: MACHINE.md).
+struct FootprintScratch {
+    std::vector<ObjectFootprint> all;  // one slot per object
+    std::vector<uint8_t> kept;
+};
+void computeFootprints(std::span<const Object> objects, std::span<const Mesh> meshes, const glm::mat4& view_projection,
+                       uint32_t screen_width, uint32_t screen_height, ThreadPool& pool, FootprintScratch& scratch,
+                       std::vector<ObjectFootprint>& out);
 // The same with T given per object (triangles.size() == objects.size()), e.g. by LOD selection.
 std::vector<ObjectFootprint> computeFootprints(std::span<const Object> objects, std::span<const uint32_t> triangles,
                                                const glm::mat4& view_projection, uint32_t screen_width,

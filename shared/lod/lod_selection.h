@@ -28,6 +28,17 @@ namespace tessera {
 inline constexpr uint64_t kFullDetail = std::numeric_limits<uint64_t>::max();  // N = everything
 inline constexpr uint64_t kDefaultTriangleBudget = 2'000'000;  // about 4 fps of lavapipe, all cores
 
+// Working memory of selectLod, kept from frame to frame (fresh memory costs page faults).
+struct LodScratch {
+    FootprintScratch footprints;
+    std::vector<ObjectFootprint> visible;
+    // The visible objects with at least one triangle, in object order:
+    std::vector<uint32_t> index;   // into `visible`
+    std::vector<double> weight;    // importance (r / d)^2
+    std::vector<uint32_t> lo, hi;  // tNum of the coarsest LOD and of full detail
+    std::vector<uint64_t> order;   // importance order, for dropping
+};
+
 struct LodSelection {
     std::vector<uint32_t> vertices;   // vNum per object; 0: not drawn (outside the frustum, or dropped)
     std::vector<uint32_t> triangles;  // tNum per object; 0 where vertices is 0
@@ -37,6 +48,7 @@ struct LodSelection {
     uint64_t selected_triangles = 0;  // sum of triangles, <= budget
     uint64_t visible_objects = 0;     // in the frustum, with at least one triangle
     uint64_t dropped_objects = 0;     // visible, but not even their coarsest LOD fitted
+    LodScratch scratch;
 };
 
 // The LOD step of `mesh` at full detail (vNum = vertex_count): the triangles that are not

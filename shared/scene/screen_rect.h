@@ -50,9 +50,16 @@ inline ScreenExtent projectBox(const Aabb& box, const glm::mat4& view_projection
     if (box.empty()) return out;
     glm::vec2 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
     int left = 0, right = 0, above = 0, below = 0, behind = 0;
+    // The corners as the min corner plus the matrix's columns scaled by the box's size: three
+    // additions a corner instead of a matrix product (this runs for every object every frame).
+    const glm::vec3 extent = box.max - box.min;
+    const glm::vec4 base = view_projection * glm::vec4(box.min, 1.0f);
+    const glm::vec4 ex = view_projection[0] * extent.x, ey = view_projection[1] * extent.y, ez = view_projection[2] * extent.z;
     for (int c = 0; c < 8; ++c) {
-        glm::vec3 p((c & 1) ? box.max.x : box.min.x, (c & 2) ? box.max.y : box.min.y, (c & 4) ? box.max.z : box.min.z);
-        glm::vec4 clip = view_projection * glm::vec4(p, 1.0f);
+        glm::vec4 clip = base;
+        if (c & 1) clip += ex;
+        if (c & 2) clip += ey;
+        if (c & 4) clip += ez;
         left += clip.x < -clip.w;
         right += clip.x > clip.w;
         above += clip.y < -clip.w;
