@@ -132,10 +132,10 @@ public:
     std::vector<uint32_t> canonical;      // per vertex: the first vertex with its position and normal
 
 private:
-    uint32_t point(uint32_t corner) const { return pos_of_[tw_[corner]]; }
+    uint32_t point(uint32_t corner) const { return tp_[corner]; }
     void classify();
     void gatherCorners(uint32_t p, std::vector<uint32_t>& out);
-    bool best(uint32_t p, Candidate& result);
+    bool best(uint32_t p, bool validate, Candidate& result);
     bool flips(uint32_t p, const Candidate& c) const;
     bool linkBroken(uint32_t p, const Candidate& c);
     void evaluate(uint32_t p);
@@ -145,17 +145,21 @@ private:
     uint32_t n_ = 0, m_ = 0;
     std::vector<uint32_t> pos_of_;     // per vertex: the first vertex at its position ("point")
     std::vector<uint32_t> tw_;         // per corner: current vertex (exact duplicates merged)
+    std::vector<uint32_t> tp_;         // per corner: its point, pos_of_[tw_] kept at hand
     std::vector<uint32_t> head_, next_;  // per point / per corner: lists of the corners at a point
     std::vector<uint8_t> dead_;        // per triangle
     std::vector<glm::dvec3> position_; // per point, relative to the mesh's centre
     std::vector<Quadric> quadric_;     // per point
+    std::vector<double> self_error_;   // per point: its quadric at itself, what collapsing into it adds
     std::vector<Kind> kind_;           // per point
     std::vector<uint8_t> alive_;       // per point
     std::vector<uint8_t> wedges_;      // per point: how many vertices (distinct normals) it has
     std::vector<uint32_t> version_;    // per point
+    std::vector<uint32_t> best_target_;  // per point: where its queued entry collapses it
+    std::vector<float> queued_cost_;     // per point: at what cost
     std::vector<uint32_t> mark_, slot_;  // per point: scratch for neighbour sets
     uint32_t stamp_ = 0;
-    std::vector<uint32_t> corners_, other_corners_, ring_;
+    std::vector<uint32_t> corners_, other_corners_, ring_, neighbours_;
     std::vector<Candidate> candidates_;
     std::vector<QueueEntry> queue_;
 };
@@ -170,6 +174,7 @@ Simplifier::Simplifier(std::span<const Vertex> vertices, std::span<const uint32_
         for (int i = 0; i < 3; ++i) w[i] = floatKey(vertices[v].position[i]), w[3 + i] = floatKey(vertices[v].normal[i]);
     });
     tw_.resize(size_t(m_) * 3);
+    tp_.resize(size_t(m_) * 3);
     dead_.assign(m_, 0);
     input_degenerate.assign(m_, 0);
     death.assign(m_, kNone);
@@ -179,6 +184,7 @@ Simplifier::Simplifier(std::span<const Vertex> vertices, std::span<const uint32_
         for (int k = 0; k < 3; ++k) {
             assert(indices[3 * t + k] < n_);
             tw_[3 * t + k] = canonical[indices[3 * t + k]];
+            tp_[3 * t + k] = pos_of_[tw_[3 * t + k]];
         }
         uint32_t a = point(3 * t), b = point(3 * t + 1), c = point(3 * t + 2);
         if (a == b || b == c || a == c) {
@@ -210,9 +216,13 @@ Simplifier::Simplifier(std::span<const Vertex> vertices, std::span<const uint32_
         }
     quadric_.assign(n_, Quadric{});
     version_.assign(n_, 0);
+    best_target_.assign(n_, kNone);
+    queued_cost_.assign(n_, 0.0f);
     mark_.assign(n_, 0);
     slot_.assign(n_, 0);
     classify();
+    self_error_.resize(n_);
+    for (uint32_t v = 0; v < n_; ++v) self_error_[v] = quadric_[v].error(position_[v]);
 }
 
 // Finds boundary, seam and non-manifold edges through a table of position-space edges, adds
@@ -321,8 +331,9 @@ void Simplifier::gatherCorners(uint32_t p, std::vector<uint32_t>& out)
     }
 }
 
-// The cheapest valid collapse of point p, if any. Leaves p's neighbours marked with stamp_.
-bool Simplifier::best(uint32_t p, Candidate& result)
+// The cheapest collapse of point p, if any; with `validate`, the cheapest that neither flips a
+// triangle nor breaks the link condition (dearer: it walks the target's triangles too).
+bool Simplifier::best(uint32_t p, bool validate, Candidate& result)
 {
     if (!alive_[p] || kind_[p] == Kind::Locked) return false;
     gatherCorners(p, corners_);
@@ -358,10 +369,17 @@ bool Simplifier::best(uint32_t p, Candidate& result)
         ok &= kind_[p] == Kind::Border ? c.edge_triangles == 1 : c.edge_triangles == 2;
         if (!ok) continue;
         const glm::dvec3& q = position_[c.target];
-        c.cost = quadric_[p].error(q) + quadric_[c.target].error(q);
+        c.cost = quadric_[p].error(q) + self_error_[c.target];
         candidates_[valid++] = c;
     }
     candidates_.resize(valid);
+    if (!validate) {
+        if (valid == 0) return false;
+        result = *std::min_element(candidates_.begin(), candidates_.end(), [](const Candidate& a, const Candidate& b) {
+            return a.cost != b.cost ? a.cost < b.cost : a.target < b.target;
+        });
+        return true;
+    }
     std::sort(candidates_.begin(), candidates_.end(), [](const Candidate& a, const Candidate& b) {
         return a.cost != b.cost ? a.cost < b.cost : a.target < b.target;
     });
@@ -414,9 +432,13 @@ bool Simplifier::linkBroken(uint32_t p, const Candidate& c)
 
 void Simplifier::evaluate(uint32_t p)
 {
-    ++version_[p];
     Candidate c;
-    if (!best(p, c)) return;
+    bool found = best(p, false, c);
+    if (found && c.target == best_target_[p] && float(c.cost) == queued_cost_[p]) return;  // its entry stands
+    ++version_[p];
+    best_target_[p] = found ? c.target : kNone;
+    if (!found) return;
+    queued_cost_[p] = float(c.cost);
     queue_.push_back(QueueEntry{float(c.cost), p, version_[p]});
     std::push_heap(queue_.begin(), queue_.end());
 }
@@ -430,14 +452,22 @@ void Simplifier::collapse(uint32_t p, const Candidate& c)
         order.push_back(c.from[j]);
     }
     auto mapped = [&](uint32_t v) { return c.from[0] == v ? c.to[0] : c.to[1]; };
+    ++stamp_;
+    neighbours_.clear();
+    auto touched = [&](uint32_t y) {
+        if (y != c.target && mark_[y] != stamp_) mark_[y] = stamp_, neighbours_.push_back(y);
+    };
     for (uint32_t corner = head_[p]; corner != kNone;) {
         uint32_t following = next_[corner], t = corner / 3, k = corner % 3;
         if (!dead_[t]) {
-            if (point(3 * t + (k + 1) % 3) == c.target || point(3 * t + (k + 2) % 3) == c.target) {
+            uint32_t b = point(3 * t + (k + 1) % 3), d = point(3 * t + (k + 2) % 3);
+            touched(b), touched(d);
+            if (b == c.target || d == c.target) {
                 dead_[t] = 1;
                 death[t] = tw_[corner];
             } else {
                 tw_[corner] = mapped(tw_[corner]);
+                tp_[corner] = c.target;
                 next_[corner] = head_[c.target];
                 head_[c.target] = corner;
             }
@@ -448,19 +478,20 @@ void Simplifier::collapse(uint32_t p, const Candidate& c)
     alive_[p] = 0;
     ++version_[p];
     quadric_[c.target].add(quadric_[p]);
+    self_error_[c.target] = quadric_[c.target].error(position_[c.target]);
 
+    // Who needs a new cost: p's neighbours (their triangles changed) and the target's
+    // neighbours that meant to collapse into it (it got dearer). The target's other neighbours
+    // keep their choice: only costs into the target grew.
     gatherCorners(c.target, ring_);
-    ++stamp_;
-    size_t corners = ring_.size();
-    for (size_t i = 0; i < corners; ++i) {
-        uint32_t t = ring_[i] / 3;
+    for (uint32_t corner : ring_) {
+        uint32_t t = corner / 3;
         for (uint32_t j = 0; j < 3; ++j) {
             uint32_t y = point(3 * t + j);
-            if (y != c.target && mark_[y] != stamp_) mark_[y] = stamp_, ring_.push_back(y);
+            if (best_target_[y] == c.target) touched(y);
         }
     }
-    std::vector<uint32_t> neighbours(ring_.begin() + std::ptrdiff_t(corners), ring_.end());
-    for (uint32_t y : neighbours) evaluate(y);
+    for (uint32_t y : neighbours_) evaluate(y);
     evaluate(c.target);
 }
 
@@ -473,15 +504,18 @@ void Simplifier::run()
         QueueEntry entry = queue_.back();
         queue_.pop_back();
         if (!alive_[entry.point] || entry.version != version_[entry.point]) continue;
-        // Only p's target's surroundings can have changed since p was evaluated (p's own would
-        // have re-evaluated it), which may have broken the link condition: check again.
+        // Queued costs skip the validity checks (most collapses that are cheapest are valid); here
+        // the cheapest valid one must still cost what was queued, or p goes back in line.
         Candidate c;
-        if (!best(entry.point, c)) {
+        if (!best(entry.point, true, c)) {
             ++version_[entry.point];
+            best_target_[entry.point] = kNone;
             continue;
         }
         if (float(c.cost) > entry.cost) {
             ++version_[entry.point];
+            best_target_[entry.point] = c.target;
+            queued_cost_[entry.point] = float(c.cost);
             queue_.push_back(QueueEntry{float(c.cost), entry.point, version_[entry.point]});
             std::push_heap(queue_.begin(), queue_.end());
             continue;
