@@ -47,8 +47,8 @@ inline constexpr const char* kSceneCacheExtension = ".tcache";
 
 // The version of LOD preprocessing (lod/prepare_lod.h): part of every input hash, so that a
 // new simplifier invalidates the caches of the old one. Bump with any change to prepareLod's
-// or simplifyMesh's output.
-inline constexpr uint32_t kLodPreprocessVersion = 1;
+// or simplifyMesh's output. 2: simplify_mesh's lazy re-costing (5511e46).
+inline constexpr uint32_t kLodPreprocessVersion = 2;
 
 enum class SceneCacheSectionKind : uint32_t {
     name = 1,         // char: Scene::name
