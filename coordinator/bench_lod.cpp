@@ -90,7 +90,9 @@ std::vector<QualityRow> measureQuality(const SceneView& view, const CameraPath& 
     return rows;
 }
 
-WallRunOptions wallRun(const BenchLodOptions& options, uint32_t w, uint32_t h, uint64_t frames, const std::string& out)
+// The comparison runs hold full detail too, so they take what the device reports.
+WallRunOptions wallRun(const BenchLodOptions& options, uint32_t w, uint32_t h, uint64_t frames, const std::string& out,
+                       bool memory_budget = true)
 {
     WallRunOptions run;
     run.layout = defaultWallFor(options.gpus);
@@ -99,7 +101,7 @@ WallRunOptions wallRun(const BenchLodOptions& options, uint32_t w, uint32_t h, u
     run.frames = frames;
     run.save_frames = FrameList::parse("none");
     run.out_dir = out;
-    if (!options.device_memory.empty()) run.device_memory = parseBytes(options.device_memory, "--device-memory");
+    if (memory_budget && !options.device_memory.empty()) run.device_memory = parseBytes(options.device_memory, "--device-memory");
     return run;
 }
 
@@ -146,7 +148,7 @@ void benchLod(const BenchLodOptions& options)
         for (Variant v : {Variant{"LOD and balancing", kDefaultTriangleBudget, BalanceMode::Strips},
                           Variant{"LOD only (even split)", kDefaultTriangleBudget, BalanceMode::Even},
                           Variant{"balancing only (full detail)", kFullDetail, BalanceMode::Strips}}) {
-            WallRunOptions run = wallRun(options, w, h, short_path.frames.size(), out.string());
+            WallRunOptions run = wallRun(options, w, h, short_path.frames.size(), out.string(), false);
             run.triangle_budget = v.budget;
             run.balance.mode = v.mode;
             spdlog::info("{}: {} workers, {} frames", v.name, options.gpus, run.frames);

@@ -70,16 +70,17 @@ void writeStatsCsv(const std::filesystem::path& file, const WallRunResult& resul
     std::ofstream out(file);
     if (!out) failInput("--stats {}: cannot be written", file.string());
     out << "frame,worker,region_x,region_y,region_width,region_height,objects,triangles,balancer_triangles,"
-           "lod_budget,selected_triangles,degraded,resident_bytes,uploaded_bytes,selection_bytes,device_bytes,"
+           "lod_budget,selected_triangles,selection_hash,degraded,resident_bytes,uploaded_bytes,selection_bytes,device_bytes,"
            "bytes_sent,bytes_received,camera_sync_ms,lod_ms,balance_ms,render_ms,upload_ms,reform_ms,gpu_ms,send_ms,"
            "render_sync_ms,receive_ms,display_ms,display_sync_ms,frame_ms\n";
     for (uint64_t f = 0; f < result.frames.size(); ++f) {
         double frame_ms = f < result.frame_ms.size() ? result.frame_ms[f] : 0.0;
         for (uint32_t w = 0; w < result.frames[f].size(); ++w) {
             const WorkerFrameStats& s = result.frames[f][w];
-            out << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},", f, w, s.region.x, s.region.y,
+            out << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},", f, w, s.region.x, s.region.y,
                                s.region.width, s.region.height, s.objects_submitted, s.triangles_submitted,
-                               s.balancer_triangles, s.lod_budget, s.selected_triangles, s.degraded, s.resident_bytes,
+                               s.balancer_triangles, s.lod_budget, s.selected_triangles, s.selection_hash, s.degraded,
+                               s.resident_bytes,
                                s.uploaded_bytes, s.selection_bytes, s.device_bytes, s.bytes_sent, s.bytes_received);
             out << fmt::format("{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n",
                                s.camera_sync_ms, s.lod_ms, s.balance_ms, s.render_ms, s.upload_ms, s.reform_ms, s.gpu_ms,

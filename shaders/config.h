@@ -21,7 +21,8 @@ using uint = uint32_t;
 #define TESSERA_PAGE_WORDS 384
 #define TESSERA_PAGE_VERTICES 64
 #define TESSERA_PAGE_TRIANGLES 128
-// A draw chunk is one page of reformed triangles: one reformation workgroup, one indirect draw.
+// A draw chunk is up to one page of an object's triangles: one reformation workgroup, one
+// indirect draw. Chunks' reformed indices are packed into the frame's output pages in order.
 #define TESSERA_REFORM_GROUP_SIZE TESSERA_PAGE_TRIANGLES
 #define TESSERA_MAX_GROUPS_X 65535
 
@@ -41,7 +42,7 @@ struct DrawChunk {
     uint job;             // into the frame's DrawJobs
     uint first_triangle;  // a multiple of TESSERA_PAGE_TRIANGLES
     uint triangle_count;  // 1..TESSERA_PAGE_TRIANGLES
-    uint output_page;     // pool page receiving the chunk's reformed indices
+    uint output_word;     // pool word (4 bytes) where the chunk's reformed indices start
 };
 
 // Per draw, in push constants (at most 128 bytes everywhere).

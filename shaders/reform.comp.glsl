@@ -29,7 +29,7 @@ void main()
     if (t >= chunk.triangle_count) return;
     DrawJob job = DrawJobs(reform.jobs).jobs[chunk.job];
     Words triangles = page(pageOf(job.triangle_pages + chunk.first_triangle / TESSERA_PAGE_TRIANGLES));
-    Words reformed = page(chunk.output_page);
+    Words reformed = Words(reform.pool + uint64_t(chunk.output_word) * 4);
     for (uint corner = 0; corner < 3; ++corner) {
         uint i = triangles.words[t * 3 + corner];
         while (i >= job.vertex_count)

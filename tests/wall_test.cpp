@@ -8,6 +8,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <thread>
 
@@ -53,6 +54,24 @@ std::vector<CsvRow> readStats(const fs::path& file)
     return rows;
 }
 
+// Every row of a --stats CSV as column name -> value.
+std::vector<std::map<std::string, double>> readStatsColumns(const fs::path& file)
+{
+    std::ifstream in(file);
+    std::string line, field;
+    std::getline(in, line);
+    std::vector<std::string> names;
+    for (std::istringstream header(line); std::getline(header, field, ',');) names.push_back(field);
+    std::vector<std::map<std::string, double>> rows;
+    while (std::getline(in, line)) {
+        std::map<std::string, double> row;
+        std::istringstream fields(line);
+        for (size_t i = 0; i < names.size() && std::getline(fields, field, ','); ++i) row[names[i]] = std::stod(field);
+        rows.push_back(row);
+    }
+    return rows;
+}
+
 // Two frames of the scene's walkthrough, an overview and a close-up, as a path file.
 fs::path twoFramePath(const std::string& spec, const ScopedTempDir& dir)
 {
@@ -64,28 +83,38 @@ fs::path twoFramePath(const std::string& spec, const ScopedTempDir& dir)
     return file;
 }
 
-ProcessResult renderWall(const std::string& scene, const fs::path& path, Layout layout, const fs::path& out)
+ProcessResult renderWall(const std::string& scene, const fs::path& path, Layout layout, const fs::path& out,
+                         const std::vector<std::string>& extra = {})
 {
     uint32_t tile_w = kScreenWidth / layout.columns, tile_h = kScreenHeight / layout.rows;
-    return runTessera({"--log-level", "warn", "render", "--scene", scene, "--wall",
-                       std::to_string(layout.rows) + "x" + std::to_string(layout.columns), "--tile",
-                       std::to_string(tile_w) + "x" + std::to_string(tile_h), "--path", path.string(), "--frames", "2",
-                       "--save-frames", "all", "--out", out.string(), "--stats", (out / "stats.csv").string()});
+    std::vector<std::string> args{"--log-level", "warn", "render", "--scene", scene, "--wall",
+                                  std::to_string(layout.rows) + "x" + std::to_string(layout.columns), "--tile",
+                                  std::to_string(tile_w) + "x" + std::to_string(tile_h), "--path", path.string(), "--frames", "2",
+                                  "--save-frames", "all", "--out", out.string(), "--stats", (out / "stats.csv").string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return runTessera(args);
 }
 
-void expectCompositeEqualsSingleWorker(const std::string& scene, const std::string& label)
+const std::vector<Layout> kAllLayouts{{1, 2}, {2, 1}, {1, 3}, {2, 2}, {1, 5}, {2, 3}};
+
+void expectCompositeEqualsSingleWorker(const std::string& scene, const std::string& label,
+                                       const std::vector<std::string>& extra = {},
+                                       const std::vector<Layout>& layouts = kAllLayouts)
 {
     ScopedTempDir dir("wall-equality-" + label);
     fs::path path = twoFramePath(scene, dir);
-    ProcessResult single = renderWall(scene, path, {1, 1}, dir / "1x1");
+    ProcessResult single = renderWall(scene, path, {1, 1}, dir / "1x1", extra);
     ASSERT_EQ(single.exit_code, 0) << single.err;
+    for (const auto& row : readStatsColumns(dir / "1x1" / "stats.csv"))
+        ASSERT_EQ(row.at("degraded"), 0.0) << "the single worker lowered N to fit its memory";
 
-    const Layout layouts[] = {{1, 2}, {2, 1}, {1, 3}, {2, 2}, {1, 5}, {2, 3}};
     for (Layout layout : layouts) {
         std::string name = std::to_string(layout.rows) + "x" + std::to_string(layout.columns);
         SCOPED_TRACE(label + " on a " + name + " wall");
-        ProcessResult run = renderWall(scene, path, layout, dir / name);
+        ProcessResult run = renderWall(scene, path, layout, dir / name, extra);
         ASSERT_EQ(run.exit_code, 0) << run.err;
+        for (const auto& row : readStatsColumns(dir / name / "stats.csv"))
+            ASSERT_EQ(row.at("degraded"), 0.0) << "a worker lowered N: the selections differ";
 
         std::vector<CsvRow> stats = readStats(dir / name / "stats.csv");
         uint32_t workers = layout.rows * layout.columns;
@@ -115,6 +144,33 @@ void expectCompositeEqualsSingleWorker(const std::string& scene, const std::stri
 TEST(Wall, CompositeEqualsTheSingleWorkerRenderOnTheDefaultScene)
 {
     expectCompositeEqualsSingleWorker("plant", "plant");
+}
+
+// LOD with a small budget N, and workers whose device memory is below the scene's geometry:
+// every worker selects the same LODs, streams what its region lacks, and the composite is
+// still the single worker's render.
+TEST(Wall, CompositeEqualsTheSingleWorkerRenderWithLodUnderADeviceMemoryBudgetBelowTheScene)
+{
+    const std::string scene = "plant:2M";
+    const uint64_t budget = 6ull << 20;
+    Scene plain = loadScene(scene);
+    ASSERT_LT(budget, plain.vertices.size() * sizeof(Vertex) + plain.indices.size() * sizeof(uint32_t));
+    std::vector<std::string> extra{"--budget", "150K", "--device-memory", std::to_string(budget)};
+    expectCompositeEqualsSingleWorker(scene, "lod-budget", extra, {{1, 2}, {2, 2}, {2, 3}});
+
+    ScopedTempDir dir("wall-lod-memory");
+    ProcessResult run = renderWall(scene, twoFramePath(scene, dir), {2, 2}, dir.path(), extra);
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    auto rows = readStatsColumns(dir / "stats.csv");
+    ASSERT_EQ(rows.size(), 8u);
+    // Every worker of a frame selected the same LODs.
+    for (const auto& row : rows) EXPECT_EQ(row.at("selection_hash"), rows[size_t(row.at("frame")) * 4].at("selection_hash"));
+    for (const auto& row : rows) {
+        EXPECT_LE(row.at("device_bytes"), double(budget));
+        EXPECT_LE(row.at("selected_triangles"), 150'000.0);
+        EXPECT_GT(row.at("resident_bytes"), 0.0);
+        EXPECT_LE(row.at("resident_bytes"), row.at("device_bytes"));
+    }
 }
 
 TEST(Wall, CompositeEqualsTheSingleWorkerRenderOnAGltfFile)

@@ -23,6 +23,25 @@ uint32_t chunksOf(uint32_t triangles)
     return (triangles + TESSERA_PAGE_TRIANGLES - 1) / TESSERA_PAGE_TRIANGLES;
 }
 
+// Packs chunks' reformed indices into output pages in order: a chunk goes where the last one
+// ended, or at the start of a new page when it would not fit there (a chunk never straddles
+// pages, which need not be adjacent in the pool).
+struct OutputPacker {
+    uint32_t pages = 0;  // pages begun
+    uint32_t used = TESSERA_PAGE_WORDS;  // words used of the last one
+    // The page (counted from 0) and word in it where `words` more go.
+    std::pair<uint32_t, uint32_t> place(uint32_t words)
+    {
+        if (used + words > TESSERA_PAGE_WORDS) {
+            ++pages;
+            used = 0;
+        }
+        std::pair<uint32_t, uint32_t> at{pages - 1, used};
+        used += words;
+        return at;
+    }
+};
+
 gpu::DrawJob drawJobOf(const Object& object)
 {
     gpu::DrawJob job{};
@@ -68,7 +87,8 @@ void planFrame(const SceneView& scene, const LodSelection& lod, const PixelRect&
 {
     out.objects.clear();
     out.needs.assign(scene.meshes.size(), MeshPrefix{});
-    out.geometry_pages = out.chunks = out.triangles = out.bytes = 0;
+    out.geometry_pages = out.chunks = out.output_pages = out.triangles = out.bytes = 0;
+    OutputPacker packer;
     for (const ObjectFootprint& f : lod.footprints) {
         ScreenExtent extent{ScreenExtent::Kind::Partial, {f.x0, f.y0}, {f.x1, f.y1}};
         if (!mayCover(extent, region)) continue;
@@ -86,7 +106,10 @@ void planFrame(const SceneView& scene, const LodSelection& lod, const PixelRect&
         out.objects.push_back(f.object);
         out.chunks += chunksOf(tnum);
         out.triangles += tnum;
+        for (uint32_t first = 0; first < tnum; first += TESSERA_PAGE_TRIANGLES)
+            packer.place(3 * std::min<uint32_t>(TESSERA_PAGE_TRIANGLES, tnum - first));
     }
+    out.output_pages = packer.pages;
     for (const MeshPrefix& need : out.needs) {
         out.geometry_pages += pagesFor(need);
         out.bytes += uint64_t(need.vertices) * sizeof(Vertex) + uint64_t(need.collapse) * sizeof(uint32_t) +
@@ -117,7 +140,8 @@ void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneVi
     for (const Mesh& mesh : scene.meshes)
         full_pages += pagesFor({mesh.vertex_count, scene.hasLod() ? mesh.vertex_count : 0, mesh.triangleCount()});
     uint64_t pool_bytes = rest - std::min(rest, records + staging_reserve);
-    pool_bytes = std::min({pool_bytes, full_pages * kPageBytes, uint64_t(UINT32_MAX) * kPageBytes});
+    // Indices and indirect draws address the pool in 32-bit words: at most 16 GiB.
+    pool_bytes = std::min({pool_bytes, full_pages * kPageBytes, (uint64_t(1) << 32) * sizeof(uint32_t)});
     if (device.max_allocation_bytes) pool_bytes = std::min(pool_bytes, device.max_allocation_bytes);
     if (device.max_buffer_bytes) pool_bytes = std::min(pool_bytes, device.max_buffer_bytes);
     uint32_t pool_pages = uint32_t(pool_bytes / kPageBytes);
@@ -153,8 +177,8 @@ void destroyDeviceGeometry(DeviceGeometry& g, const Device& device)
 
 bool fits(const DeviceGeometry& g, const FrameDemand& demand)
 {
-    return demand.geometry_pages + demand.chunks <= g.residency.poolPages() && demand.objects.size() <= g.job_capacity &&
-           demand.chunks <= g.chunk_capacity;
+    return demand.geometry_pages + demand.output_pages <= g.residency.poolPages() &&
+           demand.objects.size() <= g.job_capacity && demand.chunks <= g.chunk_capacity;
 }
 
 StreamStats streamFrame(DeviceGeometry& g, const Device& device, CommandContext& upload, const SceneView& scene,
@@ -170,7 +194,8 @@ StreamStats streamFrame(DeviceGeometry& g, const Device& device, CommandContext&
         std::memcpy(static_cast<uint32_t*>(g.page_table.data) + begin, g.residency.pageTable().data() + begin,
                     size_t(end - begin) * sizeof(uint32_t));
 
-    std::span<const uint32_t> output = g.residency.allocateTransient(uint32_t(demand.chunks));
+    std::span<const uint32_t> output = g.residency.allocateTransient(uint32_t(demand.output_pages));
+    OutputPacker packer;
     auto* jobs = static_cast<gpu::DrawJob*>(g.jobs.data);
     auto* chunks = static_cast<gpu::DrawChunk*>(g.chunks.data);
     auto* draws = static_cast<VkDrawIndexedIndirectCommand*>(g.indirect.data);
@@ -187,8 +212,10 @@ StreamStats streamFrame(DeviceGeometry& g, const Device& device, CommandContext&
         uint32_t triangles = lod.triangles[o];
         for (uint32_t first = 0; first < triangles; first += TESSERA_PAGE_TRIANGLES, ++c) {
             uint32_t count = std::min<uint32_t>(TESSERA_PAGE_TRIANGLES, triangles - first);
-            chunks[c] = {j, first, count, output[c]};
-            draws[c] = {count * 3, 1, output[c] * TESSERA_PAGE_WORDS, 0, j};
+            auto [page, word] = packer.place(3 * count);
+            uint32_t first_word = output[page] * TESSERA_PAGE_WORDS + word;
+            chunks[c] = {j, first, count, first_word};
+            draws[c] = {count * 3, 1, first_word, 0, j};
         }
     }
     stats.jobs = uint32_t(demand.objects.size());

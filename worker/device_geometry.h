@@ -24,7 +24,8 @@ struct FrameDemand {
     std::vector<uint32_t> objects;   // drawn: selected and covering the region, in object order
     std::vector<MeshPrefix> needs;   // per mesh: the longest prefixes its drawn objects use
     uint64_t geometry_pages = 0;     // pages the needs occupy
-    uint64_t chunks = 0;             // draw chunks (one output page each)
+    uint64_t chunks = 0;             // draw chunks
+    uint64_t output_pages = 0;       // pages their reformed indices are packed into
     uint64_t triangles = 0;          // selected triangles of the drawn objects
     uint64_t bytes = 0;              // what the needs hold: the cost of uploading them afresh
 };

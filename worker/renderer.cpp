@@ -209,7 +209,7 @@ struct Renderer::Impl {
         if (!tessera::fits(geometry, demand))
             failInput("the frame needs {:.1f} MiB of device geometry ({} objects, {} triangles) but the {:.1f} MiB budget "
                       "leaves {:.1f} MiB: lower --budget or raise --device-memory",
-                      double((demand.geometry_pages + demand.chunks) * kPageBytes) / double(1 << 20), demand.objects.size(),
+                      double((demand.geometry_pages + demand.output_pages) * kPageBytes) / double(1 << 20), demand.objects.size(),
                       demand.triangles, double(budget) / double(1 << 20),
                       double(uint64_t(geometry.residency.poolPages()) * kPageBytes) / double(1 << 20));
         auto upload_start = Clock::now();

@@ -135,6 +135,7 @@ private:
         }
         stats.lod_ms += msSince(step);
         stats.lod_budget = lod_.budget;
+        stats.selection_hash = selectionHash(lod_);
         stats.selected_triangles = lod_.selected_triangles;
 
         ImageRgba8 pixels = renderer.render(command.camera, screen_w, screen_h, region, &lod_);

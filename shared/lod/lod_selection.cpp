@@ -5,6 +5,8 @@
 #include <cmath>
 #include <numeric>
 
+#include <xxhash.h>
+
 #include "util/error.h"
 #include "util/parse.h"
 
@@ -194,6 +196,11 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
 {
     glm::mat4 vp = viewProjection(camera, float(screen_width) / float(screen_height));
     selectLod(scene, vp, camera.eye, screen_width, screen_height, budget, pool, out);
+}
+
+uint64_t selectionHash(const LodSelection& lod)
+{
+    return XXH3_64bits(lod.vertices.data(), lod.vertices.size() * sizeof(uint32_t));
 }
 
 uint64_t parseTriangleBudget(const std::string& text, const char* option)

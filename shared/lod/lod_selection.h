@@ -65,6 +65,9 @@ void selectLod(const SceneView& scene, const glm::mat4& view_projection, const g
 void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_width, uint32_t screen_height,
                uint64_t budget, ThreadPool& pool, LodSelection& out);
 
+// A hash of the selection's vNum of every object: equal in every worker of a frame.
+uint64_t selectionHash(const LodSelection& lod);
+
 // "full" -> kFullDetail, otherwise a positive count with an optional K/M/G suffix ("500K",
 // "2M", "1500000"). Throws InputError naming `option` on anything else.
 uint64_t parseTriangleBudget(const std::string& text, const char* option);

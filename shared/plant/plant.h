@@ -13,7 +13,7 @@
 
 namespace tessera {
 
-inline constexpr uint64_t kDefaultPlantTriangles = 20'000'000;
+inline constexpr uint64_t kDefaultPlantTriangles = 100'000'000;
 // Bump whenever generatePlant's output for some PlantParams changes: preprocessed-scene
 // caches of plants are keyed by it (cache/scene_cache.h).
 inline constexpr uint32_t kPlantGeneratorVersion = 1;

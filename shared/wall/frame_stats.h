@@ -20,6 +20,7 @@ struct WorkerFrameStats {
     uint64_t uploaded_bytes = 0;      // geometry streamed into device memory for the frame
     uint64_t selection_bytes = 0;     // the geometry the frame needs (uploading it afresh would cost this)
     uint32_t degraded = 0;            // 1: N was lowered to fit the device memory budget
+    uint64_t selection_hash = 0;      // selectionHash: the same in every worker of a frame
     uint64_t device_bytes = 0;        // device memory allocated in all
     uint64_t bytes_sent = 0;          // pixel bytes written to other workers' ring buffers
     uint64_t bytes_received = 0;      // pixel bytes read from them
