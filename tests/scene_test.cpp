@@ -92,6 +92,11 @@ TEST(Validate, RejectsIndexOutOfRangeNanAndEmpty)
 
     Scene empty;
     EXPECT_THROW(validateScene(empty, "x"), InputError);
+
+    // first_vertex + vertex_count wraps around to a small number.
+    Scene wraps = test::threeQuadInstances();
+    wraps.meshes[0].first_vertex = ~uint64_t{0} - 1;
+    EXPECT_THROW(validateScene(wraps, "x"), InputError);
 }
 
 TEST(ComputeNormals, UnitLengthAndFacingTheWinding)
@@ -110,6 +115,16 @@ TEST(Parse, Counts)
     EXPECT_EQ(parseCount("1.5G", "n"), 1'500'000'000u);
     EXPECT_EQ(parseCount("1234", "n"), 1234u);
     for (const char* bad : {"", "M", "-2M", "2X", "1e400", "nan", "2MM", " 2M"}) EXPECT_THROW(parseCount(bad, "n"), InputError) << bad;
+}
+
+TEST(Parse, Bytes)
+{
+    EXPECT_EQ(parseBytes("512M", "b"), 512ull << 20);
+    EXPECT_EQ(parseBytes("2G", "b"), 2ull << 30);
+    EXPECT_EQ(parseBytes("1.5GiB", "b"), 3ull << 29);
+    EXPECT_EQ(parseBytes("64KB", "b"), 64ull << 10);
+    EXPECT_EQ(parseBytes("300000000", "b"), 300'000'000u);
+    for (const char* bad : {"", "M", "0", "-2M", "2X", "1e400", "2MM", "B"}) EXPECT_THROW(parseBytes(bad, "b"), InputError) << bad;
 }
 
 TEST(Parse, Extents)

@@ -111,7 +111,7 @@ void validateLod(const SceneView& scene, const std::string& source)
             if (min != 0) failInput("{}: mesh {} has no vertices but min_vertex_count {}", source, m, min);
             continue;
         }
-        if (mesh.first_vertex + n > scene.vertices.size())
+        if (!rangeInside(mesh.first_vertex, n, scene.vertices.size()))
             failInput("{}: mesh {} vertices out of range", source, m);
         if (min == 0 || min > n)
             failInput("{}: mesh {} min_vertex_count {} outside [1, {}]", source, m, min, n);

@@ -98,8 +98,8 @@ void validateScene(const Scene& scene, const std::string& source)
     for (size_t m = 0; m < scene.meshes.size(); ++m) {
         const Mesh& mesh = scene.meshes[m];
         if (mesh.index_count % 3 != 0) failInput("{}: mesh {} has {} indices, not a multiple of 3", source, m, mesh.index_count);
-        if (mesh.first_vertex + mesh.vertex_count > scene.vertices.size() ||
-            mesh.first_index + mesh.index_count > scene.indices.size())
+        if (!rangeInside(mesh.first_vertex, mesh.vertex_count, scene.vertices.size()) ||
+            !rangeInside(mesh.first_index, mesh.index_count, scene.indices.size()))
             failInput("{}: mesh {} lies outside the geometry arrays", source, m);
         for (uint64_t i = 0; i < mesh.index_count; ++i) {
             uint32_t index = scene.indices[mesh.first_index + i];

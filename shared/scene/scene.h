@@ -41,6 +41,12 @@ struct LodStep {
 };
 static_assert(sizeof(LodStep) == 8);
 
+// Whether [first, first + count) lies inside an array of `size` elements, without overflow.
+constexpr bool rangeInside(uint64_t first, uint64_t count, uint64_t size)
+{
+    return first <= size && count <= size - first;
+}
+
 struct Mesh {
     uint64_t first_vertex = 0;  // into Scene::vertices (and the LOD arrays)
     uint64_t first_index = 0;   // into Scene::indices; a multiple of 3

@@ -118,7 +118,8 @@ MappedScene readSceneSegment(const void* memory, size_t bytes)
         throw std::runtime_error("scene segment: the LOD arrays do not run parallel to the vertices");
     // Meshes and objects index each other; a reader must not trust them unchecked.
     for (const Mesh& m : out.view.meshes)
-        if (m.first_vertex + m.vertex_count > out.view.vertices.size() || m.first_index + m.index_count > out.view.indices.size())
+        if (!rangeInside(m.first_vertex, m.vertex_count, out.view.vertices.size()) ||
+            !rangeInside(m.first_index, m.index_count, out.view.indices.size()))
             throw std::runtime_error("scene segment: a mesh range lies outside the geometry arrays");
         else if (has_lod && (m.min_vertex_count == 0 || m.min_vertex_count > m.vertex_count))
             throw std::runtime_error("scene segment: a mesh's coarsest LOD does not fit its vertex count");
