@@ -105,6 +105,20 @@ std::vector<pid_t> childProcesses(pid_t pid)
     return children;
 }
 
+pid_t workerOfRank(pid_t pid, uint32_t rank)
+{
+    for (pid_t child : childProcesses(pid)) {
+        // cmdline: the arguments, each ended by a NUL.
+        std::string cmdline = slurp("/proc/" + std::to_string(child) + "/cmdline");
+        std::vector<std::string> args;
+        for (size_t at = 0, end; (end = cmdline.find('\0', at)) != std::string::npos; at = end + 1)
+            args.push_back(cmdline.substr(at, end - at));
+        for (size_t i = 0; i + 1 < args.size(); ++i)
+            if (args[i] == "--rank" && args[i + 1] == std::to_string(rank)) return child;
+    }
+    return -1;
+}
+
 std::vector<std::string> segmentsOf(pid_t pid)
 {
     std::vector<std::string> names;

@@ -5,6 +5,7 @@
 #include <sys/types.h>
 
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -61,6 +62,8 @@ private:
 
 // The process ids of `pid`'s children (Linux /proc).
 std::vector<pid_t> childProcesses(pid_t pid);
+// The child of `pid` that runs as tessera-worker --rank `rank` (from its command line), or -1.
+pid_t workerOfRank(pid_t pid, uint32_t rank);
 
 // Shared-memory segments in /dev/shm named after process `pid`.
 std::vector<std::string> segmentsOf(pid_t pid);

@@ -249,11 +249,14 @@ TEST(Wall, AKilledWorkerEndsTheRunWithAClearErrorAndNoLeftovers)
     std::vector<pid_t> workers = childProcesses(tessera.pid());
     ASSERT_EQ(workers.size(), 3u);
     EXPECT_FALSE(segmentsOf(tessera.pid()).empty());
-    ASSERT_EQ(kill(workers[1], SIGKILL), 0);
+    // The children's order in /proc is not their rank order.
+    pid_t victim = workerOfRank(tessera.pid(), 1);
+    ASSERT_GT(victim, 0);
+    ASSERT_EQ(kill(victim, SIGKILL), 0);
 
     ProcessResult result = tessera.wait(30s);
     EXPECT_EQ(result.exit_code, 1) << result.err;
-    std::string expected = "worker 1 (pid " + std::to_string(workers[1]) + ") was killed by signal 9";
+    std::string expected = "worker 1 (pid " + std::to_string(victim) + ") was killed by signal 9";
     EXPECT_NE(result.err.find(expected), std::string::npos) << result.err;
     EXPECT_TRUE(segmentsOf(tessera.pid()).empty());
     for (pid_t w : workers) EXPECT_NE(kill(w, 0), 0) << "worker " << w << " still runs";
