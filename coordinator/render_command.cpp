@@ -13,6 +13,7 @@
 #include "util/error.h"
 #include "util/parse.h"
 #include "wall/run_control.h"
+#include "wall/scene_segment.h"
 #include "wall_run.h"
 
 namespace tessera {
@@ -164,8 +165,7 @@ void runRender(const RenderOptions& options)
     float aspect = float(run.layout.screenWidth()) / float(run.layout.screenHeight());
     CameraPath path = pathFromOptions(options, view, aspect);
     if (!options.save_path.empty()) saveCameraPath(path, options.save_path);
-    checkSharedMemory(run.layout, scene.vertices.size() * sizeof(Vertex) + scene.indices.size() * 4 +
-                                      scene.objects.size() * sizeof(Object));
+    checkSharedMemory(run.layout, sceneSegmentBytes(view, scene.name));
 
     spdlog::info("{} worker(s): {}x{} wall of {}x{} tiles ({}x{} screen), balance {}, {} frame(s)", workers, run.layout.rows,
                  run.layout.columns, run.layout.tile_width, run.layout.tile_height, run.layout.screenWidth(),

@@ -1,7 +1,6 @@
 #include "resources.h"
 
 #include <algorithm>
-#include <cstring>
 
 #include "util/error.h"
 #include "vk_check.h"
@@ -201,25 +200,6 @@ void submitAndWait(const Device& device, CommandContext& context)
     VK_CHECK(vkQueueSubmit2(device.queue, 1, &submit, context.fence));
     VK_CHECK(vkWaitForFences(device.device, 1, &context.fence, VK_TRUE, UINT64_MAX));
     VK_CHECK(vkResetFences(device.device, 1, &context.fence));
-}
-
-void uploadToBuffer(const Device& device, CommandContext& context, Buffer& staging, Buffer& dst, VkDeviceSize offset,
-                    const void* data, VkDeviceSize size)
-{
-    if (dst.data) {
-        std::memcpy(static_cast<char*>(dst.data) + offset, data, size);
-        return;
-    }
-    const char* bytes = static_cast<const char*>(data);
-    for (VkDeviceSize done = 0; done < size;) {
-        VkDeviceSize piece = std::min(staging.size, size - done);
-        std::memcpy(staging.data, bytes + done, piece);
-        VkCommandBuffer commands = beginCommands(device, context);
-        VkBufferCopy copy{0, offset + done, piece};
-        vkCmdCopyBuffer(commands, staging.buffer, dst.buffer, 1, &copy);
-        submitAndWait(device, context);
-        done += piece;
-    }
 }
 
 }  // namespace tessera

@@ -56,9 +56,4 @@ void destroyCommandContext(CommandContext& context, const Device& device);
 VkCommandBuffer beginCommands(const Device& device, CommandContext& context);
 void submitAndWait(const Device& device, CommandContext& context);
 
-// Copies `size` bytes of host data to `dst` at `offset`: directly when `dst` is mapped,
-// otherwise through `staging` (an Upload buffer) in pieces.
-void uploadToBuffer(const Device& device, CommandContext& context, Buffer& staging, Buffer& dst, VkDeviceSize offset,
-                    const void* data, VkDeviceSize size);
-
 }  // namespace tessera
