@@ -72,7 +72,8 @@ uint64_t dropLeastImportant(LodScratch& c, uint64_t budget)
         c.order[i] = (uint64_t(~bits) << 32) | i;
     }
     std::sort(c.order.begin(), c.order.end());
-    std::vector<char> keep(n, 0);
+    std::vector<char>& keep = c.keep;
+    keep.assign(n, 0);
     uint64_t sum = 0;
     for (uint64_t key : c.order) {
         uint32_t i = uint32_t(key);

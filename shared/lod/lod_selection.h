@@ -37,6 +37,7 @@ struct LodScratch {
     std::vector<double> weight;    // importance (r / d)^2
     std::vector<uint32_t> lo, hi;  // tNum of the coarsest LOD and of full detail
     std::vector<uint64_t> order;   // importance order, for dropping
+    std::vector<char> keep;        // which candidates survive dropping
 };
 
 struct LodSelection {
