@@ -189,6 +189,9 @@ void addRenderCommand(CLI::App& app)
 {
     auto options = std::make_shared<RenderOptions>();
     CLI::App* command = app.add_subcommand("render", "Render frames on a display wall: one worker process per GPU, balanced regions, frame exchange");
+    // An option given twice takes the last value, so that scripts such as launch/demo can be
+    // given options that override their own (launch/demo --frames 1200).
+    command->option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
     command->add_option("--scene", options->scene.spec, "plant, plant:SIZE[:SEED], a .gltf/.glb/.ply file or a .tcache cache (default: plant)");
     addReplicateOption(*command, options->scene);
     addCacheOptions(*command, options->scene);

@@ -49,6 +49,16 @@ TEST(Cli, InfoOfReplicatedSceneMultipliesObjects)
     EXPECT_EQ(std::stoull(b[1]), 6 * std::stoull(a[1]));
 }
 
+// launch/demo passes its own options and then the caller's: the caller's must win.
+TEST(Cli, ARenderOptionGivenTwiceTakesTheLastValue)
+{
+    ScopedTempDir out("cli-repeated-option");
+    ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:50K", "--tile", "32x32", "--frames", "1",
+                                    "--frames", "2", "--save-frames", "none", "--out", out.string()});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    EXPECT_NE(run.out.find("2 frames at"), std::string::npos) << run.out;
+}
+
 TEST(Cli, MalformedGltfExitsWithCode2AndOneLineNamingTheFile)
 {
     auto path = tempFile("broken.gltf", R"({"asset": {"version": "2.0"}, "meshes": [ {"primitives": )");
