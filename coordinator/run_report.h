@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <string>
 
-#include "balance/wall_layout.h"
+#include "wall/wall_layout.h"
 #include "wall_run.h"
 
 namespace tessera {

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "balance/balancer.h"
-#include "balance/wall_layout.h"
+#include "wall/wall_layout.h"
 #include "lod/lod_selection.h"
 #include "scene/camera_path.h"
 #include "scene/scene.h"

@@ -5,7 +5,8 @@ add_library(tessera_shared STATIC
   scene/replicate.cpp
   scene/camera_path.cpp
   scene/walkthrough.cpp
-  balance/wall_layout.cpp
+  scene/canvas.cpp
+  wall/wall_layout.cpp
   balance/gpu_tree.cpp
   balance/footprints.cpp
   balance/strip_split.cpp

@@ -15,13 +15,18 @@
 #include "balance/footprints.h"
 #include "balance/gpu_tree.h"
 #include "balance/strip_split.h"
-#include "balance/wall_layout.h"
+#include "wall/wall_layout.h"
 #include "scene/camera.h"
 #include "util/error.h"
 #include "util/thread_pool.h"
 
 namespace tessera {
 namespace {
+
+Balancer balancerFor(const WallLayout& wall, const BalanceSettings& settings, ThreadPool& pool)
+{
+    return Balancer(wall.shape(), wall.screenWidth(), wall.screenHeight(), settings, pool);
+}
 
 // ---------------------------------------------------------------------------------------
 // Helpers
@@ -351,7 +356,7 @@ uint32_t ceilLog2(uint32_t n)
 TEST(GpuTree, ShapesForEveryLayoutUpToSixteen)
 {
     for (const WallLayout& wall : allLayouts(10, 10)) {
-        GpuTree tree = GpuTree::build(wall);
+        GpuTree tree = GpuTree::build(wall.shape());
         uint32_t k = wall.workers();
         ASSERT_EQ(tree.nodes().size(), k - 1) << name(wall);
         // Every worker is a leaf exactly once.
@@ -416,7 +421,7 @@ TEST(GpuTree, ShapesForEveryLayoutUpToSixteen)
 //       second: rows of column 2: w4 | w5
 TEST(GpuTree, TwoByThreeSpelledOut)
 {
-    GpuTree tree = GpuTree::build({2, 3, 960, 540});
+    GpuTree tree = GpuTree::build({2, 3});
     const auto& n = tree.nodes();
     ASSERT_EQ(n.size(), 5u);
     EXPECT_EQ(n[0].axis, SplitAxis::Columns);
@@ -772,12 +777,12 @@ TEST(BalanceMode, ParsesAndNames)
 TEST(Balancer, RejectsBadSettings)
 {
     ThreadPool pool(1);
-    EXPECT_THROW(Balancer({2, 2, 0, 10}, {}, pool), InputError);
-    EXPECT_THROW(Balancer({8, 1, 4, 10}, {}, pool), InputError);  // tiles narrower than the rows
-    EXPECT_THROW(Balancer({2, 2, 10, 10}, {BalanceMode::Strips, 1, 0.5}, pool), InputError);
-    EXPECT_THROW(Balancer({2, 2, 10, 10}, {BalanceMode::Time, 16, 0.0}, pool), InputError);
-    EXPECT_THROW(Balancer({2, 2, 10, 10}, {BalanceMode::Time, 16, 1.5}, pool), InputError);
-    EXPECT_NO_THROW(Balancer({2, 2, 10, 10}, {BalanceMode::Time, 2, 1.0}, pool));
+    EXPECT_THROW(balancerFor(WallLayout{2, 2, 0, 10}, {}, pool), InputError);
+    EXPECT_THROW(balancerFor(WallLayout{8, 1, 4, 10}, {}, pool), InputError);  // tiles narrower than the rows
+    EXPECT_THROW(balancerFor(WallLayout{2, 2, 10, 10}, {BalanceMode::Strips, 1, 0.5}, pool), InputError);
+    EXPECT_THROW(balancerFor(WallLayout{2, 2, 10, 10}, {BalanceMode::Time, 16, 0.0}, pool), InputError);
+    EXPECT_THROW(balancerFor(WallLayout{2, 2, 10, 10}, {BalanceMode::Time, 16, 1.5}, pool), InputError);
+    EXPECT_NO_THROW(balancerFor(WallLayout{2, 2, 10, 10}, {BalanceMode::Time, 2, 1.0}, pool));
 }
 
 TEST(Balancer, EvenGivesTheTiles)
@@ -786,7 +791,7 @@ TEST(Balancer, EvenGivesTheTiles)
     std::mt19937 rng(3);
     for (const WallLayout& wall : allLayouts(37, 23)) {
         auto fp = sceneFootprints(rng, wall.screenWidth(), wall.screenHeight(), 50, true);
-        Balancer balancer(wall, {BalanceMode::Even, 2048, 0.5}, pool);
+        Balancer balancer = balancerFor(wall, {BalanceMode::Even, 2048, 0.5}, pool);
         std::vector<PixelRect> regions = balancer.allRegions(fp, {});
         for (uint32_t w = 0; w < wall.workers(); ++w) EXPECT_EQ(regions[w], wall.tile(w)) << name(wall) << " worker " << w;
     }
@@ -803,9 +808,9 @@ TEST(Balancer, RegionsTileTheScreenAndWorkersAgree)
         for (const WallLayout& wall : allLayouts(24, 16)) {
             BalanceSettings settings{mode, mode == BalanceMode::Strips ? uint32_t(1u << uniformInt(rng, 1, 11)) : 2048u, 0.5};
             uint32_t k = wall.workers();
-            Balancer whole(wall, settings, pool);
+            Balancer whole = balancerFor(wall, settings, pool);
             std::vector<Balancer> own;
-            for (uint32_t w = 0; w < k; ++w) own.emplace_back(wall, settings, pool);
+            for (uint32_t w = 0; w < k; ++w) own.emplace_back(wall.shape(), wall.screenWidth(), wall.screenHeight(), settings, pool);
             std::vector<double> times;
             for (int frame = 0; frame < 4; ++frame) {
                 std::string what = std::string(balanceModeName(mode)) + " " + name(wall) + " frame " + std::to_string(frame);
@@ -836,7 +841,8 @@ TEST(Balancer, SameRegionsWithOneAndFourThreads)
     fp.insert(fp.end(), corner.begin(), corner.end());
     std::vector<double> times{5, 1, 2, 2, 1, 9};
     for (BalanceMode mode : {BalanceMode::Even, BalanceMode::Bisect, BalanceMode::Time, BalanceMode::Strips}) {
-        Balancer a(wall, {mode, 2048, 0.5}, one), b(wall, {mode, 2048, 0.5}, four), c(wall, {mode, 2048, 0.5}, four);
+        Balancer a = balancerFor(wall, {mode, 2048, 0.5}, one), b = balancerFor(wall, {mode, 2048, 0.5}, four),
+                 c = balancerFor(wall, {mode, 2048, 0.5}, four);
         for (int frame = 0; frame < 2; ++frame) {
             auto ra = a.allRegions(fp, times);
             auto rb = b.allRegions(fp, times);
@@ -857,7 +863,7 @@ TEST(Balancer, StripsAndBisectBalanceALopsidedScene)
         auto fp = sceneFootprints(rng, wall.screenWidth(), wall.screenHeight(), 3000, true);
         std::vector<double> result;
         for (BalanceMode mode : {BalanceMode::Even, BalanceMode::Strips, BalanceMode::Bisect}) {
-            Balancer balancer(wall, {mode, 2048, 0.5}, pool);
+            Balancer balancer = balancerFor(wall, {mode, 2048, 0.5}, pool);
             auto regions = balancer.allRegions(fp, {});
             result.push_back(imbalance(fp, regions));
             EXPECT_EQ(balancer.lastStats().triangles,
@@ -887,7 +893,7 @@ TEST(Balancer, TimeModeMovesTowardTheSlowerSideAndConverges)
         for (uint32_t x = x0; x < x1; ++x) sum += x < 480 ? 4.0 : 1.0;
         return sum;
     };
-    Balancer balancer(wall, {BalanceMode::Time, 2048, 0.5}, pool);
+    Balancer balancer = balancerFor(wall, {BalanceMode::Time, 2048, 0.5}, pool);
     std::vector<double> times;
     std::vector<uint32_t> lines;
     for (int frame = 0; frame < 40; ++frame) {
@@ -904,7 +910,7 @@ TEST(Balancer, TimeModeMovesTowardTheSlowerSideAndConverges)
     EXPECT_EQ(lines[lines.size() - 1], lines[lines.size() - 5]);  // settled
 
     // Constant fake times, left three times slower: the line keeps moving left and settles.
-    Balancer constant(wall, {BalanceMode::Time, 2048, 0.5}, pool);
+    Balancer constant = balancerFor(wall, {BalanceMode::Time, 2048, 0.5}, pool);
     std::vector<double> fixed{3.0, 1.0};
     uint32_t previous = constant.regionOf(0, {}, fixed).width;
     EXPECT_EQ(previous, 960u);
@@ -920,13 +926,13 @@ TEST(Balancer, TimeModeMovesTowardTheSlowerSideAndConverges)
     EXPECT_EQ(constant.regionOf(0, {}, fixed).width, line);
 
     // The mirror: the right side slower. Target 960 + 960 * (2 - 1) / 3 = 1280, half way 1120.
-    Balancer right(wall, {BalanceMode::Time, 2048, 0.5}, pool);
+    Balancer right = balancerFor(wall, {BalanceMode::Time, 2048, 0.5}, pool);
     std::vector<double> right_slow{1.0, 3.0};
     EXPECT_EQ(right.regionOf(1, {}, right_slow), wall.tile(1));
     EXPECT_EQ(right.regionOf(1, {}, right_slow).x, 1120u);
 
     // No times (or all zero): even.
-    Balancer zero(wall, {BalanceMode::Time, 2048, 0.5}, pool);
+    Balancer zero = balancerFor(wall, {BalanceMode::Time, 2048, 0.5}, pool);
     std::vector<double> zeros{0.0, 0.0};
     for (int frame = 0; frame < 3; ++frame) EXPECT_EQ(zero.regionOf(1, {}, zeros), wall.tile(1));
 }
@@ -937,7 +943,7 @@ TEST(Balancer, TimeModeOnTwoByTwo)
 {
     ThreadPool pool(1);
     WallLayout wall{2, 2, 100, 100};
-    Balancer balancer(wall, {BalanceMode::Time, 2048, 1.0}, pool);
+    Balancer balancer = balancerFor(wall, {BalanceMode::Time, 2048, 1.0}, pool);
     std::vector<double> times{1, 1, 1, 5};  // worker 3: column 1, row 1
     auto first = balancer.allRegions({}, times);
     for (uint32_t w = 0; w < 4; ++w) EXPECT_EQ(first[w], wall.tile(w));
@@ -957,9 +963,9 @@ TEST(Balancer, BisectAndStripsOnTwoObjects)
     ThreadPool pool(1);
     WallLayout wall{1, 2, 100, 10};
     std::vector<ObjectFootprint> fp{{10.2f, 2, 10.8f, 3, 10, 0}, {150.2f, 2, 150.8f, 3, 12, 1}};
-    Balancer bisect(wall, {BalanceMode::Bisect, 2048, 0.5}, pool);
+    Balancer bisect = balancerFor(wall, {BalanceMode::Bisect, 2048, 0.5}, pool);
     EXPECT_EQ(bisect.regionOf(0, fp, {}).width, 150u);
-    Balancer strips(wall, {BalanceMode::Strips, 2048, 0.5}, pool);
+    Balancer strips = balancerFor(wall, {BalanceMode::Strips, 2048, 0.5}, pool);
     EXPECT_EQ(strips.regionOf(0, fp, {}).width, 11u);
     // A heavy object straddling every line counts on both sides and changes nothing.
     fp.push_back({0.0f, 0.0f, 200.0f, 10.0f, 1000, 2});
@@ -976,7 +982,7 @@ TEST(Balancer, StatsReportTimeAndTriangles)
     ThreadPool pool(1);
     WallLayout wall{1, 2, 100, 100};
     std::vector<ObjectFootprint> fp{{10, 10, 20, 20, 5, 0}, {150, 10, 160, 20, 7, 1}, {90, 10, 120, 20, 11, 2}};
-    Balancer balancer(wall, {BalanceMode::Even, 2048, 0.5}, pool);
+    Balancer balancer = balancerFor(wall, {BalanceMode::Even, 2048, 0.5}, pool);
     EXPECT_EQ(balancer.regionOf(0, fp, {}), wall.tile(0));
     EXPECT_EQ(balancer.lastStats().triangles, 16u);
     EXPECT_GE(balancer.lastStats().ms, 0.0);

@@ -106,7 +106,7 @@ TEST(LodRender, StreamingUnderABudgetBelowTheSceneChangesNoPixelAndKeepsTheResid
         ImageRgba8 b = roomy.render(camera, kWidth, kHeight, region, &lod);
         ASSERT_EQ(compareImages(a, b).differing_pixels, 0u) << "frame " << f;
         ASSERT_LE(tight.allocatedBytes(), budget) << "frame " << f;
-        planFrame(view, lod, region, demand);
+        planFrame(view, lod, canvasFor(kWidth, kHeight), region, demand);
         ASSERT_TRUE(std::equal(demand.needs.begin(), demand.needs.end(), tight.residentSet().begin(), tight.residentSet().end()))
             << "frame " << f << ": the resident set is not the selection";
         uploaded += tight.lastStats().uploaded_bytes;

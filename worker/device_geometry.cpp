@@ -16,7 +16,10 @@ namespace {
 constexpr uint64_t kStagingBytes = 16ull << 20;
 constexpr uint64_t kAllocationSlack = 64ull << 10;  // per buffer: alignment the driver may add
 constexpr uint32_t kMinPoolPages = 64;
-constexpr uint64_t kChunkRecordBytes = sizeof(gpu::DrawChunk) + sizeof(VkDrawIndexedIndirectCommand);
+// Each chunk has room for two indirect draws: a region's objects mostly lie in one canvas
+// block, and those that straddle a block edge are drawn once per block (fits() checks).
+constexpr uint32_t kDrawsPerChunk = 2;
+constexpr uint64_t kChunkRecordBytes = sizeof(gpu::DrawChunk) + kDrawsPerChunk * sizeof(VkDrawIndexedIndirectCommand);
 
 uint32_t chunksOf(uint32_t triangles)
 {
@@ -83,15 +86,28 @@ void executeWrites(DeviceGeometry& g, const Device& device, CommandContext& uplo
 
 }  // namespace
 
-void planFrame(const SceneView& scene, const LodSelection& lod, const PixelRect& region, FrameDemand& out)
+void planFrame(const SceneView& scene, const LodSelection& lod, const Canvas& canvas, const PixelRect& region,
+               FrameDemand& out)
 {
     out.objects.clear();
     out.needs.assign(scene.meshes.size(), MeshPrefix{});
-    out.geometry_pages = out.chunks = out.output_pages = out.triangles = out.bytes = 0;
+    out.geometry_pages = out.chunks = out.output_pages = out.triangles = out.bytes = out.block_draws = 0;
+    out.blocks = blocksOf(canvas, region);
+    // (block, object) pairs, gathered object-major and regrouped block-major below.
+    out.block_begin.assign(out.blocks.size() + 1, 0);
+    out.pairs.clear();
     OutputPacker packer;
     for (const ObjectFootprint& f : lod.footprints) {
         ScreenExtent extent{ScreenExtent::Kind::Partial, {f.x0, f.y0}, {f.x1, f.y1}};
         if (!mayCover(extent, region)) continue;
+        uint32_t j = uint32_t(out.objects.size());
+        for (size_t b = 0; b < out.blocks.size(); ++b)
+            if (mayCover(extent, out.blocks[b].part)) {
+                out.pairs.push_back(uint32_t(b));
+                out.pairs.push_back(j);
+                ++out.block_begin[b + 1];
+                out.block_draws += chunksOf(lod.triangles[f.object]);
+            }
         uint32_t vnum = lod.vertices[f.object], tnum = lod.triangles[f.object];
         uint32_t m = scene.objects[f.object].mesh;
         const Mesh& mesh = scene.meshes[m];
@@ -110,6 +126,11 @@ void planFrame(const SceneView& scene, const LodSelection& lod, const PixelRect&
             packer.place(3 * std::min<uint32_t>(TESSERA_PAGE_TRIANGLES, tnum - first));
     }
     out.output_pages = packer.pages;
+    // A counting sort by block keeps each block's objects in object order.
+    for (size_t b = 0; b < out.blocks.size(); ++b) out.block_begin[b + 1] += out.block_begin[b];
+    out.block_objects.resize(out.block_begin.back());
+    out.next.assign(out.block_begin.begin(), out.block_begin.end() - 1);
+    for (size_t i = 0; i < out.pairs.size(); i += 2) out.block_objects[out.next[out.pairs[i]]++] = out.pairs[i + 1];
     for (const MeshPrefix& need : out.needs) {
         out.geometry_pages += pagesFor(need);
         out.bytes += uint64_t(need.vertices) * sizeof(Vertex) + uint64_t(need.collapse) * sizeof(uint32_t) +
@@ -133,6 +154,7 @@ void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneVi
     g.job_capacity = std::max(g.job_capacity, 1u);
     g.chunk_capacity = uint32_t(std::min<uint64_t>((records - g.job_capacity * sizeof(gpu::DrawJob)) / kChunkRecordBytes, UINT32_MAX));
     g.chunk_capacity = std::max(g.chunk_capacity, 1u);
+    g.draw_capacity = uint32_t(std::min<uint64_t>(uint64_t(g.chunk_capacity) * kDrawsPerChunk, UINT32_MAX));
     uint64_t staging_reserve = std::min<uint64_t>(kStagingBytes, rest / 20);
 
     // The pool: the rest, but no more than one buffer can be, nor than the whole scene needs.
@@ -158,7 +180,7 @@ void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneVi
     createBuffer(g.jobs, device, uint64_t(g.job_capacity) * sizeof(gpu::DrawJob), address, MemoryUse::Upload, "draw jobs");
     createBuffer(g.chunks, device, uint64_t(g.chunk_capacity) * sizeof(gpu::DrawChunk), address, MemoryUse::Upload,
                  "draw chunks");
-    createBuffer(g.indirect, device, uint64_t(g.chunk_capacity) * sizeof(VkDrawIndexedIndirectCommand),
+    createBuffer(g.indirect, device, uint64_t(g.draw_capacity) * sizeof(VkDrawIndexedIndirectCommand),
                  VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, MemoryUse::Upload, "indirect draws");
     if (!g.pool.data)
         createBuffer(g.staging, device, staging_reserve, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryUse::Upload, "upload staging");
@@ -178,7 +200,8 @@ void destroyDeviceGeometry(DeviceGeometry& g, const Device& device)
 bool fits(const DeviceGeometry& g, const FrameDemand& demand)
 {
     return demand.geometry_pages + demand.output_pages <= g.residency.poolPages() &&
-           demand.objects.size() <= g.job_capacity && demand.chunks <= g.chunk_capacity;
+           demand.objects.size() <= g.job_capacity && demand.chunks <= g.chunk_capacity &&
+           demand.block_draws <= g.draw_capacity;
 }
 
 StreamStats streamFrame(DeviceGeometry& g, const Device& device, CommandContext& upload, const SceneView& scene,
@@ -200,7 +223,10 @@ StreamStats streamFrame(DeviceGeometry& g, const Device& device, CommandContext&
     auto* chunks = static_cast<gpu::DrawChunk*>(g.chunks.data);
     auto* draws = static_cast<VkDrawIndexedIndirectCommand*>(g.indirect.data);
     uint32_t c = 0;
+    g.first_chunk.resize(demand.objects.size() + 1);
+    g.chunk_words.resize(demand.chunks);
     for (uint32_t j = 0; j < demand.objects.size(); ++j) {
+        g.first_chunk[j] = c;
         uint32_t o = demand.objects[j];
         const Object& object = scene.objects[o];
         gpu::DrawJob job = drawJobOf(object);
@@ -215,8 +241,26 @@ StreamStats streamFrame(DeviceGeometry& g, const Device& device, CommandContext&
             auto [page, word] = packer.place(3 * count);
             uint32_t first_word = output[page] * TESSERA_PAGE_WORDS + word;
             chunks[c] = {j, first, count, first_word};
-            draws[c] = {count * 3, 1, first_word, 0, j};
+            g.chunk_words[c] = first_word;
         }
+    }
+    g.first_chunk[demand.objects.size()] = c;
+    // Each block draws its objects' chunks in object order, as the single worker's blocks do.
+    // The draw is rebuilt from the chunk's fields here: the mapped records may be
+    // write-combined memory, slow to read back.
+    uint32_t d = 0;
+    stats.block_first_draw.assign(demand.blocks.size() + 1, 0);
+    for (size_t b = 0; b < demand.blocks.size(); ++b) {
+        for (uint32_t i = demand.block_begin[b]; i < demand.block_begin[b + 1]; ++i) {
+            uint32_t j = demand.block_objects[i];
+            uint32_t triangles = lod.triangles[demand.objects[j]];
+            for (uint32_t k = g.first_chunk[j]; k < g.first_chunk[j + 1]; ++k, ++d) {
+                uint32_t first = (k - g.first_chunk[j]) * TESSERA_PAGE_TRIANGLES;
+                uint32_t count = std::min<uint32_t>(TESSERA_PAGE_TRIANGLES, triangles - first);
+                draws[d] = {count * 3, 1, g.chunk_words[k], 0, j};
+            }
+        }
+        stats.block_first_draw[b + 1] = d;
     }
     stats.jobs = uint32_t(demand.objects.size());
     stats.chunks = c;

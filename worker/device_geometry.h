@@ -14,6 +14,7 @@
 #include "geometry_residency.h"
 #include "lod/lod_selection.h"
 #include "resources.h"
+#include "scene/canvas.h"
 #include "scene/scene.h"
 #include "scene/screen_rect.h"
 
@@ -22,17 +23,27 @@ namespace tessera {
 // What one frame of one region asks of the device.
 struct FrameDemand {
     std::vector<uint32_t> objects;   // drawn: selected and covering the region, in object order
+    // The canvas blocks the region overlaps (scene/canvas.h) and, for block b, the drawn
+    // objects (indices into `objects`, in object order) that may cover its part:
+    // block_objects[block_begin[b], block_begin[b + 1]).
+    std::vector<CanvasBlock> blocks;
+    std::vector<uint32_t> block_objects;
+    std::vector<uint32_t> block_begin;
+    uint64_t block_draws = 0;        // indirect draws of all blocks: a chunk once per block it is drawn in
     std::vector<MeshPrefix> needs;   // per mesh: the longest prefixes its drawn objects use
     uint64_t geometry_pages = 0;     // pages the needs occupy
     uint64_t chunks = 0;             // draw chunks
     uint64_t output_pages = 0;       // pages their reformed indices are packed into
     uint64_t triangles = 0;          // selected triangles of the drawn objects
     uint64_t bytes = 0;              // what the needs hold: the cost of uploading them afresh
+    std::vector<uint32_t> pairs, next;  // planFrame's scratch, kept to spare allocations each frame
 };
 
-// The objects of `lod` that may cover `region` (their footprints within a pixel of it: the
-// margin covers rounding between the projection and the rasteriser) and what they need.
-void planFrame(const SceneView& scene, const LodSelection& lod, const PixelRect& region, FrameDemand& out);
+// The objects of `lod` that may cover `region` of `canvas` (their footprints within a pixel of
+// it: the margin covers rounding between the projection and the rasteriser), what they need,
+// and which of them each of the region's canvas blocks draws.
+void planFrame(const SceneView& scene, const LodSelection& lod, const Canvas& canvas, const PixelRect& region,
+               FrameDemand& out);
 
 struct DeviceGeometry {
     Buffer pool;        // pages; also the vertex and index buffer of the draws
@@ -42,8 +53,11 @@ struct DeviceGeometry {
     GeometryResidency residency;
     uint32_t job_capacity = 0;
     uint32_t chunk_capacity = 0;
+    uint32_t draw_capacity = 0;     // indirect draws: chunks times the blocks they are drawn in
     uint64_t allocated_bytes = 0;   // all of the above
     std::vector<PageWrite> writes;  // scratch
+    std::vector<uint32_t> first_chunk;  // scratch: per drawn object, its first chunk
+    std::vector<uint32_t> chunk_words;  // scratch: per chunk, where its reformed indices start
 };
 
 // Splits `budget_bytes` among the page table, the frame records, a staging buffer where needed
@@ -59,11 +73,14 @@ struct StreamStats {
     uint64_t uploaded_bytes = 0;  // geometry copied into the pool this frame
     uint32_t jobs = 0;
     uint32_t chunks = 0;
+    // Per block of the demand: its indirect draws are draws [block_first_draw[b], block_first_draw[b + 1]).
+    std::vector<uint32_t> block_first_draw;
 };
 
 // Makes the resident set equal the demand's needs (copying only what is missing, through
-// `upload` where the pool is not mapped), then writes the frame's jobs, chunks and indirect
-// draws. Requires fits(). The chunks' output pages stay allocated until finishFrame().
+// `upload` where the pool is not mapped), then writes the frame's jobs, chunks and, block by
+// block, indirect draws. Requires fits(). The chunks' output pages stay allocated until
+// finishFrame().
 StreamStats streamFrame(DeviceGeometry& geometry, const Device& device, CommandContext& upload, const SceneView& scene,
                         const LodSelection& lod, const FrameDemand& demand);
 void finishFrame(DeviceGeometry& geometry);

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <vector>
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include "config.h"
@@ -28,15 +29,15 @@ struct Renderer::Impl {
     Device device;
     Pipeline mesh_pipeline;
     Pipeline reform_pipeline;
-    CommandContext frame;
-    CommandContext upload;  // staging copies, where the pool is not host-visible
+    CommandContext frame[2];  // block passes alternate between them, so readback overlaps drawing
+    CommandContext upload;    // staging copies, where the pool is not host-visible
     VkQueryPool timestamps = VK_NULL_HANDLE;
     DeviceGeometry geometry;
     SceneView scene;
     bool has_scene = false;
     uint64_t budget = 0;
-    Buffer readback;  // the region's pixels, tightly packed
-    Image color;      // full-screen extent: see renderer.h
+    Buffer readback[2];  // a block's part of the region, tightly packed; one per frame context
+    Image color;         // one canvas block: see renderer.h
     Image depth;
     ThreadPool pool{1};
     LodSelection full_detail;  // what render() draws without a selection
@@ -49,7 +50,8 @@ struct Renderer::Impl {
         budget = options.device_memory ? options.device_memory : device.device_local_bytes;
         createMeshPipeline(mesh_pipeline, device);
         createReformPipeline(reform_pipeline, device);
-        createCommandContext(frame, device, "frame commands");
+        createCommandContext(frame[0], device, "frame commands 0");
+        createCommandContext(frame[1], device, "frame commands 1");
         createCommandContext(upload, device, "upload commands");
         VkQueryPoolCreateInfo query{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
         query.queryType = VK_QUERY_TYPE_TIMESTAMP;
@@ -64,7 +66,8 @@ struct Renderer::Impl {
         destroyTargets();
         if (timestamps) vkDestroyQueryPool(device.device, timestamps, nullptr);
         destroyCommandContext(upload, device);
-        destroyCommandContext(frame, device);
+        destroyCommandContext(frame[1], device);
+        destroyCommandContext(frame[0], device);
         destroyPipeline(reform_pipeline, device);
         destroyPipeline(mesh_pipeline, device);
         destroyDevice(device);
@@ -73,7 +76,8 @@ struct Renderer::Impl {
     void destroyTargets()
     {
         destroyDeviceGeometry(geometry, device);
-        destroyBuffer(readback, device);
+        destroyBuffer(readback[0], device);
+        destroyBuffer(readback[1], device);
         destroyImage(color, device);
         destroyImage(depth, device);
     }
@@ -86,11 +90,12 @@ struct Renderer::Impl {
         has_scene = true;
     }
 
-    // The render targets and, in what the budget leaves, the device geometry: made when the
-    // screen size changes (which drops what was resident).
-    void ensureTargets(uint32_t width, uint32_t height)
+    // The render targets (one canvas block) and, in what the budget leaves, the device
+    // geometry: made when the block size changes (which drops what was resident).
+    void ensureTargets(const Canvas& canvas)
     {
         if (!has_scene) failInput("render: no scene set");
+        uint32_t width = canvas.block_width, height = canvas.block_height;
         if (color.extent.width == width && color.extent.height == height) return;
         VK_CHECK(vkDeviceWaitIdle(device.device));
         destroyTargets();
@@ -99,35 +104,36 @@ struct Renderer::Impl {
                     VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT, VK_IMAGE_ASPECT_COLOR_BIT, "color target");
         createImage(depth, device, {width, height}, kDepthFormat, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
                     VK_IMAGE_ASPECT_DEPTH_BIT, "depth target");
-        createBuffer(readback, device, VkDeviceSize(width) * height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, MemoryUse::Readback,
-                     "region readback");
+        for (int i = 0; i < 2; ++i)
+            createBuffer(readback[i], device, VkDeviceSize(width) * height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                         MemoryUse::Readback, "block readback " + std::to_string(i));
         uint64_t targets = device.allocated_bytes->load(std::memory_order_relaxed) - before;
         if (targets >= budget) {
             destroyTargets();
-            failInput("device memory budget {:.1f} MiB: the {}x{} render targets alone take {:.1f} MiB",
+            failInput("device memory budget {:.1f} MiB: the {}x{} canvas-block render targets alone take {:.1f} MiB",
                       double(budget) / double(1 << 20), width, height, double(targets) / double(1 << 20));
         }
         createDeviceGeometry(geometry, device, scene, budget - targets);
     }
 
-    const LodSelection& fullDetail(const Camera& camera, uint32_t width, uint32_t height)
+    const LodSelection& fullDetail(const Camera& camera, const Canvas& canvas)
     {
-        selectLod(scene, camera, width, height, kFullDetail, pool, full_detail);
+        selectLod(scene, camera, canvas.width, canvas.height, kFullDetail, pool, full_detail);
         return full_detail;
     }
 
-    bool fits(const LodSelection& lod, uint32_t width, uint32_t height, const PixelRect& region)
+    bool fits(const LodSelection& lod, const Canvas& canvas, const PixelRect& region)
     {
-        ensureTargets(width, height);
-        planFrame(scene, lod, region, demand);
+        ensureTargets(canvas);
+        planFrame(scene, lod, canvas, region, demand);
         return tessera::fits(geometry, demand);
     }
 
-    void label(VkCommandBuffer commands, const char* name)
+    void label(VkCommandBuffer commands, const std::string& name)
     {
         if (!device.begin_label) return;
         VkDebugUtilsLabelEXT info{VK_STRUCTURE_TYPE_DEBUG_UTILS_LABEL_EXT};
-        info.pLabelName = name;
+        info.pLabelName = name.c_str();
         device.begin_label(commands, &info);
     }
     void endLabel(VkCommandBuffer commands)
@@ -171,9 +177,9 @@ struct Renderer::Impl {
         vkCmdPipelineBarrier2(commands, &dependency);
     }
 
-    void recordDraws(VkCommandBuffer commands, uint32_t chunk_count, const gpu::FrameConstants& constants)
+    void recordDraws(VkCommandBuffer commands, uint32_t first_draw, uint32_t draw_count, const gpu::FrameConstants& constants)
     {
-        if (chunk_count == 0) return;
+        if (draw_count == 0) return;
         vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_GRAPHICS, mesh_pipeline.pipeline);
         vkCmdPushConstants(commands, mesh_pipeline.layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                            sizeof(constants), &constants);
@@ -182,52 +188,27 @@ struct Renderer::Impl {
         vkCmdBindVertexBuffers(commands, TESSERA_VERTEX_BINDING, 1, &geometry.pool.buffer, &zero);
         vkCmdBindIndexBuffer(commands, geometry.pool.buffer, 0, VK_INDEX_TYPE_UINT32);
         uint32_t max_draws = std::max(1u, device.properties.limits.maxDrawIndirectCount);
-        for (uint32_t first = 0; first < chunk_count; first += max_draws) {
-            uint32_t count = std::min(max_draws, chunk_count - first);
-            vkCmdDrawIndexedIndirect(commands, geometry.indirect.buffer, VkDeviceSize(first) * sizeof(VkDrawIndexedIndirectCommand),
-                                     count, sizeof(VkDrawIndexedIndirectCommand));
+        for (uint32_t first = 0; first < draw_count; first += max_draws) {
+            uint32_t count = std::min(max_draws, draw_count - first);
+            vkCmdDrawIndexedIndirect(commands, geometry.indirect.buffer,
+                                     VkDeviceSize(first_draw + first) * sizeof(VkDrawIndexedIndirectCommand), count,
+                                     sizeof(VkDrawIndexedIndirectCommand));
         }
     }
 
-    ImageRgba8 render(const Camera& camera, uint32_t width, uint32_t height, const PixelRect& region, const LodSelection* lod)
+    // One block's part of the region: a render pass into the block-sized targets, whose
+    // origin is the block's, with the block's projection and whole-block viewport, then the
+    // part copied to `out`'s readback buffer.
+    void recordBlockPass(VkCommandBuffer commands, const CanvasBlock& block, uint32_t first_draw, uint32_t draw_count,
+                         gpu::FrameConstants constants, const glm::mat4& view_projection, const Canvas& canvas,
+                         const Buffer& out)
     {
-        auto start = Clock::now();
-        if (!has_scene) failInput("render: no scene set");
-        if (region.empty() || region.x + region.width > width || region.y + region.height > height)
-            failInput("render: region {}x{}+{}+{} does not lie inside the {}x{} screen", region.width, region.height, region.x,
-                      region.y, width, height);
-        ensureTargets(width, height);
-        const LodSelection& selection = lod ? *lod : fullDetail(camera, width, height);
+        const PixelRect origin = canvas.nominalBlock(block.column, block.row);
+        label(commands, fmt::format("block {},{}", block.column, block.row));
+        constants.view_projection = blockProjection(view_projection, canvas, block.column, block.row);
 
-        gpu::FrameConstants constants{};
-        constants.view_projection = viewProjection(camera, float(width) / float(height));
-        constants.light_direction = glm::vec4(glm::normalize(glm::vec3(0.35f, 0.8f, 0.48f)), 0.0f);
-        constants.jobs = geometry.jobs.address;
-        auto cull_start = Clock::now();
-        planFrame(scene, selection, region, demand);
-        stats.cull_ms = msSince(cull_start);
-        if (!tessera::fits(geometry, demand))
-            failInput("the frame needs {:.1f} MiB of device geometry ({} objects, {} triangles) but the {:.1f} MiB budget "
-                      "leaves {:.1f} MiB: lower --budget or raise --device-memory",
-                      double((demand.geometry_pages + demand.output_pages) * kPageBytes) / double(1 << 20), demand.objects.size(),
-                      demand.triangles, double(budget) / double(1 << 20),
-                      double(uint64_t(geometry.residency.poolPages()) * kPageBytes) / double(1 << 20));
-        auto upload_start = Clock::now();
-        StreamStats streamed = streamFrame(geometry, device, upload, scene, selection, demand);
-        stats.upload_ms = msSince(upload_start);
-        stats.objects_drawn = streamed.jobs;
-        stats.triangles_drawn = demand.triangles;
-        stats.uploaded_bytes = streamed.uploaded_bytes;
-        stats.selection_bytes = demand.bytes;
-        stats.resident_bytes = geometry.residency.residentBytes();
-
-        VkCommandBuffer commands = beginCommands(device, frame);
-        vkCmdResetQueryPool(commands, timestamps, 0, 3);
-        vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_TOP_OF_PIPE_BIT, timestamps, 0);
-        recordReformation(commands, streamed.chunks);
-        vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, timestamps, 1);
-        label(commands, "region render");
-
+        // The previous pass (maybe in the other context's submission) copied from the colour
+        // target and tested against the depth target: both are written again here.
         VkImageMemoryBarrier2 to_attachment[2] = {{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2},
                                                   {VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2}};
         to_attachment[0].srcStageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
@@ -263,7 +244,8 @@ struct Renderer::Impl {
         depth_attachment.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
         depth_attachment.storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
         depth_attachment.clearValue.depthStencil = {0.0f, 0};  // reversed-Z: far is 0
-        VkRect2D area{{int32_t(region.x), int32_t(region.y)}, {region.width, region.height}};
+        const PixelRect& part = block.part;
+        VkRect2D area{{int32_t(part.x - origin.x), int32_t(part.y - origin.y)}, {part.width, part.height}};
         VkRenderingInfo rendering{VK_STRUCTURE_TYPE_RENDERING_INFO};
         rendering.renderArea = area;
         rendering.layerCount = 1;
@@ -271,10 +253,10 @@ struct Renderer::Impl {
         rendering.pColorAttachments = &color_attachment;
         rendering.pDepthAttachment = &depth_attachment;
         vkCmdBeginRendering(commands, &rendering);
-        VkViewport viewport{0.0f, 0.0f, float(width), float(height), 0.0f, 1.0f};  // the full screen, always
+        VkViewport viewport{0.0f, 0.0f, float(origin.width), float(origin.height), 0.0f, 1.0f};  // the whole block, always
         vkCmdSetViewport(commands, 0, 1, &viewport);
         vkCmdSetScissor(commands, 0, 1, &area);
-        recordDraws(commands, streamed.chunks, constants);
+        recordDraws(commands, first_draw, draw_count, constants);
         vkCmdEndRendering(commands);
 
         VkImageMemoryBarrier2 to_copy{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
@@ -292,9 +274,9 @@ struct Renderer::Impl {
 
         VkBufferImageCopy copy{};
         copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-        copy.imageOffset = {int32_t(region.x), int32_t(region.y), 0};
-        copy.imageExtent = {region.width, region.height, 1};
-        vkCmdCopyImageToBuffer(commands, color.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, readback.buffer, 1, &copy);
+        copy.imageOffset = {area.offset.x, area.offset.y, 0};
+        copy.imageExtent = {part.width, part.height, 1};
+        vkCmdCopyImageToBuffer(commands, color.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, out.buffer, 1, &copy);
 
         VkMemoryBarrier2 to_host{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
         to_host.srcStageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
@@ -306,8 +288,79 @@ struct Renderer::Impl {
         host_dependency.pMemoryBarriers = &to_host;
         vkCmdPipelineBarrier2(commands, &host_dependency);
         endLabel(commands);
-        vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, timestamps, 2);
-        submitAndWait(device, frame);
+    }
+
+    // Copies a block's part, read back into `from`, to its place in the region's image.
+    static void copyOut(const Buffer& from, const PixelRect& part, const PixelRect& region, ImageRgba8& out)
+    {
+        const auto* pixels = static_cast<const uint8_t*>(from.data);
+        size_t row_bytes = size_t(part.width) * 4;
+        for (uint32_t y = 0; y < part.height; ++y)
+            std::memcpy(out.row(part.y - region.y + y) + size_t(part.x - region.x) * 4, pixels + y * row_bytes, row_bytes);
+    }
+
+    void render(const Camera& camera, const Canvas& canvas, const PixelRect& region, const LodSelection* lod, ImageRgba8& out)
+    {
+        auto start = Clock::now();
+        if (!has_scene) failInput("render: no scene set");
+        if (region.empty() || region.right() > canvas.width || region.bottom() > canvas.height)
+            failInput("render: region {}x{}+{}+{} does not lie inside the {}x{} screen", region.width, region.height, region.x,
+                      region.y, canvas.width, canvas.height);
+        ensureTargets(canvas);
+        const LodSelection& selection = lod ? *lod : fullDetail(camera, canvas);
+
+        gpu::FrameConstants constants{};
+        const glm::mat4 view_projection = viewProjection(camera, float(canvas.width) / float(canvas.height));
+        constants.light_direction = glm::vec4(glm::normalize(glm::vec3(0.35f, 0.8f, 0.48f)), 0.0f);
+        constants.jobs = geometry.jobs.address;
+        auto cull_start = Clock::now();
+        planFrame(scene, selection, canvas, region, demand);
+        stats.cull_ms = msSince(cull_start);
+        if (!tessera::fits(geometry, demand))
+            failInput("the frame needs {:.1f} MiB of device geometry ({} objects, {} triangles) but the {:.1f} MiB budget "
+                      "leaves {:.1f} MiB: lower --budget or raise --device-memory",
+                      double((demand.geometry_pages + demand.output_pages) * kPageBytes) / double(1 << 20), demand.objects.size(),
+                      demand.triangles, double(budget) / double(1 << 20),
+                      double(uint64_t(geometry.residency.poolPages()) * kPageBytes) / double(1 << 20));
+        auto upload_start = Clock::now();
+        StreamStats streamed = streamFrame(geometry, device, upload, scene, selection, demand);
+        stats.upload_ms = msSince(upload_start);
+        stats.objects_drawn = streamed.jobs;
+        stats.triangles_drawn = demand.triangles;
+        stats.uploaded_bytes = streamed.uploaded_bytes;
+        stats.selection_bytes = demand.bytes;
+        stats.resident_bytes = geometry.residency.residentBytes();
+
+        if (out.width != region.width || out.height != region.height) {
+            out.width = region.width;
+            out.height = region.height;
+            out.pixels.resize(region.area() * 4);
+        }
+        // Blocks alternate between two command contexts and readback buffers: block i is
+        // drawn while block i - 1's pixels are copied out.
+        const size_t blocks = demand.blocks.size();
+        for (size_t i = 0; i < blocks; ++i) {
+            CommandContext& context = frame[i % 2];
+            if (i >= 2) {
+                waitForCommands(device, context);
+                copyOut(readback[i % 2], demand.blocks[i - 2].part, region, out);
+            }
+            VkCommandBuffer commands = beginCommands(device, context);
+            if (i == 0) {
+                vkCmdResetQueryPool(commands, timestamps, 0, 3);
+                vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_TOP_OF_PIPE_BIT, timestamps, 0);
+                recordReformation(commands, streamed.chunks);
+                vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, timestamps, 1);
+            }
+            uint32_t first = streamed.block_first_draw[i], count = streamed.block_first_draw[i + 1] - first;
+            recordBlockPass(commands, demand.blocks[i], first, count, constants, view_projection, canvas, readback[i % 2]);
+            if (i + 1 == blocks) vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, timestamps, 2);
+            submitCommands(device, context);
+        }
+        for (size_t i = blocks >= 2 ? blocks - 2 : 0; i < blocks; ++i) {
+            waitForCommands(device, frame[i % 2]);
+            copyOut(readback[i % 2], demand.blocks[i].part, region, out);
+        }
         finishFrame(geometry);
 
         uint64_t ticks[3] = {0, 0, 0};
@@ -316,25 +369,21 @@ struct Renderer::Impl {
         double period = double(device.properties.limits.timestampPeriod) * 1e-6;
         stats.reform_ms = double(ticks[1] - ticks[0]) * period;
         stats.gpu_ms = double(ticks[2] - ticks[0]) * period;
-
-        ImageRgba8 image(region.width, region.height);
-        std::memcpy(image.pixels.data(), readback.data, image.pixels.size());
         stats.frame_ms = msSince(start);
-        return image;
     }
 };
 
 Renderer::Renderer(const RendererOptions& options) : impl_(std::make_unique<Impl>(options)) {}
 Renderer::~Renderer() = default;
 void Renderer::setScene(const SceneView& scene) { impl_->setScene(scene); }
-bool Renderer::fits(const LodSelection& lod, uint32_t screen_width, uint32_t screen_height, const PixelRect& region)
+bool Renderer::fits(const LodSelection& lod, const Canvas& canvas, const PixelRect& region)
 {
-    return impl_->fits(lod, screen_width, screen_height, region);
+    return impl_->fits(lod, canvas, region);
 }
-ImageRgba8 Renderer::render(const Camera& camera, uint32_t screen_width, uint32_t screen_height, const PixelRect& region,
-                            const LodSelection* lod)
+void Renderer::render(const Camera& camera, const Canvas& canvas, const PixelRect& region, const LodSelection* lod,
+                      ImageRgba8& out)
 {
-    return impl_->render(camera, screen_width, screen_height, region, lod);
+    impl_->render(camera, canvas, region, lod, out);
 }
 const RenderStats& Renderer::lastStats() const { return impl_->stats; }
 bool Renderer::validationEnabled() const { return impl_->device.validation; }

@@ -2,13 +2,13 @@
 // What a worker does with its GPU, behind an interface free of Vulkan types (the coordinator
 // never includes a Vulkan header).
 //
-// A Renderer draws any pixel rectangle of the full W x H screen. The region is rendered
-// with the full-screen projection and the full-screen viewport into attachments laid out in
-// full-screen pixel coordinates, with render area and scissor set to the region: every pixel
-// goes through exactly the arithmetic of a full-screen render, so a region's pixels are bit
-// for bit those of the same rectangle of the full frame, on any GPU. (A viewport shifted by
-// the region origin would round the viewport transform differently and move sub-pixel
-// vertex positions; see docs/architecture.md.)
+// A Renderer draws any pixel rectangle of a W x H screen, laid out as canvas blocks
+// (scene/canvas.h). The region is drawn block by block: each part of it inside block b is
+// rendered with b's projection and b's whole-block viewport into a block-sized attachment whose
+// origin is b's origin, with render area and scissor set to the part. Every pixel therefore goes
+// through exactly the arithmetic of the single-worker render of the same screen, so a region's
+// pixels are bit for bit those of the same rectangle of the full frame, on any GPU; and the
+// render targets are one block (two readback buffers of a block besides), whatever the screen.
 
 #include <cstdint>
 #include <memory>
@@ -18,6 +18,7 @@
 #include "lod/lod_selection.h"
 #include "mesh_prefix.h"
 #include "scene/camera.h"
+#include "scene/canvas.h"
 #include "scene/scene.h"
 #include "scene/screen_rect.h"
 #include "util/image.h"
@@ -57,15 +58,27 @@ public:
     void setScene(const SceneView& scene);
 
     // Whether the frame `lod` selects for `region` fits the device memory budget (the
-    // selected geometry of the objects covering the region, and their reformed indices).
-    bool fits(const LodSelection& lod, uint32_t screen_width, uint32_t screen_height, const PixelRect& region);
+    // selected geometry of the objects covering the region, their reformed indices and draws).
+    bool fits(const LodSelection& lod, const Canvas& canvas, const PixelRect& region);
+    bool fits(const LodSelection& lod, uint32_t screen_width, uint32_t screen_height, const PixelRect& region)
+    {
+        return fits(lod, canvasFor(screen_width, screen_height), region);
+    }
 
-    // Renders `region` (inside the screen) of a screen_width x screen_height frame seen by
-    // `camera` with the LODs of `lod` (selected for that camera and screen), or at full detail
-    // without one, and returns the region's pixels. Throws InputError when the frame does not
-    // fit the budget (see fits()).
+    // Renders `region` (inside the screen) of the `canvas` screen seen by `camera` with the
+    // LODs of `lod` (selected for that camera and screen), or at full detail without one, into
+    // `out` (resized to the region; its memory is reused from call to call). Throws
+    // InputError when the frame does not fit the budget (see fits()).
+    void render(const Camera& camera, const Canvas& canvas, const PixelRect& region, const LodSelection* lod,
+                ImageRgba8& out);
+    // The same, returning the region's pixels, on the canvas of a screen_width x screen_height screen.
     ImageRgba8 render(const Camera& camera, uint32_t screen_width, uint32_t screen_height, const PixelRect& region,
-                      const LodSelection* lod = nullptr);
+                      const LodSelection* lod = nullptr)
+    {
+        ImageRgba8 out;
+        render(camera, canvasFor(screen_width, screen_height), region, lod, out);
+        return out;
+    }
 
     const RenderStats& lastStats() const;
     // What of each mesh the device holds now (after the last frame): the last frame's need.

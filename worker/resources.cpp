@@ -191,6 +191,12 @@ VkCommandBuffer beginCommands(const Device&, CommandContext& context)
 
 void submitAndWait(const Device& device, CommandContext& context)
 {
+    submitCommands(device, context);
+    waitForCommands(device, context);
+}
+
+void submitCommands(const Device& device, CommandContext& context)
+{
     VK_CHECK(vkEndCommandBuffer(context.commands));
     VkCommandBufferSubmitInfo command{VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO};
     command.commandBuffer = context.commands;
@@ -198,6 +204,10 @@ void submitAndWait(const Device& device, CommandContext& context)
     submit.commandBufferInfoCount = 1;
     submit.pCommandBufferInfos = &command;
     VK_CHECK(vkQueueSubmit2(device.queue, 1, &submit, context.fence));
+}
+
+void waitForCommands(const Device& device, CommandContext& context)
+{
     VK_CHECK(vkWaitForFences(device.device, 1, &context.fence, VK_TRUE, UINT64_MAX));
     VK_CHECK(vkResetFences(device.device, 1, &context.fence));
 }

@@ -55,5 +55,8 @@ void createCommandContext(CommandContext& result, const Device& device, const st
 void destroyCommandContext(CommandContext& context, const Device& device);
 VkCommandBuffer beginCommands(const Device& device, CommandContext& context);
 void submitAndWait(const Device& device, CommandContext& context);
+// submitAndWait in two halves, so that the CPU can work while the device runs a submission.
+void submitCommands(const Device& device, CommandContext& context);
+void waitForCommands(const Device& device, CommandContext& context);
 
 }  // namespace tessera

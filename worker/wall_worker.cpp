@@ -14,7 +14,7 @@
 
 #include "balance/balancer.h"
 #include "balance/footprints.h"
-#include "balance/wall_layout.h"
+#include "wall/wall_layout.h"
 #include "lod/lod_selection.h"
 #include "device.h"
 #include "renderer.h"
@@ -56,7 +56,7 @@ public:
           exchange_segment_(SharedSegment::open(control_->exchange_segment, SharedSegment::Access::ReadWrite)),
           transport_(exchange_segment_.data(), exchange_segment_.size(), rank, [this] { checkCoordinator(); }),
           pool_(std::max(1u, control_->balance_threads)),
-          balancer_(layout_, BalanceSettings{BalanceMode(control_->balance_mode), control_->strip_count, control_->time_damping}, pool_),
+          balancer_(layout_.shape(), layout_.screenWidth(), layout_.screenHeight(), BalanceSettings{BalanceMode(control_->balance_mode), control_->strip_count, control_->time_damping}, pool_),
           tile_rect_(layout_.tile(rank)),
           tile_(tile_rect_.width, tile_rect_.height)
     {

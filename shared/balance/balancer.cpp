@@ -31,21 +31,22 @@ std::string_view balanceModeName(BalanceMode mode)
     return "?";
 }
 
-Balancer::Balancer(const WallLayout& wall, const BalanceSettings& settings, ThreadPool& pool)
-    : wall_(wall), settings_(settings), pool_(pool)
+Balancer::Balancer(const TreeShape& shape, uint32_t screen_width, uint32_t screen_height, const BalanceSettings& settings,
+                   ThreadPool& pool)
+    : shape_(shape), screen_{0, 0, screen_width, screen_height}, settings_(settings), pool_(pool)
 {
-    if (wall.rows == 0 || wall.columns == 0 || wall.tile_width == 0 || wall.tile_height == 0)
-        failInput("wall: {}x{} tiles of {}x{} pixels hold no pixel", wall.rows, wall.columns, wall.tile_width,
-                  wall.tile_height);
-    if (wall.tile_width < wall.rows)
-        failInput("wall: tiles {} pixels wide are too narrow for {} rows", wall.tile_width, wall.rows);
+    if (shape.rows == 0 || shape.columns == 0 || screen_.empty())
+        failInput("balance: a {}x{} tree on a {}x{} screen holds no pixel", shape.rows, shape.columns, screen_width,
+                  screen_height);
+    if (screen_width < shape.leaves() || screen_height < shape.rows)
+        failInput("balance: a {}x{} screen is too small for {} workers", screen_width, screen_height, shape.leaves());
     if (settings.strip_count < 2) failInput("balance: the strip count must be at least 2, got {}", settings.strip_count);
     if (!(settings.time_damping > 0.0 && settings.time_damping <= 1.0))
         failInput("balance: the time damping must be in (0, 1], got {}", settings.time_damping);
-    tree_ = GpuTree::build(wall);
+    tree_ = GpuTree::build(shape);
     time_fraction_.assign(tree_.nodes().size(), -1.0);
     uint32_t depth = 0;
-    for (uint32_t w = 0; w < wall.workers(); ++w) depth = std::max(depth, tree_.depth(w));
+    for (uint32_t w = 0; w < shape.leaves(); ++w) depth = std::max(depth, tree_.depth(w));
     level_footprints_.resize(depth);
 }
 
@@ -69,9 +70,9 @@ static uint64_t parallelTrianglesIn(ThreadPool& pool, std::span<const ObjectFoot
 PixelRect Balancer::regionOf(uint32_t worker, std::span<const ObjectFootprint> footprints,
                              std::span<const double> last_render_ms)
 {
-    assert(worker < wall_.workers());
+    assert(worker < shape_.leaves());
     auto t0 = std::chrono::steady_clock::now();
-    PixelRect region{0, 0, wall_.screenWidth(), wall_.screenHeight()};
+    PixelRect region = screen_;
     std::span<const ObjectFootprint> current = footprints;  // T' of the level reached
     std::vector<PathStep> path = tree_.pathTo(worker);
     for (size_t d = 0; d < path.size(); ++d) {
@@ -92,9 +93,9 @@ std::vector<PixelRect> Balancer::allRegions(std::span<const ObjectFootprint> foo
                                             std::span<const double> last_render_ms)
 {
     auto t0 = std::chrono::steady_clock::now();
-    std::vector<PixelRect> regions(wall_.workers());
+    std::vector<PixelRect> regions(shape_.leaves());
     uint64_t busiest = 0;
-    walk(tree_.root(), 0, {0, 0, wall_.screenWidth(), wall_.screenHeight()}, footprints, last_render_ms, regions, busiest);
+    walk(tree_.root(), 0, screen_, footprints, last_render_ms, regions, busiest);
     stats_.triangles = busiest;
     stats_.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return regions;
@@ -198,13 +199,13 @@ double Balancer::timeUnder(const TreeChild& child, std::span<const double> last_
     const GpuNode& node = tree_.nodes()[child.index];
     double sum = 0.0;
     for (uint32_t c = node.column_begin; c < node.column_end; ++c)
-        for (uint32_t r = node.row_begin; r < node.row_end; ++r) sum += time_of(c * wall_.rows + r);
+        for (uint32_t r = node.row_begin; r < node.row_end; ++r) sum += time_of(c * shape_.rows + r);
     return sum;
 }
 
 uint32_t Balancer::timeSplit(uint32_t index, const PixelRect& region, std::span<const double> last_render_ms)
 {
-    assert(last_render_ms.empty() || last_render_ms.size() == wall_.workers());
+    assert(last_render_ms.empty() || last_render_ms.size() == shape_.leaves());
     const GpuNode& node = tree_.nodes()[index];
     uint32_t start = regionStart(region, node.axis), extent = regionExtent(region, node.axis);
     double& fraction = time_fraction_[index];

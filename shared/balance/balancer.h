@@ -30,7 +30,6 @@
 
 #include "balance/footprints.h"
 #include "balance/gpu_tree.h"
-#include "balance/wall_layout.h"
 #include "scene/screen_rect.h"
 #include "util/thread_pool.h"
 
@@ -57,9 +56,12 @@ struct BalanceStats {
 
 class Balancer {
 public:
-    // Throws InputError for a wall of no tiles, tiles narrower than the wall has rows (each
-    // column split keeps a pixel per worker), strip_count < 2 or a damping outside (0, 1].
-    Balancer(const WallLayout& wall, const BalanceSettings& settings, ThreadPool& pool);
+    // Balances a screen_width x screen_height screen among the leaves of a `shape` tree
+    // (workers: leaf indices). Throws InputError for an empty screen, a screen narrower than
+    // the shape has leaves (each split keeps a pixel per worker on both sides), strip_count < 2
+    // or a damping outside (0, 1].
+    Balancer(const TreeShape& shape, uint32_t screen_width, uint32_t screen_height, const BalanceSettings& settings,
+             ThreadPool& pool);
 
     // `worker`'s render region this frame: d single steps down its own path, each on the
     // footprints left by the previous one (O(objects + strips) per step in strips mode).
@@ -93,7 +95,8 @@ private:
         uint64_t triangles;
     };
 
-    WallLayout wall_;
+    TreeShape shape_;
+    PixelRect screen_;
     BalanceSettings settings_;
     ThreadPool& pool_;
     GpuTree tree_;

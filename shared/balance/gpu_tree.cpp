@@ -4,19 +4,30 @@
 
 namespace tessera {
 
-GpuTree GpuTree::build(const WallLayout& wall)
+TreeShape squarestShape(uint32_t leaves)
 {
-    assert(wall.rows >= 1 && wall.columns >= 1);
+    assert(leaves >= 1);
+    TreeShape shape;
+    // Integer test r * r <= K: no floating-point sqrt to round the wrong way.
+    for (uint32_t r = 1; uint64_t(r) * r <= leaves; ++r)
+        if (leaves % r == 0) shape.rows = r;
+    shape.columns = leaves / shape.rows;
+    return shape;
+}
+
+GpuTree GpuTree::build(const TreeShape& shape)
+{
+    assert(shape.rows >= 1 && shape.columns >= 1);
     GpuTree tree;
-    tree.wall_ = wall;
-    tree.nodes_.reserve(wall.workers() - 1);
-    tree.add(0, wall.columns, 0, wall.rows);
+    tree.shape_ = shape;
+    tree.nodes_.reserve(shape.leaves() - 1);
+    tree.add(0, shape.columns, 0, shape.rows);
     return tree;
 }
 
 TreeChild GpuTree::add(uint32_t c0, uint32_t c1, uint32_t r0, uint32_t r1)
 {
-    if (c1 - c0 == 1 && r1 - r0 == 1) return {c0 * wall_.rows + r0, true};
+    if (c1 - c0 == 1 && r1 - r0 == 1) return {c0 * shape_.rows + r0, true};
     uint32_t index = uint32_t(nodes_.size());
     nodes_.emplace_back();
     GpuNode node;
@@ -46,8 +57,8 @@ TreeChild GpuTree::add(uint32_t c0, uint32_t c1, uint32_t r0, uint32_t r1)
 
 std::vector<PathStep> GpuTree::pathTo(uint32_t worker) const
 {
-    assert(worker < wall_.workers());
-    uint32_t column = wall_.tileColumn(worker), row = wall_.tileRow(worker);
+    assert(worker < shape_.leaves());
+    uint32_t column = shape_.column(worker), row = shape_.row(worker);
     std::vector<PathStep> path;
     TreeChild at = root();
     while (!at.leaf) {

@@ -3,20 +3,33 @@
 // fig. 3.5): workers are its leaves, every inner node splits its screen region in two with
 // one line, weighted by balRatio = ncl / ncr, the number of workers under each child.
 //
-// Shape, for an R x C wall: a node covering tile columns [c0, c1) x rows [r0, r1) splits the
+// Shape, for an R x C grid of leaves (a wall's tiles, or the squarest grid of the workers
+// left after a failure): a node covering columns [c0, c1) x rows [r0, r1) splits the
 // columns while it has more than one (a vertical line), then the rows (a horizontal line), so
 // the upper levels split columns and the lower ones rows on every path, as in fig. 3.5.
 // [design] The first child (left, or top) takes floor(n / 2) of the node's n columns or rows
 // and the second the rest, so for 3 columns the left child holds 1 column and the right 2.
-// A leaf is one tile, and its worker is the tile's column-major number (wall_layout.h).
-// Depth of a worker <= ceil(log2 C) + ceil(log2 R).
+// A leaf is one cell of the grid, numbered column-major as the wall's tiles are
+// (wall/wall_layout.h): leaf = column * R + row. Depth of a leaf <= ceil(log2 C) + ceil(log2 R).
 
 #include <cstdint>
 #include <vector>
 
-#include "balance/wall_layout.h"
-
 namespace tessera {
+
+// The grid of the tree's leaves.
+struct TreeShape {
+    uint32_t rows = 1;
+    uint32_t columns = 1;
+    uint32_t leaves() const { return rows * columns; }
+    uint32_t column(uint32_t leaf) const { return leaf / rows; }
+    uint32_t row(uint32_t leaf) const { return leaf % rows; }
+    bool operator==(const TreeShape&) const = default;
+};
+
+// The squarest grid of `leaves` leaves: rows = the largest divisor of K that is <= sqrt(K),
+// columns = K / rows (4 -> 2x2, 6 -> 2x3, 3 -> 1x3, 5 -> 1x5). leaves >= 1.
+TreeShape squarestShape(uint32_t leaves);
 
 enum class SplitAxis {
     Columns,  // a vertical line: splits x into left | right
@@ -53,10 +66,10 @@ struct PathStep {
 
 class GpuTree {
 public:
-    // Any layout with rows, columns >= 1.
-    static GpuTree build(const WallLayout& wall);
+    // Any shape with rows, columns >= 1.
+    static GpuTree build(const TreeShape& shape);
 
-    const WallLayout& wall() const { return wall_; }
+    const TreeShape& shape() const { return shape_; }
     // Inner nodes, parents before children; empty for a single worker.
     const std::vector<GpuNode>& nodes() const { return nodes_; }
     // The root: node 0, or leaf 0 when the wall has one tile.
@@ -68,7 +81,7 @@ public:
 private:
     TreeChild add(uint32_t c0, uint32_t c1, uint32_t r0, uint32_t r1);
 
-    WallLayout wall_;
+    TreeShape shape_;
     std::vector<GpuNode> nodes_;
 };
 

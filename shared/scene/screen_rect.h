@@ -1,6 +1,6 @@
 #pragma once
-// Pixel rectangles on the full screen, and where an object's bounds land on it.
-// Shared by the worker's culling and (next) the load balancer's strip counting.
+// Where an object's bounds land on the screen: the worker's culling and the load balancer's
+// footprints.
 
 #include <algorithm>
 #include <cstdint>
@@ -9,28 +9,9 @@
 #include <glm/glm.hpp>
 
 #include "scene/aabb.h"
+#include "util/pixel_rect.h"
 
 namespace tessera {
-
-// A rectangle of whole pixels: [x, x + width) x [y, y + height), y down from the top row.
-struct PixelRect {
-    uint32_t x = 0;
-    uint32_t y = 0;
-    uint32_t width = 0;
-    uint32_t height = 0;
-
-    bool empty() const { return width == 0 || height == 0; }
-    uint64_t area() const { return uint64_t(width) * height; }
-    bool operator==(const PixelRect&) const = default;
-};
-
-inline PixelRect intersect(const PixelRect& a, const PixelRect& b)
-{
-    uint32_t x0 = std::max(a.x, b.x), y0 = std::max(a.y, b.y);
-    uint32_t x1 = std::min(a.x + a.width, b.x + b.width), y1 = std::min(a.y + a.height, b.y + b.height);
-    if (x1 <= x0 || y1 <= y0) return {};
-    return {x0, y0, x1 - x0, y1 - y0};
-}
 
 // Screen-space extent of a box, in continuous pixel coordinates of a W x H screen.
 struct ScreenExtent {

@@ -39,12 +39,6 @@ const char* nameOf(SyncPoint point)
     return "?";
 }
 
-bool inside(const PixelRect& inner, const PixelRect& outer)
-{
-    return inner.x >= outer.x && inner.y >= outer.y && uint64_t(inner.x) + inner.width <= uint64_t(outer.x) + outer.width &&
-           uint64_t(inner.y) + inner.height <= uint64_t(outer.y) + outer.height;
-}
-
 void checkSizes(uint32_t workers, uint32_t width, uint32_t height)
 {
     if (workers < 1 || workers > kShmMaxWorkers || width < 1 || width > kMaxPieceSide || height < 1 ||
