@@ -7,6 +7,8 @@ add_executable(tessera
   render_command.cpp
   bench_command.cpp
   export_command.cpp
+  run_options.cpp
+  display_check.cpp
   wall_run.cpp
   worker_processes.cpp
   run_report.cpp
@@ -18,4 +20,7 @@ add_executable(tessera
 add_dependencies(tessera tessera-worker)
 # meshoptimizer: only for `bench simplify`'s comparison (Debian ships its CMake config).
 find_package(meshoptimizer REQUIRED)
-target_link_libraries(tessera PRIVATE tessera_shared tessera_worker CLI11::CLI11 meshoptimizer::meshoptimizer tessera_warnings)
+# xcb: window mode checks that the wall's X displays can be reached before starting workers.
+pkg_check_modules(XCB REQUIRED IMPORTED_TARGET xcb)
+target_link_libraries(tessera PRIVATE tessera_shared tessera_worker CLI11::CLI11 meshoptimizer::meshoptimizer PkgConfig::XCB
+  tessera_warnings)

@@ -14,10 +14,12 @@
 
 #include "lod/lod_selection.h"
 #include "renderer.h"
+#include "run_options.h"
 #include "run_report.h"
 #include "scene_options.h"
 #include "util/error.h"
 #include "util/parse.h"
+#include "util/temp_directory.h"
 #include "wall/run_control.h"
 #include "wall_run.h"
 
@@ -91,13 +93,10 @@ std::vector<QualityRow> measureQuality(const SceneView& view, const CameraPath& 
 }
 
 // The comparison runs hold full detail too, so they take what the device reports.
-WallRunOptions wallRun(const BenchLodOptions& options, uint32_t w, uint32_t h, uint64_t frames, const std::string& out,
-                       bool memory_budget = true)
+WallRunOptions wallRun(const BenchLodOptions& options, uint64_t frames, const std::string& out, bool memory_budget = true)
 {
     WallRunOptions run;
-    run.layout = defaultWallFor(options.gpus);
-    run.layout.tile_width = w / run.layout.columns;
-    run.layout.tile_height = h / run.layout.rows;
+    run.layout = wallForScreen(options.gpus, options.screen, "--screen");
     run.frames = frames;
     run.save_frames = FrameList::parse("none");
     run.out_dir = out;
@@ -109,28 +108,46 @@ std::string budgetName(uint64_t budget) { return budget == kFullDetail ? "full" 
 
 void benchLod(const BenchLodOptions& options)
 {
-    auto [w, h] = parseExtent(options.screen, "--screen");
-    if (options.gpus < 1 || options.gpus > kMaxWorkers) failInput("--gpus: Tessera runs 1 to {} workers", kMaxWorkers);
-    if (options.frames == 0 || options.compare_frames == 0) failInput("--frames: must be at least 1");
     std::vector<uint64_t> budgets;
     for (const std::string& b : options.budgets) budgets.push_back(parseTriangleBudget(b, "--budgets"));
+    TempDirectory out("tessera-bench-lod");
+    // Every run is built and checked before the scene is loaded.
+    std::vector<WallRunOptions> runs;
+    for (uint64_t budget : budgets) {
+        runs.push_back(wallRun(options, options.frames, out.path().string()));
+        runs.back().triangle_budget = budget;
+        validateWallRun(runs.back());
+    }
+    struct Variant {
+        const char* name;
+        uint64_t budget;
+        BalanceMode mode;
+    };
+    const Variant variants[] = {{"LOD and balancing", kDefaultTriangleBudget, BalanceMode::Strips},
+                                {"LOD only (even split)", kDefaultTriangleBudget, BalanceMode::Even},
+                                {"balancing only (full detail)", kFullDetail, BalanceMode::Strips}};
+    std::vector<WallRunOptions> compare_runs;
+    for (const Variant& v : variants) {
+        if (!options.compare) break;
+        compare_runs.push_back(wallRun(options, options.compare_frames, out.path().string(), false));
+        compare_runs.back().triangle_budget = v.budget;
+        compare_runs.back().balance.mode = v.mode;
+        validateWallRun(compare_runs.back());
+    }
+    const uint32_t w = runs.front().layout.screenWidth(), h = runs.front().layout.screenHeight();
 
     Scene scene = loadSceneFromOptions(options.scene);
     SceneView view = scene.view();
     if (!view.hasLod()) failInput("bench lod: {} has no LOD data (use a cache, or let the scene be prepared)", scene.name);
     float aspect = float(w) / float(h);
     CameraPath path = sampledWalkthrough(view, aspect, options.frames);
-    std::filesystem::path out = std::filesystem::temp_directory_path() / fmt::format("tessera-bench-lod-{}", getpid());
-    std::filesystem::create_directories(out);
 
     std::vector<std::string> rows;
-    for (uint64_t budget : budgets) {
-        WallRunOptions run = wallRun(options, w, h, path.frames.size(), out.string());
-        run.triangle_budget = budget;
-        spdlog::info("N = {}: {} workers, {} frames", budgetName(budget), options.gpus, run.frames);
+    for (const WallRunOptions& run : runs) {
+        spdlog::info("N = {}: {} workers, {} frames", budgetName(run.triangle_budget), options.gpus, run.frames);
         RunSummary s = summarize(runWall(run, view, scene.name, path), run.layout);
         rows.push_back(fmt::format("| {} | {:.2f} | {:.2f} | {:.1f} | {:.2f} | {:.2f} | {:.3f} | {:.1f} | {:.1f} | {} |",
-                                   budgetName(budget), s.selected_triangles / 1e6, s.frames_per_second, s.lod_ms,
+                                   budgetName(run.triangle_budget), s.selected_triangles / 1e6, s.frames_per_second, s.lod_ms,
                                    s.uploaded_bytes / 1e6, s.selection_bytes / 1e6, s.coherence_ratio,
                                    s.resident_bytes_max / double(1 << 20), s.device_bytes_max / double(1 << 20),
                                    s.degraded_frames));
@@ -140,25 +157,16 @@ void benchLod(const BenchLodOptions& options)
     std::vector<std::string> compare_rows;
     if (options.compare) {
         CameraPath short_path = sampledWalkthrough(view, aspect, options.compare_frames);
-        struct Variant {
-            const char* name;
-            uint64_t budget;
-            BalanceMode mode;
-        };
-        for (Variant v : {Variant{"LOD and balancing", kDefaultTriangleBudget, BalanceMode::Strips},
-                          Variant{"LOD only (even split)", kDefaultTriangleBudget, BalanceMode::Even},
-                          Variant{"balancing only (full detail)", kFullDetail, BalanceMode::Strips}}) {
-            WallRunOptions run = wallRun(options, w, h, short_path.frames.size(), out.string(), false);
-            run.triangle_budget = v.budget;
-            run.balance.mode = v.mode;
-            spdlog::info("{}: {} workers, {} frames", v.name, options.gpus, run.frames);
+        for (size_t i = 0; i < compare_runs.size(); ++i) {
+            const WallRunOptions& run = compare_runs[i];
+            spdlog::info("{}: {} workers, {} frames", variants[i].name, options.gpus, run.frames);
             RunSummary s = summarize(runWall(run, view, scene.name, short_path), run.layout);
-            compare_rows.push_back(fmt::format("| {} | {} | {} | {:.3f} | {:.1f} | {:.3f} | {:.2f} |", v.name,
-                                               budgetName(v.budget), balanceModeName(v.mode), s.frames_per_second,
-                                               s.mean_frame_ms, s.balance_mean, s.mean_triangles_per_worker / 1e6));
+            compare_rows.push_back(fmt::format("| {} | {} | {} | {:.3f} | {:.1f} | {:.3f} | {:.2f} |", variants[i].name,
+                                               budgetName(run.triangle_budget), balanceModeName(run.balance.mode),
+                                               s.frames_per_second, s.mean_frame_ms, s.balance_mean,
+                                               s.mean_triangles_per_worker / 1e6));
         }
     }
-    std::filesystem::remove_all(out);
 
     fmt::print("{}, {} workers, {}x{} screen, {} frames evenly spaced along the walkthrough; PSNR over {} of them\n\n",
                scene.name, options.gpus, w, h, path.frames.size(), options.quality_frames);

@@ -17,6 +17,7 @@
 #include "lod/hausdorff.h"
 #include "lod/lod_prefix.h"
 #include "lod/simplify_mesh.h"
+#include "util/time.h"
 
 namespace tessera {
 
@@ -45,11 +46,6 @@ struct Level {
     uint32_t ours_triangles = 0, meshopt_triangles = 0;
     double ours_error = 0, meshopt_error = 0;  // relative to the bounding-box diagonal
 };
-
-double secondsSince(std::chrono::steady_clock::time_point start)
-{
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 // The `count` largest meshes of a scene (by triangles), as cases.
 void addLargestMeshes(const Scene& scene, const std::string& label, uint32_t count, std::vector<Case>& out)

@@ -7,10 +7,12 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include "run_options.h"
 #include "run_report.h"
 #include "scene_options.h"
 #include "util/error.h"
 #include "util/parse.h"
+#include "util/temp_directory.h"
 #include "wall/run_control.h"
 #include "wall_run.h"
 
@@ -29,42 +31,44 @@ struct BenchWallOptions {
 
 void benchWall(const BenchWallOptions& options)
 {
-    auto [screen_w, screen_h] = parseExtent(options.screen, "--screen");
     std::vector<BalanceMode> modes;
     for (const std::string& m : options.modes) modes.push_back(parseBalanceMode(m));
-    for (uint32_t k : options.gpus)
-        if (k < 1 || k > kMaxWorkers) failInput("--gpus: {} workers; Tessera runs 1 to {}", k, kMaxWorkers);
-
-    Scene scene = loadSceneFromOptions(options.scene);
-    SceneView view = scene.view();
-    CameraPath path = walkthroughPath(view, float(screen_w) / float(screen_h));
-    std::filesystem::path out = std::filesystem::temp_directory_path() / fmt::format("tessera-bench-wall-{}", getpid());
-    std::filesystem::create_directories(out);
-
-    std::vector<std::string> rows;
+    TempDirectory out("tessera-bench-wall");
+    // Every run is built and checked before the first starts.
+    std::vector<WallRunOptions> runs;
     for (uint32_t k : options.gpus) {
         for (BalanceMode mode : modes) {
             WallRunOptions run;
-            run.layout = defaultWallFor(k);
-            run.layout.tile_width = screen_w / run.layout.columns;
-            run.layout.tile_height = screen_h / run.layout.rows;
+            run.layout = wallForScreen(k, options.screen, "--screen");
             run.frames = options.frames;
             run.balance.mode = mode;
             run.balance.strip_count = options.strips;
             run.save_frames = FrameList::parse("none");
-            run.out_dir = out.string();
-            spdlog::info("{} workers ({}x{}), balance {}: {} frames", k, run.layout.rows, run.layout.columns,
-                         balanceModeName(mode), run.frames);
-            RunSummary s = summarize(runWall(run, view, scene.name, path), run.layout);
-            rows.push_back(fmt::format("| {} ({}x{}) | {} | {:.3f} | {:.3f} (frame {}) | {:.2f} | {:.1f}% | {:.2f} | {:.2f} | {:.2f} | {:.2f} |",
-                                       k, run.layout.rows, run.layout.columns, balanceModeName(mode), s.balance_mean,
-                                       s.balance_worst, s.balance_worst_frame, s.balancer_ms, s.balancer_share * 100.0,
-                                       s.exchange_bytes_per_frame / 1e6, s.sort_last_bytes_per_frame / 1e6,
-                                       s.frames_per_second, s.mean_triangles_per_worker / 1e6));
+            run.out_dir = out.path().string();
+            validateWallRun(run);
+            runs.push_back(run);
         }
     }
-    std::filesystem::remove_all(out);
-    fmt::print("{}, {}x{} screen, {} frames of the walkthrough\n\n", scene.name, screen_w, screen_h, options.frames);
+
+    Scene scene = loadSceneFromOptions(options.scene);
+    SceneView view = scene.view();
+    const WallLayout& first = runs.front().layout;
+    CameraPath path = walkthroughPath(view, float(first.screenWidth()) / float(first.screenHeight()));
+    std::vector<std::string> rows;
+    for (const WallRunOptions& run : runs) {
+        uint32_t k = run.layout.workers();
+        BalanceMode mode = run.balance.mode;
+        spdlog::info("{} workers ({}x{}), balance {}: {} frames", k, run.layout.rows, run.layout.columns, balanceModeName(mode),
+                     run.frames);
+        RunSummary s = summarize(runWall(run, view, scene.name, path), run.layout);
+        rows.push_back(fmt::format("| {} ({}x{}) | {} | {:.3f} | {:.3f} (frame {}) | {:.2f} | {:.1f}% | {:.2f} | {:.2f} | {:.2f} | {:.2f} |",
+                                   k, run.layout.rows, run.layout.columns, balanceModeName(mode), s.balance_mean,
+                                   s.balance_worst, s.balance_worst_frame, s.balancer_ms, s.balancer_share * 100.0,
+                                   s.exchange_bytes_per_frame / 1e6, s.sort_last_bytes_per_frame / 1e6,
+                                   s.frames_per_second, s.mean_triangles_per_worker / 1e6));
+    }
+    fmt::print("{}, {}x{} screen, {} frames of the walkthrough\n\n", scene.name, first.screenWidth(), first.screenHeight(),
+               options.frames);
     fmt::print("| workers (wall) | balance | triangles max/mean, mean | worst | balancer ms/frame | share of frame | "
                "exchange MB/frame | sort-last MB/frame | frames/s | M triangles/worker/frame |\n");
     fmt::print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");

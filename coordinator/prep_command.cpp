@@ -12,6 +12,7 @@
 #include "cache/scene_cache.h"
 #include "loaders/scene_source.h"
 #include "util/error.h"
+#include "util/time.h"
 
 namespace tessera {
 
@@ -23,11 +24,6 @@ struct PrepOptions {
     std::string cache_dir;
     uint32_t threads = 0;
 };
-
-double secondsSince(std::chrono::steady_clock::time_point start)
-{
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 void runPrep(const PrepOptions& options)
 {

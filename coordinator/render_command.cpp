@@ -1,6 +1,6 @@
 #include "render_command.h"
 
-#include <charconv>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 
@@ -8,10 +8,12 @@
 #include <spdlog/spdlog.h>
 #include <sys/statvfs.h>
 
+#include "run_options.h"
 #include "run_report.h"
 #include "scene_options.h"
 #include "util/error.h"
 #include "util/parse.h"
+#include "util/text.h"
 #include "wall/run_control.h"
 #include "wall/scene_segment.h"
 #include "wall_run.h"
@@ -20,19 +22,15 @@ namespace tessera {
 
 namespace {
 
-// Without --tile the 1920x1080 screen is shared among the tiles, so that runs with
-// different worker counts draw the same frame (strong scaling).
-constexpr uint32_t kDefaultScreenWidth = 1920;
-constexpr uint32_t kDefaultScreenHeight = 1080;
-constexpr uint32_t kMinTileSide = 16;
-
 struct RenderOptions {
     SceneOptions scene;
     uint32_t gpus = 0;         // 0: from --wall, else 1
-    std::string wall;          // RxC
+    std::string wall;          // RxC or FILE.json
     std::string tile;          // WxH
     std::string devices;       // I,J,...
     uint64_t frames = 1;
+    bool loop = false;
+    double linger_s = 0.0;
     std::string path = "walkthrough";
     std::string save_path;
     std::string camera;
@@ -42,65 +40,16 @@ struct RenderOptions {
     uint32_t balance_threads = 0;  // 0: the cores shared among the workers
     std::string budget = std::to_string(kDefaultTriangleBudget);
     std::string device_memory;     // empty: what the device reports
+    std::string display = "none";
     std::string out = "tessera-out";
     std::string save_frames = "last";
     bool region_outlines = false;
     std::string stats;
     bool validation = false;
     double sync_timeout_s = 120.0;
+    double hang_timeout_s = 2.0;
+    uint32_t restarts = 3;
 };
-
-std::vector<uint32_t> parseDevices(const std::string& text, uint32_t workers)
-{
-    std::vector<uint32_t> devices;
-    if (text.empty()) return devices;
-    const char* p = text.data();
-    const char* end = p + text.size();
-    for (;;) {
-        uint32_t value = 0;
-        auto [next, ec] = std::from_chars(p, end, value);
-        if (ec != std::errc() || (next != end && *next != ','))
-            failInput("--device: expected device indices like 0,1,2, got '{}'", text);
-        devices.push_back(value);
-        if (next == end) break;
-        p = next + 1;
-    }
-    if (devices.size() == 1) devices.assign(workers, devices[0]);
-    if (devices.size() != workers)
-        failInput("--device {}: names {} devices for {} workers (give one per worker, or one for all)", text, devices.size(), workers);
-    return devices;
-}
-
-WallLayout wallFromOptions(const RenderOptions& options)
-{
-    WallLayout layout;
-    if (!options.wall.empty()) {
-        auto [rows, columns] = parseExtent(options.wall, "--wall (rows x columns)");
-        layout.rows = rows;
-        layout.columns = columns;
-        uint64_t k = uint64_t(rows) * columns;
-        if (options.gpus != 0 && k != options.gpus)
-            failInput("--wall {} has {} tiles but --gpus is {}: one GPU drives one tile", options.wall, k, options.gpus);
-    } else {
-        layout = defaultWallFor(options.gpus == 0 ? 1 : options.gpus);
-    }
-    if (layout.workers() < 1 || layout.workers() > kMaxWorkers)
-        failInput("--gpus/--wall: {} workers; Tessera runs 1 to {}", layout.workers(), kMaxWorkers);
-    if (!options.tile.empty()) {
-        auto [w, h] = parseExtent(options.tile, "--tile");
-        layout.tile_width = w;
-        layout.tile_height = h;
-    } else {
-        layout.tile_width = kDefaultScreenWidth / layout.columns;
-        layout.tile_height = kDefaultScreenHeight / layout.rows;
-    }
-    if (layout.tile_width < kMinTileSide || layout.tile_height < kMinTileSide)
-        failInput("--tile {}x{}: tiles must be at least {}x{} pixels", layout.tile_width, layout.tile_height, kMinTileSide, kMinTileSide);
-    if (uint64_t(layout.tile_width) * layout.columns > 16384 || uint64_t(layout.tile_height) * layout.rows > 16384)
-        failInput("the {}x{} screen is larger than 16384 pixels on a side, which today's workers cannot hold",
-                  uint64_t(layout.tile_width) * layout.columns, uint64_t(layout.tile_height) * layout.rows);
-    return layout;
-}
 
 CameraPath pathFromOptions(const RenderOptions& options, const SceneView& view, float aspect)
 {
@@ -120,34 +69,38 @@ void checkSharedMemory(const WallLayout& layout, size_t scene_bytes)
     double free_bytes = double(fs.f_bavail) * double(fs.f_frsize);
     double k = layout.workers();
     double tile = double(layout.tile_width) * layout.tile_height * 4.0;
-    double need = double(scene_bytes) + k * (k - 1.0) * 2.0 * tile + k * tile;
+    // Two display buffers a tile, rings of at most 8 MiB a sender in each of two slots.
+    double need = double(scene_bytes) + 2.0 * k * tile + 2.0 * k * 8.0 * (1 << 20);
     if (need > free_bytes)
         failInput("this run needs about {:.0f} MiB of shared memory and /dev/shm has {:.0f} MiB free", need / (1 << 20),
                   free_bytes / (1 << 20));
 }
 
-void runRender(const RenderOptions& options)
+// Every option, checked before the scene is loaded or any process starts.
+WallRunOptions runFromOptions(const RenderOptions& options)
 {
     WallRunOptions run;
-    run.layout = wallFromOptions(options);
-    const uint32_t workers = run.layout.workers();
-    run.devices = parseDevices(options.devices, workers);
-    if (options.frames == 0) failInput("--frames: must be at least 1");
+    run.layout = wallFromOptions(options.wall, options.tile, options.gpus);
+    run.devices = parseDevices(options.devices, run.layout.workers());
     run.frames = options.frames;
+    run.loop = options.loop;
+    run.linger_s = options.linger_s;
     run.balance.mode = parseBalanceMode(options.balance);
     run.balance.strip_count = options.strips;
     run.balance.time_damping = options.damping;
     run.balance_threads = options.balance_threads;
     run.triangle_budget = parseTriangleBudget(options.budget, "--budget");
     if (!options.device_memory.empty()) run.device_memory = parseBytes(options.device_memory, "--device-memory");
+    if (options.display == "x11") run.display = DisplayMode::X11;
+    else if (options.display != "none") failInput("--display: expected x11 or none, got '{}'", options.display);
     run.save_frames = FrameList::parse(options.save_frames);
-    if (run.save_frames.largestNamed() >= run.frames)
-        failInput("--save-frames {}: frame {} is past the run's last frame {}", options.save_frames,
-                  run.save_frames.largestNamed(), run.frames - 1);
     run.region_outlines = options.region_outlines;
     run.validation = options.validation;
-    if (!(options.sync_timeout_s > 0.0)) failInput("--sync-timeout: must be positive");
-    run.timeout = std::chrono::milliseconds(int64_t(options.sync_timeout_s * 1000.0));
+    run.timeout = secondsOption(options.sync_timeout_s, "--sync-timeout", 0.01, 86400.0);
+    run.hang_timeout = secondsOption(options.hang_timeout_s, "--hang-timeout", 0.1, 86400.0);
+    run.restarts = options.restarts;
+    const char* spare = std::getenv("TESSERA_TEST_SPARE_HUNG");
+    run.spare_hung = spare && std::string(spare) == "1";
 
     std::error_code ec;
     std::filesystem::create_directories(options.out, ec);
@@ -159,6 +112,14 @@ void runRender(const RenderOptions& options)
         if (stats.has_parent_path() && !std::filesystem::is_directory(stats.parent_path()))
             failInput("--stats {}: directory {} does not exist", options.stats, stats.parent_path().string());
     }
+    validateWallRun(run);
+    return run;
+}
+
+void runRender(const RenderOptions& options)
+{
+    WallRunOptions run = runFromOptions(options);
+    const uint32_t workers = run.layout.workers();
 
     Scene scene = loadSceneFromOptions(options.scene);
     SceneView view = scene.view();
@@ -167,20 +128,26 @@ void runRender(const RenderOptions& options)
     if (!options.save_path.empty()) saveCameraPath(path, options.save_path);
     checkSharedMemory(run.layout, sceneSegmentBytes(view, scene.name));
 
-    spdlog::info("{} worker(s): {}x{} wall of {}x{} tiles ({}x{} screen), balance {}, {} frame(s)", workers, run.layout.rows,
+    spdlog::info("{} worker(s): {}x{} wall of {}x{} tiles ({}x{} screen), balance {}, {}", workers, run.layout.rows,
                  run.layout.columns, run.layout.tile_width, run.layout.tile_height, run.layout.screenWidth(),
-                 run.layout.screenHeight(), balanceModeName(run.balance.mode), run.frames);
+                 run.layout.screenHeight(), balanceModeName(run.balance.mode),
+                 run.loop ? std::string("looping until Ctrl-C") : fmt::format("{} frame(s)", run.frames));
     WallRunResult result = runWall(run, view, scene.name, path);
     if (!options.stats.empty()) writeStatsCsv(options.stats, result);
 
-    fmt::print("{}: {} worker(s) on {}, {}x{} wall of {}x{} tiles, balance {}\n", scene.name, workers,
+    SceneStats size = computeStats(view);
+    fmt::print("{}: {} triangles in {} objects\n", scene.name, groupedNumber(size.triangles), groupedNumber(size.objects));
+    fmt::print("{} worker(s) on {}, {}x{} wall of {}x{} tiles, balance {}\n", workers,
                result.device_names.empty() ? "?" : result.device_names[0], run.layout.rows, run.layout.columns,
                run.layout.tile_width, run.layout.tile_height, balanceModeName(run.balance.mode));
     fmt::print("{}", formatSummary(summarize(result, run.layout)));
+    fmt::print("{}", formatFaults(result));
     if (!result.written.empty())
         fmt::print("wrote {} wall image(s) and their tiles to {} (last: {})\n", result.written.size(), run.out_dir,
                    std::filesystem::path(result.written.back()).filename().string());
-    if (!options.stats.empty()) fmt::print("wrote {}\n", std::filesystem::absolute(options.stats).string());
+    if (!options.stats.empty())
+        fmt::print("wrote {} and {}\n", std::filesystem::absolute(options.stats).string(),
+                   std::filesystem::absolute(faultsCsvPath(options.stats)).string());
 }
 
 }  // namespace
@@ -195,12 +162,14 @@ void addRenderCommand(CLI::App& app)
     command->add_option("--scene", options->scene.spec, "plant, plant:SIZE[:SEED], a .gltf/.glb/.ply file or a .tcache cache (default: plant)");
     addReplicateOption(*command, options->scene);
     addCacheOptions(*command, options->scene);
-    command->add_option("--gpus", options->gpus, "Worker processes, one per GPU and monitor tile (1-16; default: from --wall, else 1)")
+    command->add_option("--gpus", options->gpus, "Worker processes, one per GPU and monitor tile (1-64; default: from --wall, else 1)")
         ->check(CLI::Range(1u, kMaxWorkers));
-    command->add_option("--wall", options->wall, "RxC: rows x columns of monitor tiles (default: as square as --gpus allows)");
-    command->add_option("--tile", options->tile, "WxH: pixels per monitor tile (default: 1920x1080 shared among the tiles)");
+    command->add_option("--wall", options->wall, "RxC (rows x columns of monitor tiles) or a wall file FILE.json (launch/walls/)");
+    command->add_option("--tile", options->tile, "WxH: pixels per monitor tile with --wall RxC (default: 1920x1080 shared among the tiles)");
     command->add_option("--device", options->devices, "Vulkan device of each worker: I,J,... or one for all (default: round-robin)");
     command->add_option("--frames", options->frames, "Frames to render; a shorter path loops")->capture_default_str();
+    command->add_flag("--loop", options->loop, "Repeat the camera path until Ctrl-C or SIGTERM");
+    command->add_option("--linger", options->linger_s, "Seconds to keep the last frame on the displays before the windows close");
     command->add_option("--path", options->path, "Camera path: walkthrough (1,200 frames from the scene's bounds) or a JSON file")
         ->capture_default_str();
     command->add_option("--save-path", options->save_path, "Write the camera path used to this JSON file");
@@ -216,14 +185,20 @@ void addRenderCommand(CLI::App& app)
         ->capture_default_str();
     command->add_option("--device-memory", options->device_memory,
                         "Device memory each worker may allocate, e.g. 512M or 2G (default: what the device reports)");
+    command->add_option("--display", options->display, "x11: every tile in its own window, presented by its worker; none: headless")
+        ->capture_default_str();
     command->add_option("--out", options->out, "Directory for wall-FRAME.png and tile-J-FRAME.png")->capture_default_str();
     command->add_option("--save-frames", options->save_frames, "Frames to write: last, all, none or a list like 0,10,20-30")
         ->capture_default_str();
-    command->add_flag("--region-outlines", options->region_outlines, "Draw each worker's region borders into the saved images");
-    command->add_option("--stats", options->stats, "Write every worker's per-frame measurements to this CSV file");
+    command->add_flag("--region-outlines", options->region_outlines, "Draw each worker's region borders into the tiles");
+    command->add_option("--stats", options->stats, "Write every worker's per-frame measurements to this CSV file (faults beside it)");
     command->add_flag("--validation", options->validation, "Enable the Khronos validation layer in every worker; any message fails the run");
-    command->add_option("--sync-timeout", options->sync_timeout_s, "Seconds any process waits for another before the run fails")
+    command->add_option("--sync-timeout", options->sync_timeout_s, "Seconds a worker waits for the coordinator before it gives up")
         ->capture_default_str();
+    command->add_option("--hang-timeout", options->hang_timeout_s,
+                        "Seconds without a sign of life before a worker is declared hung (at least a few frame times)")
+        ->capture_default_str();
+    command->add_option("--restarts", options->restarts, "Restarts per worker after it fails (0: none)")->capture_default_str();
     command->callback([options] { runRender(*options); });
 }
 

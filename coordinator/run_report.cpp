@@ -35,7 +35,8 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
             bytes += double(w.bytes_sent);
             slowest_balancer = std::max(slowest_balancer, w.lod_ms + w.balance_ms);
         }
-        double mean = double(total) / double(workers.size());
+        s.frames_short_handed += workers.size() < layout.workers() ? 1 : 0;
+        double mean = workers.empty() ? 0.0 : double(total) / double(workers.size());
         double ratio = mean > 0.0 ? double(most) / mean : 1.0;
         balance_sum += ratio;
         if (ratio > s.balance_worst) {
@@ -65,30 +66,68 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
     return s;
 }
 
+std::filesystem::path faultsCsvPath(const std::filesystem::path& stats)
+{
+    std::filesystem::path faults = stats;
+    faults.replace_filename(stats.stem().string() + "-faults" + stats.extension().string());
+    return faults;
+}
+
 void writeStatsCsv(const std::filesystem::path& file, const WallRunResult& result)
 {
     std::ofstream out(file);
     if (!out) failInput("--stats {}: cannot be written", file.string());
-    out << "frame,worker,region_x,region_y,region_width,region_height,objects,triangles,balancer_triangles,"
-           "lod_budget,selected_triangles,selection_hash,degraded,resident_bytes,uploaded_bytes,selection_bytes,device_bytes,"
-           "bytes_sent,bytes_received,camera_sync_ms,lod_ms,balance_ms,render_ms,upload_ms,reform_ms,gpu_ms,send_ms,"
-           "render_sync_ms,receive_ms,display_ms,display_sync_ms,frame_ms\n";
+    out << "frame,worker,epoch,live_workers,tiles_shown,region_x,region_y,region_width,region_height,objects,triangles,"
+           "balancer_triangles,lod_budget,selected_triangles,selection_hash,degraded,resident_bytes,uploaded_bytes,"
+           "selection_bytes,device_bytes,bytes_sent,bytes_received,camera_sync_ms,lod_ms,balance_ms,render_ms,upload_ms,"
+           "reform_ms,gpu_ms,render_sync_ms,exchange_ms,display_ms,display_sync_ms,frame_ms\n";
     for (uint64_t f = 0; f < result.frames.size(); ++f) {
         double frame_ms = f < result.frame_ms.size() ? result.frame_ms[f] : 0.0;
-        for (uint32_t w = 0; w < result.frames[f].size(); ++w) {
-            const WorkerFrameStats& s = result.frames[f][w];
-            out << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},", f, w, s.region.x, s.region.y,
-                               s.region.width, s.region.height, s.objects_submitted, s.triangles_submitted,
-                               s.balancer_triangles, s.lod_budget, s.selected_triangles, s.selection_hash, s.degraded,
-                               s.resident_bytes,
-                               s.uploaded_bytes, s.selection_bytes, s.device_bytes, s.bytes_sent, s.bytes_received);
-            out << fmt::format("{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n",
+        for (const WorkerFrameStats& s : result.frames[f]) {
+            out << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},", f, s.worker, s.epoch,
+                               s.live_workers, s.tiles_shown, s.region.x, s.region.y, s.region.width, s.region.height,
+                               s.objects_submitted, s.triangles_submitted, s.balancer_triangles, s.lod_budget,
+                               s.selected_triangles, s.selection_hash, s.degraded, s.resident_bytes, s.uploaded_bytes,
+                               s.selection_bytes, s.device_bytes, s.bytes_sent, s.bytes_received);
+            out << fmt::format("{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n",
                                s.camera_sync_ms, s.lod_ms, s.balance_ms, s.render_ms, s.upload_ms, s.reform_ms, s.gpu_ms,
-                               s.send_ms, s.render_sync_ms, s.receive_ms, s.display_ms, s.display_sync_ms, frame_ms);
+                               s.render_sync_ms, s.exchange_ms, s.display_ms, s.display_sync_ms, frame_ms);
         }
     }
     out.flush();
     if (!out) failInput("--stats {}: write failed", file.string());
+
+    std::filesystem::path faults_file = faultsCsvPath(file);
+    std::ofstream faults(faults_file);
+    if (!faults) failInput("--stats {}: cannot be written", faults_file.string());
+    faults << "worker,incarnation,pid,frame,what,last_sign_unix_ms,detected_unix_ms,recovered_unix_ms,recovered_frame,"
+              "restarted_unix_ms,rejoined_unix_ms,rejoined_frame,detection_ms,recovery_ms,rejoin_ms\n";
+    for (const FaultRecord& r : result.faults) {
+        std::string what = r.what;
+        std::replace(what.begin(), what.end(), ',', ';');
+        faults << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.worker, r.incarnation, r.pid, r.frame, what,
+                              r.last_sign_ms, r.detected_ms, r.recovered_ms, r.recovered_frame, r.restarted_ms, r.rejoined_ms,
+                              r.rejoined_frame, r.detected_ms - r.last_sign_ms, r.recovered_ms ? r.recovered_ms - r.detected_ms : -1,
+                              r.rejoined_ms ? r.rejoined_ms - r.detected_ms : -1);
+    }
+    faults.flush();
+    if (!faults) failInput("--stats {}: write failed", faults_file.string());
+}
+
+std::string formatFaults(const WallRunResult& result)
+{
+    if (result.faults.empty()) return {};
+    std::string out = fmt::format("faults: {} survived\n", result.faults.size());
+    for (const FaultRecord& r : result.faults) {
+        out += fmt::format("  frame {}: worker {} (pid {}) {}; detected after {} ms", r.frame, r.worker, r.pid, r.what,
+                           r.detected_ms - r.last_sign_ms);
+        if (r.recovered_ms) out += fmt::format(", frame {} done without it {} ms later", r.recovered_frame, r.recovered_ms - r.detected_ms);
+        if (r.rejoined_ms) out += fmt::format(", back in frame {} after {:.2f} s", r.rejoined_frame, double(r.rejoined_ms - r.detected_ms) / 1e3);
+        else if (r.restarted_ms) out += ", restarted but not back before the end";
+        else out += ", not restarted";
+        out += "\n";
+    }
+    return out;
 }
 
 std::string formatSummary(const RunSummary& s)
@@ -106,7 +145,9 @@ std::string formatSummary(const RunSummary& s)
         s.sort_last_bytes_per_frame / 1e6, s.selected_triangles / 1e6, s.lod_ms,
         s.degraded_frames ? fmt::format(" ({} frame(s) lowered to fit device memory)", s.degraded_frames) : std::string(),
         s.uploaded_bytes / 1e6, s.selection_bytes / 1e6, s.coherence_ratio, s.resident_bytes_max / double(1 << 20),
-        s.device_bytes_max / double(1 << 20));
+        s.device_bytes_max / double(1 << 20)) +
+           (s.frames_short_handed ? fmt::format("{} frame(s) drawn by fewer workers than the wall has\n", s.frames_short_handed)
+                                  : std::string());
 }
 
 }  // namespace tessera

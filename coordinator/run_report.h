@@ -36,13 +36,19 @@ struct RunSummary {
     double resident_bytes_max = 0.0;  // the most any worker held
     double device_bytes_max = 0.0;    // the most device memory any worker allocated
     uint64_t degraded_frames = 0;     // frames in which some worker lowered N to fit its memory
+    uint64_t frames_short_handed = 0; // frames drawn by fewer workers than the wall has
 };
 
 RunSummary summarize(const WallRunResult& result, const WallLayout& layout);
 
-// One row per frame and worker: region, triangles, bytes, every step's milliseconds.
+// One row per frame and worker: region, triangles, bytes, every step's milliseconds; and the
+// faults, one row each, in faultsCsvPath(file).
 void writeStatsCsv(const std::filesystem::path& file, const WallRunResult& result);
+// stats.csv -> stats-faults.csv
+std::filesystem::path faultsCsvPath(const std::filesystem::path& stats);
 
 std::string formatSummary(const RunSummary& summary);
+// The faults survived, one line each with detection, recovery and rejoin times; empty if none.
+std::string formatFaults(const WallRunResult& result);
 
 }  // namespace tessera

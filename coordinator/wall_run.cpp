@@ -1,11 +1,15 @@
 #include "wall_run.h"
 
+#include <pthread.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <condition_variable>
 #include <csignal>
 #include <cstring>
+#include <deque>
 #include <filesystem>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <thread>
@@ -17,25 +21,28 @@
 #include "transport/shm_transport.h"
 #include "util/error.h"
 #include "util/image.h"
-#include "wall/run_control.h"
+#include "util/text.h"
+#include "util/time.h"
+#include "wall/display_surface.h"
 #include "wall/scene_segment.h"
+#include "wall/tile_owners.h"
 #include "worker_processes.h"
 
 namespace tessera {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point start) { return std::chrono::duration<double, std::milli>(Clock::now() - start).count(); }
-
 volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void onInterrupt(int) { g_interrupted = 1; }
+// Does nothing but interrupt the coordinator's futex sleep, so that a worker's death is seen at once.
+extern "C" void onChild(int) {}
 
 // SIGINT/SIGTERM end the run cleanly (workers stopped, shared memory removed) instead of
-// killing the coordinator mid-frame; the previous handlers come back afterwards.
-class InterruptGuard {
+// killing the coordinator mid-frame; SIGCHLD wakes its waits. The previous handlers come back
+// afterwards.
+class SignalGuard {
 public:
-    InterruptGuard()
+    SignalGuard()
     {
         g_interrupted = 0;
         struct sigaction action {};
@@ -43,74 +50,177 @@ public:
         sigemptyset(&action.sa_mask);
         sigaction(SIGINT, &action, &old_int_);
         sigaction(SIGTERM, &action, &old_term_);
+        struct sigaction child {};
+        child.sa_handler = onChild;
+        child.sa_flags = SA_NOCLDSTOP;  // no SA_RESTART: the sleep it interrupts returns
+        sigemptyset(&child.sa_mask);
+        sigaction(SIGCHLD, &child, &old_child_);
     }
-    ~InterruptGuard()
+    ~SignalGuard()
     {
         sigaction(SIGINT, &old_int_, nullptr);
         sigaction(SIGTERM, &old_term_, nullptr);
+        sigaction(SIGCHLD, &old_child_, nullptr);
     }
-    InterruptGuard(const InterruptGuard&) = delete;
-    InterruptGuard& operator=(const InterruptGuard&) = delete;
+    SignalGuard(const SignalGuard&) = delete;
+    SignalGuard& operator=(const SignalGuard&) = delete;
 
 private:
     struct sigaction old_int_ {};
     struct sigaction old_term_ {};
+    struct sigaction old_child_ {};
 };
 
-template <size_t N>
-void copyName(char (&to)[N], const std::string& from)
-{
-    if (from.size() >= N) throw std::runtime_error(fmt::format("name too long for the control block: {}", from));
-    std::memcpy(to, from.c_str(), from.size() + 1);
-}
+// Saved images are encoded and written on a thread of their own, off the frame loop. The
+// thread blocks the signals the frame loop handles, so that they reach the main thread.
+class ImageWriter {
+public:
+    ImageWriter()
+    {
+        sigset_t blocked, previous;
+        sigemptyset(&blocked);
+        for (int s : {SIGINT, SIGTERM, SIGCHLD}) sigaddset(&blocked, s);
+        pthread_sigmask(SIG_BLOCK, &blocked, &previous);
+        thread_ = std::thread([this] { loop(); });
+        pthread_sigmask(SIG_SETMASK, &previous, nullptr);
+    }
+    ~ImageWriter() { finish(); }
+
+    // Queues a file; waits while two are already queued (big walls make big images).
+    void write(std::filesystem::path file, ImageRgba8 image)
+    {
+        std::unique_lock lock(mutex_);
+        room_.wait(lock, [&] { return queue_.size() < 2 || !error_.empty(); });
+        if (!error_.empty()) failInput("{}", error_);
+        queue_.push_back({std::move(file), std::move(image)});
+        ready_.notify_one();
+    }
+    // Writes what is queued; throws InputError if a file could not be written.
+    void finish()
+    {
+        {
+            std::lock_guard lock(mutex_);
+            done_ = true;
+            ready_.notify_one();
+        }
+        if (thread_.joinable()) thread_.join();
+        if (!error_.empty()) {
+            std::string error = std::move(error_);
+            error_.clear();
+            throw InputError(error);
+        }
+    }
+
+private:
+    struct Job {
+        std::filesystem::path file;
+        ImageRgba8 image;
+    };
+    void loop()
+    {
+        for (;;) {
+            Job job;
+            {
+                std::unique_lock lock(mutex_);
+                ready_.wait(lock, [&] { return !queue_.empty() || done_; });
+                if (queue_.empty()) return;
+                job = std::move(queue_.front());
+                queue_.pop_front();
+                room_.notify_one();
+            }
+            try {
+                writePng(job.file, job.image);
+            } catch (const std::exception& e) {
+                std::lock_guard lock(mutex_);
+                if (error_.empty()) error_ = e.what();
+                room_.notify_one();
+            }
+        }
+    }
+
+    std::mutex mutex_;
+    std::condition_variable ready_, room_;
+    std::deque<Job> queue_;
+    bool done_ = false;
+    std::string error_;
+    std::thread thread_;
+};
+
+// Thrown by the coordinator's watch from inside a wait: the membership changed, start the
+// frame again.
+class MembershipMoved : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
 
 constexpr size_t kPage = 4096;
 size_t pageAlign(size_t n) { return (n + kPage - 1) / kPage * kPage; }
 
+// Ring capacity per ordered pair: what regions actually send is a small part of a tile, and
+// messages stream through rings smaller than themselves, so the rings stay small whatever the
+// tiles (8 MiB a sender in all, 256 KiB to 2 MiB a ring).
+uint64_t ringBytesFor(uint32_t workers, const WallLayout& layout)
+{
+    uint64_t per_sender = 8ull << 20;
+    uint64_t ring = workers > 1 ? per_sender / (workers - 1) : 64;
+    ring = std::clamp<uint64_t>(ring, 256ull << 10, 2ull << 20);
+    ring = std::min<uint64_t>(ring, uint64_t(layout.tile_width) * layout.tile_height * 4 + sizeof(PieceHeader));
+    return std::max<uint64_t>(64, (ring + 63) / 64 * 64);
+}
+
+// How often restarts back off: 0.5 s, 1 s, 2 s, ...
+std::chrono::milliseconds backoff(uint32_t restarts_used)
+{
+    return std::chrono::milliseconds(500ll << std::min(restarts_used, 6u));
+}
+
 class WallRun {
 public:
     WallRun(const WallRunOptions& options, const SceneView& scene, const std::string& scene_name, const CameraPath& path)
-        : options_(options), path_(path), workers_(options.layout.workers())
+        : options_(options), path_(path), workers_(options.layout.workers()), ranks_(workers_)
     {
         if (size_t removed = removeStaleSegments(); removed > 0)
             spdlog::info("cleaned up {} stale shared-memory segment(s) of an earlier run", removed);
         createSceneSegment(scene, scene_name);
         createExchangeSegment();
+        createDisplaySegment();
         createControlSegment();
-        transport_.emplace(exchange_->data(), exchange_->size(), workers_, [this] { watchWorkers(); });
+        transport_.emplace(exchange_->data(), exchange_->size(), workers_, 0, nullptr, [this] { watch(); });
+        membership_.ranks = workers_;
+        parity_.assign(workers_, 0);
+        owner_.resize(workers_);
+        dead_writers_.assign(size_t(workers_) * 2, {});
     }
 
     WallRunResult run()
     {
-        startWorkers();
+        auto start = SteadyClock::now(), last_progress = start;
+        for (uint32_t r = 0; r < workers_; ++r) launch(r);
+        spdlog::info("started {} worker process(es)", workers_);
         waitUntilReady();
-        WallRunResult result;
-        for (uint32_t w = 0; w < workers_; ++w) result.device_names.push_back(control()->status[w].device_name);
-        result.frames.resize(options_.frames);
-        auto start = Clock::now(), last_progress = start;
-        for (uint64_t f = 0; f < options_.frames; ++f) {
+        result_.device_names.resize(workers_);
+        for (uint32_t r = 0; r < workers_; ++r) result_.device_names[r] = deviceName(r);
+        start = SteadyClock::now();
+        uint64_t f = 0;
+        for (; options_.loop || f < options_.frames; ++f) {
+            if (options_.loop && g_interrupted) break;
             current_frame_ = f;
-            auto frame_start = Clock::now();
-            bool save = options_.save_frames.contains(f, options_.frames);
-            control()->command = FrameCommand{f, 0, save ? 1u : 0u, path_.at(f)};
-            transport_->barrier(SyncPoint::Camera);
-            transport_->barrier(SyncPoint::Display);
-            if (f > 0) collectStats(f - 1, result);
-            if (save) result.written.push_back(writeWallImage(f));
-            result.frame_ms.push_back(msSince(frame_start));
-            if (msSince(last_progress) > 2000.0 || f + 1 == options_.frames) {
-                last_progress = Clock::now();
-                spdlog::info("frame {}/{} ({:.1f} frames/s)", f + 1, options_.frames, double(f + 1) / (msSince(start) / 1e3));
+            auto frame_start = SteadyClock::now();
+            runFrame(f);
+            result_.frame_ms.push_back(msSince(frame_start));
+            if (msSince(last_progress) > 2000.0 || (!options_.loop && f + 1 == options_.frames)) {
+                last_progress = SteadyClock::now();
+                std::string of = options_.loop ? std::string("looping") : std::to_string(options_.frames);
+                spdlog::info("frame {}/{} ({:.1f} frames/s, {} of {} workers live)", f + 1, of, double(f + 1) / (msSince(start) / 1e3),
+                             membership_.liveCount(), workers_);
             }
         }
-        // The stop command passes one more camera barrier, after which the last frame's
-        // records (display wait included) are complete.
-        control()->command = FrameCommand{options_.frames, 1, 0, path_.at(0)};
-        transport_->barrier(SyncPoint::Camera);
-        collectStats(options_.frames - 1, result);
-        result.total_ms = msSince(start);
-        finishWorkers();
-        return result;
+        result_.total_ms = msSince(start);
+        result_.interrupted = options_.loop && g_interrupted;
+        if (options_.linger_s > 0.0) linger();
+        stopWorkers(f);
+        writer_.finish();
+        return std::move(result_);
     }
 
     // Stops everything after a failure: the others' waits end, then they are reaped.
@@ -121,169 +231,487 @@ public:
     }
 
 private:
+    // What the coordinator knows of one rank.
+    struct Rank {
+        uint32_t incarnation = 0;   // the latest process started for it
+        bool live = false;          // a member of the current epoch
+        bool starting = false;      // started, not yet admitted
+        uint32_t restarts_used = 0;
+        std::optional<SteadyClock::time_point> restart_at;
+        uint64_t beat = 0;                     // heartbeat last seen
+        SteadyClock::time_point beat_changed;  // when it last moved
+        int64_t beat_changed_unix = 0;
+        bool first_frame = false;   // admitted, no frame completed yet: a longer hang limit
+        int open_fault = -1;        // its latest death in result_.faults, until it rejoins
+    };
+
     RunControl* control() { return static_cast<RunControl*>(control_->data()); }
+    WorkerReport& reportOf(uint32_t rank, uint32_t incarnation) { return control()->reports[rank][incarnation % 2]; }
+
+    std::string deviceName(uint32_t r)
+    {
+        const WorkerReport& report = reportOf(r, ranks_[r].incarnation);
+        return std::string(report.device_name, strnlen(report.device_name, sizeof report.device_name));
+    }
 
     void createSceneSegment(const SceneView& scene, const std::string& scene_name)
     {
         size_t bytes = sceneSegmentBytes(scene, scene_name);
         std::string name = uniqueSegmentName("scene");
-        scene_.emplace(owner_.create(name, bytes));
+        scene_.emplace(owner_segments_.create(name, bytes));
         writeSceneSegment(scene_->data(), scene_->size(), scene, scene_name);
         spdlog::info("scene in shared memory: {:.1f} MiB ({})", double(bytes) / (1 << 20), name);
     }
 
     void createExchangeSegment()
     {
-        const WallLayout& l = options_.layout;
-        size_t bytes = ShmTransport::bytesFor(workers_, l.tile_width, l.tile_height);
+        uint64_t ring = ringBytesFor(workers_, options_.layout);
+        size_t bytes = ExchangeSegment::bytesFor(workers_, ring);
         std::string name = uniqueSegmentName("exchange");
-        exchange_.emplace(owner_.create(name, bytes));
-        ShmTransport::initialize(exchange_->data(), exchange_->size(), workers_, l.tile_width, l.tile_height, options_.timeout);
-        spdlog::debug("exchange ring buffers: {:.1f} MiB ({})", double(bytes) / (1 << 20), name);
+        exchange_.emplace(owner_segments_.create(name, bytes));
+        ExchangeSegment::initialize(exchange_->data(), exchange_->size(), workers_, ring, options_.timeout);
+        spdlog::debug("exchange: rings of {} KiB, {:.1f} MiB in all ({})", ring >> 10, double(bytes) / (1 << 20), name);
+    }
+
+    void createDisplaySegment()
+    {
+        const WallLayout& l = options_.layout;
+        size_t bytes = DisplaySurface::bytesFor(workers_, l.tile_width, l.tile_height);
+        std::string name = uniqueSegmentName("display");
+        display_segment_.emplace(owner_segments_.create(name, bytes));
+        DisplaySurface::initialize(display_segment_->data(), display_segment_->size(), workers_, l.tile_width, l.tile_height);
+        display_.emplace(display_segment_->data(), display_segment_->size(), workers_, l.tile_width, l.tile_height);
     }
 
     void createControlSegment()
     {
         const WallLayout& l = options_.layout;
-        size_t display_offset = pageAlign(sizeof(RunControl));
-        size_t display_bytes = size_t(l.screenWidth()) * l.screenHeight() * 4;
         std::string name = uniqueSegmentName("control");
-        control_.emplace(owner_.create(name, display_offset + display_bytes));
+        control_.emplace(owner_segments_.create(name, pageAlign(sizeof(RunControl))));
         RunControl* c = new (control_->data()) RunControl{};
-        c->magic = kRunControlMagic;
-        c->version = kRunControlVersion;
-        c->workers = workers_;
-        c->rows = l.rows;
-        c->columns = l.columns;
-        c->tile_width = l.tile_width;
-        c->tile_height = l.tile_height;
-        c->balance_mode = uint32_t(options_.balance.mode);
-        c->strip_count = options_.balance.strip_count;
-        c->time_damping = options_.balance.time_damping;
-        c->balance_threads = options_.balance_threads != 0
-                                 ? options_.balance_threads
-                                 : std::max(1u, std::thread::hardware_concurrency() / workers_);
-        c->triangle_budget = options_.triangle_budget;
-        c->device_memory = options_.device_memory;
-        c->validation = options_.validation;
-        c->region_outlines = options_.region_outlines;
-        for (uint32_t w = 0; w < workers_; ++w) c->device_index[w] = options_.devices.empty() ? kAutoDevice : options_.devices[w];
-        copyName(c->scene_segment, scene_->name());
-        copyName(c->exchange_segment, exchange_->name());
-        copyName(c->out_dir, options_.out_dir);
-        c->display_offset = display_offset;
-        c->display_bytes = display_bytes;
-        c->timeout_ms = options_.timeout.count();
+        RunDescription& d = c->run;
+        d.magic = kRunControlMagic;
+        d.version = kRunControlVersion;
+        d.workers = workers_;
+        d.rows = l.rows;
+        d.columns = l.columns;
+        d.tile_width = l.tile_width;
+        d.tile_height = l.tile_height;
+        d.bezel_x = l.bezel_x;
+        d.bezel_y = l.bezel_y;
+        d.balance_mode = uint32_t(options_.balance.mode);
+        d.strip_count = options_.balance.strip_count;
+        d.time_damping = options_.balance.time_damping;
+        d.balance_threads = options_.balance_threads != 0 ? options_.balance_threads
+                                                          : std::max(1u, std::thread::hardware_concurrency() / workers_);
+        d.display_mode = uint32_t(options_.display);
+        d.triangle_budget = options_.triangle_budget;
+        d.device_memory = options_.device_memory;
+        d.validation = options_.validation;
+        d.region_outlines = options_.region_outlines;
+        for (uint32_t w = 0; w < workers_; ++w) {
+            d.device_index[w] = options_.devices.empty() ? kAutoDevice : options_.devices[w];
+            TileWindow window = l.windowOf(w);
+            copyName(d.windows[w].display, window.display, "display");
+            d.windows[w].x = window.x;
+            d.windows[w].y = window.y;
+        }
+        copyName(d.scene_segment, scene_->name(), "segment");
+        copyName(d.exchange_segment, exchange_->name(), "segment");
+        copyName(d.display_segment, display_segment_->name(), "segment");
+        d.timeout_ms = options_.timeout.count();
     }
 
-    void startWorkers()
+    // Starts the next incarnation of rank r (the first when it has none) in a fresh slot.
+    void launch(uint32_t r)
     {
+        Rank& rank = ranks_[r];
+        uint32_t incarnation = started_any_[r] ? rank.incarnation + 1 : 0;
+        // The slot's previous user, two incarnations back, must be gone before it is reused.
+        if (incarnation >= 2 && !processes_.reaped(r, incarnation - 2)) {
+            spdlog::warn("worker {}: killing incarnation {} (still running) before reusing its memory", r, incarnation - 2);
+            processes_.killAndReap(r, incarnation - 2);
+        }
+        exchange_view().prepareSlot(r, incarnation);
+        WorkerReport& report = reportOf(r, incarnation);
+        std::memset(static_cast<void*>(&report), 0, sizeof report);
+        report.rank = r;
+        report.incarnation = incarnation;
+        std::atomic_ref<uint64_t>(report.magic).store(kWorkerReportMagic, std::memory_order_release);
+
         std::string executable = executableDirectory() + "/tessera-worker";
         // Workers log at the coordinator's level.
         std::string log_level(spdlog::level::to_string_view(spdlog::get_level()).data());
-        std::vector<std::vector<std::string>> arguments;
-        for (uint32_t w = 0; w < workers_; ++w)
-            arguments.push_back({"--control", control_->name(), "--rank", std::to_string(w), "--coordinator",
-                                 std::to_string(getpid()), "--log-level", log_level});
-        processes_.start(executable, arguments);
-        spdlog::info("started {} worker process(es)", workers_);
+        processes_.start(executable,
+                         {"--control", control_->name(), "--rank", std::to_string(r), "--incarnation", std::to_string(incarnation),
+                          "--coordinator", std::to_string(getpid()), "--log-level", log_level},
+                         r, incarnation);
+        started_any_[r] = true;
+        rank.incarnation = incarnation;
+        rank.starting = true;
+        rank.restart_at.reset();
     }
 
-    // Until every worker has its device and its geometry resident (the first frames would
-    // otherwise count the upload).
+    ExchangeSegment exchange_view() { return ExchangeSegment(exchange_->data(), exchange_->size()); }
+
+    WorkerState stateOf(uint32_t r) { return WorkerState(reportOf(r, ranks_[r].incarnation).state.load(std::memory_order_acquire)); }
+
+    // Until every first worker has its device and its scene (the first frames would otherwise
+    // count the start-up); a worker that dies meanwhile is restarted as during the run.
     void waitUntilReady()
     {
-        auto start = Clock::now(), last_progress = start;
-        // Uploading a large scene takes far longer than a frame.
-        const double limit_ms = 5.0 * double(options_.timeout.count());
+        auto start = SteadyClock::now(), last_progress = start;
+        const double limit_ms = 5.0 * double(options_.timeout.count());  // uploading a scene takes far longer than a frame
         for (;;) {
-            watchWorkers();
-            uint32_t ready = 0;
-            for (uint32_t w = 0; w < workers_; ++w)
-                ready += control()->status[w].state.load(std::memory_order_acquire) == uint32_t(WorkerState::Ready);
-            if (ready == workers_) return;
+            watch();
+            uint32_t ready = 0, pending = 0;
+            for (uint32_t r = 0; r < workers_; ++r) {
+                if (ranks_[r].starting && stateOf(r) == WorkerState::Ready) ++ready;
+                if (ranks_[r].starting || ranks_[r].restart_at) ++pending;
+            }
+            if (pending == 0 && ready == 0) throw std::runtime_error(everyoneGone());
+            if (ready == pending) break;
             if (msSince(start) > limit_ms)
                 throw std::runtime_error(fmt::format("only {} of {} workers were ready after {:.0f} s", ready, workers_, limit_ms / 1e3));
             if (msSince(last_progress) > 5000.0) {
-                last_progress = Clock::now();
+                last_progress = SteadyClock::now();
                 spdlog::info("waiting for workers to upload the scene ({}/{} ready)", ready, workers_);
             }
             std::this_thread::sleep_for(std::chrono::milliseconds(10));
         }
+        admitReady();
     }
 
-    // Called while the coordinator waits: a worker that exits during the run ends it with
-    // an error naming the worker, instead of leaving the others waiting.
-    void watchWorkers()
+    // Admits every started worker that reports ready; returns whether anyone joined.
+    bool admitReady()
     {
-        if (g_interrupted) throw Interrupted("interrupted");
-        std::optional<WorkerExit> exit = processes_.pollExit();
-        if (!exit) return;
-        transport_->abort();
-        // The first exit seen may be a worker that stopped because of the abort another
-        // caused; give the real cause a moment to show.
-        std::vector<WorkerExit> all = processes_.waitAll(std::chrono::milliseconds(2000));
-        const WorkerExit* cause = &*exit;
-        for (const WorkerExit& e : all)
-            if (e.signaled() || (e.exitCode() != kWorkerExitAborted && e.exitCode() != kWorkerExitOk)) {
-                cause = &e;
-                break;
-            }
-        const WorkerStatus& status = control()->status[cause->rank];
-        std::string frame = fmt::format("frame {}", current_frame_);
-        if (!cause->signaled() && status.state.load() == uint32_t(WorkerState::Failed)) {
-            std::string message(status.message, strnlen(status.message, sizeof status.message));
-            if (cause->exitCode() == kWorkerExitBadInput) throw InputError(fmt::format("worker {}: {}", cause->rank, message));
-            throw std::runtime_error(fmt::format("worker {} (pid {}) failed in {}: {}", cause->rank, cause->pid, frame, message));
+        bool joined = false;
+        for (uint32_t r = 0; r < workers_; ++r) {
+            Rank& rank = ranks_[r];
+            if (!rank.starting || stateOf(r) != WorkerState::Ready) continue;
+            rank.starting = false;
+            rank.live = true;
+            rank.first_frame = true;
+            rank.beat = 0;
+            rank.beat_changed = SteadyClock::now();
+            rank.beat_changed_unix = unixMs();
+            membership_.live |= uint64_t(1) << r;
+            membership_.incarnation[r] = rank.incarnation;
+            joined = true;
+            if (rank.open_fault >= 0) spdlog::info("worker {}: incarnation {} rejoins", r, rank.incarnation);
         }
-        throw std::runtime_error(fmt::format("worker {} (pid {}) {} during {}", cause->rank, cause->pid, cause->describe(), frame));
+        if (joined) changeMembership();
+        return joined;
     }
 
-    void collectStats(uint64_t frame, WallRunResult& result)
+    // A new epoch: who shows each tile, and into which of its buffers.
+    void changeMembership()
     {
-        auto& records = result.frames[frame];
-        records.assign(control()->stats[frame % 2], control()->stats[frame % 2] + workers_);
-        for (const WorkerFrameStats& s : records)
-            if (s.frame != frame)
-                throw std::runtime_error(fmt::format("frame {}: a worker reported frame {} instead", frame, s.frame));
+        if (started_epochs_) ++membership_.epoch;
+        started_epochs_ = true;
+        if (membership_.epoch > kMaxTicketEpoch) throw std::runtime_error("too many membership changes in one run");
+        std::vector<uint32_t> owners = assignTiles(options_.layout, membership_.live);
+        for (uint32_t t = 0; t < workers_; ++t) {
+            if (first_assignment_) break;
+            const uint32_t was = owner_[t], was_incarnation = owner_incarnation_[t];
+            if (owners[t] == was && membership_.incarnation[was] == was_incarnation) continue;
+            // The tile's last writer died: the tile moves to its other buffer, so that the dead
+            // process, should it still run, writes into nothing anyone reads. A handover between
+            // live workers keeps the buffer: the old writer stopped at the frame boundary.
+            if (membership_.isLive(was) && membership_.incarnation[was] == was_incarnation) continue;
+            dead_writers_[t * 2 + parity_[t]].push_back({was, was_incarnation});
+            parity_[t] ^= 1u;
+            for (const auto& [rank, incarnation] : dead_writers_[t * 2 + parity_[t]])
+                if (!processes_.reaped(rank, incarnation)) processes_.killAndReap(rank, incarnation);
+            dead_writers_[t * 2 + parity_[t]].clear();
+        }
+        owner_ = owners;
+        owner_incarnation_.resize(workers_);
+        for (uint32_t t = 0; t < workers_; ++t) owner_incarnation_[t] = membership_.incarnation[owner_[t]];
+        first_assignment_ = false;
+        transport_->join(membership_);
     }
 
-    std::string writeWallImage(uint64_t frame)
+    void publish(uint64_t frame, bool stop)
+    {
+        PublishedState state{};
+        state.frame = frame;
+        state.stop = stop ? 1 : 0;
+        state.save = !stop && options_.save_frames.contains(frame, options_.loop ? UINT64_MAX : options_.frames) ? 1 : 0;
+        state.camera = path_.at(frame);
+        state.membership = membership_;
+        for (uint32_t t = 0; t < workers_; ++t) {
+            state.tile_owner[t] = owner_[t];
+            state.display_parity[t] = parity_[t];
+        }
+        publishState(control()->published, state);
+        transport_->wakeEveryone();
+    }
+
+    void runFrame(uint64_t f)
+    {
+        admitReady();
+        for (;;) {
+            if (membership_.live == 0) {
+                waitForAnyWorker();
+                continue;
+            }
+            publish(f, false);
+            try {
+                transport_->barrier(SyncPoint::Camera, f);
+                transport_->barrier(SyncPoint::Display, f);
+                break;
+            } catch (const MembershipMoved& e) {
+                spdlog::debug("frame {}: {}", f, e.what());
+            }
+        }
+        collect(f);
+        if (options_.save_frames.contains(f, options_.loop ? UINT64_MAX : options_.frames)) saveFrame(f);
+    }
+
+    void waitForAnyWorker()
+    {
+        auto start = SteadyClock::now();
+        while (!admitReady()) {
+            watch();
+            bool pending = false;
+            for (const Rank& r : ranks_) pending |= r.starting || r.restart_at.has_value();
+            if (!pending) throw std::runtime_error(everyoneGone());
+            if (msSince(start) > 5.0 * double(options_.timeout.count()))
+                throw std::runtime_error("no worker came back in time after every worker failed");
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+    }
+
+    std::string everyoneGone() const
+    {
+        std::string last = result_.faults.empty() ? std::string("none started")
+                                                  : fmt::format("last, worker {} {} in frame {}", result_.faults.back().worker,
+                                                                result_.faults.back().what, result_.faults.back().frame);
+        return fmt::format("every worker is gone and no restart is left ({} fault(s); {})", result_.faults.size(), last);
+    }
+
+    // The hang limit: --hang-timeout, never less than a few of the recent frame times, so that
+    // a slow scene is not taken for a hang (twice that for a worker's first frame).
+    double hangLimitMs(const Rank& rank) const
+    {
+        double recent = 0.0;
+        size_t n = result_.frame_ms.size();
+        for (size_t i = n > 8 ? n - 8 : 0; i < n; ++i) recent = std::max(recent, result_.frame_ms[i]);
+        double limit = std::max(double(options_.hang_timeout.count()), 4.0 * recent);
+        return rank.first_frame ? 2.0 * limit : limit;
+    }
+
+    // Runs between the sleeps of every coordinator wait: interrupts, exits, hangs, restarts.
+    void watch()
+    {
+        if (g_interrupted && !options_.loop) throw Interrupted("interrupted");
+        while (std::optional<WorkerExit> exit = processes_.pollExit()) onExit(*exit);
+        auto now = SteadyClock::now();
+        for (uint32_t r = 0; r < workers_; ++r) {
+            Rank& rank = ranks_[r];
+            if (!rank.live) continue;
+            uint64_t beat = transport_->heartbeatOf(r, rank.incarnation);
+            if (beat != rank.beat) {
+                rank.beat = beat;
+                rank.beat_changed = now;
+                rank.beat_changed_unix = unixMs();
+            } else if (double silent = std::chrono::duration<double, std::milli>(now - rank.beat_changed).count();
+                       silent > hangLimitMs(rank)) {
+                std::string what = fmt::format("hung: no sign of life for {:.1f} s", silent / 1e3);
+                if (!options_.spare_hung) processes_.kill(r, rank.incarnation);
+                declareDead(r, what);
+            }
+        }
+        for (uint32_t r = 0; r < workers_; ++r)
+            if (ranks_[r].restart_at && now >= *ranks_[r].restart_at) {
+                launch(r);
+                if (ranks_[r].open_fault >= 0) result_.faults[size_t(ranks_[r].open_fault)].restarted_ms = unixMs();
+                spdlog::info("worker {}: restarted as incarnation {}", r, ranks_[r].incarnation);
+            }
+        if (moved_) {
+            moved_ = false;
+            throw MembershipMoved("the membership changed");
+        }
+    }
+
+    void onExit(const WorkerExit& exit)
+    {
+        Rank& rank = ranks_[exit.rank];
+        if (exit.incarnation != rank.incarnation) return;  // an old incarnation, declared dead before: reaped now
+        if (!rank.live && !rank.starting) return;          // declared dead (hung) and now reaped
+        const WorkerReport& report = reportOf(exit.rank, exit.incarnation);
+        std::string message(report.message, strnlen(report.message, sizeof report.message));
+        if (!exit.signaled() && exit.exitCode() == kWorkerExitBadInput)
+            throw InputError(fmt::format("worker {}: {}", exit.rank, message));
+        if (!exit.signaled() && exit.exitCode() == kWorkerExitFatal)
+            throw std::runtime_error(fmt::format("worker {} (pid {}) failed in frame {}: {}", exit.rank, exit.pid, current_frame_, message));
+        std::string what = !exit.signaled() && exit.exitCode() == kWorkerExitFailed && !message.empty()
+                               ? fmt::format("failed: {}", message)
+                               : exit.describe();
+        declareDead(exit.rank, what);
+    }
+
+    // Takes a worker out of the membership (fencing it: its slots are read no more), records
+    // the fault and schedules its restart.
+    void declareDead(uint32_t r, const std::string& what)
+    {
+        Rank& rank = ranks_[r];
+        FaultRecord fault;
+        fault.worker = r;
+        fault.incarnation = rank.incarnation;
+        fault.pid = int(processes_.pid(r, rank.incarnation));
+        fault.frame = current_frame_;
+        fault.what = what;
+        fault.last_sign_ms = rank.beat_changed_unix;
+        fault.detected_ms = unixMs();
+        bool was_live = rank.live;
+        rank.live = false;
+        rank.starting = false;
+        membership_.live &= ~(uint64_t(1) << r);
+        if (rank.restarts_used < options_.restarts) {
+            rank.restart_at = SteadyClock::now() + backoff(rank.restarts_used);
+            ++rank.restarts_used;
+        }
+        spdlog::warn("worker {} (pid {}) {} in frame {}; {}", r, fault.pid, what, current_frame_,
+                     rank.restart_at ? fmt::format("restart {} of {} in {:.1f} s", rank.restarts_used, options_.restarts,
+                                                   double(backoff(rank.restarts_used - 1).count()) / 1e3)
+                                     : std::string("no restart left"));
+        rank.open_fault = int(result_.faults.size());
+        result_.faults.push_back(fault);
+        if (was_live) {
+            if (membership_.live != 0) changeMembership();
+            moved_ = true;
+        }
+    }
+
+    void collect(uint64_t f)
+    {
+        std::vector<WorkerFrameStats>& records = result_.frames.emplace_back();
+        for (uint32_t r = 0; r < workers_; ++r) {
+            Rank& rank = ranks_[r];
+            if (!rank.live) continue;
+            const WorkerReport& report = reportOf(r, rank.incarnation);
+            FrameReport frame;
+            std::memcpy(&frame, &report.frames[f % 2], sizeof frame);
+            if (frame.frame != f || frame.epoch != membership_.epoch)
+                throw std::runtime_error(fmt::format("frame {}: worker {} reported frame {} of epoch {} instead", f, r, frame.frame,
+                                                     frame.epoch));
+            frame.stats.worker = r;
+            records.push_back(frame.stats);
+            // The previous frame's display wait is known only now.
+            if (f > 0)
+                for (WorkerFrameStats& previous : result_.frames[f - 1])
+                    if (previous.worker == r) previous.display_sync_ms = frame.previous_display_sync_ms;
+            rank.first_frame = false;
+            if (rank.open_fault >= 0 && result_.faults[size_t(rank.open_fault)].rejoined_ms == 0 &&
+                result_.faults[size_t(rank.open_fault)].restarted_ms != 0) {
+                result_.faults[size_t(rank.open_fault)].rejoined_ms = unixMs();
+                result_.faults[size_t(rank.open_fault)].rejoined_frame = f;
+                rank.open_fault = -1;
+            }
+        }
+        for (FaultRecord& fault : result_.faults)
+            if (fault.recovered_ms == 0) {
+                fault.recovered_ms = unixMs();
+                fault.recovered_frame = f;
+            }
+    }
+
+    // The wall as shown: every tile from its display buffer, bezels black.
+    void saveFrame(uint64_t f)
     {
         const WallLayout& l = options_.layout;
         ImageRgba8 wall(l.screenWidth(), l.screenHeight());
-        const auto* surface = static_cast<const uint8_t*>(control_->data()) + control()->display_offset;
-        std::memcpy(wall.pixels.data(), surface, wall.pixels.size());
-        std::filesystem::path file = std::filesystem::path(options_.out_dir) / fmt::format("wall-{:04}.png", frame);
-        writePng(file, wall);
-        return file.string();
+        for (size_t p = 3; p < wall.pixels.size(); p += 4) wall.pixels[p] = 255;
+        const size_t row_bytes = display_->rowBytes();
+        std::filesystem::path dir(options_.out_dir);
+        for (uint32_t t = 0; t < workers_; ++t) {
+            PixelRect place = l.tile(t);
+            const uint8_t* buffer = display_->buffer(t, parity_[t]);
+            ImageRgba8 tile(l.tile_width, l.tile_height);
+            std::memcpy(tile.pixels.data(), buffer, tile.pixels.size());
+            for (uint32_t y = 0; y < l.tile_height; ++y)
+                std::memcpy(wall.row(place.y + y) + size_t(place.x) * 4, buffer + y * row_bytes, row_bytes);
+            writer_.write(dir / fmt::format("tile-{}-{:04}.png", t, f), std::move(tile));
+        }
+        std::filesystem::path file = dir / fmt::format("wall-{:04}.png", f);
+        writer_.write(file, std::move(wall));
+        result_.written.push_back(file.string());
     }
 
-    void finishWorkers()
+    void linger()
     {
-        std::vector<WorkerExit> exits = processes_.waitAll(options_.timeout);
-        for (const WorkerExit& e : exits)
-            if (e.signaled() || e.exitCode() != kWorkerExitOk)
-                throw std::runtime_error(fmt::format("worker {} (pid {}) {} at the end of the run", e.rank, e.pid, e.describe()));
+        spdlog::info("keeping the last frame on the displays for {:.1f} s", options_.linger_s);
+        auto until = SteadyClock::now() + std::chrono::milliseconds(int64_t(options_.linger_s * 1000.0));
+        while (SteadyClock::now() < until) {
+            if (g_interrupted && !options_.loop) break;
+            try {
+                watch();
+            } catch (const MembershipMoved&) {
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+    }
+
+    void stopWorkers(uint64_t frames)
+    {
+        // Processes declared dead that still run (stopped, or spared): nothing to wait for.
+        for (uint32_t r = 0; r < workers_; ++r)
+            for (uint32_t i = 0; started_any_[r] && i <= ranks_[r].incarnation; ++i)
+                if (i < ranks_[r].incarnation || (!ranks_[r].live && !ranks_[r].starting)) processes_.killAndReap(r, i);
+        publish(frames, true);
+        auto deadline = SteadyClock::now() + options_.timeout;
+        for (;;) {
+            bool running = false;
+            for (uint32_t r = 0; r < workers_; ++r)
+                for (uint32_t i = 0; i <= ranks_[r].incarnation; ++i) running |= started_any_[r] && !processes_.reaped(r, i);
+            if (!running) break;
+            if (SteadyClock::now() > deadline) {
+                spdlog::warn("workers still running {} s after the stop: killed", options_.timeout.count() / 1000);
+                break;
+            }
+            if (std::optional<WorkerExit> e = processes_.pollExit()) {
+                const Rank& rank = ranks_[e->rank];
+                if (e->incarnation == rank.incarnation && rank.live && (e->signaled() || e->exitCode() != kWorkerExitOk))
+                    throw std::runtime_error(fmt::format("worker {} (pid {}) {} at the end of the run", e->rank, e->pid, e->describe()));
+                continue;
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+        processes_.killAll();
     }
 
     const WallRunOptions& options_;
     const CameraPath& path_;
     uint32_t workers_;
     uint64_t current_frame_ = 0;
-    SegmentOwner owner_;  // removes the segments on every exit path, after they are unmapped
+    SegmentOwner owner_segments_;  // removes the segments on every exit path, after they are unmapped
     std::optional<SharedSegment> scene_;
     std::optional<SharedSegment> exchange_;
+    std::optional<SharedSegment> display_segment_;
     std::optional<SharedSegment> control_;
+    std::optional<DisplaySurface> display_;
     std::optional<ShmTransport> transport_;
     WorkerProcesses processes_;
+    std::vector<Rank> ranks_;
+    bool started_any_[kMaxWorkers] = {};
+    Membership membership_;
+    bool started_epochs_ = false;
+    bool first_assignment_ = true;
+    bool moved_ = false;
+    std::vector<uint32_t> owner_, owner_incarnation_, parity_;
+    // Per tile and buffer: dead processes that wrote it, to be gone before it is used again.
+    std::vector<std::vector<std::pair<uint32_t, uint32_t>>> dead_writers_;
+    ImageWriter writer_;
+    WallRunResult result_;
 };
 
 }  // namespace
 
 WallRunResult runWall(const WallRunOptions& options, const SceneView& scene, const std::string& scene_name, const CameraPath& path)
 {
-    InterruptGuard interrupts;
+    SignalGuard signals;
     WallRun run(options, scene, scene_name, path);
     try {
         return run.run();

@@ -1,7 +1,14 @@
 #pragma once
 // A wall run: the coordinator's side of `tessera render`. It places the scene and the run's
 // control block in shared memory, starts one worker per GPU, drives the frames (camera,
-// then display synchronisation) and collects every worker's per-frame measurements.
+// then display synchronisation), watches the workers and survives their failures, and
+// collects every worker's per-frame measurements.
+//
+// Faults: a worker that exits or is killed is noticed at once (SIGCHLD, waitpid); one whose
+// heartbeat stops for the hang limit is declared hung and killed. Either way it is declared
+// dead: a new epoch starts in which the survivors share the screen and a survivor shows its
+// tile, the frame in flight is rendered again, and the worker is restarted (--restarts, with
+// back-off) and takes its tile back at a frame boundary once it is ready.
 
 #include <chrono>
 #include <cstdint>
@@ -10,12 +17,13 @@
 #include <vector>
 
 #include "balance/balancer.h"
-#include "wall/wall_layout.h"
 #include "lod/lod_selection.h"
 #include "scene/camera_path.h"
 #include "scene/scene.h"
 #include "util/frame_list.h"
 #include "wall/frame_stats.h"
+#include "wall/run_control.h"
+#include "wall/wall_layout.h"
 
 namespace tessera {
 
@@ -31,27 +39,54 @@ struct WallRunOptions {
     WallLayout layout;
     std::vector<uint32_t> devices;  // one per worker; kAutoDevice: round-robin over what exists
     uint64_t frames = 1;
+    bool loop = false;              // repeat the path until Ctrl-C or SIGTERM (frames is then ignored)
+    double linger_s = 0.0;          // keep the last frame on the displays this long before stopping
     BalanceSettings balance;
-    uint32_t balance_threads = 0;  // per worker; 0: the machine's cores shared among the workers
+    uint32_t balance_threads = 0;   // per worker; 0: the machine's cores shared among the workers
     uint64_t triangle_budget = kDefaultTriangleBudget;  // N of LOD selection; kFullDetail: everything
-    uint64_t device_memory = 0;    // per worker, bytes; 0: what the device reports
+    uint64_t device_memory = 0;     // per worker, bytes; 0: what the device reports
+    DisplayMode display = DisplayMode::Headless;
     std::string out_dir;
     FrameList save_frames;
     bool region_outlines = false;
     bool validation = false;
-    std::chrono::milliseconds timeout{120'000};
+    std::chrono::milliseconds timeout{120'000};     // any wait on another process
+    std::chrono::milliseconds hang_timeout{2'000};  // no heartbeat this long: hung
+    uint32_t restarts = 3;          // per worker
+    // Tests only (TESSERA_TEST_SPARE_HUNG=1): a hung worker is declared dead and fenced off
+    // but not killed, so that the fence alone is what keeps it out.
+    bool spare_hung = false;
+};
+
+// One worker that died, and what it took to carry on without it and to get it back.
+struct FaultRecord {
+    uint32_t worker = 0;
+    uint32_t incarnation = 0;
+    int pid = 0;
+    uint64_t frame = 0;              // the frame in flight when it was noticed
+    std::string what;                // "was killed by signal 9 (Killed)", "hung: ...", "failed: ..."
+    int64_t last_sign_ms = 0;        // Unix ms: its heartbeat last seen to move
+    int64_t detected_ms = 0;         // Unix ms: declared dead
+    int64_t recovered_ms = 0;        // the first frame completed without it (0: none)
+    uint64_t recovered_frame = 0;
+    int64_t restarted_ms = 0;        // its replacement's process started (0: no restart)
+    int64_t rejoined_ms = 0;         // its replacement completed a frame in its place (0: never)
+    uint64_t rejoined_frame = 0;
 };
 
 struct WallRunResult {
-    std::vector<std::vector<WorkerFrameStats>> frames;  // [frame][worker]
+    std::vector<std::vector<WorkerFrameStats>> frames;  // [frame][the workers that completed it]
     std::vector<double> frame_ms;                       // coordinator's wall time per frame
     double total_ms = 0.0;
     std::vector<std::string> device_names;              // per worker
-    std::vector<std::string> written;                   // image files, in order
+    std::vector<std::string> written;                   // wall image files, in order
+    std::vector<FaultRecord> faults;
+    bool interrupted = false;                           // a --loop run ended by Ctrl-C or SIGTERM
 };
 
 // Runs the wall; throws InputError for bad input found by a worker (e.g. a device index),
-// std::runtime_error naming the worker when one fails, dies or hangs.
+// std::runtime_error when the run cannot go on (every worker gone and no restart left, or a
+// fatal worker error such as validation messages).
 WallRunResult runWall(const WallRunOptions& options, const SceneView& scene, const std::string& scene_name,
                       const CameraPath& path);
 

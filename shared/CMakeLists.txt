@@ -12,8 +12,9 @@ add_library(tessera_shared STATIC
   balance/strip_split.cpp
   balance/balancer.cpp
   transport/shared_segment.cpp
-  transport/shared_barrier.cpp
-  transport/ring_buffer.cpp
+  transport/exchange_segment.cpp
+  transport/byte_ring.cpp
+  transport/piece_stream.cpp
   transport/shm_transport.cpp
   transport/futex_wait.cpp
   loaders/gltf_loader.cpp
@@ -32,6 +33,10 @@ add_library(tessera_shared STATIC
   plant/part_meshes.cpp
   lod/lod_selection.cpp
   wall/scene_segment.cpp
+  wall/run_control.cpp
+  wall/display_surface.cpp
+  wall/tile_owners.cpp
+  wall/wall_file.cpp
   wall/region_outlines.cpp
   util/file.cpp
   util/image.cpp

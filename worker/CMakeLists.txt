@@ -12,8 +12,10 @@ target_include_directories(tessera_worker PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tessera_worker PUBLIC tessera_shared PRIVATE Vulkan::Vulkan tessera_shaders tessera_warnings)
 
 # tessera-worker: the per-GPU process the coordinator starts (fork + exec).
-add_library(tessera_wall_worker STATIC wall_worker.cpp)
-target_link_libraries(tessera_wall_worker PUBLIC tessera_worker PRIVATE Vulkan::Vulkan tessera_warnings)
+# Window mode presents through X11 (xcb) surfaces.
+pkg_check_modules(XCB REQUIRED IMPORTED_TARGET xcb)
+add_library(tessera_wall_worker STATIC wall_worker.cpp tile_presenter.cpp)
+target_link_libraries(tessera_wall_worker PUBLIC tessera_worker PRIVATE Vulkan::Vulkan PkgConfig::XCB tessera_warnings)
 add_executable(tessera-worker worker_main.cpp)
 target_link_libraries(tessera-worker PRIVATE tessera_wall_worker CLI11::CLI11 tessera_warnings)
 # Next to `tessera`, which starts it from its own directory.

@@ -58,7 +58,18 @@ static VkDebugUtilsMessengerCreateInfoEXT messengerInfo(std::atomic<uint64_t>* c
     return info;
 }
 
-static VkInstance createInstance(bool validation, bool debug_utils, std::atomic<uint64_t>* counter)
+static bool hasDeviceExtension(VkPhysicalDevice physical, const char* name)
+{
+    uint32_t count = 0;
+    VK_CHECK(vkEnumerateDeviceExtensionProperties(physical, nullptr, &count, nullptr));
+    std::vector<VkExtensionProperties> extensions(count);
+    VK_CHECK_ALLOW(vkEnumerateDeviceExtensionProperties(physical, nullptr, &count, extensions.data()), VK_INCOMPLETE);
+    for (const auto& e : extensions)
+        if (std::strcmp(e.extensionName, name) == 0) return true;
+    return false;
+}
+
+static VkInstance createInstance(bool validation, bool debug_utils, bool presentation, std::atomic<uint64_t>* counter)
 {
     VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
     app.pApplicationName = "tessera";
@@ -69,6 +80,10 @@ static VkInstance createInstance(bool validation, bool debug_utils, std::atomic<
     std::vector<const char*> extensions;
     if (validation) layers.push_back(kValidationLayer);
     if (debug_utils) extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+    if (presentation) {
+        extensions.push_back(VK_KHR_SURFACE_EXTENSION_NAME);
+        extensions.push_back("VK_KHR_xcb_surface");
+    }
 
     VkInstanceCreateInfo info{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
     info.pApplicationInfo = &app;
@@ -116,8 +131,11 @@ void createDevice(Device& result, const DeviceOptions& options)
         failInput("validation requested but {} is not installed (Debian: vulkan-validationlayers)", kValidationLayer);
     bool debug_utils = hasInstanceExtension(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
 
+    if (options.presentation && (!hasInstanceExtension(VK_KHR_SURFACE_EXTENSION_NAME) || !hasInstanceExtension("VK_KHR_xcb_surface")))
+        failInput("--display x11: the Vulkan loader offers no VK_KHR_xcb_surface");
     result.validation = validation;
-    result.instance = createInstance(validation, debug_utils, result.validation_messages.get());
+    result.presentation = options.presentation;
+    result.instance = createInstance(validation, debug_utils, options.presentation, result.validation_messages.get());
     if (debug_utils) {
         auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
             vkGetInstanceProcAddr(result.instance, "vkCreateDebugUtilsMessengerEXT"));
@@ -188,10 +206,18 @@ void createDevice(Device& result, const DeviceOptions& options)
     enabled.features.drawIndirectFirstInstance = VK_TRUE;
     enabled.features.shaderInt64 = VK_TRUE;
 
+    std::vector<const char*> device_extensions;
+    if (options.presentation) {
+        if (!hasDeviceExtension(result.physical, VK_KHR_SWAPCHAIN_EXTENSION_NAME))
+            failInput("--display x11: Vulkan device '{}' has no VK_KHR_swapchain", result.properties.deviceName);
+        device_extensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+    }
     VkDeviceCreateInfo info{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
     info.pNext = &enabled;
     info.queueCreateInfoCount = 1;
     info.pQueueCreateInfos = &queue_info;
+    info.enabledExtensionCount = uint32_t(device_extensions.size());
+    info.ppEnabledExtensionNames = device_extensions.data();
     VK_CHECK(vkCreateDevice(result.physical, &info, nullptr, &result.device));
     vkGetDeviceQueue(result.device, result.queue_family, 0, &result.queue);
     nameObject(result, VK_OBJECT_TYPE_QUEUE, result.queue, "tessera queue");

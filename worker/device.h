@@ -11,8 +11,9 @@
 namespace tessera {
 
 struct DeviceOptions {
-    uint32_t index = 0;       // which physical device, in vkEnumeratePhysicalDevices order
-    bool validation = false;  // Khronos validation layer; also on when TESSERA_VALIDATION=1
+    uint32_t index = 0;         // which physical device, in vkEnumeratePhysicalDevices order
+    bool validation = false;    // Khronos validation layer; also on when TESSERA_VALIDATION=1
+    bool presentation = false;  // X11 windows: VK_KHR_xcb_surface and VK_KHR_swapchain
 };
 
 struct Device {
@@ -29,6 +30,7 @@ struct Device {
     uint64_t max_allocation_bytes = 0;  // maxMemoryAllocationSize
     uint64_t max_buffer_bytes = 0;      // maxBufferSize
     bool validation = false;
+    bool presentation = false;
     PFN_vkSetDebugUtilsObjectNameEXT set_object_name = nullptr;
     PFN_vkCmdBeginDebugUtilsLabelEXT begin_label = nullptr;
     PFN_vkCmdEndDebugUtilsLabelEXT end_label = nullptr;
@@ -40,7 +42,7 @@ struct Device {
 
 // Creates instance, debug messenger and device. Throws InputError for a device index that
 // does not exist or a device without what Tessera needs (Vulkan 1.3, multi-draw indirect, buffer
-// device addresses, 64-bit shader integers),
+// device addresses, 64-bit shader integers; with presentation, X11 surfaces and swapchains),
 // VulkanError for failed calls.
 void createDevice(Device& result, const DeviceOptions& options);
 void destroyDevice(Device& device);

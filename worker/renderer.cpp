@@ -13,17 +13,14 @@
 #include "pipeline.h"
 #include "resources.h"
 #include "util/error.h"
+#include "util/time.h"
 #include "vk_check.h"
 
 namespace tessera {
 
-static constexpr VkClearColorValue kBackground{{0.62f, 0.70f, 0.78f, 1.0f}};
+using Clock = SteadyClock;
 
-using Clock = std::chrono::steady_clock;
-static double msSince(Clock::time_point start)
-{
-    return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
+static constexpr VkClearColorValue kBackground{{0.62f, 0.70f, 0.78f, 1.0f}};
 
 struct Renderer::Impl {
     Device device;
@@ -46,7 +43,7 @@ struct Renderer::Impl {
 
     explicit Impl(const RendererOptions& options)
     {
-        createDevice(device, DeviceOptions{options.device_index, options.validation});
+        createDevice(device, DeviceOptions{options.device_index, options.validation, options.presentation});
         budget = options.device_memory ? options.device_memory : device.device_local_bytes;
         createMeshPipeline(mesh_pipeline, device);
         createReformPipeline(reform_pipeline, device);
@@ -389,6 +386,7 @@ const RenderStats& Renderer::lastStats() const { return impl_->stats; }
 bool Renderer::validationEnabled() const { return impl_->device.validation; }
 uint64_t Renderer::validationMessages() const { return impl_->device.validation_messages->load(std::memory_order_relaxed); }
 std::string Renderer::deviceName() const { return impl_->device.properties.deviceName; }
+Device& Renderer::device() { return impl_->device; }
 std::span<const MeshPrefix> Renderer::residentSet() const { return impl_->geometry.residency.residentSet(); }
 uint64_t Renderer::memoryBudget() const { return impl_->budget; }
 uint64_t Renderer::allocatedBytes() const { return impl_->device.allocated_bytes->load(std::memory_order_relaxed); }

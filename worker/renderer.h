@@ -25,11 +25,14 @@
 
 namespace tessera {
 
+struct Device;
+
 struct RendererOptions {
     uint32_t device_index = 0;
     bool validation = false;     // also on with TESSERA_VALIDATION=1
     uint64_t device_memory = 0;  // the most device memory the renderer allocates, in bytes;
                                  // 0: the device's largest device-local heap
+    bool presentation = false;   // the device also presents to X11 windows (tile_presenter.h)
 };
 
 struct RenderStats {
@@ -88,6 +91,8 @@ public:
     bool validationEnabled() const;
     uint64_t validationMessages() const;
     std::string deviceName() const;
+    // The Vulkan device, for the worker's other users of it (tile_presenter.h).
+    Device& device();
 
 private:
     struct Impl;

@@ -2,9 +2,10 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
-#include <filesystem>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <vector>
@@ -14,93 +15,176 @@
 
 #include "balance/balancer.h"
 #include "balance/footprints.h"
-#include "wall/wall_layout.h"
-#include "lod/lod_selection.h"
 #include "device.h"
+#include "lod/lod_selection.h"
 #include "renderer.h"
+#include "scene/canvas.h"
+#include "tile_presenter.h"
 #include "transport/shared_segment.h"
 #include "transport/shm_transport.h"
 #include "util/error.h"
 #include "util/image.h"
+#include "util/text.h"
 #include "util/thread_pool.h"
+#include "util/time.h"
+#include "wall/display_surface.h"
 #include "wall/region_outlines.h"
 #include "wall/run_control.h"
 #include "wall/scene_segment.h"
+#include "wall/wall_layout.h"
 
 namespace tessera {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point start) { return std::chrono::duration<double, std::milli>(Clock::now() - start).count(); }
 
-// Copies `fields` (at most N-1 characters) into a fixed char array, always terminated.
+// A name from the control block, checked before use: terminated inside its field.
 template <size_t N>
-void copyText(char (&to)[N], const std::string& from)
+std::string nameIn(const char (&field)[N], const char* what)
 {
-    size_t n = std::min(from.size(), N - 1);
-    std::memcpy(to, from.data(), n);
-    to[n] = '\0';
+    size_t n = strnlen(field, N);
+    if (n == N) throw std::runtime_error(fmt::format("run control block: the {} name is not terminated", what));
+    return std::string(field, n);
+}
+
+// The run description, copied out of shared memory and checked before anything trusts it.
+RunDescription checkedDescription(const SharedSegment& segment, uint32_t rank, uint32_t incarnation)
+{
+    if (segment.size() < sizeof(RunControl))
+        throw std::runtime_error(fmt::format("{}: too small for a run control block", segment.name()));
+    const auto* control = static_cast<const RunControl*>(segment.data());
+    RunDescription run;
+    std::memcpy(&run, &control->run, sizeof run);
+    auto fail = [&](const std::string& why) { throw std::runtime_error(fmt::format("{}: {}", segment.name(), why)); };
+    if (run.magic != kRunControlMagic || run.version != kRunControlVersion) fail("not a Tessera run control block of this version");
+    if (run.workers == 0 || run.workers > kMaxWorkers) fail(fmt::format("{} workers", run.workers));
+    if (rank >= run.workers) fail(fmt::format("rank {} of {} workers", rank, run.workers));
+    if (uint64_t(run.rows) * run.columns != run.workers) fail(fmt::format("a {}x{} wall for {} workers", run.rows, run.columns, run.workers));
+    if (run.tile_width == 0 || run.tile_height == 0 || run.tile_width > 65536 || run.tile_height > 65536 ||
+        run.bezel_x > 65536 || run.bezel_y > 65536)
+        fail(fmt::format("tiles of {}x{} with bezels of {}x{}", run.tile_width, run.tile_height, run.bezel_x, run.bezel_y));
+    if (run.display_mode > uint32_t(DisplayMode::X11)) fail(fmt::format("display mode {}", run.display_mode));
+    if (run.timeout_ms <= 0) fail("a timeout of 0");
+    for (uint32_t t = 0; t < run.workers; ++t) nameIn(run.windows[t].display, "display");
+    (void)incarnation;
+    return run;
+}
+
+WallLayout layoutOf(const RunDescription& run)
+{
+    WallLayout l;
+    l.rows = run.rows;
+    l.columns = run.columns;
+    l.tile_width = run.tile_width;
+    l.tile_height = run.tile_height;
+    l.bezel_x = run.bezel_x;
+    l.bezel_y = run.bezel_y;
+    for (uint32_t t = 0; t < run.workers; ++t)
+        l.windows.push_back({nameIn(run.windows[t].display, "display"), run.windows[t].x, run.windows[t].y});
+    return l;
+}
+
+// The published state, checked against the run before use.
+void checkState(const PublishedState& state, const RunDescription& run)
+{
+    auto fail = [](const std::string& why) { throw std::runtime_error("published state: " + why); };
+    const Membership& m = state.membership;
+    if (m.ranks != run.workers) fail(fmt::format("a membership of {} ranks for {} workers", m.ranks, run.workers));
+    if (m.live == 0 || (run.workers < 64 && (m.live >> run.workers) != 0)) fail("live workers outside the wall");
+    for (uint32_t t = 0; t < run.workers; ++t) {
+        if (!m.isLive(state.tile_owner[t])) fail(fmt::format("tile {} shown by worker {}, which is not live", t, state.tile_owner[t]));
+        if (state.display_parity[t] > 1) fail(fmt::format("tile {} in display buffer {}", t, state.display_parity[t]));
+    }
 }
 
 class WallWorker {
 public:
-    WallWorker(const std::string& control_segment, uint32_t rank, uint32_t coordinator_pid)
+    WallWorker(const std::string& control_segment, uint32_t rank, uint32_t incarnation, uint32_t coordinator_pid)
         : rank_(rank),
+          incarnation_(incarnation),
           coordinator_pid_(coordinator_pid),
           control_segment_(SharedSegment::open(control_segment, SharedSegment::Access::ReadWrite)),
-          control_(attachControl(control_segment_)),
-          layout_{control_->rows, control_->columns, control_->tile_width, control_->tile_height},
-          scene_segment_(SharedSegment::open(control_->scene_segment, SharedSegment::Access::ReadOnly)),
+          run_(checkedDescription(control_segment_, rank, incarnation)),
+          control_(static_cast<RunControl*>(control_segment_.data())),
+          report_(attachReport()),
+          layout_(layoutOf(run_)),
+          canvas_(canvasFor(layout_.screenWidth(), layout_.screenHeight())),
+          scene_segment_(SharedSegment::open(nameIn(run_.scene_segment, "scene segment"), SharedSegment::Access::ReadOnly)),
           scene_(readSceneSegment(scene_segment_.data(), scene_segment_.size())),
-          exchange_segment_(SharedSegment::open(control_->exchange_segment, SharedSegment::Access::ReadWrite)),
-          transport_(exchange_segment_.data(), exchange_segment_.size(), rank, [this] { checkCoordinator(); }),
-          pool_(std::max(1u, control_->balance_threads)),
-          balancer_(layout_.shape(), layout_.screenWidth(), layout_.screenHeight(), BalanceSettings{BalanceMode(control_->balance_mode), control_->strip_count, control_->time_damping}, pool_),
-          tile_rect_(layout_.tile(rank)),
-          tile_(tile_rect_.width, tile_rect_.height)
+          exchange_segment_(SharedSegment::open(nameIn(run_.exchange_segment, "exchange segment"), SharedSegment::Access::ReadWrite)),
+          transport_(exchange_segment_.data(), exchange_segment_.size(), rank, incarnation, &control_->published.epoch,
+                     [this] { checkCoordinator(); }),
+          display_segment_(SharedSegment::open(nameIn(run_.display_segment, "display segment"), SharedSegment::Access::ReadWrite)),
+          display_(display_segment_.data(), display_segment_.size(), run_.workers, run_.tile_width, run_.tile_height),
+          pool_(std::max(1u, std::min(run_.balance_threads, 256u)))
     {
+        if (transport_.ranks() != run_.workers)
+            throw std::runtime_error(fmt::format("the exchange has {} ranks for {} workers", transport_.ranks(), run_.workers));
+        report_.pid = uint32_t(getpid());
     }
 
-    WorkerStatus& status() { return control_->status[rank_]; }
+    WorkerReport& report() { return report_; }
     bool aborted() const { return transport_.aborted(); }
 
     void run()
     {
-        uint32_t device = control_->device_index[rank_];
+        uint32_t device = run_.device_index[rank_];
         if (device == UINT32_MAX) device = rank_ % uint32_t(std::max<size_t>(1, listDevices().size()));
-        Renderer renderer(RendererOptions{device, control_->validation != 0, control_->device_memory});
-        copyText(status().device_name, renderer.deviceName());
+        const bool windows = DisplayMode(run_.display_mode) == DisplayMode::X11;
+        Renderer renderer(RendererOptions{device, run_.validation != 0, run_.device_memory, windows});
+        copyText(report_.device_name, renderer.deviceName());
         renderer.setScene(scene_.view);
+        if (windows) presenter_ = std::make_unique<TilePresenter>(renderer, layout_, rank_);
         spdlog::info("{} objects on {} with a {:.1f} MiB device memory budget; tile {}x{} at {},{}",
                      scene_.view.objects.size(), renderer.deviceName(), double(renderer.memoryBudget()) / (1 << 20),
-                     tile_rect_.width, tile_rect_.height, tile_rect_.x, tile_rect_.y);
-        status().state.store(uint32_t(WorkerState::Ready), std::memory_order_release);
+                     layout_.tile_width, layout_.tile_height, layout_.tile(rank_).x, layout_.tile(rank_).y);
+        warmUp(renderer);
+        // release: pairs with the coordinator's acquire when it looks for workers to admit.
+        report_.state.store(uint32_t(WorkerState::Ready), std::memory_order_release);
 
+        uint64_t sequence = 0;
+        bool member = false;
         for (;;) {
-            WorkerFrameStats stats;
-            auto step = Clock::now();
-            transport_.barrier(SyncPoint::Camera);
-            stats.camera_sync_ms = msSince(step);
-            const FrameCommand command = control_->command;
-            if (command.stop) break;
-            renderFrame(renderer, command, stats);
+            PublishedState state = waitForState(sequence);
+            checkState(state, run_);
+            bool listed = state.membership.isLive(rank_) && state.membership.incarnation[rank_] == incarnation_;
+            if (state.stop) break;
+            if (!listed) {
+                // Declared dead (and replaced, or given up on): step aside without touching
+                // anything the members read. Not admitted yet: wait for the next decision.
+                if (member) throw Fenced(fmt::format("declared dead in epoch {}; stepping aside", state.membership.epoch));
+                continue;
+            }
+            member = true;
+            try {
+                if (state.membership.epoch != joined_epoch_) join(state);
+                renderFrame(renderer, state);
+            } catch (const MembershipChanged& e) {
+                spdlog::debug("frame {} abandoned: {}", state.frame, e.what());
+            }
             if (renderer.validationMessages() > 0)
-                throw std::runtime_error(fmt::format("{} Vulkan validation message(s) reported", renderer.validationMessages()));
+                throw FatalError(fmt::format("{} Vulkan validation message(s) reported", renderer.validationMessages()));
         }
-        status().state.store(uint32_t(WorkerState::Done), std::memory_order_release);
+        report_.state.store(uint32_t(WorkerState::Done), std::memory_order_release);
     }
 
+    class Fenced : public std::runtime_error {
+    public:
+        using std::runtime_error::runtime_error;
+    };
+    class FatalError : public std::runtime_error {
+    public:
+        using std::runtime_error::runtime_error;
+    };
+
 private:
-    static RunControl* attachControl(SharedSegment& segment)
+    WorkerReport& attachReport()
     {
-        auto* control = static_cast<RunControl*>(segment.data());
-        if (segment.size() < sizeof(RunControl) || control->magic != kRunControlMagic || control->version != kRunControlVersion)
-            throw std::runtime_error(fmt::format("{}: not a Tessera run control block of this version", segment.name()));
-        if (control->workers == 0 || control->workers > kMaxWorkers ||
-            control->display_offset + control->display_bytes > segment.size())
-            throw std::runtime_error(fmt::format("{}: inconsistent run control block", segment.name()));
-        return control;
+        WorkerReport& r = control_->reports[rank_][incarnation_ % 2];
+        if (r.magic != kWorkerReportMagic || r.rank != rank_ || r.incarnation != incarnation_)
+            throw std::runtime_error(fmt::format("worker {}: its report slot was not prepared for incarnation {}", rank_, incarnation_));
+        return r;
     }
 
     // A worker whose coordinator is gone must not wait for it (PR_SET_PDEATHSIG covers most
@@ -110,27 +194,94 @@ private:
         if (uint32_t(getppid()) != coordinator_pid_) throw std::runtime_error("the coordinator has exited");
     }
 
-    void renderFrame(Renderer& renderer, const FrameCommand& command, WorkerFrameStats& stats)
+    PublishedState waitForState(uint64_t& sequence)
     {
-        const uint64_t f = command.frame;
-        const uint32_t screen_w = layout_.screenWidth(), screen_h = layout_.screenHeight();
-        const uint32_t workers = control_->workers;
+        uint64_t seen = sequence;
+        transport_.waitFor([&] { return control_->published.sequence.load(std::memory_order_acquire) != seen; },
+                           "the coordinator's next frame");
+        return readState(control_->published, sequence);
+    }
+
+    // Before reporting ready, one frame of its own tile at the current camera, so that the
+    // device compiles its pipelines and holds its tile's geometry before it joins the others.
+    void warmUp(Renderer& renderer)
+    {
+        uint64_t sequence = 0;
+        PublishedState state = readState(control_->published, sequence);
+        if (sequence == 0) return;  // nothing published yet: the run is starting
+        PixelRect tile = layout_.tile(rank_);
+        selectLod(scene_.view, state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_);
+        if (renderer.fits(lod_, canvas_, tile)) renderer.render(state.camera, canvas_, tile, &lod_, region_pixels_);
+    }
+
+    // A new epoch: the tree for the live workers, the tiles this worker shows, fresh rings.
+    void join(const PublishedState& state)
+    {
+        const Membership& m = state.membership;
+        transport_.join(m);
+        BalanceSettings settings{BalanceMode(run_.balance_mode), run_.strip_count, run_.time_damping};
+        // The whole wall: the wall's own tree, leaf = rank. Fewer workers: the squarest tree of
+        // them over the same screen, leaves in rank order.
+        TreeShape shape = m.liveCount() == run_.workers ? layout_.shape() : squarestShape(m.liveCount());
+        balancer_.emplace(shape, canvas_.width, canvas_.height, settings, pool_);
+        owned_tiles_.clear();
+        for (uint32_t t = 0; t < run_.workers; ++t)
+            if (state.tile_owner[t] == rank_) owned_tiles_.push_back(t);
+        tile_rects_.clear();
+        tile_images_.resize(owned_tiles_.size());
+        tile_pointers_.clear();
+        for (size_t i = 0; i < owned_tiles_.size(); ++i) {
+            tile_rects_.push_back(layout_.tile(owned_tiles_[i]));
+            tile_images_[i] = ImageRgba8(layout_.tile_width, layout_.tile_height);
+            tile_pointers_.push_back(&tile_images_[i]);
+        }
+        covered_.assign(owned_tiles_.size(), 0);
+        if (presenter_) presenter_->show(owned_tiles_);
+        joined_epoch_ = m.epoch;
+        last_display_sync_ms_ = 0.0;
+        if (m.epoch > 0)
+            spdlog::info("epoch {}: {} live worker(s); showing tile(s) {}", m.epoch, m.liveCount(), fmt::join(owned_tiles_, ","));
+    }
+
+    const FrameReport* peerReport(const Membership& m, uint32_t rank, uint64_t frame) const
+    {
+        const WorkerReport& r = control_->reports[rank][m.slotOf(rank)];
+        const FrameReport& f = r.frames[frame % 2];
+        if (r.magic != kWorkerReportMagic || r.incarnation != m.incarnation[rank] || f.frame != frame || f.epoch != m.epoch)
+            return nullptr;
+        return &f;
+    }
+
+    void renderFrame(Renderer& renderer, const PublishedState& state)
+    {
+        const Membership& m = state.membership;
+        const uint64_t f = state.frame;
+        WorkerFrameStats stats;
         stats.frame = f;
+        stats.epoch = m.epoch;
+        stats.live_workers = m.liveCount();
+        stats.tiles_shown = uint32_t(owned_tiles_.size());
 
         auto step = Clock::now();
-        const uint64_t budget = control_->triangle_budget;
-        selectLod(scene_.view, command.camera, screen_w, screen_h, budget, pool_, lod_);
-        stats.lod_ms = msSince(step);
-        step = Clock::now();
-        PixelRect region = balancer_.regionOf(rank_, lod_.footprints, std::span<const double>(control_->last_render_ms, workers));
-        stats.balance_ms = msSince(step);
-        stats.region = region;
-        stats.balancer_triangles = balancer_.lastStats().triangles;
-        control_->regions[f % 2][rank_] = region;
+        transport_.barrier(SyncPoint::Camera, f);
+        stats.camera_sync_ms = msSince(step);
 
         step = Clock::now();
-        if (!renderer.fits(lod_, screen_w, screen_h, region)) {
-            degradeToFit(renderer, command, region, f);
+        selectLod(scene_.view, state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_);
+        stats.lod_ms = msSince(step);
+        step = Clock::now();
+        // Last frame's render times, leaf by leaf (time mode); 0 where a worker has none.
+        last_render_ms_.assign(m.liveCount(), 0.0);
+        for (uint32_t leaf = 0; leaf < m.liveCount(); ++leaf)
+            if (const FrameReport* r = f > 0 ? peerReport(m, m.liveRank(leaf), f - 1) : nullptr) last_render_ms_[leaf] = r->render_ms;
+        PixelRect region = balancer_->regionOf(m.liveIndex(rank_), lod_.footprints, last_render_ms_);
+        stats.balance_ms = msSince(step);
+        stats.region = region;
+        stats.balancer_triangles = balancer_->lastStats().triangles;
+
+        step = Clock::now();
+        if (!renderer.fits(lod_, canvas_, region)) {
+            degradeToFit(renderer, state.camera, region, f);
             stats.degraded = 1;
         }
         stats.lod_ms += msSince(step);
@@ -138,7 +289,9 @@ private:
         stats.selection_hash = selectionHash(lod_);
         stats.selected_triangles = lod_.selected_triangles;
 
-        ImageRgba8 pixels = renderer.render(command.camera, screen_w, screen_h, region, &lod_);
+        transport_.beat();
+        renderer.render(state.camera, canvas_, region, &lod_, region_pixels_);
+        transport_.beat();
         const RenderStats& rs = renderer.lastStats();
         stats.render_ms = rs.frame_ms;
         stats.upload_ms = rs.upload_ms;
@@ -151,63 +304,85 @@ private:
         stats.selection_bytes = rs.selection_bytes;
         stats.device_bytes = renderer.allocatedBytes();
 
-        step = Clock::now();
-        uint64_t own_area = 0;
-        for (uint32_t j = 0; j < workers; ++j) {
-            PixelRect piece = intersect(region, layout_.tile(j));
-            if (j == rank_) {
-                if (!piece.empty()) pastePiece(pixels, region, piece);
-                own_area = piece.area();
-            } else {
-                transport_.sendPiece(j, f, piece, pixels, region);
-                stats.bytes_sent += piece.area() * 4;
-            }
-        }
-        stats.send_ms = msSince(step);
+        // The region is written before the render barrier: peers draw outlines with it after.
+        FrameReport& out = report_.frames[f % 2];
+        out.frame = f;
+        out.epoch = m.epoch;
+        out.render_ms = rs.frame_ms;
+        out.previous_display_sync_ms = last_display_sync_ms_;
+        out.stats = stats;
 
         step = Clock::now();
-        transport_.barrier(SyncPoint::Render);
+        transport_.barrier(SyncPoint::Render, f);
         stats.render_sync_ms = msSince(step);
-        // This frame's time feeds the next frame's time-based balancing; everyone has read
-        // the previous value, since all passed the render barrier after balancing.
-        control_->last_render_ms[rank_] = rs.frame_ms;
 
         step = Clock::now();
-        uint64_t area = own_area;
-        for (uint32_t i = 0; i < workers; ++i) {
-            if (i == rank_) continue;
-            PixelRect piece = transport_.receivePiece(i, f, tile_, tile_rect_);
-            stats.bytes_received += piece.area() * 4;
-            area += piece.area();
-        }
-        stats.receive_ms = msSince(step);
-        // The regions tile the screen, so the pieces must cover the tile exactly once.
-        if (area != tile_rect_.area())
-            throw std::runtime_error(fmt::format("frame {}: the pieces cover {} of the tile's {} pixels", f, area, tile_rect_.area()));
+        exchange(m, state, f, region, stats);
+        stats.exchange_ms = msSince(step);
 
         step = Clock::now();
-        display(command, std::span<const PixelRect>(control_->regions[f % 2], workers));
+        display(state, m, f);
         stats.display_ms = msSince(step);
 
-        control_->stats[f % 2][rank_] = stats;
+        out.stats = stats;
         step = Clock::now();
-        transport_.barrier(SyncPoint::Display);
-        control_->stats[f % 2][rank_].display_sync_ms = msSince(step);
+        transport_.barrier(SyncPoint::Display, f);
+        last_display_sync_ms_ = msSince(step);
+        if (presenter_) presenter_->present();
+    }
+
+    void exchange(const Membership& m, const PublishedState& state, uint64_t f, const PixelRect& region, WorkerFrameStats& stats)
+    {
+        // To every other live worker: the region's part of each tile it shows.
+        outgoing_.clear();
+        outgoing_rects_.assign(run_.workers, {});
+        std::fill(covered_.begin(), covered_.end(), 0);
+        for (uint32_t t = 0; t < run_.workers; ++t) {
+            PixelRect piece = intersect(region, layout_.tile(t));
+            if (piece.empty()) continue;
+            uint32_t owner = state.tile_owner[t];
+            if (owner != rank_) {
+                outgoing_rects_[owner].push_back(piece);
+                continue;
+            }
+            size_t i = size_t(std::find(owned_tiles_.begin(), owned_tiles_.end(), t) - owned_tiles_.begin());
+            pastePiece(region_pixels_, region, piece, tile_images_[i], tile_rects_[i]);
+            covered_[i] += piece.area();
+        }
+        for (uint32_t p = 0; p < run_.workers; ++p)
+            if (p != rank_ && m.isLive(p)) outgoing_.push_back({p, outgoing_rects_[p]});
+        ExchangeStats moved = transport_.exchange(f, outgoing_, region_pixels_, region,
+                                                  TileTargets{tile_rects_, tile_pointers_, covered_});
+        stats.bytes_sent = moved.bytes_sent;
+        stats.bytes_received = moved.bytes_received;
+        // The regions tile the screen, so the pieces must cover each tile exactly once.
+        for (size_t i = 0; i < owned_tiles_.size(); ++i)
+            if (covered_[i] != tile_rects_[i].area())
+                throw std::runtime_error(fmt::format("frame {}: the pieces cover {} of tile {}'s {} pixels", f, covered_[i],
+                                                     owned_tiles_[i], tile_rects_[i].area()));
+    }
+
+    static void pastePiece(const ImageRgba8& source, const PixelRect& source_rect, const PixelRect& piece, ImageRgba8& tile,
+                           const PixelRect& tile_rect)
+    {
+        for (uint32_t y = 0; y < piece.height; ++y)
+            std::memcpy(tile.row(piece.y - tile_rect.y + y) + size_t(piece.x - tile_rect.x) * 4,
+                        source.row(piece.y - source_rect.y + y) + size_t(piece.x - source_rect.x) * 4, size_t(piece.width) * 4);
     }
 
     // The region's selection does not fit the device memory budget: lower N (by bisection) to
     // the largest that fits. The region stays what the balancer gave.
-    void degradeToFit(Renderer& renderer, const FrameCommand& command, const PixelRect& region, uint64_t frame)
+    void degradeToFit(Renderer& renderer, const Camera& camera, const PixelRect& region, uint64_t frame)
     {
-        const uint32_t screen_w = layout_.screenWidth(), screen_h = layout_.screenHeight();
         uint64_t asked = lod_.budget, too_many = std::min(lod_.budget, lod_.selected_triangles), fitting = 0;
         while (too_many - fitting > std::max<uint64_t>(1, too_many / 64)) {
             uint64_t mid = fitting + (too_many - fitting) / 2;
-            selectLod(scene_.view, command.camera, screen_w, screen_h, mid, pool_, lod_);
-            (renderer.fits(lod_, screen_w, screen_h, region) ? fitting : too_many) = mid;
+            selectLod(scene_.view, camera, canvas_.width, canvas_.height, mid, pool_, lod_);
+            (renderer.fits(lod_, canvas_, region) ? fitting : too_many) = mid;
+            transport_.beat();
         }
-        selectLod(scene_.view, command.camera, screen_w, screen_h, std::max<uint64_t>(fitting, 1), pool_, lod_);
-        if (!renderer.fits(lod_, screen_w, screen_h, region))
+        selectLod(scene_.view, camera, canvas_.width, canvas_.height, std::max<uint64_t>(fitting, 1), pool_, lod_);
+        if (!renderer.fits(lod_, canvas_, region))
             failInput("--device-memory {:.1f} MiB cannot hold even the coarsest LODs of the region", double(renderer.memoryBudget()) / (1 << 20));
         auto log_level = degraded_frames_++ == 0 ? spdlog::level::warn : spdlog::level::debug;
         spdlog::log(log_level, "frame {}: the selection of {} triangles does not fit the {:.1f} MiB device memory budget; "
@@ -216,66 +391,90 @@ private:
                     double(renderer.memoryBudget()) / (1 << 20), lod_.selected_triangles);
     }
 
-    void pastePiece(const ImageRgba8& source, const PixelRect& source_rect, const PixelRect& piece)
+    // Shows the tiles: into their display buffers (the coordinator saves the wall from them)
+    // and, in window mode, into their windows' next images (presented after the display barrier).
+    void display(const PublishedState& state, const Membership& m, uint64_t f)
     {
-        for (uint32_t y = 0; y < piece.height; ++y)
-            std::memcpy(tile_.row(piece.y - tile_rect_.y + y) + size_t(piece.x - tile_rect_.x) * 4,
-                        source.row(piece.y - source_rect.y + y) + size_t(piece.x - source_rect.x) * 4, size_t(piece.width) * 4);
-    }
-
-    // Shows the tile: into the wall's display surface (the coordinator writes the wall PNG
-    // from it) and, for saved frames, as tile-J-FRAME.png.
-    void display(const FrameCommand& command, std::span<const PixelRect> regions)
-    {
-        const ImageRgba8* shown = &tile_;
-        ImageRgba8 outlined;
-        if (control_->region_outlines) {
-            outlined = tile_;
-            drawRegionOutlines(outlined, tile_rect_, regions);
-            shown = &outlined;
+        std::vector<PixelRect> regions;
+        if (run_.region_outlines)
+            for (uint32_t r = 0; r < run_.workers; ++r)
+                if (const FrameReport* report = m.isLive(r) ? peerReport(m, r, f) : nullptr) regions.push_back(report->stats.region);
+        const size_t row_bytes = display_.rowBytes();
+        for (size_t i = 0; i < owned_tiles_.size(); ++i) {
+            const uint32_t t = owned_tiles_[i];
+            const ImageRgba8* shown = &tile_images_[i];
+            if (run_.region_outlines) {
+                outlined_ = tile_images_[i];
+                drawRegionOutlines(outlined_, tile_rects_[i], regions);
+                shown = &outlined_;
+            }
+            uint8_t* buffer = display_.buffer(t, state.display_parity[t]);
+            for (uint32_t y = 0; y < layout_.tile_height; ++y) {
+                // The fence, row by row: once the epoch moved on, this tile may belong to
+                // someone else's buffer now; a worker that was stopped mid-frame writes at
+                // most the row it was copying.
+                if (control_->published.epoch.load(std::memory_order_acquire) != m.epoch)
+                    throw MembershipChanged(fmt::format("the epoch moved on while tile {} was shown", t));
+                std::memcpy(buffer + y * row_bytes, shown->row(y), row_bytes);
+            }
+            if (presenter_) presenter_->stage(t, *shown);
         }
-        auto* surface = reinterpret_cast<uint8_t*>(control_segment_.data()) + control_->display_offset;
-        const size_t stride = size_t(layout_.screenWidth()) * 4;
-        for (uint32_t y = 0; y < tile_rect_.height; ++y)
-            std::memcpy(surface + (tile_rect_.y + y) * stride + size_t(tile_rect_.x) * 4, shown->row(y), size_t(tile_rect_.width) * 4);
-        if (command.save)
-            writePng(std::filesystem::path(control_->out_dir) / fmt::format("tile-{}-{:04}.png", rank_, command.frame), *shown);
     }
 
     uint32_t rank_;
+    uint32_t incarnation_;
     uint32_t coordinator_pid_;
     SharedSegment control_segment_;
+    RunDescription run_;
     RunControl* control_;
+    WorkerReport& report_;
     WallLayout layout_;
+    Canvas canvas_;
     SharedSegment scene_segment_;
     MappedScene scene_;
     SharedSegment exchange_segment_;
     ShmTransport transport_;
+    SharedSegment display_segment_;
+    DisplaySurface display_;
     ThreadPool pool_;
-    Balancer balancer_;
+    std::unique_ptr<TilePresenter> presenter_;
+    std::optional<Balancer> balancer_;
+    uint64_t joined_epoch_ = UINT64_MAX;
     LodSelection lod_;
     uint64_t degraded_frames_ = 0;
-    PixelRect tile_rect_;
-    ImageRgba8 tile_;
+    double last_display_sync_ms_ = 0.0;
+    ImageRgba8 region_pixels_;
+    ImageRgba8 outlined_;
+    std::vector<double> last_render_ms_;
+    std::vector<uint32_t> owned_tiles_;
+    std::vector<PixelRect> tile_rects_;
+    std::vector<ImageRgba8> tile_images_;
+    std::vector<ImageRgba8*> tile_pointers_;
+    std::vector<uint64_t> covered_;
+    std::vector<PiecesTo> outgoing_;
+    std::vector<std::vector<PixelRect>> outgoing_rects_;
 };
 
 }  // namespace
 
-int runWallWorker(const std::string& control_segment, uint32_t rank, uint32_t coordinator_pid)
+int runWallWorker(const std::string& control_segment, uint32_t rank, uint32_t incarnation, uint32_t coordinator_pid)
 {
     std::optional<WallWorker> worker;
     auto fail = [&](const std::exception& e, int code) {
         spdlog::error("{}", e.what());
         if (worker) {
-            copyText(worker->status().message, e.what());
-            worker->status().state.store(uint32_t(WorkerState::Failed), std::memory_order_release);
+            copyText(worker->report().message, e.what());
+            worker->report().state.store(uint32_t(WorkerState::Failed), std::memory_order_release);
         }
         return code;
     };
     try {
-        worker.emplace(control_segment, rank, coordinator_pid);
+        worker.emplace(control_segment, rank, incarnation, coordinator_pid);
         worker->run();
         return kWorkerExitOk;
+    } catch (const WallWorker::Fenced& e) {
+        spdlog::warn("{}", e.what());
+        return kWorkerExitFenced;
     } catch (const SyncError& e) {
         // Someone else failed first (or the run was interrupted): the coordinator reports
         // that. A wait that timed out on its own is this worker's failure to report.
@@ -284,6 +483,8 @@ int runWallWorker(const std::string& control_segment, uint32_t rank, uint32_t co
         return kWorkerExitAborted;
     } catch (const InputError& e) {
         return fail(e, kWorkerExitBadInput);
+    } catch (const WallWorker::FatalError& e) {
+        return fail(e, kWorkerExitFatal);
     } catch (const std::exception& e) {
         return fail(e, kWorkerExitFailed);
     }

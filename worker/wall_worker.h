@@ -9,8 +9,8 @@
 
 namespace tessera {
 
-// Runs worker `rank` of the run whose control segment is `control_segment`; returns the
-// process exit code (kWorkerExit*). Never throws.
-int runWallWorker(const std::string& control_segment, uint32_t rank, uint32_t coordinator_pid);
+// Runs incarnation `incarnation` of worker `rank` of the run whose control segment is
+// `control_segment`; returns the process exit code (kWorkerExit*). Never throws.
+int runWallWorker(const std::string& control_segment, uint32_t rank, uint32_t incarnation, uint32_t coordinator_pid);
 
 }  // namespace tessera

@@ -14,9 +14,10 @@ int main(int argc, char** argv)
     std::signal(SIGINT, SIG_IGN);
     CLI::App app{"Tessera worker process (started by `tessera render`)"};
     std::string control, log_level = "info";
-    uint32_t rank = 0, coordinator = 0;
+    uint32_t rank = 0, incarnation = 0, coordinator = 0;
     app.add_option("--control", control, "The run's control segment")->required();
     app.add_option("--rank", rank, "This worker's index")->required();
+    app.add_option("--incarnation", incarnation, "Which process of this rank it is (0, then one more per restart)")->required();
     app.add_option("--coordinator", coordinator, "The coordinator's process id")->required();
     app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
     try {
@@ -28,5 +29,5 @@ int main(int argc, char** argv)
         fmt::print(stderr, "tessera-worker: error: {}\n", e.what());
         return tessera::kWorkerExitBadInput;
     }
-    return tessera::runWallWorker(control, rank, coordinator);
+    return tessera::runWallWorker(control, rank, incarnation, coordinator);
 }

@@ -11,6 +11,7 @@
 #include "loaders/scene_source.h"
 #include "lod/prepare_lod.h"
 #include "util/error.h"
+#include "util/time.h"
 
 namespace tessera {
 
@@ -47,11 +48,6 @@ void preprocessScene(Scene& scene, uint32_t threads)
 }
 
 namespace {
-
-double secondsSince(std::chrono::steady_clock::time_point start)
-{
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 Scene loadAndPreprocess(const std::string& spec, uint32_t threads)
 {

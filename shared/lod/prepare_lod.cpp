@@ -13,17 +13,13 @@
 #include "lod/simplify_mesh.h"
 #include "util/error.h"
 #include "util/thread_pool.h"
+#include "util/time.h"
 
 namespace tessera {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double secondsSince(Clock::time_point start)
-{
-    return std::chrono::duration<double>(Clock::now() - start).count();
-}
 
 // In-place rewriting needs every mesh to own its vertex and index ranges.
 void checkDisjoint(const Scene& scene)

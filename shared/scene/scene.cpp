@@ -92,7 +92,7 @@ static bool finite(const glm::vec3& v)
     return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
 
-void validateScene(const Scene& scene, const std::string& source)
+void validateScene(const SceneView& scene, const std::string& source)
 {
     if (scene.objects.empty()) failInput("{}: scene has no triangles to draw", source);
     for (size_t m = 0; m < scene.meshes.size(); ++m) {

@@ -127,7 +127,8 @@ SceneStats computeStats(const SceneView& scene);
 
 // Checks the invariants every loader promises (indices in range, finite positions and
 // transforms, at least one triangle); throws InputError naming `source` otherwise.
-void validateScene(const Scene& scene, const std::string& source);
+void validateScene(const SceneView& scene, const std::string& source);
+inline void validateScene(const Scene& scene, const std::string& source) { validateScene(scene.view(), source); }
 
 // A copy of `scene` in which every object has a mesh of its own (the geometry of shared
 // meshes duplicated), as most CAD exports store it.

@@ -1,117 +1,92 @@
 #pragma once
-// The Transport over one shared-memory block (a SharedSegment the coordinator creates).
+// The Transport over one shared-memory block (exchange_segment.h), for a worker or the
+// coordinator.
 //
-// Layout, protocol version kShmTransportVersion; every part 64-byte aligned:
-//   ShmTransportHeader              sizes, the abort flag, the three barriers
-//   K*(K-1) rings                   ring s*(K-1) + (r < s ? r : r-1) carries s -> r
-// Each ring is a RingBuffer of 2 slots; a slot holds one PieceHeader and up to
-// max_piece_width * max_piece_height RGBA8 pixels, rows packed, top row first.
-//
-// Who writes what:
-//   header sizes, barrier set-up, ring set-up   initialize(), by the coordinator, once,
-//                                               before any worker attaches; read-only after
-//   abort_flag                                  abort(), by anybody, any time (0 -> 1 only)
-//   barriers                                    their participants, through wait()
-//   ring s -> r                                 worker s produces, worker r consumes
-// Everything read from the block is checked before use: another process wrote it.
+// Barriers are flat: each participant stores its ticket ticketOf(epoch, frame) in its own
+// arrival word (its slot's, or the coordinator's in the header) and waits until every other
+// participant's word has reached it. Nobody writes anybody else's word, so a dead process
+// cannot break a barrier for the survivors: the next membership simply stops waiting for it.
+// The frame exchange streams each message through its pair's byte ring (byte_ring.h), every
+// ring of the process pumped in one loop that sleeps on the process's wake word when no ring
+// moves. Every wait sleeps in slices (futex_wait.h), bumps this process's heartbeat, checks
+// the abort flag, the published epoch and the poll callback, and has a timeout.
 
 #include <atomic>
 #include <chrono>
-#include <cstddef>
 #include <cstdint>
 #include <functional>
-#include <type_traits>
+#include <string>
 #include <vector>
 
-#include "transport/ring_buffer.h"
-#include "transport/shared_barrier.h"
+#include "transport/byte_ring.h"
+#include "transport/exchange_segment.h"
+#include "transport/futex_wait.h"
 #include "transport/transport.h"
 
 namespace tessera {
 
-inline constexpr uint64_t kShmTransportMagic = 0x31544d4853534554;  // "TESSHMT1"
-inline constexpr uint32_t kShmTransportVersion = 1;
-inline constexpr uint32_t kShmMaxWorkers = 64;
-
-struct alignas(kCacheLine) PaddedBarrier {
-    SharedBarrier barrier;  // one cache line each: they are hit at different times
-};
-
-struct ShmTransportHeader {
-    uint64_t magic;  // kShmTransportMagic, stored last by initialize()
-    uint32_t version;
-    uint32_t workers;  // K
-    uint32_t max_piece_width;
-    uint32_t max_piece_height;
-    uint64_t total_bytes;  // bytesFor(K, max_piece_width, max_piece_height)
-    uint64_t slot_bytes;   // sizeof(PieceHeader) + max_piece_width * max_piece_height * 4
-    uint32_t timeout_ms;   // every wait's limit
-    uint32_t reserved;
-
-    alignas(kCacheLine) std::atomic<uint32_t> abort_flag;  // non-zero: the run is over
-    PaddedBarrier barriers[3];                              // indexed by SyncPoint
-};
-
-// At the start of every message, then width * height * 4 bytes of pixels.
-struct alignas(kCacheLine) PieceHeader {
-    uint64_t frame;
-    uint32_t sender;
-    uint32_t x, y, width, height;  // full-screen pixels; all 0 for an empty piece
-    uint64_t pixel_bytes;          // width * height * 4
-};
-
-static_assert(std::is_standard_layout_v<ShmTransportHeader> && sizeof(ShmTransportHeader) % kCacheLine == 0);
-static_assert(sizeof(PieceHeader) == kCacheLine);
-
-// One process's end; used by one thread at a time.
 class ShmTransport final : public Transport {
 public:
-    // Bytes of the block for `workers` workers exchanging pieces of at most
-    // max_piece_width x max_piece_height pixels (a tile).
-    static size_t bytesFor(uint32_t workers, uint32_t max_piece_width, uint32_t max_piece_height);
-    // Lays the block out at `memory` (64-byte aligned, `bytes` >= bytesFor(...)): barriers for
-    // K+1 (camera, display) and K (render) participants, empty rings. The coordinator calls
-    // it once before starting the workers. Throws std::invalid_argument on bad sizes.
-    static void initialize(void* memory, size_t bytes, uint32_t workers, uint32_t max_piece_width,
-                           uint32_t max_piece_height, std::chrono::milliseconds timeout);
-
-    // Attaches to a block made by initialize(); throws TransportError if it is not one
-    // (magic, version, sizes). rank < K is a worker; rank == K is the coordinator, which may
-    // only call barrier(Camera / Display) and abort(). `poll` runs between the sleeps of
-    // every wait and may throw to end it (the coordinator checks its workers are alive,
-    // a worker its coordinator).
-    ShmTransport(void* memory, size_t bytes, uint32_t rank, std::function<void()> poll = {});
+    // Attaches to a block made by ExchangeSegment::initialize; throws TransportError if it is
+    // not one. rank < K is a worker in incarnation `incarnation` (its slot prepared by the
+    // coordinator); rank == K is the coordinator, which takes part in the Camera and Display
+    // barriers only. `published_epoch` (the coordinator's word in shared memory; null for the
+    // coordinator itself) is compared with the joined epoch during every wait. `poll` runs
+    // between the sleeps of every wait and may throw to end it.
+    ShmTransport(void* memory, size_t bytes, uint32_t rank, uint32_t incarnation,
+                 const std::atomic<uint64_t>* published_epoch, std::function<void()> poll = {});
     ShmTransport(const ShmTransport&) = delete;
     ShmTransport& operator=(const ShmTransport&) = delete;
 
-    uint32_t workerCount() const override { return workers_; }
+    uint32_t ranks() const { return segment_.ranks(); }
     uint32_t rank() const { return rank_; }
-    bool isCoordinator() const { return rank_ == workers_; }
+    bool isCoordinator() const { return rank_ == segment_.ranks(); }
+    const Membership& membership() const { return membership_; }
     std::chrono::milliseconds timeout() const { return timeout_; }
+    const ExchangeSegment& segment() const { return segment_; }
 
-    void barrier(SyncPoint point) override;
-    // Copies the rect's rows from `source` straight into the ring's slot.
-    void sendPiece(uint32_t receiver, uint64_t frame, const PixelRect& rect, const ImageRgba8& source,
-                   const PixelRect& source_rect) override;
-    // Pastes the rows straight from the slot into `target`. A piece of the wrong frame is
-    // left in the ring (the run is over anyway).
-    PixelRect receivePiece(uint32_t sender, uint64_t frame, ImageRgba8& target, const PixelRect& target_rect) override;
+    void join(const Membership& membership) override;
+    void barrier(SyncPoint point, uint64_t frame) override;
+    ExchangeStats exchange(uint64_t frame, std::span<const PiecesTo> outgoing, const ImageRgba8& source,
+                           const PixelRect& source_rect, TileTargets targets) override;
     void abort() override;
+
     // Whether anybody aborted the run: tells a wait that ended because of someone else's
     // failure from one that timed out on a hung partner.
-    bool aborted() const { return header_->abort_flag.load(std::memory_order_acquire) != 0; }
+    bool aborted() const { return segment_.header().abort_flag.load(std::memory_order_acquire) != 0; }
+    // Says "still running" to the coordinator's hang detection (every wait does it too).
+    void beat();
+    // Waits, as every wait here does (slices, heartbeat, abort flag, poll, timeout), until
+    // ready() holds; sleeps on this process's wake word, which the coordinator rings whenever
+    // it publishes. Throws SyncError on timeout or abort.
+    void waitFor(const std::function<bool()>& ready, const std::string& what);
+    // Coordinator: wakes every sleeping process, so that it notices a new epoch or the abort
+    // flag now rather than at the end of its sleep slice.
+    void wakeEveryone();
+    // The coordinator's view of a member's heartbeat; throws StaleView for a slot that does
+    // not hold `incarnation`.
+    uint64_t heartbeatOf(uint32_t rank, uint32_t incarnation) const;
 
 private:
-    RingBuffer& ring(uint32_t sender, uint32_t receiver);
+    std::atomic<uint64_t>& arrivalOf(uint32_t rank, SyncPoint point) const;
+    void checkEpoch() const;
+    [[noreturn]] void failWait(WaitResult result, const std::string& what) const;
     std::string who() const;
 
-    ShmTransportHeader* header_;
+    ExchangeSegment segment_;
     uint32_t rank_;
-    uint32_t workers_;
+    uint32_t incarnation_;
+    const std::atomic<uint64_t>* published_epoch_;
     std::chrono::milliseconds timeout_;
-    size_t max_piece_pixels_;
     WaitContext context_;
-    std::vector<RingBuffer> rings_;  // all K*(K-1), so that abort() can wake every one
+    Membership membership_;
+    bool joined_ = false;
+    SlotHeader* own_ = nullptr;  // a worker's own slot
+    // Per peer, this epoch's ring ends (workers only).
+    std::vector<ByteRingWriter> writers_;
+    std::vector<ByteRingReader> readers_;
+    std::vector<PieceEncoder> encoders_;
+    std::vector<PieceDecoder> decoders_;
 };
 
 }  // namespace tessera

@@ -1,59 +1,74 @@
 #pragma once
 // The frame exchange and the per-frame synchronisations (ALGORITHMS.md sections 2-3), behind
-// one interface: shared memory now (shm_transport.h), MPI later. Nothing here may depend
-// on how the bytes travel.
+// one interface: shared memory now (shm_transport.h), MPI between machines later. Nothing
+// here depends on how the bytes travel, nor on the scene: the transport moves pixels.
 //
-// Participants: workers 0..K-1, one per GPU, and the coordinator. A frame, as every
-// worker runs it:
-//   barrier(Camera)                      all start frame f with the same camera
-//   render region_i; sendPiece(j, f, region_i ∩ tile_j, ...) for every j != i
-//   barrier(Render)                      all pieces of f are written
-//   receivePiece(j, f, tile image, tile_i) for every j != i
-//   barrier(Display)                     all tiles of f are shown together
-// Every sender sends exactly one message to every other worker per frame, an empty rect
-// included, so that receivers never guess whether a piece is coming.
+// Participants: the live workers of the current membership (membership.h), one per GPU, and
+// the coordinator. A frame, as every worker runs it:
+//   barrier(Camera, f)      all start frame f with the same camera
+//   render region_i
+//   barrier(Render, f)      every region of f is rendered
+//   exchange(f, ...)        one message to every other live worker: region_i ∩ each tile it
+//                           displays (no rectangle at all when they miss); one message from each
+//   barrier(Display, f)     all tiles of f are shown together
+// Every sender sends exactly one message to every other live worker per frame, so that
+// receivers never guess whether a piece is coming, and the scheme maps onto point-to-point
+// messages. When the membership changes (a worker died, or one rejoined), every wait ends
+// with MembershipChanged: the frame is abandoned and run again under the new membership.
 
 #include <cstdint>
+#include <span>
 
-#include "scene/screen_rect.h"
+#include "transport/membership.h"
+#include "transport/piece_stream.h"
 #include "transport/transport_error.h"
 #include "util/image.h"
+#include "util/pixel_rect.h"
 
 namespace tessera {
 
-enum class SyncPoint {
-    Camera,   // workers and the coordinator
-    Render,   // workers only
-    Display,  // workers and the coordinator
+enum class SyncPoint : uint32_t {
+    Camera = 0,   // workers and the coordinator
+    Render = 1,   // workers only
+    Display = 2,  // workers and the coordinator
+};
+
+const char* syncPointName(SyncPoint point);
+
+// What a worker sends one other worker in a frame: these rectangles of its region's image.
+struct PiecesTo {
+    uint32_t receiver = 0;
+    std::span<const PixelRect> rects;  // inside the region; one per tile of the receiver's it meets
+};
+
+struct ExchangeStats {
+    uint64_t bytes_sent = 0;      // pixel bytes
+    uint64_t bytes_received = 0;
 };
 
 class Transport {
 public:
     virtual ~Transport() = default;
 
-    virtual uint32_t workerCount() const = 0;
+    // Takes part in `membership`'s epoch from now on. Called before this process's first
+    // barrier of the epoch; resets its own ends of every ring (nobody else touches them then:
+    // the barriers of the previous epoch are over for everyone, those of this one not begun).
+    virtual void join(const Membership& membership) = 0;
 
-    // Waits until every participant of `point` has arrived. Throws SyncError on timeout or
-    // abort; whatever the participant's poll callback throws propagates.
-    virtual void barrier(SyncPoint point) = 0;
+    // Arrives at `point` of `frame` and waits until every participant has. Throws
+    // MembershipChanged when the epoch changes meanwhile, SyncError on timeout or abort;
+    // whatever the poll callback throws propagates.
+    virtual void barrier(SyncPoint point, uint64_t frame) = 0;
 
-    // Sends the `rect` part (full-screen pixel coordinates) of `source`, an image covering
-    // `source_rect`, to worker `receiver` as frame `frame`'s piece. An empty rect sends a
-    // header-only message. rect must lie inside source_rect and fit the transport's largest
-    // piece. Blocks while the receiver has not read earlier pieces; throws SyncError then.
-    virtual void sendPiece(uint32_t receiver, uint64_t frame, const PixelRect& rect, const ImageRgba8& source,
-                           const PixelRect& source_rect) = 0;
-
-    // Receives worker `sender`'s piece of frame `frame` and pastes it into `target`, an image
-    // covering `target_rect`; returns the piece's rect (empty for an empty piece). A piece
-    // of another frame, or one not inside target_rect, is a TransportError. Blocks until
-    // the piece arrives; throws SyncError on timeout or abort.
-    virtual PixelRect receivePiece(uint32_t sender, uint64_t frame, ImageRgba8& target,
-                                   const PixelRect& target_rect) = 0;
+    // The frame exchange: sends `outgoing` (exactly one entry per other live worker) from
+    // `source`, an image covering `source_rect`, and receives one message from every other live
+    // worker into `targets`, all at once, so that rings smaller than a message cannot deadlock.
+    // Throws as barrier() does, and TransportError for a malformed message.
+    virtual ExchangeStats exchange(uint64_t frame, std::span<const PiecesTo> outgoing, const ImageRgba8& source,
+                                   const PixelRect& source_rect, TileTargets targets) = 0;
 
     // Ends the run for everybody: every participant's blocked or later call fails with
-    // SyncError("... aborted"). Callers that catch a SyncError usually call it too, so that
-    // the others stop waiting at once rather than at their own timeout.
+    // SyncError("... aborted").
     virtual void abort() = 0;
 };
 

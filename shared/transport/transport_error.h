@@ -19,4 +19,13 @@ public:
     using TransportError::TransportError;
 };
 
+// The membership changed (a worker died or rejoined) while this process worked on a frame, or
+// what it read belongs to an incarnation that is no longer current: not a failure. The frame
+// in flight is abandoned and started again under the new membership.
+class MembershipChanged : public TransportError {
+public:
+    using TransportError::TransportError;
+};
+using StaleView = MembershipChanged;
+
 }  // namespace tessera

@@ -4,12 +4,16 @@
 
 #include <cstdint>
 
-#include "scene/screen_rect.h"
+#include "util/pixel_rect.h"
 
 namespace tessera {
 
 struct WorkerFrameStats {
     uint64_t frame = 0;
+    uint32_t worker = 0;              // its rank (and tile)
+    uint64_t epoch = 0;               // the membership it ran under (changes when a worker dies or rejoins)
+    uint32_t live_workers = 0;        // workers sharing the screen in that epoch
+    uint32_t tiles_shown = 0;         // tiles this worker showed: 1, more while it covers for a dead one
     PixelRect region;                 // what the balancer gave this worker
     uint64_t objects_submitted = 0;   // objects drawn after culling against the region
     uint64_t triangles_submitted = 0; // their selected triangles
@@ -22,8 +26,8 @@ struct WorkerFrameStats {
     uint32_t degraded = 0;            // 1: N was lowered to fit the device memory budget
     uint64_t selection_hash = 0;      // selectionHash: the same in every worker of a frame
     uint64_t device_bytes = 0;        // device memory allocated in all
-    uint64_t bytes_sent = 0;          // pixel bytes written to other workers' ring buffers
-    uint64_t bytes_received = 0;      // pixel bytes read from them
+    uint64_t bytes_sent = 0;          // pixel bytes sent to other workers
+    uint64_t bytes_received = 0;      // pixel bytes received from them
     // Milliseconds per step, in frame order.
     double camera_sync_ms = 0.0;      // waiting at the camera barrier
     double lod_ms = 0.0;              // LOD selection: frustum culling, footprints, budget sharing
@@ -32,10 +36,9 @@ struct WorkerFrameStats {
     double upload_ms = 0.0;           // of which streaming geometry and writing draw records
     double reform_ms = 0.0;           // of which mesh reformation on the device (timestamps)
     double gpu_ms = 0.0;              // of which on the device in all (timestamps)
-    double send_ms = 0.0;             // writing pieces into the ring buffers
     double render_sync_ms = 0.0;      // waiting at the render barrier
-    double receive_ms = 0.0;          // assembling the tile from the pieces
-    double display_ms = 0.0;          // showing the tile (display surface, PNG when saved)
+    double exchange_ms = 0.0;         // sending the pieces and assembling the tiles from theirs
+    double display_ms = 0.0;          // showing the tiles (display surface, window)
     double display_sync_ms = 0.0;     // waiting at the display barrier
 };
 

@@ -1,83 +1,135 @@
 #pragma once
-// The control block of a wall run, in the coordinator's shared-memory segment: what every
-// worker needs to know about the run, the camera of the current frame, and what each worker
-// reports back. Followed in the same segment by the display surface: the whole wall's
-// pixels, where each worker shows its tile (the headless stand-in for its monitor).
+// The control segment of a wall run: what every worker needs to know about the run, what the
+// coordinator decides frame by frame, and what each worker reports back. A small, fixed,
+// versioned layout of plain structs (kRunControlVersion).
 //
-// Ownership per field, so that no field is written by two processes at once:
-// - the coordinator writes the run description before starting workers, and `command`
-//   before it joins frame f's camera barrier (workers read it after that barrier);
-// - worker w writes only its own `status`, `regions`, `last_render_ms` and `stats` slots.
-// The barriers (shared/transport) order these writes: each completes with acquire-release
-// semantics, so what one process wrote before a barrier is visible to all after it.
+//   RunDescription    the run's settings and the names of the other segments; written by the
+//                     coordinator before any worker starts, read-only afterwards
+//   PublishedBlock    the coordinator's current decision (PublishedState: the frame and its
+//                     camera, the membership, who shows which tile), under a sequence lock:
+//                     the coordinator is its only writer; workers copy it whole and retry
+//                     when the sequence moved meanwhile
+//   WorkerReport      per rank and slot parity (incarnation % 2, transport/membership.h): that
+//                     incarnation's state and per-frame measurements. The coordinator zeroes a
+//                     slot before starting its process (and after reaping the slot's previous
+//                     one); afterwards only that process writes it
+//
+// Orders: a worker writes its frame report before it arrives at the frame's display barrier
+// (a release, shared/transport), and the coordinator reads it after passing that barrier.
 
 #include <atomic>
 #include <cstdint>
+#include <type_traits>
 
 #include "scene/camera.h"
-#include "scene/screen_rect.h"
+#include "transport/membership.h"
+#include "util/pixel_rect.h"
 #include "wall/frame_stats.h"
 
 namespace tessera {
 
-inline constexpr uint32_t kMaxWorkers = 16;
+inline constexpr uint32_t kMaxWorkers = kMaxRanks;
 
 // Exit codes of tessera-worker, read by the coordinator.
 inline constexpr int kWorkerExitOk = 0;
-inline constexpr int kWorkerExitFailed = 1;     // the reason is in its WorkerStatus
-inline constexpr int kWorkerExitBadInput = 2;   // likewise; the run's input was wrong
+inline constexpr int kWorkerExitFailed = 1;     // a fault: the reason is in its WorkerReport; it may restart
+inline constexpr int kWorkerExitBadInput = 2;   // the run's input was wrong: the run ends
 inline constexpr int kWorkerExitAborted = 3;    // the run was aborted by someone else
-inline constexpr uint64_t kRunControlMagic = 0x314c5254'53455454ull;  // "TTESTRL1"
-inline constexpr uint32_t kRunControlVersion = 2;
+inline constexpr int kWorkerExitFatal = 4;      // the run cannot go on (e.g. validation messages): it ends
+inline constexpr int kWorkerExitFenced = 5;     // it found itself declared dead and stepped aside
+inline constexpr uint64_t kRunControlMagic = 0x334c5254'53455454ull;  // "TTESTRL3"
+inline constexpr uint32_t kRunControlVersion = 3;
+inline constexpr uint64_t kWorkerReportMagic = 0x31545052'53455454ull;  // "TTESPRT1"
 
-// The frame every worker renders next, or the order to stop.
-struct FrameCommand {
-    uint64_t frame = 0;
-    uint32_t stop = 0;        // 1: leave the frame loop and exit cleanly
-    uint32_t save = 0;        // 1: write this frame's tiles as PNG
+enum class DisplayMode : uint32_t { Headless = 0, X11 = 1 };
+
+struct TileWindowRecord {
+    char display[64];  // terminated; empty: $DISPLAY
+    int32_t x, y;
+};
+
+struct RunDescription {
+    uint64_t magic;
+    uint32_t version;
+    uint32_t workers;  // K ranks, one per tile
+    // The wall: rows x columns of tile_width x tile_height monitors, bezels between them.
+    uint32_t rows, columns, tile_width, tile_height, bezel_x, bezel_y;
+    // Balancing.
+    uint32_t balance_mode;  // BalanceMode
+    uint32_t strip_count;
+    double time_damping;
+    uint32_t balance_threads;
+    // Display.
+    uint32_t display_mode;  // DisplayMode
+    // Level of detail and device memory.
+    uint64_t triangle_budget;  // N; kFullDetail (lod/lod_selection.h) for everything
+    uint64_t device_memory;    // per worker, bytes; 0: what the device reports
+    uint32_t validation;
+    uint32_t region_outlines;
+    uint32_t device_index[kMaxWorkers];
+    TileWindowRecord windows[kMaxWorkers];
+    char scene_segment[128];
+    char exchange_segment[128];
+    char display_segment[128];  // the tiles' display buffers (wall/display_surface.h)
+    int64_t timeout_ms;         // for every wait on another process
+};
+
+// The coordinator's decision for the frame the workers run next.
+struct PublishedState {
+    uint64_t frame;
+    uint32_t stop;  // 1: leave the frame loop and exit cleanly
+    uint32_t save;  // 1: this frame's tiles are saved (the coordinator writes the files)
     Camera camera;
+    uint32_t reserved;
+    Membership membership;
+    uint32_t tile_owner[kMaxWorkers];      // the rank that shows tile t
+    uint32_t display_parity[kMaxWorkers];  // which of tile t's two display buffers it writes
+};
+static_assert(std::is_trivially_copyable_v<PublishedState> && sizeof(PublishedState) % 8 == 0);
+
+struct alignas(64) PublishedBlock {
+    // Sequence lock: odd while the coordinator writes `words`.
+    std::atomic<uint64_t> sequence;
+    // The epoch of the last published membership, stored after it: the word the transport
+    // checks during every wait (shm_transport.h).
+    std::atomic<uint64_t> epoch;
+    uint64_t words[sizeof(PublishedState) / 8];  // a PublishedState, accessed a word at a time
 };
 
 enum class WorkerState : uint32_t { Starting = 0, Ready = 1, Failed = 2, Done = 3 };
 
-struct WorkerStatus {
+// One frame as a worker ran it, written before its display barrier.
+struct FrameReport {
+    uint64_t frame;
+    uint64_t epoch;
+    double render_ms;                 // feeds time-mode balancing next frame
+    double previous_display_sync_ms;  // how long the previous frame's display barrier took
+    WorkerFrameStats stats;
+};
+
+struct WorkerReport {
+    // Written by the coordinator when it prepares the slot.
+    uint64_t magic;
+    uint32_t rank;
+    uint32_t incarnation;
+    // Written by the slot's process.
     std::atomic<uint32_t> state;  // WorkerState
     uint32_t pid;
-    char device_name[128];
-    char message[512];            // why it failed, one line
+    char device_name[128];        // terminated
+    char message[512];            // why it failed, one line, terminated
+    FrameReport frames[2];        // frame f in slot f % 2
 };
 static_assert(std::atomic<uint32_t>::is_always_lock_free);
 
 struct RunControl {
-    uint64_t magic;
-    uint32_t version;
-    uint32_t workers;
-    // The wall: rows x columns of tile_width x tile_height monitors, column-major numbering.
-    uint32_t rows, columns, tile_width, tile_height;
-    // Balancing.
-    uint32_t balance_mode;      // BalanceMode
-    uint32_t strip_count;
-    double time_damping;
-    uint32_t balance_threads;
-    // Level of detail and device memory.
-    uint64_t triangle_budget;   // N; kFullDetail (lod/lod_selection.h) for everything
-    uint64_t device_memory;     // per worker, bytes; 0: what the device reports
-    // Rendering and display.
-    uint32_t validation;
-    uint32_t region_outlines;
-    uint32_t device_index[kMaxWorkers];
-    char scene_segment[128];
-    char exchange_segment[128];
-    char out_dir[1024];
-    uint64_t display_offset;    // bytes from the start of this segment to the display surface
-    uint64_t display_bytes;     // screen width x height x 4
-    int64_t timeout_ms;         // for every wait on another process
-
-    FrameCommand command;
-    double last_render_ms[kMaxWorkers];          // frame f's render time, read in f + 1 (balance time)
-    PixelRect regions[2][kMaxWorkers];           // frame f in slot f % 2
-    WorkerFrameStats stats[2][kMaxWorkers];      // frame f in slot f % 2, complete after frame f + 1's display barrier
-    WorkerStatus status[kMaxWorkers];
+    RunDescription run;
+    PublishedBlock published;
+    WorkerReport reports[kMaxWorkers][2];  // [rank][incarnation % 2]
 };
+
+// The coordinator's side of the sequence lock.
+void publishState(PublishedBlock& block, const PublishedState& state);
+// A worker's side: the state as last published (a consistent copy) and its sequence number.
+PublishedState readState(const PublishedBlock& block, uint64_t& sequence);
 
 }  // namespace tessera

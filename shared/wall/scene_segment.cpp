@@ -6,6 +6,9 @@
 
 #include <fmt/format.h>
 
+#include "lod/prepare_lod.h"
+#include "util/error.h"
+
 namespace tessera {
 
 namespace {
@@ -125,6 +128,14 @@ MappedScene readSceneSegment(const void* memory, size_t bytes)
             throw std::runtime_error("scene segment: a mesh's coarsest LOD does not fit its vertex count");
     for (const Object& o : out.view.objects)
         if (o.mesh >= out.view.meshes.size()) throw std::runtime_error("scene segment: an object names a mesh that does not exist");
+    // Every index below its mesh's vertex count and collapse_to[v] < v: a damaged block must not
+    // send the reformation shader's collapse walk out of its mesh or round in circles.
+    try {
+        validateScene(out.view, "scene segment");
+        validateLod(out.view, "scene segment");
+    } catch (const InputError& e) {
+        throw std::runtime_error(e.what());
+    }
     return out;
 }
 

@@ -24,7 +24,9 @@ struct MappedScene {
 };
 
 // Reads a block written by writeSceneSegment; throws std::runtime_error when the block is
-// not one (wrong magic or version) or a count or offset does not fit inside it.
+// not one (wrong magic or version), a count or offset does not fit inside it, or the scene
+// breaks an invariant (validateScene, validateLod: indices below their vertex counts,
+// collapse_to[v] < v, finite positions).
 MappedScene readSceneSegment(const void* memory, size_t bytes);
 
 }  // namespace tessera

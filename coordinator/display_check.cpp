@@ -1,0 +1,27 @@
+#include "display_check.h"
+
+#include <xcb/xcb.h>
+
+#include <cstdlib>
+#include <set>
+#include <string>
+
+#include "util/error.h"
+
+namespace tessera {
+
+void checkDisplaysReachable(const WallLayout& wall)
+{
+    std::set<std::string> displays;
+    for (uint32_t t = 0; t < wall.tiles(); ++t) displays.insert(wall.windowOf(t).display);
+    for (const std::string& display : displays) {
+        const char* env = std::getenv("DISPLAY");
+        if (display.empty() && (!env || !*env)) failInput("--display x11: DISPLAY is not set and the wall names no display");
+        xcb_connection_t* connection = xcb_connect(display.empty() ? nullptr : display.c_str(), nullptr);
+        bool broken = xcb_connection_has_error(connection) != 0;
+        xcb_disconnect(connection);
+        if (broken) failInput("--display x11: cannot open X display '{}'", display.empty() ? std::string(env) : display);
+    }
+}
+
+}  // namespace tessera

@@ -1,0 +1,44 @@
+#pragma once
+// Text into the fixed-size character fields of shared-memory structs.
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <string_view>
+
+#include "util/error.h"
+
+namespace tessera {
+
+// Copies at most N-1 characters of `from` into `to`, always terminated (a message may be cut).
+template <size_t N>
+void copyText(char (&to)[N], std::string_view from)
+{
+    size_t n = std::min(from.size(), N - 1);
+    std::memcpy(to, from.data(), n);
+    to[n] = '\0';
+}
+
+// Copies all of `from` into `to`; a name that does not fit is an InputError naming `what`.
+template <size_t N>
+void copyName(char (&to)[N], std::string_view from, std::string_view what)
+{
+    if (from.size() >= N) failInput("{} '{}' is longer than {} characters", what, from, N - 1);
+    std::memcpy(to, from.data(), from.size());
+    to[from.size()] = '\0';
+}
+
+// 100001700 -> "100,001,700".
+inline std::string groupedNumber(uint64_t value)
+{
+    std::string digits = std::to_string(value), out;
+    for (size_t i = 0; i < digits.size(); ++i) {
+        if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
+        out += digits[i];
+    }
+    return out;
+}
+
+}  // namespace tessera

@@ -1,0 +1,42 @@
+#include "wall/run_control.h"
+
+#include <cstring>
+
+namespace tessera {
+
+void publishState(PublishedBlock& block, const PublishedState& state)
+{
+    uint64_t words[sizeof(PublishedState) / 8];
+    std::memcpy(words, &state, sizeof words);
+    uint64_t sequence = block.sequence.load(std::memory_order_relaxed);
+    block.sequence.store(sequence + 1, std::memory_order_relaxed);
+    // The odd sequence is visible before any word changes (the writer's half of a sequence lock).
+    std::atomic_thread_fence(std::memory_order_release);
+    for (size_t i = 0; i < std::size(words); ++i) std::atomic_ref<uint64_t>(block.words[i]).store(words[i], std::memory_order_relaxed);
+    // SYNC POINT release: pairs with the acquire load of the sequence in readState().
+    block.sequence.store(sequence + 2, std::memory_order_release);
+    // SYNC POINT release: pairs with the transport's acquire of the epoch in every wait.
+    block.epoch.store(state.membership.epoch, std::memory_order_release);
+}
+
+PublishedState readState(const PublishedBlock& block, uint64_t& sequence)
+{
+    uint64_t words[sizeof(PublishedState) / 8];
+    for (;;) {
+        uint64_t before = block.sequence.load(std::memory_order_acquire);
+        if (before % 2 == 0) {
+            for (size_t i = 0; i < std::size(words); ++i)
+                words[i] = std::atomic_ref<uint64_t>(const_cast<uint64_t&>(block.words[i])).load(std::memory_order_relaxed);
+            // The words are read before the sequence is read again (the reader's half).
+            std::atomic_thread_fence(std::memory_order_acquire);
+            if (block.sequence.load(std::memory_order_relaxed) == before) {
+                sequence = before;
+                PublishedState state;
+                std::memcpy(&state, words, sizeof state);
+                return state;
+            }
+        }
+    }
+}
+
+}  // namespace tessera
