@@ -91,7 +91,7 @@ TEST(Cli, BadRenderOptionsAreOneLineErrors)
     expectOneLineError(render({"--camera", "1,2,3"}), "--camera");
     expectOneLineError(render({"--out", "/proc/no-such-dir/out"}), "--out");
     expectOneLineError(render({"--gpus", "3", "--wall", "2x2"}), "--wall");
-    expectOneLineError(render({"--wall", "5x4"}), "20 workers");
+    expectOneLineError(render({"--wall", "9x8"}), "72 workers");
     expectOneLineError(render({"--wall", "2by2"}), "--wall");
     expectOneLineError(render({"--tile", "8x8"}), "--tile");
     expectOneLineError(render({"--balance", "magic"}), "--balance");
@@ -101,7 +101,7 @@ TEST(Cli, BadRenderOptionsAreOneLineErrors)
     expectOneLineError(render({"--device", "7"}), "--device 7");
     expectOneLineError(render({"--path", "/nonexistent/path.json"}), "/nonexistent/path.json");
     expectOneLineError(render({"--stats", "/nonexistent/dir/stats.csv"}), "--stats");
-    ProcessResult too_many = runTessera({"--log-level", "off", "render", "--gpus", "17"});
+    ProcessResult too_many = runTessera({"--log-level", "off", "render", "--gpus", "65"});
     EXPECT_EQ(too_many.exit_code, 2);
     ProcessResult unknown = runTessera({"render", "--no-such-option"});
     EXPECT_EQ(unknown.exit_code, 2);

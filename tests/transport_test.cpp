@@ -1,854 +1,644 @@
-// The shared-memory transport with real processes: segments, the SPSC ring, the barrier and
-// the frame exchange of three forked workers and a coordinator, including a killed worker.
-// Children never use gtest: they report through their exit code (and stderr) and _exit().
+// The shared-memory transport: the byte ring, the piece stream, and the barriers and frame
+// exchange of several workers and a coordinator, run as threads and as forked processes;
+// a killed worker, a stopped one that is fenced off and continued, membership changes.
+// The thread runs are what the tsan preset checks for data races.
 #include <signal.h>
-#include <sys/mman.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <csignal>
 #include <chrono>
-#include <cstdio>
 #include <cstring>
 #include <functional>
 #include <memory>
-#include <optional>
 #include <random>
-#include <regex>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
 
-#include "transport/ring_buffer.h"
-#include "transport/shared_barrier.h"
-#include "transport/shared_segment.h"
+#include "forked_child.h"
+#include "transport/byte_ring.h"
+#include "transport/exchange_segment.h"
+#include "transport/piece_stream.h"
 #include "transport/shm_transport.h"
 
 namespace tessera {
 namespace {
 
 using namespace std::chrono_literals;
-using Clock = std::chrono::steady_clock;
 
-constexpr int kChildThrew = 100;
+// How the participants of a test run: threads of this process, or forked processes.
+enum class Mode { Threads, Processes };
+std::string modeName(const ::testing::TestParamInfo<Mode>& info) { return info.param == Mode::Threads ? "Threads" : "Processes"; }
+// ThreadSanitizer sees races between threads only: its build runs the thread variants.
+#ifdef TESSERA_TSAN
+const auto kModes = ::testing::Values(Mode::Threads);
+#else
+const auto kModes = ::testing::Values(Mode::Threads, Mode::Processes);
+#endif
 
-// Anonymous shared memory, inherited by forked children at the same address.
-class SharedMapping {
-public:
-    explicit SharedMapping(size_t bytes) : bytes_(bytes)
-    {
-        data_ = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
-        if (data_ == MAP_FAILED) throw std::runtime_error("mmap failed");
+// Runs the bodies at the same time and returns their exit codes (an exception: kChildThrew).
+std::vector<int> runTogether(Mode mode, const std::vector<std::function<int()>>& bodies)
+{
+    std::vector<int> codes(bodies.size(), -1);
+    if (mode == Mode::Processes) {
+        std::vector<std::unique_ptr<Child>> children;
+        for (const auto& body : bodies) children.push_back(std::make_unique<Child>(body));
+        for (size_t i = 0; i < children.size(); ++i) codes[i] = children[i]->wait();
+        return codes;
     }
-    ~SharedMapping() { munmap(data_, bytes_); }
-    SharedMapping(const SharedMapping&) = delete;
-    SharedMapping& operator=(const SharedMapping&) = delete;
-    void* data() const { return data_; }
-    size_t size() const { return bytes_; }
-
-private:
-    void* data_;
-    size_t bytes_;
-};
-
-// A forked process running `body`; its return value is the exit code. A child still
-// running when the object goes (a failed test) is killed, so nothing is left behind.
-class Child {
-public:
-    explicit Child(const std::function<int()>& body)
-    {
-        std::fflush(nullptr);  // nothing buffered twice
-        pid_ = fork();
-        if (pid_ < 0) throw std::runtime_error("fork failed");
-        if (pid_ == 0) {
-            int code = kChildThrew;
+    std::vector<std::thread> threads;
+    for (size_t i = 0; i < bodies.size(); ++i)
+        threads.emplace_back([&, i] {
             try {
-                code = body();
+                codes[i] = bodies[i]();
             } catch (const std::exception& e) {
-                std::fprintf(stderr, "child %d threw: %s\n", getpid(), e.what());
+                std::fprintf(stderr, "participant %zu threw: %s\n", i, e.what());
+                codes[i] = kChildThrew;
             }
-            _exit(code);
-        }
-    }
-    ~Child()
-    {
-        if (!status_) {
-            ::kill(pid_, SIGKILL);
-            wait();
-        }
-    }
-    Child(const Child&) = delete;
-    Child& operator=(const Child&) = delete;
+        });
+    for (std::thread& t : threads) t.join();
+    return codes;
+}
 
-    pid_t pid() const { return pid_; }
-    void kill() const { ::kill(pid_, SIGKILL); }
-    // Exit code, or 128 + signal number.
-    int wait()
-    {
-        while (!status_) {
-            int status = 0;
-            if (waitpid(pid_, &status, 0) == pid_) status_ = decode(status);
-        }
-        return *status_;
-    }
-    // Like wait() but without blocking: nothing while the child runs.
-    std::optional<int> poll()
-    {
-        int status = 0;
-        if (!status_ && waitpid(pid_, &status, WNOHANG) == pid_) status_ = decode(status);
-        return status_;
-    }
+// --- ByteRing ----------------------------------------------------------------------------
 
-private:
-    static int decode(int status) { return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status); }
-
-    pid_t pid_;
-    std::optional<int> status_;
+struct RingMemory {
+    alignas(64) std::atomic<uint64_t> produced{0};
+    alignas(64) std::atomic<uint64_t> consumed{0};
+    alignas(64) std::byte data[4096];
 };
 
-// In a child: prints what failed and gives the exit code.
-int childFailure(int code, const std::string& what)
+uint8_t streamByte(uint64_t i) { return uint8_t((i * 2654435761u) >> 13); }
+
+class ByteRingStress : public ::testing::TestWithParam<Mode> {};
+
+// Random chunk sizes on both ends, 8 MB through a 4 KiB ring: every byte arrives, in order.
+TEST_P(ByteRingStress, EightMegabytesArriveInOrderThroughAFourKilobyteRing)
 {
-    std::fprintf(stderr, "child %d: %s\n", getpid(), what.c_str());
-    return code;
-}
-
-template <typename F>
-std::string errorOf(F&& f)
-{
-    try {
-        f();
-    } catch (const std::exception& e) {
-        return e.what();
-    }
-    return "(no exception)";
-}
-
-long millisSince(Clock::time_point start)
-{
-    return long(std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - start).count());
-}
-
-bool segmentExists(const std::string& name) { return access(("/dev/shm/" + name).c_str(), F_OK) == 0; }
-
-// --- SharedSegment ---------------------------------------------------------------------
-
-TEST(SharedSegment, NameCarriesPidAndRole)
-{
-    std::string name = uniqueSegmentName("frames");
-    EXPECT_TRUE(std::regex_match(name, std::regex("tessera-" + std::to_string(getpid()) + "-frames-[0-9a-f]{8}"))) << name;
-    EXPECT_NE(name, uniqueSegmentName("frames"));
-}
-
-TEST(SharedSegment, ReaderInAnotherProcessSeesTheWritersData)
-{
-    SegmentOwner owner;
-    std::string name = uniqueSegmentName("test");
-    SharedSegment segment = owner.create(name, 100'000);
-    EXPECT_EQ(segment.size(), 100'000u);
-    EXPECT_EQ(segment.name(), name);
-    auto* bytes = static_cast<uint8_t*>(segment.data());
-    for (size_t i = 0; i < 99'999; ++i) bytes[i] = uint8_t(i * 7 + 1);
-
-    Child child([&] {
-        SharedSegment reader = SharedSegment::open(name, SharedSegment::Access::ReadOnly);
-        if (reader.size() != 100'000) return childFailure(1, "size " + std::to_string(reader.size()));
-        const auto* seen = static_cast<const uint8_t*>(reader.data());
-        for (size_t i = 0; i < 99'999; ++i)
-            if (seen[i] != uint8_t(i * 7 + 1)) return childFailure(2, "byte " + std::to_string(i));
-        SharedSegment writer = SharedSegment::open(name, SharedSegment::Access::ReadWrite);
-        static_cast<uint8_t*>(writer.data())[99'999] = 0xab;  // the reply
-        return 0;
-    });
-    ASSERT_EQ(child.wait(), 0);
-    EXPECT_EQ(bytes[99'999], 0xab);
-}
-
-TEST(SharedSegment, ReadOnlyMappingCannotBeWritten)
-{
-    SegmentOwner owner;
-    std::string name = uniqueSegmentName("test");
-    owner.create(name, 4096);
-    Child child([&] {
-        SharedSegment reader = SharedSegment::open(name, SharedSegment::Access::ReadOnly);
-        signal(SIGSEGV, SIG_DFL);  // die of the fault, also under AddressSanitizer
-        static_cast<volatile uint8_t*>(reader.data())[0] = 1;
-        return 0;
-    });
-    EXPECT_EQ(child.wait(), 128 + SIGSEGV);
-}
-
-TEST(SharedSegment, CreatingAnExistingNameFailsNamingIt)
-{
-    SegmentOwner owner;
-    std::string name = uniqueSegmentName("test");
-    owner.create(name, 4096);
-    std::string error = errorOf([&] { SharedSegment::create(name, 4096); });
-    EXPECT_NE(error.find(name), std::string::npos) << error;
-    EXPECT_NE(error.find("File exists"), std::string::npos) << error;
-    EXPECT_THROW(SharedSegment::create(name, 4096), TransportError);
-}
-
-TEST(SharedSegment, OpeningAMissingNameFailsNamingIt)
-{
-    std::string name = uniqueSegmentName("missing");
-    std::string error = errorOf([&] { SharedSegment::open(name, SharedSegment::Access::ReadOnly); });
-    EXPECT_NE(error.find(name), std::string::npos) << error;
-    EXPECT_NE(error.find("No such file"), std::string::npos) << error;
-}
-
-TEST(SharedSegment, BadNamesAndSizesAreRejected)
-{
-    EXPECT_THROW(SharedSegment::create("tessera-a/b", 4096), TransportError);
-    EXPECT_THROW(SharedSegment::create("", 4096), TransportError);
-    EXPECT_THROW(SharedSegment::create(uniqueSegmentName("test"), 0), TransportError);
-}
-
-TEST(SharedSegment, OwnerRemovesItsSegmentsAndMappingsOutliveTheName)
-{
-    std::string name = uniqueSegmentName("test");
-    std::optional<SharedSegment> segment;
-    {
-        SegmentOwner owner;
-        segment = owner.create(name, 4096);
-        static_cast<uint8_t*>(segment->data())[0] = 42;
-        SegmentOwner moved = std::move(owner);
-        EXPECT_TRUE(segmentExists(name));
-    }
-    EXPECT_FALSE(segmentExists(name));
-    EXPECT_EQ(static_cast<uint8_t*>(segment->data())[0], 42);
-}
-
-TEST(SharedSegment, StaleSegmentsOfDeadProcessesAreRemoved)
-{
-    Child dead([] { return 0; });
-    ASSERT_EQ(dead.wait(), 0);
-    std::string stale = "tessera-" + std::to_string(dead.pid()) + "-test-deadbeef";
-    std::string live = uniqueSegmentName("test");
-    SegmentOwner owner;
-    owner.create(stale, 4096);
-    owner.create(live, 4096);
-
-    EXPECT_GE(removeStaleSegments(), 1u);  // other runs may have left some too
-    EXPECT_FALSE(segmentExists(stale));
-    EXPECT_TRUE(segmentExists(live));
-}
-
-// --- RingBuffer ------------------------------------------------------------------------
-
-// A message: sequence number, size, checksum, then a payload every byte of which follows
-// from the sequence number.
-struct MessageHead {
-    uint64_t sequence;
-    uint32_t bytes;
-    uint32_t checksum;
-};
-
-uint8_t payloadByte(uint64_t sequence, size_t i) { return uint8_t(sequence * 131 + i * 7 + (i >> 8)); }
-
-uint32_t checksum(const std::byte* data, size_t bytes)
-{
-    uint32_t hash = 2166136261u;  // FNV-1a
-    for (size_t i = 0; i < bytes; ++i) hash = (hash ^ uint32_t(data[i])) * 16777619u;
-    return hash;
-}
-
-size_t messageSize(uint64_t sequence, size_t slot_bytes)
-{
-    uint64_t mixed = sequence * 0x9e3779b97f4a7c15ull;
-    return sizeof(MessageHead) + size_t((mixed >> 40) % (slot_bytes - sizeof(MessageHead) + 1));
-}
-
-class RingStress : public ::testing::TestWithParam<uint32_t> {};
-
-TEST_P(RingStress, TwentyThousandMessagesArriveInOrderAndIntact)
-{
-    constexpr uint64_t kMessages = 20'000;
-    constexpr size_t kSlotBytes = 4096;
-    uint32_t slots = GetParam();
-    SharedMapping memory(RingBuffer::bytesFor(slots, kSlotBytes));
-    RingBuffer::initialize(memory.data(), slots, kSlotBytes);
-    WaitContext context;
-
-    Child producer([&] {
-        RingBuffer ring(memory.data());
-        for (uint64_t sequence = 0; sequence < kMessages; ++sequence) {
-            std::span<std::byte> slot = ring.beginWrite(5s, context);
-            if (slot.size() != kSlotBytes) return childFailure(1, "slot size");
-            size_t bytes = messageSize(sequence, kSlotBytes);
-            std::byte* payload = slot.data() + sizeof(MessageHead);
-            for (size_t i = 0; i < bytes - sizeof(MessageHead); ++i) payload[i] = std::byte(payloadByte(sequence, i));
-            MessageHead head{sequence, uint32_t(bytes), checksum(payload, bytes - sizeof(MessageHead))};
-            std::memcpy(slot.data(), &head, sizeof(head));
-            ring.commitWrite(bytes);
-        }
-        return 0;
-    });
-
-    RingBuffer ring(memory.data());
-    uint64_t bad = 0;
-    for (uint64_t sequence = 0; sequence < kMessages; ++sequence) {
-        // Now and then the consumer dawdles, so that the producer fills the ring and blocks.
-        if (sequence % 1000 == 999) std::this_thread::sleep_for(3ms);
-        std::span<const std::byte> message = ring.beginRead(5s, context);
-        MessageHead head;
-        ASSERT_GE(message.size(), sizeof(head));
-        std::memcpy(&head, message.data(), sizeof(head));
-        ASSERT_EQ(head.sequence, sequence);
-        ASSERT_EQ(message.size(), messageSize(sequence, kSlotBytes));
-        ASSERT_EQ(head.bytes, message.size());
-        const std::byte* payload = message.data() + sizeof(head);
-        size_t payload_bytes = message.size() - sizeof(head);
-        ASSERT_EQ(head.checksum, checksum(payload, payload_bytes)) << "message " << sequence;
-        for (size_t i = 0; i < payload_bytes; ++i) bad += uint8_t(payload[i]) != payloadByte(sequence, i);
-        ring.endRead();
-    }
-    EXPECT_EQ(bad, 0u);
-    EXPECT_EQ(producer.wait(), 0);
-}
-
-INSTANTIATE_TEST_SUITE_P(Slots, RingStress, ::testing::Values(2u, 3u));
-
-TEST(RingBuffer, ProducerBlocksOnAFullRingUntilTheConsumerReads)
-{
-    SharedMapping memory(RingBuffer::bytesFor(2, 64));
-    RingBuffer::initialize(memory.data(), 2, 64);
-    auto* header = static_cast<RingHeader*>(memory.data());
-    Child producer([&] {
-        RingBuffer ring(memory.data());
-        for (int i = 0; i < 5; ++i) {
-            ring.beginWrite(10s, {});
-            ring.commitWrite(8);
-        }
-        return 0;
-    });
-    // The producer gets two messages in, never a third, while nobody reads.
-    auto start = Clock::now();
-    while (header->head.load() < 2 && Clock::now() - start < 10s) std::this_thread::sleep_for(1ms);
-    std::this_thread::sleep_for(100ms);
-    EXPECT_EQ(header->head.load(), 2u);
-    EXPECT_FALSE(producer.poll().has_value());
-
-    RingBuffer ring(memory.data());
-    for (int i = 0; i < 5; ++i) {
-        EXPECT_EQ(ring.beginRead(10s, {}).size(), 8u);
-        ring.endRead();
-    }
-    EXPECT_EQ(producer.wait(), 0);
-}
-
-TEST(RingBuffer, WaitsTimeOutWithAClearMessage)
-{
-    SharedMapping memory(RingBuffer::bytesFor(2, 64));
-    RingBuffer::initialize(memory.data(), 2, 64);
-    RingBuffer ring(memory.data(), "ring 1->2");
-
-    auto start = Clock::now();
-    std::string error = errorOf([&] { ring.beginRead(100ms, {}); });
-    EXPECT_GE(millisSince(start), 100);
-    EXPECT_EQ(error, "ring 1->2: timed out after 100 ms waiting for data (sender not writing)");
-
-    for (int i = 0; i < 2; ++i) {
-        ring.beginWrite(100ms, {});
-        ring.commitWrite(1);
-    }
-    error = errorOf([&] { ring.beginWrite(100ms, {}); });
-    EXPECT_EQ(error, "ring 1->2: timed out after 100 ms waiting for space (receiver not reading)");
-    EXPECT_THROW(ring.beginWrite(10ms, {}), SyncError);
-}
-
-TEST(RingBuffer, AbortAndPollEndAWait)
-{
-    SharedMapping memory(RingBuffer::bytesFor(2, 64));
-    RingBuffer::initialize(memory.data(), 2, 64);
-    RingBuffer ring(memory.data());
-    std::atomic<uint32_t> abort_flag{1};
-    auto start = Clock::now();
-    std::string error = errorOf([&] { ring.beginRead(10s, {&abort_flag, {}}); });
-    EXPECT_NE(error.find("aborted"), std::string::npos) << error;
-    EXPECT_LT(millisSince(start), 5000);
-
-    int polls = 0;
-    WaitContext polling{nullptr, [&] {
-                            if (++polls == 3) throw std::runtime_error("coordinator gone");
-                        }};
-    EXPECT_EQ(errorOf([&] { ring.beginRead(10s, polling); }), "coordinator gone");
-    EXPECT_EQ(polls, 3);
-}
-
-TEST(RingBuffer, AttachingToSomethingElseFails)
-{
-    SharedMapping memory(RingBuffer::bytesFor(2, 64));
-    EXPECT_THROW(RingBuffer ring(memory.data()), TransportError);  // all zero: no magic
-    RingBuffer::initialize(memory.data(), 2, 64);
-    static_cast<RingHeader*>(memory.data())->slot_count = 1;
-    EXPECT_THROW(RingBuffer ring(memory.data()), TransportError);
-}
-
-TEST(RingBuffer, CorruptMessageSizeIsATransportError)
-{
-    SharedMapping memory(RingBuffer::bytesFor(2, 64));
-    RingBuffer::initialize(memory.data(), 2, 64);
-    RingBuffer ring(memory.data());
-    ring.beginWrite(1s, {});
-    ring.commitWrite(8);
-    // What a broken producer could leave: a size beyond the slot.
-    auto* slot = reinterpret_cast<SlotHeader*>(static_cast<std::byte*>(memory.data()) + sizeof(RingHeader));
-    ASSERT_EQ(slot->bytes, 8u);
-    slot->bytes = 65;
-    EXPECT_THROW(ring.beginRead(1s, {}), TransportError);
-}
-
-// --- SharedBarrier ---------------------------------------------------------------------
-
-struct BarrierBlock {
-    SharedBarrier barrier;
-    std::atomic<uint32_t> abort_flag;
-    std::atomic<uint64_t> arrivals;
-};
-
-TEST(SharedBarrier, NobodyPassesARoundBeforeEveryoneArrived)
-{
-    constexpr uint32_t kProcesses = 4;
-    constexpr uint64_t kRounds = 2000;
-    SharedMapping memory(sizeof(BarrierBlock));
-    auto* block = static_cast<BarrierBlock*>(memory.data());
-    block->barrier.init(kProcesses);
-
-    std::vector<std::unique_ptr<Child>> children;
-    for (uint32_t p = 0; p < kProcesses; ++p) {
-        children.push_back(std::make_unique<Child>([&] {
-            WaitContext context{&block->abort_flag, {}};
-            for (uint64_t round = 0; round < kRounds; ++round) {
-                block->arrivals.fetch_add(1);
-                if (block->barrier.wait(10s, context) != BarrierResult::Ok)
-                    return childFailure(1, "wait failed in round " + std::to_string(round));
-                // Everyone has arrived for this round; nobody can be past the next barrier.
-                uint64_t seen = block->arrivals.load();
-                if (seen < kProcesses * (round + 1) || seen >= kProcesses * (round + 2))
-                    return childFailure(2, "round " + std::to_string(round) + " saw " + std::to_string(seen) +
-                                               " arrivals");
+    SharedMapping memory(sizeof(RingMemory));
+    auto* ring = new (memory.data()) RingMemory{};
+    constexpr uint64_t kBytes = 8ull << 20;
+    auto producer = [&] {
+        ByteRingWriter writer(ring->data, sizeof ring->data, &ring->produced, &ring->consumed);
+        std::mt19937 rng(1);
+        for (uint64_t sent = 0; sent < kBytes;) {
+            std::span<std::byte> room = writer.writable();
+            if (room.empty()) {
+                std::this_thread::yield();
+                continue;
             }
-            return 0;
-        }));
-    }
-    for (auto& child : children) EXPECT_EQ(child->wait(), 0);
-    EXPECT_EQ(block->arrivals.load(), kProcesses * kRounds);
-}
-
-TEST(SharedBarrier, AMissingParticipantMakesTheOthersTimeOut)
-{
-    SharedMapping memory(sizeof(BarrierBlock));
-    auto* block = static_cast<BarrierBlock*>(memory.data());
-    block->barrier.init(3);
-    WaitContext context{&block->abort_flag, {}};
-
-    Child missing([] {
-        pause();  // never arrives; killed below
+            size_t n = std::min<size_t>({room.size(), size_t(kBytes - sent), size_t(1 + rng() % 3000)});
+            for (size_t i = 0; i < n; ++i) room[i] = std::byte(streamByte(sent + i));
+            writer.commit(n);
+            sent += n;
+        }
         return 0;
-    });
-    Child other([&] {
-        auto start = Clock::now();
-        if (block->barrier.wait(500ms, context) != BarrierResult::TimedOut) return childFailure(1, "did not time out");
-        if (millisSince(start) < 500 || millisSince(start) > 3500) return childFailure(2, "timed out off time");
+    };
+    auto consumer = [&] {
+        ByteRingReader reader(ring->data, sizeof ring->data, &ring->produced, &ring->consumed);
+        std::mt19937 rng(2);
+        for (uint64_t got = 0; got < kBytes;) {
+            std::span<const std::byte> bytes = reader.readable();
+            if (bytes.empty()) {
+                std::this_thread::yield();
+                continue;
+            }
+            size_t n = std::min<size_t>(bytes.size(), size_t(1 + rng() % 5000));
+            for (size_t i = 0; i < n; ++i)
+                if (uint8_t(bytes[i]) != streamByte(got + i)) return childFailure(1, "byte " + std::to_string(got + i) + " differs");
+            reader.release(n);
+            got += n;
+        }
         return 0;
-    });
-    missing.kill();
-    EXPECT_EQ(missing.wait(), 128 + SIGKILL);
-    auto start = Clock::now();
-    EXPECT_EQ(block->barrier.wait(500ms, context), BarrierResult::TimedOut);
-    EXPECT_GE(millisSince(start), 500);
-    EXPECT_LT(millisSince(start), 3500);
-    EXPECT_EQ(other.wait(), 0);
+    };
+    EXPECT_EQ(runTogether(GetParam(), {producer, consumer}), (std::vector<int>{0, 0}));
 }
 
-TEST(SharedBarrier, AbortWakesAWaiterPromptly)
+INSTANTIATE_TEST_SUITE_P(Modes, ByteRingStress, kModes, modeName);
+
+TEST(ByteRing, ImpossibleCountersAreTransportErrors)
 {
-    SharedMapping memory(sizeof(BarrierBlock));
-    auto* block = static_cast<BarrierBlock*>(memory.data());
-    block->barrier.init(2);
-    Child aborter([&] {
-        std::this_thread::sleep_for(100ms);
-        block->abort_flag.store(1);
-        block->barrier.wakeWaiters();
-        return 0;
-    });
-    auto start = Clock::now();
-    EXPECT_EQ(block->barrier.wait(20s, {&block->abort_flag, {}}), BarrierResult::Aborted);
-    EXPECT_LT(millisSince(start), 5000);  // long before the 20 s timeout
-    EXPECT_EQ(aborter.wait(), 0);
-    // Aborted stays aborted.
-    EXPECT_EQ(block->barrier.wait(20s, {&block->abort_flag, {}}), BarrierResult::Aborted);
+    RingMemory ring;
+    ByteRingReader reader(ring.data, sizeof ring.data, &ring.produced, &ring.consumed);
+    ring.produced.store(sizeof ring.data + 1);  // more than a ring ahead
+    EXPECT_THROW(reader.readable(), TransportError);
+    RingMemory other;
+    ByteRingWriter writer(other.data, sizeof other.data, &other.produced, &other.consumed);
+    other.consumed.store(10);  // the consumer claims bytes never written
+    EXPECT_THROW(writer.writable(), TransportError);
 }
 
-TEST(SharedBarrier, AbortFlagAloneIsSeenWithinASlice)
+// --- PieceStream -------------------------------------------------------------------------
+
+uint8_t pixelByte(uint32_t x, uint32_t y, uint64_t frame, uint32_t channel)
 {
-    SharedMapping memory(sizeof(BarrierBlock));
-    auto* block = static_cast<BarrierBlock*>(memory.data());
-    block->barrier.init(2);
-    Child aborter([&] {
-        std::this_thread::sleep_for(100ms);
-        block->abort_flag.store(1);  // no wake-up: the waiter's next slice sees it
-        return 0;
-    });
-    auto start = Clock::now();
-    EXPECT_EQ(block->barrier.wait(20s, {&block->abort_flag, {}}), BarrierResult::Aborted);
-    EXPECT_LT(millisSince(start), 5000);
-    EXPECT_EQ(aborter.wait(), 0);
+    return uint8_t((x * 7 + y * 13 + frame * 29 + channel * 101) ^ (x >> 3) ^ (y << 2));
 }
 
-TEST(SharedBarrier, AThrowingPollPropagates)
+ImageRgba8 filledImage(const PixelRect& rect, uint64_t frame)
 {
-    SharedBarrier barrier;
-    barrier.init(2);
-    int polls = 0;
-    WaitContext context{nullptr, [&] {
-                            if (++polls == 2) throw std::runtime_error("worker 1 died");
-                        }};
-    EXPECT_EQ(errorOf([&] { barrier.wait(10s, context); }), "worker 1 died");
-    EXPECT_EQ(polls, 2);
-}
-
-TEST(SharedBarrier, OneParticipantNeverWaits)
-{
-    SharedBarrier barrier;
-    barrier.init(1);
-    for (int i = 0; i < 3; ++i) EXPECT_EQ(barrier.wait(1ms, {}), BarrierResult::Ok);
-}
-
-// --- ShmTransport ----------------------------------------------------------------------
-
-constexpr uint32_t kTileWidth = 48, kTileHeight = 32, kTiles = 3;
-constexpr PixelRect kScreen{0, 0, kTileWidth * kTiles, kTileHeight};
-
-PixelRect tileOf(uint32_t worker) { return {worker * kTileWidth, 0, kTileWidth, kTileHeight}; }
-
-// What a worker "renders" at a pixel: different in every frame.
-void patternAt(uint32_t x, uint32_t y, uint64_t frame, uint8_t* out)
-{
-    out[0] = uint8_t(x * 7 + frame);
-    out[1] = uint8_t(y * 13 + frame * 3);
-    out[2] = uint8_t((x ^ y) + frame * 5);
-    out[3] = uint8_t(255 - frame);
-}
-
-ImageRgba8 render(const PixelRect& region, uint64_t frame)
-{
-    ImageRgba8 image(region.width, region.height);
-    for (uint32_t y = 0; y < region.height; ++y)
-        for (uint32_t x = 0; x < region.width; ++x) patternAt(region.x + x, region.y + y, frame, image.row(y) + x * 4);
+    ImageRgba8 image(rect.width, rect.height);
+    for (uint32_t y = 0; y < rect.height; ++y)
+        for (uint32_t x = 0; x < rect.width; ++x)
+            for (uint32_t c = 0; c < 4; ++c) image.row(y)[x * 4 + c] = pixelByte(rect.x + x, rect.y + y, frame, c);
     return image;
 }
 
-// Three disjoint regions tiling the screen, different every frame, the same in every
-// process: a first cut along one axis, the rest cut along a random axis, shuffled.
-// Cuts may fall on an edge, which leaves a worker an empty region.
-std::vector<PixelRect> regionsOf(uint64_t frame)
+bool imageIs(const ImageRgba8& image, const PixelRect& rect, uint64_t frame)
 {
-    std::mt19937 rng(uint32_t(frame * 7919 + 1));
-    auto cut = [&](uint32_t size) { return uint32_t(rng() % (size + 1)); };
-    std::vector<PixelRect> regions;
-    PixelRect rest = kScreen;
-    if (rng() % 2) {
-        uint32_t x = cut(rest.width);
-        regions.push_back({0, 0, x, rest.height});
-        rest = {x, 0, rest.width - x, rest.height};
-    } else {
-        uint32_t y = cut(rest.height);
-        regions.push_back({0, 0, rest.width, y});
-        rest = {0, y, rest.width, rest.height - y};
-    }
-    if (rng() % 2) {
-        uint32_t w = cut(rest.width);
-        regions.push_back({rest.x, rest.y, w, rest.height});
-        regions.push_back({rest.x + w, rest.y, rest.width - w, rest.height});
-    } else {
-        uint32_t h = cut(rest.height);
-        regions.push_back({rest.x, rest.y, rest.width, h});
-        regions.push_back({rest.x, rest.y + h, rest.width, rest.height - h});
-    }
-    std::shuffle(regions.begin(), regions.end(), rng);
-    return regions;
+    for (uint32_t y = 0; y < rect.height; ++y)
+        for (uint32_t x = 0; x < rect.width; ++x)
+            for (uint32_t c = 0; c < 4; ++c)
+                if (image.row(y)[x * 4 + c] != pixelByte(rect.x + x, rect.y + y, frame, c)) return false;
+    return true;
 }
 
-// A transport block in a named segment that the test's processes open by name.
-struct TransportSegment {
-    SegmentOwner owner;
-    std::string name = uniqueSegmentName("transport-test");
-    SharedSegment segment;
-
-    explicit TransportSegment(std::chrono::milliseconds timeout)
-        : segment(owner.create(name, ShmTransport::bytesFor(kTiles, kTileWidth, kTileHeight)))
-    {
-        ShmTransport::initialize(segment.data(), segment.size(), kTiles, kTileWidth, kTileHeight, timeout);
-    }
-};
-
-// One worker's frames: render, send, render barrier, receive, check the tile.
-int runWorker(const std::string& segment_name, uint32_t rank, uint64_t frames)
+// Streams one message through a ring, the two ends taking turns with random window sizes.
+void streamThrough(PieceEncoder& encoder, PieceDecoder& decoder, std::mt19937& rng, size_t capacity)
 {
-    SharedSegment segment = SharedSegment::open(segment_name, SharedSegment::Access::ReadWrite);
-    ShmTransport transport(segment.data(), segment.size(), rank);
-    PixelRect tile = tileOf(rank);
-    for (uint64_t frame = 0; frame < frames; ++frame) {
-        transport.barrier(SyncPoint::Camera);
-        std::vector<PixelRect> regions = regionsOf(frame);
-        PixelRect region = regions[rank];
-        ImageRgba8 image = render(region, frame);
-        ImageRgba8 assembled(kTileWidth, kTileHeight);  // all zero: a missing piece shows
-        PixelRect own = intersect(region, tile);
-        for (uint32_t y = 0; y < own.height; ++y)
-            std::memcpy(assembled.row(own.y - tile.y + y) + (own.x - tile.x) * 4,
-                        image.row(own.y - region.y + y) + (own.x - region.x) * 4, size_t(own.width) * 4);
-        for (uint32_t j = 0; j < kTiles; ++j)
-            if (j != rank) transport.sendPiece(j, frame, intersect(region, tileOf(j)), image, region);
-        transport.barrier(SyncPoint::Render);
-        for (uint32_t j = 0; j < kTiles; ++j) {
-            if (j == rank) continue;
-            PixelRect got = transport.receivePiece(j, frame, assembled, tile);
-            if (got != intersect(regions[j], tile))
-                return childFailure(1, "frame " + std::to_string(frame) + ": wrong rect from " + std::to_string(j));
-        }
-        ImageRgba8 expected = render(tile, frame);
-        if (assembled.pixels != expected.pixels)
-            return childFailure(2, "frame " + std::to_string(frame) + ": tile differs from the pattern");
-        transport.barrier(SyncPoint::Display);
+    std::vector<std::byte> data(capacity);
+    std::atomic<uint64_t> produced{0}, consumed{0};
+    ByteRingWriter writer(data.data(), capacity, &produced, &consumed);
+    ByteRingReader reader(data.data(), capacity, &produced, &consumed);
+    for (int turns = 0; !(encoder.done() && decoder.done()); ++turns) {
+        ASSERT_LT(turns, 1'000'000);
+        if (rng() % 2) encoder.pump(writer);
+        else decoder.pump(reader);
     }
-    return 0;
 }
 
-TEST(ShmTransport, ThreeWorkersAssembleTheirTilesFromRandomRegions)
+TEST(PieceStream, RandomRectanglesLandWhereTheySay)
 {
-    constexpr uint64_t kFrames = 40;
-    // The regions really vary: some frame gives some worker nothing, some piece is
-    // neither empty nor a whole tile.
-    bool some_empty = false, some_partial = false;
-    for (uint64_t frame = 0; frame < kFrames; ++frame)
-        for (const PixelRect& region : regionsOf(frame)) {
-            some_empty |= region.empty();
-            PixelRect piece = intersect(region, tileOf(0));
-            some_partial |= !piece.empty() && piece != tileOf(0);
+    std::mt19937 rng(7);
+    const std::vector<PixelRect> tiles{{0, 0, 40, 30}, {40, 0, 40, 30}, {0, 30, 40, 30}};
+    for (int round = 0; round < 200; ++round) {
+        PixelRect source{uint32_t(rng() % 30), uint32_t(rng() % 20), 1 + uint32_t(rng() % 50), 1 + uint32_t(rng() % 40)};
+        ImageRgba8 pixels = filledImage(source, round);
+        std::vector<PixelRect> rects;
+        for (const PixelRect& t : tiles)
+            if (PixelRect r = intersect(source, t); !r.empty()) rects.push_back(r);
+        std::vector<ImageRgba8> images(tiles.size(), ImageRgba8(40, 30));
+        std::vector<ImageRgba8*> pointers;
+        for (ImageRgba8& i : images) pointers.push_back(&i);
+        std::vector<uint64_t> covered(tiles.size(), 0);
+        PieceEncoder encoder;
+        PieceDecoder decoder;
+        encoder.start(ticketOf(3, uint64_t(round)), 2, rects, pixels, source);
+        decoder.start(ticketOf(3, uint64_t(round)), 2, TileTargets{tiles, pointers, covered});
+        streamThrough(encoder, decoder, rng, 64 + 64 * (rng() % 40));
+        uint64_t area = 0;
+        for (size_t t = 0; t < tiles.size(); ++t) {
+            PixelRect part = intersect(source, tiles[t]);
+            area += covered[t];
+            EXPECT_EQ(covered[t], part.area());
+            if (part.empty()) continue;
+            ImageRgba8 got = crop(images[t], part.x - tiles[t].x, part.y - tiles[t].y, part.width, part.height);
+            ASSERT_TRUE(imageIs(got, part, uint64_t(round))) << "round " << round << " tile " << t;
         }
-    EXPECT_TRUE(some_empty);
-    EXPECT_TRUE(some_partial);
+        EXPECT_EQ(area, intersect(source, {0, 0, 80, 60}).area() - intersect(source, {40, 30, 40, 30}).area());
+    }
+}
 
-    TransportSegment block(2s);
-    std::vector<std::unique_ptr<Child>> workers;
-    for (uint32_t rank = 0; rank < kTiles; ++rank)
-        workers.push_back(std::make_unique<Child>([&, rank] { return runWorker(block.name, rank, kFrames); }));
-    auto poll = [&] {
-        for (uint32_t rank = 0; rank < kTiles; ++rank)
-            if (std::optional<int> code = workers[rank]->poll(); code && *code != 0)
-                throw std::runtime_error("worker " + std::to_string(rank) + " exited with " + std::to_string(*code));
+TEST(PieceStream, MalformedMessagesAreTransportErrors)
+{
+    const std::vector<PixelRect> tiles{{0, 0, 16, 16}};
+    ImageRgba8 image(16, 16);
+    std::vector<ImageRgba8*> pointers{&image};
+    ImageRgba8 source = filledImage({0, 0, 16, 16}, 0);
+    std::vector<PixelRect> one{{2, 2, 4, 4}};
+    std::mt19937 rng(3);
+    auto deliver = [&](uint64_t sent_ticket, uint32_t sent_sender, const std::function<void(PieceHeader&)>& damage) {
+        PieceEncoder encoder;
+        encoder.start(sent_ticket, sent_sender, one, source, {0, 0, 16, 16});
+        std::vector<std::byte> bytes(sizeof(PieceHeader) + 4 * 4 * 4);
+        std::atomic<uint64_t> produced{0}, consumed{0};
+        ByteRingWriter writer(bytes.data(), bytes.size(), &produced, &consumed);
+        encoder.pump(writer);
+        PieceHeader header;
+        std::memcpy(&header, bytes.data(), sizeof header);
+        damage(header);
+        std::memcpy(bytes.data(), &header, sizeof header);
+        ByteRingReader reader(bytes.data(), bytes.size(), &produced, &consumed);
+        PieceDecoder decoder;
+        decoder.start(ticketOf(0, 5), 1, TileTargets{tiles, pointers, {}});
+        decoder.pump(reader);
     };
-    ShmTransport coordinator(block.segment.data(), block.segment.size(), kTiles, poll);
-    EXPECT_TRUE(coordinator.isCoordinator());
-    EXPECT_EQ(coordinator.workerCount(), kTiles);
-    try {
-        for (uint64_t frame = 0; frame < kFrames; ++frame) {
-            coordinator.barrier(SyncPoint::Camera);
-            coordinator.barrier(SyncPoint::Display);
-        }
-    } catch (const std::exception& e) {
-        ADD_FAILURE() << e.what();
-        coordinator.abort();
-    }
-    for (auto& worker : workers) EXPECT_EQ(worker->wait(), 0);
+    EXPECT_NO_THROW(deliver(ticketOf(0, 5), 1, [](PieceHeader&) {}));
+    EXPECT_THROW(deliver(ticketOf(0, 4), 1, [](PieceHeader&) {}), TransportError);  // another frame
+    EXPECT_THROW(deliver(ticketOf(1, 5), 1, [](PieceHeader&) {}), TransportError);  // another epoch
+    EXPECT_THROW(deliver(ticketOf(0, 5), 2, [](PieceHeader&) {}), TransportError);  // another sender
+    EXPECT_THROW(deliver(ticketOf(0, 5), 1, [](PieceHeader& h) { h.magic ^= 1; }), TransportError);
+    EXPECT_THROW(deliver(ticketOf(0, 5), 1, [](PieceHeader& h) { h.rect_count = kMaxRanks + 1; }), TransportError);
+    EXPECT_THROW(deliver(ticketOf(0, 5), 1, [](PieceHeader& h) { h.rects[0].x = 14; }), TransportError);  // outside the tile
+    EXPECT_THROW(deliver(ticketOf(0, 5), 1, [](PieceHeader& h) { h.rects[0].width = 0; }), TransportError);
+    EXPECT_THROW(deliver(ticketOf(0, 5), 1, [](PieceHeader& h) { h.pixel_bytes += 4; }), TransportError);
 }
 
-void* initializedBlock(const SharedMapping& memory, uint32_t workers, std::chrono::milliseconds timeout)
-{
-    ShmTransport::initialize(memory.data(), memory.size(), workers, 16, 16, timeout);
-    return memory.data();
-}
+// --- ShmTransport ------------------------------------------------------------------------
 
-// A block for two workers with pieces up to 16x16, and both workers' ends, in this process.
-struct LocalPair {
-    SharedMapping memory{ShmTransport::bytesFor(2, 16, 16)};
-    ShmTransport zero, one;
-    explicit LocalPair(std::chrono::milliseconds timeout = 200ms)
-        : zero(initializedBlock(memory, 2, timeout), memory.size(), 0), one(memory.data(), memory.size(), 1)
-    {
-    }
+// A wall of rows x columns tiles; each frame the screen is cut into one rectangle per live
+// worker (a random guillotine partition, the same in every participant), each worker fills
+// its region with pixelByte and the exchange must assemble every tile exactly.
+struct TestWall {
+    uint32_t rows = 1, columns = 3, tile_width = 24, tile_height = 16;
+    uint32_t workers() const { return rows * columns; }
+    PixelRect screen() const { return {0, 0, columns * tile_width, rows * tile_height}; }
+    PixelRect tile(uint32_t t) const { return {(t / rows) * tile_width, (t % rows) * tile_height, tile_width, tile_height}; }
 };
 
-TEST(ShmTransport, APieceOfAnotherFrameIsDetected)
+std::vector<PixelRect> partition(const PixelRect& screen, uint32_t parts, uint64_t seed)
 {
-    LocalPair pair;
-    PixelRect rect{0, 0, 8, 8};
-    ImageRgba8 image = render(rect, 5);
-    pair.zero.sendPiece(1, 5, rect, image, rect);
-    ImageRgba8 target(16, 16);
-    try {
-        pair.one.receivePiece(0, 4, target, {0, 0, 16, 16});
-        ADD_FAILURE() << "no error";
-    } catch (const SyncError& e) {
-        ADD_FAILURE() << "a SyncError: " << e.what();
-    } catch (const TransportError& e) {
-        EXPECT_STREQ(e.what(), "worker 1: piece from worker 0: frame 5 arrived, expected frame 4");
-    }
-}
-
-TEST(ShmTransport, PiecesLandWhereTheySayAndEmptyPiecesChangeNothing)
-{
-    LocalPair pair;
-    PixelRect source_rect{10, 20, 16, 16};
-    ImageRgba8 source = render(source_rect, 3);
-    PixelRect piece{14, 25, 5, 3};  // inside the source, offset in both axes
-    pair.zero.sendPiece(1, 3, piece, source, source_rect);
-    pair.zero.sendPiece(1, 4, {7, 7, 0, 5}, source, source_rect);  // empty
-
-    PixelRect target_rect{12, 24, 16, 16};
-    ImageRgba8 target(16, 16);
-    EXPECT_EQ(pair.one.receivePiece(0, 3, target, target_rect), piece);
-    for (uint32_t y = 0; y < 16; ++y)
-        for (uint32_t x = 0; x < 16; ++x) {
-            uint32_t sx = target_rect.x + x, sy = target_rect.y + y;
-            bool covered = intersect(piece, {sx, sy, 1, 1}) == PixelRect{sx, sy, 1, 1};
-            uint8_t expected[4] = {0, 0, 0, 0};
-            if (covered) patternAt(sx, sy, 3, expected);
-            ASSERT_EQ(std::memcmp(target.row(y) + x * 4, expected, 4), 0) << x << "," << y;
+    std::vector<PixelRect> out{screen};
+    std::mt19937_64 rng(seed);
+    while (out.size() < parts) {
+        std::sort(out.begin(), out.end(), [](const PixelRect& a, const PixelRect& b) { return a.area() > b.area(); });
+        PixelRect r = out.front();
+        out.erase(out.begin());
+        bool vertical = r.width >= r.height ? true : false;
+        if (rng() % 4 == 0) vertical = !vertical;
+        if ((vertical ? r.width : r.height) < 2) vertical = !vertical;
+        uint32_t extent = vertical ? r.width : r.height;
+        uint32_t cut = 1 + uint32_t(rng() % (extent - 1));
+        if (vertical) {
+            out.push_back({r.x, r.y, cut, r.height});
+            out.push_back({r.x + cut, r.y, r.width - cut, r.height});
+        } else {
+            out.push_back({r.x, r.y, r.width, cut});
+            out.push_back({r.x, r.y + cut, r.width, r.height - cut});
         }
-    ImageRgba8 before = target;
-    EXPECT_TRUE(pair.one.receivePiece(0, 4, target, target_rect).empty());
-    EXPECT_EQ(target.pixels, before.pixels);
+    }
+    std::sort(out.begin(), out.end(), [](const PixelRect& a, const PixelRect& b) { return std::tie(a.x, a.y) < std::tie(b.x, b.y); });
+    return out;
 }
 
-TEST(ShmTransport, APieceOutsideTheTargetIsRejected)
+// Who shows each tile: its own worker when live, else the first live one.
+uint32_t ownerOf(const Membership& m, uint32_t tile)
 {
-    LocalPair pair;
-    PixelRect rect{0, 0, 8, 8};
-    ImageRgba8 image = render(rect, 0);
-    pair.zero.sendPiece(1, 0, rect, image, rect);
-    ImageRgba8 target(8, 8);
-    std::string error = errorOf([&] { pair.one.receivePiece(0, 0, target, {4, 0, 8, 8}); });
-    EXPECT_NE(error.find("outside the target"), std::string::npos) << error;
+    return m.isLive(tile) ? tile : m.liveRank(0);
 }
 
-TEST(ShmTransport, CallerMistakesAreCaughtBeforeWriting)
-{
-    LocalPair pair;
-    PixelRect rect{0, 0, 16, 16};
-    ImageRgba8 image = render(rect, 0);
-    EXPECT_THROW(pair.zero.sendPiece(0, 0, rect, image, rect), std::invalid_argument);           // to itself
-    EXPECT_THROW(pair.zero.sendPiece(2, 0, rect, image, rect), std::invalid_argument);           // no such worker
-    EXPECT_THROW(pair.zero.sendPiece(1, 0, {8, 8, 16, 16}, image, rect), std::invalid_argument);  // outside source
-    ImageRgba8 big = render({0, 0, 17, 16}, 0);
-    EXPECT_THROW(pair.zero.sendPiece(1, 0, {0, 0, 17, 16}, big, {0, 0, 17, 16}), std::invalid_argument);  // too big
-}
+// The shared memory of a test run: the coordinator's published epoch and membership, then the
+// exchange block.
+struct World {
+    alignas(64) std::atomic<uint64_t> epoch{0};
+    alignas(64) std::atomic<uint64_t> sequence{0};  // a trivial sequence lock around `membership`
+    Membership membership;
+};
 
-TEST(ShmTransport, WaitsTimeOutAndAbortReachesEveryone)
-{
-    LocalPair pair(150ms);
-    ImageRgba8 target(16, 16);
-    auto start = Clock::now();
-    std::string error = errorOf([&] { pair.one.receivePiece(0, 0, target, {0, 0, 16, 16}); });
-    EXPECT_GE(millisSince(start), 150);
-    EXPECT_EQ(error, "ring 0->1: timed out after 150 ms waiting for data (sender not writing)");
+class TestRun {
+public:
+    TestRun(const TestWall& wall, uint64_t ring_bytes, std::chrono::milliseconds timeout = 10s)
+        : wall_(wall),
+          mapping_(64 * 1024 + ExchangeSegment::bytesFor(wall.workers(), ring_bytes))
+    {
+        world_ = new (mapping_.data()) World{};
+        ExchangeSegment::initialize(exchange(), exchangeBytes(), wall.workers(), ring_bytes, timeout);
+        ExchangeSegment segment(exchange(), exchangeBytes());
+        Membership m;
+        m.ranks = wall.workers();
+        m.live = (uint64_t(1) << wall.workers()) - 1;
+        for (uint32_t r = 0; r < wall.workers(); ++r) segment.prepareSlot(r, 0);
+        publish(m);
+    }
 
-    pair.zero.abort();
-    EXPECT_THROW(pair.one.barrier(SyncPoint::Render), SyncError);
-    error = errorOf([&] { pair.one.barrier(SyncPoint::Camera); });
-    EXPECT_EQ(error, "worker 1: aborted while waiting for the camera barrier");
-    EXPECT_THROW(pair.one.receivePiece(0, 0, target, {0, 0, 16, 16}), SyncError);
-}
+    void* exchange() const { return static_cast<std::byte*>(mapping_.data()) + 64 * 1024; }
+    size_t exchangeBytes() const { return mapping_.size() - 64 * 1024; }
+    World& world() const { return *world_; }
 
-TEST(ShmTransport, AttachingChecksTheBlock)
-{
-    size_t bytes = ShmTransport::bytesFor(2, 16, 16);
-    SharedMapping memory(bytes);
-    EXPECT_THROW(ShmTransport(memory.data(), bytes, 0), TransportError);  // never initialised
-    ShmTransport::initialize(memory.data(), bytes, 2, 16, 16, 1s);
-    EXPECT_NO_THROW(ShmTransport(memory.data(), bytes, 2));  // the coordinator
-    EXPECT_THROW(ShmTransport(memory.data(), bytes, 3), TransportError);
-    EXPECT_THROW(ShmTransport(memory.data(), bytes - 64, 0), TransportError);
-    auto* header = static_cast<ShmTransportHeader*>(memory.data());
-    header->version = kShmTransportVersion + 1;
-    std::string error = errorOf([&] { ShmTransport(memory.data(), bytes, 0); });
-    EXPECT_NE(error.find("protocol version"), std::string::npos) << error;
-    header->version = kShmTransportVersion;
-    header->max_piece_width = 17;  // sizes that disagree with the layout
-    EXPECT_THROW(ShmTransport(memory.data(), bytes, 0), TransportError);
-    header->max_piece_width = 16;
-    EXPECT_NO_THROW(ShmTransport(memory.data(), bytes, 0));
+    void publish(const Membership& m)
+    {
+        world_->sequence.fetch_add(1, std::memory_order_acq_rel);
+        std::memcpy(static_cast<void*>(&world_->membership), &m, sizeof m);
+        world_->sequence.fetch_add(1, std::memory_order_release);
+        world_->epoch.store(m.epoch, std::memory_order_release);
+    }
+    Membership membership() const
+    {
+        for (;;) {
+            uint64_t s = world_->sequence.load(std::memory_order_acquire);
+            Membership m;
+            std::memcpy(static_cast<void*>(&m), static_cast<const void*>(&world_->membership), sizeof m);
+            std::atomic_thread_fence(std::memory_order_acquire);
+            if (s % 2 == 0 && world_->sequence.load(std::memory_order_relaxed) == s) return m;
+        }
+    }
 
-    ShmTransport coordinator(memory.data(), bytes, 2);
-    EXPECT_THROW(coordinator.barrier(SyncPoint::Render), std::invalid_argument);
-    EXPECT_THROW(ShmTransport::initialize(memory.data(), bytes - 1, 2, 16, 16, 1s), std::invalid_argument);
-}
-
-// Workers 0 and 1 of three, with worker 2 killed after the camera barrier: `expect` is the
-// start of the SyncError their render barrier must end with, within `limit`.
-int survivor(const std::string& segment_name, uint32_t rank, const std::string& expect, std::chrono::milliseconds limit)
-{
-    SharedSegment segment = SharedSegment::open(segment_name, SharedSegment::Access::ReadWrite);
-    ShmTransport transport(segment.data(), segment.size(), rank);
-    transport.barrier(SyncPoint::Camera);
-    PixelRect tile = tileOf(rank);
-    ImageRgba8 image = render(tile, 0);
-    for (uint32_t j = 0; j < kTiles; ++j)
-        if (j != rank) transport.sendPiece(j, 0, {}, image, tile);
-    auto start = Clock::now();
-    try {
-        transport.barrier(SyncPoint::Render);
-    } catch (const SyncError& e) {
-        std::string what = e.what();
-        if (what.find(expect) == std::string::npos) return childFailure(1, "wrong error: " + what);
-        if (millisSince(start) > limit.count()) return childFailure(2, "too late: " + what);
+    // A worker: frames [0, frames), following membership changes; returns 0 when every tile
+    // it showed was right, 7 when it found itself no longer a member.
+    int worker(uint32_t rank, uint32_t incarnation, uint64_t frames, const std::function<void(uint64_t)>& before_frame = {})
+    {
+        ShmTransport t(exchange(), exchangeBytes(), rank, incarnation, &world_->epoch);
+        Membership m = membership();
+        t.join(m);
+        for (uint64_t f = 0; f < frames;) {
+            if (before_frame) before_frame(f);
+            try {
+                runFrame(t, m, rank, f);
+                ++f;
+            } catch (const MembershipChanged&) {
+                m = membership();
+                if (!m.isLive(rank) || m.incarnation[rank] != incarnation) return 7;
+                t.join(m);
+            }
+        }
         return 0;
     }
-    return childFailure(3, "render barrier passed without worker 2");
+
+    // The coordinator: Camera and Display of every frame; `watch` runs between its sleeps and
+    // returns true when it changed the membership (the frame then starts again).
+    int coordinator(uint64_t frames, const std::function<bool()>& watch = {})
+    {
+        bool moved = false;
+        ShmTransport t(exchange(), exchangeBytes(), wall_.workers(), 0, nullptr, [&] {
+            if (watch && watch()) {
+                moved = true;
+                throw MembershipChanged("test: membership changed");
+            }
+        });
+        for (uint64_t f = 0; f < frames;) {
+            t.join(membership());
+            t.wakeEveryone();
+            try {
+                t.barrier(SyncPoint::Camera, f);
+                t.barrier(SyncPoint::Display, f);
+                ++f;
+            } catch (const MembershipChanged&) {
+            }
+        }
+        return moved ? 1 : 0;
+    }
+
+    ShmTransport coordinatorEnd() { return ShmTransport(exchange(), exchangeBytes(), wall_.workers(), 0, nullptr); }
+
+private:
+    void runFrame(ShmTransport& t, const Membership& m, uint32_t rank, uint64_t f)
+    {
+        t.barrier(SyncPoint::Camera, f);
+        std::vector<PixelRect> regions = partition(wall_.screen(), m.liveCount(), f * 1000 + m.epoch);
+        PixelRect region = regions[m.liveIndex(rank)];
+        ImageRgba8 pixels = filledImage(region, f);
+        t.barrier(SyncPoint::Render, f);
+
+        std::vector<uint32_t> mine;
+        std::vector<PixelRect> tiles;
+        for (uint32_t tile = 0; tile < wall_.workers(); ++tile)
+            if (ownerOf(m, tile) == rank) {
+                mine.push_back(tile);
+                tiles.push_back(wall_.tile(tile));
+            }
+        std::vector<ImageRgba8> images(mine.size(), ImageRgba8(wall_.tile_width, wall_.tile_height));
+        std::vector<ImageRgba8*> pointers;
+        for (ImageRgba8& i : images) pointers.push_back(&i);
+        std::vector<uint64_t> covered(mine.size(), 0);
+        std::vector<std::vector<PixelRect>> rects(wall_.workers());
+        for (uint32_t tile = 0; tile < wall_.workers(); ++tile) {
+            PixelRect piece = intersect(region, wall_.tile(tile));
+            if (piece.empty()) continue;
+            uint32_t owner = ownerOf(m, tile);
+            if (owner != rank) {
+                rects[owner].push_back(piece);
+                continue;
+            }
+            size_t i = size_t(std::find(mine.begin(), mine.end(), tile) - mine.begin());
+            paste(images[i], crop(pixels, piece.x - region.x, piece.y - region.y, piece.width, piece.height),
+                  piece.x - tiles[i].x, piece.y - tiles[i].y);
+            covered[i] += piece.area();
+        }
+        std::vector<PiecesTo> outgoing;
+        for (uint32_t p = 0; p < wall_.workers(); ++p)
+            if (p != rank && m.isLive(p)) outgoing.push_back({p, rects[p]});
+        t.exchange(f, outgoing, pixels, region, TileTargets{tiles, pointers, covered});
+        for (size_t i = 0; i < mine.size(); ++i) {
+            if (covered[i] != tiles[i].area() || !imageIs(images[i], tiles[i], f))
+                throw std::runtime_error("frame " + std::to_string(f) + ": tile " + std::to_string(mine[i]) + " is wrong");
+        }
+        t.barrier(SyncPoint::Display, f);
+    }
+
+    TestWall wall_;
+    SharedMapping mapping_;
+    World* world_;
+};
+
+class Exchange : public ::testing::TestWithParam<Mode> {};
+
+// Rings of 256 bytes against pieces of up to a whole tile (1.5 KiB): every message streams.
+TEST_P(Exchange, WorkersAssembleEveryTileFromRandomRegionsThroughSmallRings)
+{
+    for (TestWall wall : {TestWall{1, 3, 24, 16}, TestWall{2, 3, 16, 12}, TestWall{1, 5, 12, 20}}) {
+        SCOPED_TRACE(std::to_string(wall.rows) + "x" + std::to_string(wall.columns));
+        TestRun run(wall, 256);
+        constexpr uint64_t kFrames = 40;
+        std::vector<std::function<int()>> bodies;
+        for (uint32_t r = 0; r < wall.workers(); ++r) bodies.push_back([&run, r] { return run.worker(r, 0, kFrames); });
+        bodies.push_back([&run] { return run.coordinator(kFrames); });
+        std::vector<int> codes = runTogether(GetParam(), bodies);
+        EXPECT_TRUE(std::all_of(codes.begin(), codes.end(), [](int c) { return c == 0; })) << ::testing::PrintToString(codes);
+    }
 }
 
-int doomed(const std::string& segment_name)
+// Nobody leaves a barrier before everyone arrived: each participant bumps its counter before
+// arriving and checks the others' after leaving.
+TEST_P(Exchange, NobodyPassesABarrierBeforeEveryoneArrived)
 {
-    SharedSegment segment = SharedSegment::open(segment_name, SharedSegment::Access::ReadWrite);
-    ShmTransport transport(segment.data(), segment.size(), 2);
-    transport.barrier(SyncPoint::Camera);
-    std::this_thread::sleep_for(100ms);  // out of the camera barrier's way, then gone
-    raise(SIGKILL);
-    return 0;
-}
-
-TEST(ShmTransport, AKilledWorkerMakesTheOthersTimeOut)
-{
-    TransportSegment block(1s);
-    // Timed out after the 1 s timeout, well before 1 s + slack.
-    std::string expect = "timed out after 1000 ms waiting for the render barrier";
-    Child zero([&] { return survivor(block.name, 0, expect, 4000ms); });
-    Child one([&] { return survivor(block.name, 1, expect, 4000ms); });
-    Child two([&] { return doomed(block.name); });
-    ShmTransport coordinator(block.segment.data(), block.segment.size(), kTiles);
-    coordinator.barrier(SyncPoint::Camera);
-    EXPECT_EQ(two.wait(), 128 + SIGKILL);
-    EXPECT_EQ(zero.wait(), 0);
-    EXPECT_EQ(one.wait(), 0);
-}
-
-TEST(ShmTransport, TheCoordinatorNoticesADeadWorkerAndAbortsTheRest)
-{
-    // Timeouts far beyond the test: only the coordinator's abort can end the waits.
-    TransportSegment block(60s);
-    Child zero([&] { return survivor(block.name, 0, "aborted", 30000ms); });
-    Child one([&] { return survivor(block.name, 1, "aborted", 30000ms); });
-    Child two([&] { return doomed(block.name); });
-    Child* workers[] = {&zero, &one, &two};
-    auto poll = [&] {
-        for (uint32_t rank = 0; rank < kTiles; ++rank)
-            if (std::optional<int> code = workers[rank]->poll(); code && *code != 0)
-                throw std::runtime_error("worker " + std::to_string(rank) + " died");
+    TestWall wall{1, 4, 16, 16};
+    TestRun run(wall, 256);
+    SharedMapping counters(64 * 8);
+    auto* count = static_cast<std::atomic<uint64_t>*>(counters.data());
+    for (int i = 0; i < 5; ++i) new (&count[i * 8]) std::atomic<uint64_t>(0);
+    constexpr uint64_t kRounds = 300;
+    auto body = [&](uint32_t rank) {
+        ShmTransport t(run.exchange(), run.exchangeBytes(), rank, 0, &run.world().epoch);
+        t.join(run.membership());
+        std::mt19937 rng(rank);
+        for (uint64_t f = 0; f < kRounds; ++f) {
+            if (rng() % 8 == 0) std::this_thread::sleep_for(std::chrono::microseconds(rng() % 300));
+            count[rank * 8].store(f + 1, std::memory_order_relaxed);
+            t.barrier(SyncPoint::Camera, f);
+            for (uint32_t other = 0; other < 5; ++other)
+                if (count[other * 8].load(std::memory_order_relaxed) < f + 1) return childFailure(1, "passed early");
+            t.barrier(SyncPoint::Display, f);
+        }
+        return 0;
     };
-    ShmTransport coordinator(block.segment.data(), block.segment.size(), kTiles, poll);
-    auto start = Clock::now();
-    coordinator.barrier(SyncPoint::Camera);
-    EXPECT_EQ(errorOf([&] { coordinator.barrier(SyncPoint::Display); }), "worker 2 died");
-    coordinator.abort();
-    EXPECT_EQ(zero.wait(), 0);
-    EXPECT_EQ(one.wait(), 0);
-    EXPECT_LT(millisSince(start), 30000);
+    std::vector<std::function<int()>> bodies;
+    for (uint32_t r = 0; r < 5; ++r) bodies.push_back([&body, r] { return body(r); });
+    EXPECT_EQ(runTogether(GetParam(), bodies), std::vector<int>(5, 0));
+}
+
+INSTANTIATE_TEST_SUITE_P(Modes, Exchange, kModes, modeName);
+
+// A worker that stops taking part: the coordinator publishes a membership without it, the
+// survivors abandon the frame in flight and carry on with the tile shared out. Threads here;
+// with real processes below.
+TEST(Exchange, ANewMembershipEndsEveryWaitAndTheSurvivorsCarryOn)
+{
+    TestWall wall{1, 3, 24, 16};
+    TestRun run(wall, 512);
+    std::atomic<bool> stop_one{false};
+    auto coordinator_watch = [&] {
+        if (!stop_one.load()) return false;
+        Membership m = run.membership();
+        if (!m.isLive(1)) return false;
+        m.live &= ~uint64_t(2);
+        ++m.epoch;
+        run.publish(m);
+        return true;
+    };
+    std::vector<std::function<int()>> bodies{
+        [&] { return run.worker(0, 0, 30); },
+        [&] {
+            // Worker 1 stops at frame 10 and never comes back (as a hung process would).
+            return run.worker(1, 0, 30, [&](uint64_t f) {
+                if (f == 10) {
+                    stop_one = true;
+                    throw std::runtime_error("stopped");
+                }
+            });
+        },
+        [&] { return run.worker(2, 0, 30); },
+        [&] { return run.coordinator(30, coordinator_watch); }};
+    std::vector<int> codes = runTogether(Mode::Threads, bodies);
+    EXPECT_EQ(codes, (std::vector<int>{0, kChildThrew, 0, 1}));
+}
+
+#ifndef TESSERA_TSAN
+// Real processes: worker 1 is killed mid-run; the coordinator notices the exit and drops it.
+TEST(Exchange, AKilledWorkerIsDroppedAndTheOthersCompleteEveryFrame)
+{
+    TestWall wall{2, 2, 16, 16};
+    TestRun run(wall, 256);
+    constexpr uint64_t kFrames = 60;
+    Child w0([&] { return run.worker(0, 0, kFrames); });
+    Child w1([&] { return run.worker(1, 0, kFrames, [](uint64_t f) { if (f == 20) std::raise(SIGKILL); }); });
+    Child w2([&] { return run.worker(2, 0, kFrames); });
+    Child w3([&] { return run.worker(3, 0, kFrames); });
+    int moved = run.coordinator(kFrames, [&] {
+        if (!w1.poll()) return false;
+        Membership m = run.membership();
+        if (!m.isLive(1)) return false;
+        m.live &= ~uint64_t(2);
+        ++m.epoch;
+        run.publish(m);
+        return true;
+    });
+    EXPECT_EQ(moved, 1);
+    EXPECT_EQ(w1.wait(), 128 + SIGKILL);
+    EXPECT_EQ(w0.wait(), 0);
+    EXPECT_EQ(w2.wait(), 0);
+    EXPECT_EQ(w3.wait(), 0);
+}
+
+// The fence: worker 1 is stopped, declared dead by its heartbeat, and continued after the
+// others moved on. It must notice and step aside without disturbing them (in the wall, its
+// writes go to its own slot, which no member reads).
+TEST(Exchange, AStoppedWorkerDeclaredDeadAndContinuedStepsAside)
+{
+    TestWall wall{1, 3, 24, 16};
+    TestRun run(wall, 512);
+    constexpr uint64_t kFrames = 80;
+    auto slowly = [](uint64_t) { std::this_thread::sleep_for(5ms); };  // 80 frames in 0.4 s or more
+    Child w0([&] { return run.worker(0, 0, kFrames, slowly); });
+    Child w1([&] { return run.worker(1, 0, kFrames, slowly); });
+    Child w2([&] { return run.worker(2, 0, kFrames, slowly); });
+    ShmTransport view = run.coordinatorEnd();
+    uint64_t beat = 0;
+    auto changed = TestClock::now();
+    bool stopped = false, declared = false;
+    auto start = TestClock::now();
+    int moved = run.coordinator(kFrames, [&] {
+        if (!stopped && millisSince(start) > 100) {
+            kill(w1.pid(), SIGSTOP);
+            stopped = true;
+            changed = TestClock::now();
+        }
+        if (!stopped || declared) return false;
+        uint64_t now_beat = view.heartbeatOf(1, 0);
+        if (now_beat != beat) {
+            beat = now_beat;
+            changed = TestClock::now();
+            return false;
+        }
+        if (millisSince(changed) < 150) return false;
+        Membership m = run.membership();
+        m.live &= ~uint64_t(2);
+        ++m.epoch;
+        run.publish(m);
+        declared = true;
+        kill(w1.pid(), SIGCONT);  // it runs again, behind the fence
+        return true;
+    });
+    EXPECT_EQ(moved, 1);
+    EXPECT_TRUE(declared);
+    EXPECT_EQ(w1.wait(), 7) << "the continued worker should have found itself no longer a member";
+    EXPECT_EQ(w0.wait(), 0);
+    EXPECT_EQ(w2.wait(), 0);
+}
+#endif
+
+TEST(Exchange, WaitsTimeOutWithAClearMessageAndAbortReachesEveryone)
+{
+    TestWall wall{1, 2, 16, 16};
+    TestRun run(wall, 256, 300ms);
+    ShmTransport a(run.exchange(), run.exchangeBytes(), 0, 0, &run.world().epoch);
+    a.join(run.membership());
+    auto start = TestClock::now();
+    std::string error = errorOf([&] { a.barrier(SyncPoint::Render, 0); });
+    EXPECT_GE(millisSince(start), 290);
+    EXPECT_NE(error.find("worker 0: timed out after 300 ms waiting for the render barrier of frame 0"), std::string::npos) << error;
+
+    ShmTransport b(run.exchange(), run.exchangeBytes(), 1, 0, &run.world().epoch);
+    b.join(run.membership());
+    std::thread aborter([&] {
+        std::this_thread::sleep_for(50ms);
+        a.abort();
+    });
+    start = TestClock::now();
+    error = errorOf([&] { b.barrier(SyncPoint::Render, 1); });
+    aborter.join();
+    EXPECT_LT(millisSince(start), 250);
+    EXPECT_NE(error.find("aborted"), std::string::npos) << error;
+    EXPECT_TRUE(b.aborted());
+}
+
+TEST(Exchange, AttachingChecksTheBlockAndTheSlot)
+{
+    TestWall wall{1, 2, 16, 16};
+    TestRun run(wall, 256);
+    EXPECT_THROW(ShmTransport(run.exchange(), run.exchangeBytes(), 5, 0, nullptr), TransportError);  // no such rank
+    EXPECT_THROW(ShmTransport(run.exchange(), run.exchangeBytes(), 0, 1, nullptr), StaleView);       // not its incarnation
+    EXPECT_THROW(ShmTransport(run.exchange(), 64, 0, 0, nullptr), TransportError);                   // truncated
+    auto* header = static_cast<ExchangeHeader*>(run.exchange());
+    header->version = 99;
+    EXPECT_NE(errorOf([&] { ShmTransport(run.exchange(), run.exchangeBytes(), 0, 0, nullptr); }).find("version"), std::string::npos);
+    header->version = kExchangeVersion;
+    header->ranks = kMaxRanks + 1;
+    EXPECT_THROW(ShmTransport(run.exchange(), run.exchangeBytes(), 0, 0, nullptr), TransportError);
+}
+
+TEST(Exchange, CallerMistakesAreCaughtBeforeWriting)
+{
+    TestWall wall{1, 3, 16, 16};
+    TestRun run(wall, 256);
+    ShmTransport t(run.exchange(), run.exchangeBytes(), 0, 0, &run.world().epoch);
+    t.join(run.membership());
+    ImageRgba8 pixels(8, 8);
+    std::vector<PixelRect> none;
+    // Not one message per live peer.
+    std::vector<PiecesTo> only_one{{1, none}};
+    EXPECT_THROW(t.exchange(0, only_one, pixels, {0, 0, 8, 8}, {}), std::invalid_argument);
+    std::vector<PiecesTo> to_self{{0, none}, {1, none}, {2, none}};
+    EXPECT_THROW(t.exchange(0, to_self, pixels, {0, 0, 8, 8}, {}), std::invalid_argument);
+    std::vector<PixelRect> outside{{6, 6, 4, 4}};
+    std::vector<PiecesTo> bad_rect{{1, outside}, {2, none}};
+    EXPECT_THROW(t.exchange(0, bad_rect, pixels, {0, 0, 8, 8}, {}), std::invalid_argument);
+    ShmTransport coordinator = run.coordinatorEnd();
+    coordinator.join(run.membership());
+    EXPECT_THROW(coordinator.barrier(SyncPoint::Render, 0), std::invalid_argument);
 }
 
 }  // namespace

@@ -37,20 +37,14 @@ struct CsvRow {
     uint32_t worker, x, y, width, height;
 };
 
+std::vector<std::map<std::string, double>> readStatsColumns(const fs::path& file);
+
 std::vector<CsvRow> readStats(const fs::path& file)
 {
-    std::ifstream in(file);
-    std::string line;
-    std::getline(in, line);
-    EXPECT_TRUE(line.starts_with("frame,worker,region_x,region_y,region_width,region_height,")) << line;
     std::vector<CsvRow> rows;
-    while (std::getline(in, line)) {
-        std::istringstream fields(line);
-        std::string f;
-        std::vector<uint64_t> v;
-        for (int i = 0; i < 6 && std::getline(fields, f, ','); ++i) v.push_back(std::stoull(f));
-        if (v.size() == 6) rows.push_back({v[0], uint32_t(v[1]), uint32_t(v[2]), uint32_t(v[3]), uint32_t(v[4]), uint32_t(v[5])});
-    }
+    for (const auto& row : readStatsColumns(file))
+        rows.push_back({uint64_t(row.at("frame")), uint32_t(row.at("worker")), uint32_t(row.at("region_x")), uint32_t(row.at("region_y")),
+                        uint32_t(row.at("region_width")), uint32_t(row.at("region_height"))});
     return rows;
 }
 

@@ -18,11 +18,14 @@ namespace tessera {
 inline constexpr uint32_t kMaxRanks = 64;
 
 // Every barrier arrival and pixel message is stamped with (epoch, frame), packed so that
-// later frames and later epochs compare greater.
+// later frames and later epochs compare greater, and plus one, so that no ticket is 0: the
+// value of an arrival word nobody has written yet.
 inline constexpr uint32_t kTicketFrameBits = 40;
-inline constexpr uint64_t kMaxTicketFrame = (uint64_t(1) << kTicketFrameBits) - 1;
+inline constexpr uint64_t kMaxTicketFrame = (uint64_t(1) << kTicketFrameBits) - 2;
 inline constexpr uint64_t kMaxTicketEpoch = (uint64_t(1) << (64 - kTicketFrameBits)) - 1;
-inline constexpr uint64_t ticketOf(uint64_t epoch, uint64_t frame) { return (epoch << kTicketFrameBits) | frame; }
+inline constexpr uint64_t ticketOf(uint64_t epoch, uint64_t frame) { return ((epoch << kTicketFrameBits) | frame) + 1; }
+inline constexpr uint64_t frameOfTicket(uint64_t ticket) { return (ticket - 1) & ((uint64_t(1) << kTicketFrameBits) - 1); }
+inline constexpr uint64_t epochOfTicket(uint64_t ticket) { return (ticket - 1) >> kTicketFrameBits; }
 
 struct Membership {
     uint64_t epoch = 0;

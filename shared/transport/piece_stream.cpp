@@ -98,8 +98,8 @@ void PieceDecoder::checkHeader()
     };
     if (header_.magic != kPieceMagic) fail(fmt::format("bad magic {:#018x}", header_.magic));
     if (header_.ticket != ticket_)
-        fail(fmt::format("frame {} of epoch {} arrived, expected frame {} of epoch {}", header_.ticket & kMaxTicketFrame,
-                         header_.ticket >> kTicketFrameBits, ticket_ & kMaxTicketFrame, ticket_ >> kTicketFrameBits));
+        fail(fmt::format("frame {} of epoch {} arrived, expected frame {} of epoch {}", frameOfTicket(header_.ticket),
+                         epochOfTicket(header_.ticket), frameOfTicket(ticket_), epochOfTicket(ticket_)));
     if (header_.sender != sender_) fail(fmt::format("says it comes from worker {}", header_.sender));
     if (header_.rect_count > kMaxRanks) fail(fmt::format("{} rectangles", header_.rect_count));
     uint64_t bytes = 0;
