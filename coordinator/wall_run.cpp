@@ -242,6 +242,7 @@ private:
         SteadyClock::time_point beat_changed;  // when it last moved
         int64_t beat_changed_unix = 0;
         bool first_frame = false;   // admitted, no frame completed yet: a longer hang limit
+        SteadyClock::time_point started_at;  // when its latest process started
         int open_fault = -1;        // its latest death in result_.faults, until it rejoins
     };
 
@@ -349,6 +350,7 @@ private:
         started_any_[r] = true;
         rank.incarnation = incarnation;
         rank.starting = true;
+        rank.started_at = SteadyClock::now();
         rank.restart_at.reset();
     }
 
@@ -379,6 +381,7 @@ private:
             }
             std::this_thread::sleep_for(std::chrono::milliseconds(10));
         }
+        initial_start_ = false;
         admitReady();
     }
 
@@ -523,6 +526,13 @@ private:
                 declareDead(r, what);
             }
         }
+        // A restarted worker gets as long to be ready as the first ones had.
+        for (uint32_t r = 0; r < workers_; ++r)
+            if (ranks_[r].starting && !initial_start_ &&
+                msSince(ranks_[r].started_at) > 5.0 * double(options_.timeout.count())) {
+                processes_.kill(r, ranks_[r].incarnation);
+                declareDead(r, "was not ready in time after its restart");
+            }
         for (uint32_t r = 0; r < workers_; ++r)
             if (ranks_[r].restart_at && now >= *ranks_[r].restart_at) {
                 launch(r);
@@ -657,9 +667,10 @@ private:
     void stopWorkers(uint64_t frames)
     {
         // Processes declared dead that still run (stopped, or spared): nothing to wait for.
+        // Workers still starting have nothing to finish either (one may be stopped for good).
         for (uint32_t r = 0; r < workers_; ++r)
             for (uint32_t i = 0; started_any_[r] && i <= ranks_[r].incarnation; ++i)
-                if (i < ranks_[r].incarnation || (!ranks_[r].live && !ranks_[r].starting)) processes_.killAndReap(r, i);
+                if (i < ranks_[r].incarnation || !ranks_[r].live) processes_.killAndReap(r, i);
         publish(frames, true);
         auto deadline = SteadyClock::now() + options_.timeout;
         for (;;) {
@@ -698,6 +709,7 @@ private:
     bool started_any_[kMaxWorkers] = {};
     Membership membership_;
     bool started_epochs_ = false;
+    bool initial_start_ = true;  // waitUntilReady has its own limit
     bool first_assignment_ = true;
     bool moved_ = false;
     std::vector<uint32_t> owner_, owner_incarnation_, parity_;

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <atomic>
 #include <cstdio>
 #include <fstream>
@@ -38,7 +39,7 @@ ScopedTempDir::~ScopedTempDir()
         std::filesystem::remove_all(path_, ec);
 }
 
-TesseraProcess::TesseraProcess(const std::vector<std::string>& args)
+TesseraProcess::TesseraProcess(const std::vector<std::string>& args, const std::vector<std::string>& environment)
 {
     static std::atomic<int> counter{0};
     auto dir = freshTempDir("process-" + std::to_string(counter++));
@@ -49,8 +50,10 @@ TesseraProcess::TesseraProcess(const std::vector<std::string>& args)
     std::vector<char*> argv{exe.data()};
     for (auto& a : copy) argv.push_back(a.data());
     argv.push_back(nullptr);
+    std::vector<std::string> env_copy = environment;
     pid_ = fork();
     if (pid_ == 0) {
+        for (std::string& e : env_copy) putenv(e.data());
         if (!std::freopen(out_path_.c_str(), "w", stdout) || !std::freopen(err_path_.c_str(), "w", stderr)) _exit(127);
         execv(exe.c_str(), argv.data());
         _exit(127);
@@ -107,16 +110,37 @@ std::vector<pid_t> childProcesses(pid_t pid)
 
 pid_t workerOfRank(pid_t pid, uint32_t rank)
 {
+    pid_t found = -1;
+    long best = -1;
     for (pid_t child : childProcesses(pid)) {
         // cmdline: the arguments, each ended by a NUL.
         std::string cmdline = slurp("/proc/" + std::to_string(child) + "/cmdline");
         std::vector<std::string> args;
         for (size_t at = 0, end; (end = cmdline.find('\0', at)) != std::string::npos; at = end + 1)
             args.push_back(cmdline.substr(at, end - at));
-        for (size_t i = 0; i + 1 < args.size(); ++i)
-            if (args[i] == "--rank" && args[i + 1] == std::to_string(rank)) return child;
+        bool is_rank = false;
+        long incarnation = 0;
+        for (size_t i = 0; i + 1 < args.size(); ++i) {
+            if (args[i] == "--rank" && args[i + 1] == std::to_string(rank)) is_rank = true;
+            if (args[i] == "--incarnation") incarnation = std::atol(args[i + 1].c_str());
+        }
+        // A zombie (exited, not yet reaped) has no command line left: skipped above.
+        if (is_rank && incarnation > best) {
+            best = incarnation;
+            found = child;
+        }
     }
-    return -1;
+    return found;
+}
+
+bool processRunning(pid_t pid)
+{
+    // /proc/PID/stat: "PID (COMM) STATE ..."; COMM may hold spaces and parentheses.
+    std::string stat = slurp("/proc/" + std::to_string(pid) + "/stat");
+    size_t close = stat.rfind(')');
+    if (close == std::string::npos || close + 2 >= stat.size()) return false;
+    char state = stat[close + 2];
+    return state != 'Z' && state != 'X';
 }
 
 std::vector<std::string> segmentsOf(pid_t pid)

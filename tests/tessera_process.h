@@ -21,7 +21,8 @@ struct ProcessResult {
 // A tessera process started in the background; its output goes to files.
 class TesseraProcess {
 public:
-    explicit TesseraProcess(const std::vector<std::string>& args);
+    // `environment`: NAME=VALUE settings added to the child's environment.
+    explicit TesseraProcess(const std::vector<std::string>& args, const std::vector<std::string>& environment = {});
     ~TesseraProcess();  // kills it if still running
     TesseraProcess(const TesseraProcess&) = delete;
     TesseraProcess& operator=(const TesseraProcess&) = delete;
@@ -62,8 +63,12 @@ private:
 
 // The process ids of `pid`'s children (Linux /proc).
 std::vector<pid_t> childProcesses(pid_t pid);
-// The child of `pid` that runs as tessera-worker --rank `rank` (from its command line), or -1.
+// The child of `pid` that runs as tessera-worker --rank `rank` (from its command line) with
+// the highest --incarnation, or -1.
 pid_t workerOfRank(pid_t pid, uint32_t rank);
+
+// Whether `pid` runs (or is stopped): false once it exited, also while it is a zombie nobody reaped.
+bool processRunning(pid_t pid);
 
 // Shared-memory segments in /dev/shm named after process `pid`.
 std::vector<std::string> segmentsOf(pid_t pid);

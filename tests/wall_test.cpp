@@ -17,6 +17,7 @@
 #include "loaders/scene_source.h"
 #include "scene/camera_path.h"
 #include "tessera_process.h"
+#include "wall_runs.h"
 #include "util/image.h"
 
 namespace tessera {
@@ -37,32 +38,12 @@ struct CsvRow {
     uint32_t worker, x, y, width, height;
 };
 
-std::vector<std::map<std::string, double>> readStatsColumns(const fs::path& file);
-
 std::vector<CsvRow> readStats(const fs::path& file)
 {
     std::vector<CsvRow> rows;
     for (const auto& row : readStatsColumns(file))
         rows.push_back({uint64_t(row.at("frame")), uint32_t(row.at("worker")), uint32_t(row.at("region_x")), uint32_t(row.at("region_y")),
                         uint32_t(row.at("region_width")), uint32_t(row.at("region_height"))});
-    return rows;
-}
-
-// Every row of a --stats CSV as column name -> value.
-std::vector<std::map<std::string, double>> readStatsColumns(const fs::path& file)
-{
-    std::ifstream in(file);
-    std::string line, field;
-    std::getline(in, line);
-    std::vector<std::string> names;
-    for (std::istringstream header(line); std::getline(header, field, ',');) names.push_back(field);
-    std::vector<std::map<std::string, double>> rows;
-    while (std::getline(in, line)) {
-        std::map<std::string, double> row;
-        std::istringstream fields(line);
-        for (size_t i = 0; i < names.size() && std::getline(fields, field, ','); ++i) row[names[i]] = std::stod(field);
-        rows.push_back(row);
-    }
     return rows;
 }
 
@@ -235,27 +216,6 @@ std::vector<std::string> longRun(const std::string& workers, const ScopedTempDir
             "--save-frames", "none", "--out", out.string(), "--sync-timeout", "600"};
 }
 
-TEST(Wall, AKilledWorkerEndsTheRunWithAClearErrorAndNoLeftovers)
-{
-    ScopedTempDir out("wall-killed-worker");
-    TesseraProcess tessera(longRun("3", out));
-    waitUntilRendering(tessera);
-    std::vector<pid_t> workers = childProcesses(tessera.pid());
-    ASSERT_EQ(workers.size(), 3u);
-    EXPECT_FALSE(segmentsOf(tessera.pid()).empty());
-    // The children's order in /proc is not their rank order.
-    pid_t victim = workerOfRank(tessera.pid(), 1);
-    ASSERT_GT(victim, 0);
-    ASSERT_EQ(kill(victim, SIGKILL), 0);
-
-    ProcessResult result = tessera.wait(30s);
-    EXPECT_EQ(result.exit_code, 1) << result.err;
-    std::string expected = "worker 1 (pid " + std::to_string(victim) + ") was killed by signal 9";
-    EXPECT_NE(result.err.find(expected), std::string::npos) << result.err;
-    EXPECT_TRUE(segmentsOf(tessera.pid()).empty());
-    for (pid_t w : workers) EXPECT_NE(kill(w, 0), 0) << "worker " << w << " still runs";
-}
-
 TEST(Wall, CtrlCStopsTheRunCleanly)
 {
     ScopedTempDir out("wall-interrupted");
@@ -266,7 +226,7 @@ TEST(Wall, CtrlCStopsTheRunCleanly)
     ProcessResult result = tessera.wait(30s);
     EXPECT_EQ(result.exit_code, 130) << result.err;
     EXPECT_TRUE(segmentsOf(tessera.pid()).empty());
-    for (pid_t w : workers) EXPECT_NE(kill(w, 0), 0) << "worker " << w << " still runs";
+    for (pid_t w : workers) EXPECT_FALSE(processRunning(w)) << "worker " << w << " still runs";
 }
 
 TEST(Wall, AStaleSegmentOfAKilledRunIsRemovedAtStart)

@@ -19,6 +19,7 @@
 #include "lod/lod_selection.h"
 #include "renderer.h"
 #include "scene/canvas.h"
+#include "test_faults.h"
 #include "tile_presenter.h"
 #include "transport/shared_segment.h"
 #include "transport/shm_transport.h"
@@ -136,6 +137,11 @@ public:
         copyText(report_.device_name, renderer.deviceName());
         renderer.setScene(scene_.view);
         if (windows) presenter_ = std::make_unique<TilePresenter>(renderer, layout_, rank_);
+        // The windows go before the device they present with, on every way out.
+        struct ClosesWindows {
+            std::unique_ptr<TilePresenter>& presenter;
+            ~ClosesWindows() { presenter.reset(); }
+        } closes_windows{presenter_};
         spdlog::info("{} objects on {} with a {:.1f} MiB device memory budget; tile {}x{} at {},{}",
                      scene_.view.objects.size(), renderer.deviceName(), double(renderer.memoryBudget()) / (1 << 20),
                      layout_.tile_width, layout_.tile_height, layout_.tile(rank_).x, layout_.tile(rank_).y);
@@ -261,6 +267,7 @@ private:
         stats.epoch = m.epoch;
         stats.live_workers = m.liveCount();
         stats.tiles_shown = uint32_t(owned_tiles_.size());
+        injectTestFault(rank_, incarnation_, f);
 
         auto step = Clock::now();
         transport_.barrier(SyncPoint::Camera, f);
@@ -269,6 +276,7 @@ private:
         step = Clock::now();
         selectLod(scene_.view, state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_);
         stats.lod_ms = msSince(step);
+        transport_.beat();
         step = Clock::now();
         // Last frame's render times, leaf by leaf (time mode); 0 where a worker has none.
         last_render_ms_.assign(m.liveCount(), 0.0);
@@ -317,6 +325,7 @@ private:
         stats.render_sync_ms = msSince(step);
 
         step = Clock::now();
+        transport_.beat();
         exchange(m, state, f, region, stats);
         stats.exchange_ms = msSince(step);
 
