@@ -242,7 +242,6 @@ private:
         SteadyClock::time_point beat_changed;  // when it last moved
         int64_t beat_changed_unix = 0;
         bool first_frame = false;   // admitted, no frame completed yet: a longer hang limit
-        SteadyClock::time_point started_at;  // when its latest process started
         int open_fault = -1;        // its latest death in result_.faults, until it rejoins
     };
 
@@ -350,7 +349,9 @@ private:
         started_any_[r] = true;
         rank.incarnation = incarnation;
         rank.starting = true;
-        rank.started_at = SteadyClock::now();
+        rank.beat = 0;
+        rank.beat_changed = SteadyClock::now();
+        rank.beat_changed_unix = unixMs();
         rank.restart_at.reset();
     }
 
@@ -526,13 +527,22 @@ private:
                 declareDead(r, what);
             }
         }
-        // A restarted worker gets as long to be ready as the first ones had.
-        for (uint32_t r = 0; r < workers_; ++r)
-            if (ranks_[r].starting && !initial_start_ &&
-                msSince(ranks_[r].started_at) > 5.0 * double(options_.timeout.count())) {
-                processes_.kill(r, ranks_[r].incarnation);
-                declareDead(r, "was not ready in time after its restart");
+        // A restarted worker beats between the steps of its start; one that stops doing so for
+        // a start-up's worth of time (a device to open, a first frame) is hung too.
+        for (uint32_t r = 0; r < workers_; ++r) {
+            Rank& rank = ranks_[r];
+            if (!rank.starting || initial_start_) continue;
+            uint64_t beat = transport_->heartbeatOf(r, rank.incarnation);
+            if (beat != rank.beat) {
+                rank.beat = beat;
+                rank.beat_changed = now;
+                rank.beat_changed_unix = unixMs();
+            } else if (double silent = std::chrono::duration<double, std::milli>(now - rank.beat_changed).count();
+                       silent > std::max(10'000.0, 4.0 * hangLimitMs(rank))) {
+                if (!options_.spare_hung) processes_.kill(r, rank.incarnation);
+                declareDead(r, fmt::format("hung while starting: no sign of life for {:.1f} s", silent / 1e3));
             }
+        }
         for (uint32_t r = 0; r < workers_; ++r)
             if (ranks_[r].restart_at && now >= *ranks_[r].restart_at) {
                 launch(r);

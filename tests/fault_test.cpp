@@ -86,10 +86,16 @@ TEST_P(RandomFaults, KilledCrashedAndStoppedWorkersAreSurvivedAndEveryFrameIsExa
     waitUntilRendering(run);
     for (int signal : {SIGKILL, SIGSEGV, SIGSTOP}) {
         std::this_thread::sleep_for(std::chrono::milliseconds(200 + rng() % 600));
-        // A random worker among those that have a process now (one may be between restarts).
+        // A random worker among those rendering now: one may be between restarts, or starting
+        // (a worker stopped while it starts is declared hung only after the start-up limit).
         std::vector<pid_t> victims;
-        for (uint32_t r = 0; r < wall.workers(); ++r)
-            if (pid_t p = workerOfRank(run.pid(), r); p > 0) victims.push_back(p);
+        for (uint32_t r = 0; r < wall.workers(); ++r) {
+            pid_t p = workerOfRank(run.pid(), r);
+            long incarnation = p > 0 ? incarnationOf(p) : -1;
+            if (incarnation == 0 || (incarnation > 0 && run.err().find(fmt::format("worker {}: incarnation {} rejoins", r, incarnation)) !=
+                                                            std::string::npos))
+                victims.push_back(p);
+        }
         ASSERT_FALSE(victims.empty());
         pid_t victim = victims[rng() % victims.size()];
         SCOPED_TRACE(fmt::format("signal {} to pid {}", signal, victim));

@@ -108,16 +108,34 @@ std::vector<pid_t> childProcesses(pid_t pid)
     return children;
 }
 
+namespace {
+
+// A process's arguments (Linux /proc; each ends with a NUL); empty for a zombie.
+std::vector<std::string> argumentsOf(pid_t pid)
+{
+    std::string cmdline = slurp("/proc/" + std::to_string(pid) + "/cmdline");
+    std::vector<std::string> args;
+    for (size_t at = 0, end; (end = cmdline.find('\0', at)) != std::string::npos; at = end + 1)
+        args.push_back(cmdline.substr(at, end - at));
+    return args;
+}
+
+}  // namespace
+
+long incarnationOf(pid_t worker)
+{
+    std::vector<std::string> args = argumentsOf(worker);
+    for (size_t i = 0; i + 1 < args.size(); ++i)
+        if (args[i] == "--incarnation") return std::atol(args[i + 1].c_str());
+    return -1;
+}
+
 pid_t workerOfRank(pid_t pid, uint32_t rank)
 {
     pid_t found = -1;
     long best = -1;
     for (pid_t child : childProcesses(pid)) {
-        // cmdline: the arguments, each ended by a NUL.
-        std::string cmdline = slurp("/proc/" + std::to_string(child) + "/cmdline");
-        std::vector<std::string> args;
-        for (size_t at = 0, end; (end = cmdline.find('\0', at)) != std::string::npos; at = end + 1)
-            args.push_back(cmdline.substr(at, end - at));
+        std::vector<std::string> args = argumentsOf(child);
         bool is_rank = false;
         long incarnation = 0;
         for (size_t i = 0; i + 1 < args.size(); ++i) {

@@ -66,6 +66,8 @@ std::vector<pid_t> childProcesses(pid_t pid);
 // The child of `pid` that runs as tessera-worker --rank `rank` (from its command line) with
 // the highest --incarnation, or -1.
 pid_t workerOfRank(pid_t pid, uint32_t rank);
+// The --incarnation of a tessera-worker process (from its command line), or -1.
+long incarnationOf(pid_t worker);
 
 // Whether `pid` runs (or is stopped): false once it exited, also while it is a zombie nobody reaped.
 bool processRunning(pid_t pid);

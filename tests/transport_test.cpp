@@ -285,8 +285,9 @@ uint32_t ownerOf(const Membership& m, uint32_t tile)
 // exchange block.
 struct World {
     alignas(64) std::atomic<uint64_t> epoch{0};
-    alignas(64) std::atomic<uint64_t> sequence{0};  // a trivial sequence lock around `membership`
+    alignas(64) std::atomic<uint64_t> sequence{0};  // a trivial sequence lock around the two below
     Membership membership;
+    uint64_t frame = 0;  // the coordinator's frame when it published: where the workers go on
 };
 
 class TestRun {
@@ -309,21 +310,28 @@ public:
     size_t exchangeBytes() const { return mapping_.size() - 64 * 1024; }
     World& world() const { return *world_; }
 
+    // As the wall's coordinator does: the new membership with the frame to go on from (the
+    // one it waits on; everyone has finished those before it).
     void publish(const Membership& m)
     {
         world_->sequence.fetch_add(1, std::memory_order_acq_rel);
         std::memcpy(static_cast<void*>(&world_->membership), &m, sizeof m);
+        std::atomic_ref<uint64_t>(world_->frame).store(coordinator_frame_, std::memory_order_relaxed);
         world_->sequence.fetch_add(1, std::memory_order_release);
         world_->epoch.store(m.epoch, std::memory_order_release);
     }
-    Membership membership() const
+    Membership membership(uint64_t* frame = nullptr) const
     {
         for (;;) {
             uint64_t s = world_->sequence.load(std::memory_order_acquire);
             Membership m;
             std::memcpy(static_cast<void*>(&m), static_cast<const void*>(&world_->membership), sizeof m);
+            uint64_t f = std::atomic_ref<uint64_t>(world_->frame).load(std::memory_order_relaxed);
             std::atomic_thread_fence(std::memory_order_acquire);
-            if (s % 2 == 0 && world_->sequence.load(std::memory_order_relaxed) == s) return m;
+            if (s % 2 == 0 && world_->sequence.load(std::memory_order_relaxed) == s) {
+                if (frame) *frame = f;
+                return m;
+            }
         }
     }
 
@@ -340,7 +348,7 @@ public:
                 runFrame(t, m, rank, f);
                 ++f;
             } catch (const MembershipChanged&) {
-                m = membership();
+                m = membership(&f);
                 if (!m.isLive(rank) || m.incarnation[rank] != incarnation) return 7;
                 t.join(m);
             }
@@ -360,6 +368,7 @@ public:
             }
         });
         for (uint64_t f = 0; f < frames;) {
+            coordinator_frame_ = f;
             t.join(membership());
             t.wakeEveryone();
             try {
@@ -422,6 +431,7 @@ private:
     TestWall wall_;
     SharedMapping mapping_;
     World* world_;
+    uint64_t coordinator_frame_ = 0;  // the coordinator's, in its own process
 };
 
 class Exchange : public ::testing::TestWithParam<Mode> {};

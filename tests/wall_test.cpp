@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <sstream>
 #include <thread>
 
@@ -154,6 +155,36 @@ TEST(Wall, CompositeEqualsTheSingleWorkerRenderOnAGltfFile)
     const fs::path engine = "/usr/share/assimp/models/glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb";
     ASSERT_TRUE(fs::exists(engine)) << engine << " is missing: run launch/setup";
     expectCompositeEqualsSingleWorker(engine.string(), "engine");
+}
+
+// Walls of any size: five 4K monitors in a row make a 19,200 x 2,160 screen, wider than any
+// device's largest image. Every worker, the single one included, holds render targets of a
+// canvas block only: a device memory budget of 64 MiB is far below one whole-screen target
+// (19200 x 2160 x 8 bytes = 316 MiB). The exchange is sized by what regions send.
+TEST(Wall, AOneByFiveWallOfFourKTilesEqualsTheSingleWorkerRender)
+{
+    ScopedTempDir dir("wall-1x5-4k");
+    auto run = [&](const std::string& wall, const std::string& tile, const std::string& name) {
+        return runTessera({"--log-level", "debug", "render", "--scene", "plant:300K", "--wall", wall, "--tile", tile,
+                           "--device-memory", "64M", "--out", (dir / name).string(), "--stats", (dir / name / "stats.csv").string()});
+    };
+    ProcessResult single = run("1x1", "19200x2160", "single");
+    ASSERT_EQ(single.exit_code, 0) << single.err.substr(0, 2000);
+    ProcessResult five = run("1x5", "3840x2160", "five");
+    ASSERT_EQ(five.exit_code, 0) << five.err.substr(0, 2000);
+    ImageRgba8 expected = readPng(dir / "single" / "wall-0000.png"), composite = readPng(dir / "five" / "wall-0000.png");
+    ASSERT_EQ(composite.width, 19200u);
+    ASSERT_EQ(composite.height, 2160u);
+    EXPECT_EQ(compareImages(composite, expected).differing_pixels, 0u);
+    for (const auto& row : readStatsColumns(dir / "five" / "stats.csv")) {
+        EXPECT_LE(row.at("device_bytes"), 64.0 * (1 << 20));
+        EXPECT_EQ(row.at("degraded"), 0.0);
+    }
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(five.err, m, std::regex(R"(exchange: rings of (\d+) KiB, ([0-9.]+) MiB in all)"))) << five.err.substr(0, 2000);
+    // Two slots per worker, rings to four others each: 80 MiB at most, where rings of two
+    // whole tiles per ordered pair would take 1.3 GiB.
+    EXPECT_LE(std::stod(m[2]), 80.0);
 }
 
 TEST(Wall, RegionsTileTheScreenInEveryFrameAndEveryMode)

@@ -134,6 +134,7 @@ public:
         if (device == UINT32_MAX) device = rank_ % uint32_t(std::max<size_t>(1, listDevices().size()));
         const bool windows = DisplayMode(run_.display_mode) == DisplayMode::X11;
         Renderer renderer(RendererOptions{device, run_.validation != 0, run_.device_memory, windows});
+        transport_.beat();  // each step of the start says "still running" to the coordinator
         copyText(report_.device_name, renderer.deviceName());
         renderer.setScene(scene_.view);
         if (windows) presenter_ = std::make_unique<TilePresenter>(renderer, layout_, rank_);
@@ -145,7 +146,9 @@ public:
         spdlog::info("{} objects on {} with a {:.1f} MiB device memory budget; tile {}x{} at {},{}",
                      scene_.view.objects.size(), renderer.deviceName(), double(renderer.memoryBudget()) / (1 << 20),
                      layout_.tile_width, layout_.tile_height, layout_.tile(rank_).x, layout_.tile(rank_).y);
+        transport_.beat();
         warmUp(renderer);
+        transport_.beat();
         // release: pairs with the coordinator's acquire when it looks for workers to admit.
         report_.state.store(uint32_t(WorkerState::Ready), std::memory_order_release);
 
@@ -335,7 +338,14 @@ private:
 
         out.stats = stats;
         step = Clock::now();
-        transport_.barrier(SyncPoint::Display, f);
+        try {
+            transport_.barrier(SyncPoint::Display, f);
+        } catch (const MembershipChanged&) {
+            // Arrived, then the membership moved on: the frame may be complete everywhere
+            // already, and if it is shown again it is the same frame. Show it.
+            if (presenter_) presenter_->present();
+            throw;
+        }
         last_display_sync_ms_ = msSince(step);
         if (presenter_) presenter_->present();
     }

@@ -19,7 +19,8 @@ uint64_t headerBytes() { return alignUp(sizeof(ExchangeHeader)); }
 
 uint64_t slotBytesFor(uint32_t ranks, uint64_t ring_bytes)
 {
-    return alignUp(sizeof(SlotHeader)) + 2 * uint64_t(ranks) * sizeof(PaddedCounter) + uint64_t(ranks) * ring_bytes;
+    // No ring to itself: K - 1 rings a slot.
+    return alignUp(sizeof(SlotHeader)) + 2 * uint64_t(ranks) * sizeof(PaddedCounter) + uint64_t(ranks - 1) * ring_bytes;
 }
 
 bool validSizes(uint32_t ranks, uint64_t ring_bytes)
@@ -122,9 +123,11 @@ PaddedCounter* ExchangeSegment::produced(uint32_t rank, uint32_t incarnation) co
 std::byte* ExchangeSegment::ringData(uint32_t rank, uint32_t incarnation, uint32_t receiver) const
 {
     slot(rank, incarnation);
-    if (receiver >= ranks_) throw TransportError(fmt::format("exchange segment: no ring to rank {}", receiver));
+    if (receiver >= ranks_ || receiver == rank)
+        throw TransportError(fmt::format("exchange segment: no ring from rank {} to rank {}", rank, receiver));
+    uint32_t index = receiver < rank ? receiver : receiver - 1;
     return slotBase(rank, incarnation % 2) + alignUp(sizeof(SlotHeader)) + 2 * uint64_t(ranks_) * sizeof(PaddedCounter) +
-           uint64_t(receiver) * ring_bytes_;
+           uint64_t(index) * ring_bytes_;
 }
 
 }  // namespace tessera

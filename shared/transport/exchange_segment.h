@@ -10,7 +10,8 @@
 //   SlotHeader                     identity, barrier arrivals, heartbeat
 //   consumed[K]                    bytes this process has read from ring s -> it, per sender s
 //   produced[K]                    bytes this process has published into ring it -> r, per receiver r
-//   ring data[K]                   ring_bytes each: ring it -> r's bytes, per receiver r
+//   ring data[K - 1]               ring_bytes each: ring it -> r's bytes, per receiver r != it
+//                                  (r's index skips the slot's own rank)
 // Ring s -> r is thus the data and `produced` of s's slot with the `consumed` of r's slot:
 // each counter has exactly one writer, its own slot's process.
 //
