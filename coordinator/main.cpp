@@ -1,4 +1,6 @@
 // tessera: the coordinator's command line.
+#include <filesystem>
+
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -35,6 +37,10 @@ int main(int argc, char** argv)
         return tessera::kExitBadInput;
     } catch (const tessera::InputError& e) {
         fmt::print(stderr, "tessera: error: {}\n", e.what());
+        return tessera::kExitBadInput;
+    } catch (const std::filesystem::filesystem_error& e) {
+        // A path the user gave that the system refuses (too long, not allowed, ...).
+        fmt::print(stderr, "tessera: error: {}: {}\n", e.path1().string(), e.code().message());
         return tessera::kExitBadInput;
     } catch (const tessera::Interrupted&) {
         fmt::print(stderr, "tessera: interrupted\n");

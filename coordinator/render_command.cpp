@@ -104,12 +104,12 @@ WallRunOptions runFromOptions(const RenderOptions& options)
 
     std::error_code ec;
     std::filesystem::create_directories(options.out, ec);
-    if (!std::filesystem::is_directory(options.out))
+    if (!std::filesystem::is_directory(options.out, ec))
         failInput("--out {}: cannot create the directory{}", options.out, ec ? ": " + ec.message() : "");
-    run.out_dir = std::filesystem::absolute(options.out).string();
+    run.out_dir = std::filesystem::absolute(options.out, ec).string();
     if (!options.stats.empty()) {
         std::filesystem::path stats(options.stats);
-        if (stats.has_parent_path() && !std::filesystem::is_directory(stats.parent_path()))
+        if (stats.has_parent_path() && !std::filesystem::is_directory(stats.parent_path(), ec))
             failInput("--stats {}: directory {} does not exist", options.stats, stats.parent_path().string());
     }
     validateWallRun(run);

@@ -10,6 +10,7 @@ function(tessera_test name)
   target_compile_definitions(${name} PRIVATE
     TESSERA_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
     TESSERA_EXECUTABLE="$<TARGET_FILE:tessera>"
+    TESSERA_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     $<$<AND:$<BOOL:${arg_VULKAN}>,$<BOOL:${TESSERA_SANITIZE}>>:TESSERA_TEST_WITHOUT_LEAK_CHECK>)
   add_dependencies(${name} tessera)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
@@ -20,6 +21,7 @@ tessera_test(gltf_loader_test test_scenes.cpp)
 tessera_test(ply_loader_test)
 tessera_test(plant_test)
 tessera_test(balance_test)
+tessera_test(wall_file_test)
 tessera_test(shared_segment_test)
 tessera_test(transport_test)
 tessera_test(camera_path_test test_scenes.cpp)

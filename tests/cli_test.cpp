@@ -126,5 +126,79 @@ TEST(Cli, RenderWritesTheWallAndItsTiles)
     EXPECT_FALSE(std::filesystem::exists(out / "wall-0000.png")) << "by default only the last frame is saved";
 }
 
+
+// The cases the live-wall issue found, and the options it added: one line, exit code 2,
+// before any process starts.
+TEST(Cli, BadRunOptionsOfEveryCommandAreOneLineErrors)
+{
+    auto render = [](std::vector<std::string> extra) {
+        std::vector<std::string> args{"--log-level", "off", "render", "--scene", "plant:10K", "--tile", "64x48"};
+        args.insert(args.end(), extra.begin(), extra.end());
+        return runTessera(args);
+    };
+    expectOneLineError(runTessera({"--log-level", "off", "bench", "wall", "--scene", "plant:10K", "--frames", "0"}), "--frames");
+    expectOneLineError(runTessera({"--log-level", "off", "bench", "wall", "--scene", "plant:10K", "--screen", "20x20"}), "--screen");
+    expectOneLineError(runTessera({"--log-level", "off", "bench", "lod", "--scene", "plant:10K", "--frames", "0"}), "--frames");
+    expectOneLineError(runTessera({"--log-level", "off", "bench", "lod", "--scene", "plant:10K", "--screen", "8x8"}), "--screen");
+    expectOneLineError(render({"--sync-timeout", "0.0001"}), "--sync-timeout");
+    expectOneLineError(render({"--hang-timeout", "0"}), "--hang-timeout");
+    expectOneLineError(render({"--hang-timeout", "500"}), "--hang-timeout");
+    expectOneLineError(render({"--restarts", "-1"}), "--restarts");
+    expectOneLineError(render({"--restarts", "5000"}), "--restarts");
+    expectOneLineError(render({"--display", "hologram"}), "--display");
+    expectOneLineError(render({"--linger", "-1"}), "--linger");
+    expectOneLineError(render({"--frames", "0"}), "--frames");
+    expectOneLineError(render({"--out", "/tmp/" + std::string(300, 'a')}), "--out");
+    expectOneLineError(runTessera({"--log-level", "off", "render", "--scene", "plant:10K", "--wall", "1x2", "--tile", "70000x100"}),
+                       "--tile");
+}
+
+// What once ended with an exception text: a deep --out path of a thousand characters works.
+TEST(Cli, AnOutPathOfAThousandCharactersWorks)
+{
+    ScopedTempDir base("cli-long-out");
+    std::string deep = base.string();
+    while (deep.size() < 1024) deep += "/directory-of-a-long-path";
+    ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:10K", "--tile", "32x32", "--out", deep});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(deep) / "wall-0000.png"));
+}
+
+TEST(Cli, BrokenWallFilesAreOneLineErrorsNamingTheFile)
+{
+    const std::filesystem::path walls = std::filesystem::path(TESSERA_TEST_DATA) / "walls";
+    const std::pair<const char*, const char*> cases[] = {
+        {"overlapping-windows.json", "overlap"},   {"three-tiles-for-four.json", "3 entries for a 2x2 wall"},
+        {"negative-bezel.json", "negative"},        {"bad-display-name.json", "not an X display name"},
+        {"unknown-field.json", "unknown field"},    {"truncated.json", "not valid JSON"}};
+    for (const auto& [file, problem] : cases) {
+        SCOPED_TRACE(file);
+        ProcessResult run = runTessera({"--log-level", "off", "render", "--scene", "plant:10K", "--wall", (walls / file).string()});
+        expectOneLineError(run, problem);
+        EXPECT_NE(run.err.find(file), std::string::npos) << run.err;
+    }
+    // A display nobody can reach, in window mode.
+    expectOneLineError(runTessera({"--log-level", "off", "render", "--scene", "plant:10K", "--display", "x11", "--wall",
+                                   (walls / "unreachable-display.json").string()}),
+                       "cannot open X display ':97'");
+    expectOneLineError(runTessera({"--log-level", "off", "render", "--scene", "plant:10K", "--wall", (walls / "truncated.json").string(),
+                                   "--tile", "64x64"}),
+                       "--tile");
+}
+
+TEST(Cli, AnExampleWallFileRuns)
+{
+    ScopedTempDir out("cli-wall-file");
+    const std::string file = std::string(TESSERA_SOURCE_DIR) + "/launch/walls/2x3-bezels.json";
+    ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:10K", "--wall", file, "--out", out.string()});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    ImageRgba8 wall = readPng(out / "wall-0000.png");
+    EXPECT_EQ(wall.width, 3u * 640 + 2 * 24);
+    EXPECT_EQ(wall.height, 2u * 360 + 16);
+    // The bezels are black on the wall image; the tiles are not.
+    EXPECT_EQ(wall.row(100)[(640 + 5) * 4], 0);
+    EXPECT_NE(readPng(out / "tile-0-0000.png").row(0)[0], 0);
+}
+
 }  // namespace
 }  // namespace tessera
