@@ -217,6 +217,9 @@ public:
         }
         result_.total_ms = msSince(start);
         result_.interrupted = options_.loop && g_interrupted;
+        // A loop's last frame is known only now; its tiles are still in the display buffers.
+        if (options_.loop && f > 0 && options_.save_frames.includesLast() && !options_.save_frames.contains(f - 1, UINT64_MAX))
+            saveFrame(f - 1);
         if (options_.linger_s > 0.0) linger();
         stopWorkers(f);
         writer_.finish();

@@ -1,4 +1,33 @@
-# tessera_shared: what coordinator and workers both link. No Vulkan here.
+# The libraries coordinator and workers both link. No Vulkan here.
+
+# tessera_util: errors, parsing, files, images, logging, threads.
+add_library(tessera_util STATIC
+  util/file.cpp
+  util/image.cpp
+  util/logging.cpp
+  util/parse.cpp
+  util/thread_pool.cpp
+  util/frame_list.cpp
+)
+target_include_directories(tessera_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tessera_util PUBLIC spdlog::spdlog fmt::fmt Threads::Threads PRIVATE tessera_warnings PkgConfig::STB)
+
+# tessera_transport: the frame exchange and the barriers; moves bytes, knows no scene.
+add_library(tessera_transport STATIC
+  transport/shared_segment.cpp
+  transport/exchange_segment.cpp
+  transport/byte_ring.cpp
+  transport/piece_stream.cpp
+  transport/shm_transport.cpp
+  transport/futex_wait.cpp
+)
+target_link_libraries(tessera_transport PUBLIC tessera_util Boost::headers rt PRIVATE tessera_warnings)
+
+if(TESSERA_TSAN)
+  return()  # the tsan build is the transport and its tests alone
+endif()
+
+# tessera_shared: the scene, its loaders and cache, LOD, balancing, the wall's shared memory.
 add_library(tessera_shared STATIC
   scene/scene.cpp
   scene/camera.cpp
@@ -11,12 +40,6 @@ add_library(tessera_shared STATIC
   balance/footprints.cpp
   balance/strip_split.cpp
   balance/balancer.cpp
-  transport/shared_segment.cpp
-  transport/exchange_segment.cpp
-  transport/byte_ring.cpp
-  transport/piece_stream.cpp
-  transport/shm_transport.cpp
-  transport/futex_wait.cpp
   loaders/gltf_loader.cpp
   loaders/gltf_writer.cpp
   loaders/ply_loader.cpp
@@ -38,17 +61,11 @@ add_library(tessera_shared STATIC
   wall/tile_owners.cpp
   wall/wall_file.cpp
   wall/region_outlines.cpp
-  util/file.cpp
-  util/image.cpp
-  util/logging.cpp
-  util/parse.cpp
-  util/thread_pool.cpp
-  util/frame_list.cpp
   lod/simplify_mesh.cpp
   lod/prepare_lod.cpp
   lod/hausdorff.cpp
 )
 target_include_directories(tessera_shared PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tessera_shared
-  PUBLIC glm::glm spdlog::spdlog fmt::fmt Threads::Threads Boost::headers rt
+  PUBLIC tessera_util tessera_transport glm::glm
   PRIVATE tessera_warnings TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::STB PkgConfig::XXHASH)

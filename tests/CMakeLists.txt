@@ -22,6 +22,7 @@ tessera_test(ply_loader_test)
 tessera_test(plant_test)
 tessera_test(balance_test)
 tessera_test(wall_file_test)
+tessera_test(util_test)
 tessera_test(shared_segment_test)
 tessera_test(transport_test)
 tessera_test(camera_path_test test_scenes.cpp)
@@ -36,3 +37,45 @@ tessera_test(fault_test VULKAN tessera_process.cpp wall_runs.cpp)
 tessera_test(display_test VULKAN tessera_process.cpp wall_runs.cpp)
 tessera_test(lod_simplify_test lod_meshes.cpp)
 tessera_test(scene_cache_test VULKAN test_scenes.cpp tessera_process.cpp)
+
+# The tsan and fuzz builds, made as parts of this build (ExternalProject of this same source
+# tree with other options) and run by its tests.
+if(TESSERA_CHECK_BUILDS)
+  include(ExternalProject)
+  find_program(TESSERA_CLANGXX clang++ REQUIRED)
+  find_program(TESSERA_CLANG clang REQUIRED)
+  ExternalProject_Add(tessera_tsan_build
+    SOURCE_DIR ${CMAKE_SOURCE_DIR}
+    BINARY_DIR ${CMAKE_BINARY_DIR}/tsan
+    CMAKE_GENERATOR Ninja
+    CMAKE_ARGS -DTESSERA_TSAN=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTESSERA_WERROR=${TESSERA_WERROR}
+    INSTALL_COMMAND ""
+    BUILD_ALWAYS ON)
+  ExternalProject_Add(tessera_fuzz_build
+    SOURCE_DIR ${CMAKE_SOURCE_DIR}
+    BINARY_DIR ${CMAKE_BINARY_DIR}/fuzz
+    CMAKE_GENERATOR Ninja
+    CMAKE_ARGS -DTESSERA_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=${TESSERA_CLANGXX}
+               -DCMAKE_C_COMPILER=${TESSERA_CLANG}
+    INSTALL_COMMAND ""
+    BUILD_ALWAYS ON)
+
+  foreach(name transport_test shared_segment_test)
+    add_test(NAME tsan.${name} COMMAND ${CMAKE_BINARY_DIR}/tsan/tests/tsan/${name})
+    set_tests_properties(tsan.${name} PROPERTIES TIMEOUT 600 ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1 second_deadlock_stack=1")
+  endforeach()
+
+  # Each target fuzzes for a short time from its seeds (new inputs into a scratch corpus) and
+  # replays every input that once crashed it.
+  set(TESSERA_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs in the test suite")
+  foreach(name gltf ply cache camera_path wall_file)
+    set(seeds ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${name})
+    set(regressions ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${name})
+    set(scratch ${CMAKE_BINARY_DIR}/fuzz-scratch/${name})
+    add_test(NAME fuzz.${name}
+      COMMAND ${CMAKE_COMMAND} -E env ASAN_OPTIONS=detect_leaks=1
+        ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/run_fuzzer ${CMAKE_BINARY_DIR}/fuzz/tests/fuzz/fuzz_${name} ${TESSERA_FUZZ_SECONDS}
+        ${scratch} ${seeds} ${regressions})
+    set_tests_properties(fuzz.${name} PROPERTIES TIMEOUT 600)
+  endforeach()
+endif()

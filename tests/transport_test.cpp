@@ -285,10 +285,11 @@ uint32_t ownerOf(const Membership& m, uint32_t tile)
 // exchange block.
 struct World {
     alignas(64) std::atomic<uint64_t> epoch{0};
-    alignas(64) std::atomic<uint64_t> sequence{0};  // a trivial sequence lock around the two below
-    Membership membership;
-    uint64_t frame = 0;  // the coordinator's frame when it published: where the workers go on
+    alignas(64) std::atomic<uint64_t> sequence{0};  // a sequence lock around the two below
+    std::atomic<uint64_t> words[sizeof(Membership) / 8] = {};  // a Membership
+    std::atomic<uint64_t> frame{0};  // the coordinator's frame when it published: where the workers go on
 };
+static_assert(sizeof(Membership) % 8 == 0);
 
 class TestRun {
 public:
@@ -314,9 +315,11 @@ public:
     // one it waits on; everyone has finished those before it).
     void publish(const Membership& m)
     {
-        world_->sequence.fetch_add(1, std::memory_order_acq_rel);
-        std::memcpy(static_cast<void*>(&world_->membership), &m, sizeof m);
-        std::atomic_ref<uint64_t>(world_->frame).store(coordinator_frame_, std::memory_order_relaxed);
+        uint64_t words[sizeof(Membership) / 8];
+        std::memcpy(words, &m, sizeof m);
+        world_->sequence.fetch_add(1, std::memory_order_relaxed);
+        for (size_t i = 0; i < std::size(words); ++i) world_->words[i].store(words[i], std::memory_order_release);
+        world_->frame.store(coordinator_frame_, std::memory_order_release);
         world_->sequence.fetch_add(1, std::memory_order_release);
         world_->epoch.store(m.epoch, std::memory_order_release);
     }
@@ -324,10 +327,11 @@ public:
     {
         for (;;) {
             uint64_t s = world_->sequence.load(std::memory_order_acquire);
+            uint64_t words[sizeof(Membership) / 8];
+            for (size_t i = 0; i < std::size(words); ++i) words[i] = world_->words[i].load(std::memory_order_acquire);
+            uint64_t f = world_->frame.load(std::memory_order_acquire);
             Membership m;
-            std::memcpy(static_cast<void*>(&m), static_cast<const void*>(&world_->membership), sizeof m);
-            uint64_t f = std::atomic_ref<uint64_t>(world_->frame).load(std::memory_order_relaxed);
-            std::atomic_thread_fence(std::memory_order_acquire);
+            std::memcpy(static_cast<void*>(&m), words, sizeof m);
             if (s % 2 == 0 && world_->sequence.load(std::memory_order_relaxed) == s) {
                 if (frame) *frame = f;
                 return m;

@@ -56,7 +56,7 @@ std::vector<ObjectFootprint> computeFootprints(std::span<const Object> objects, 
                                                const glm::mat4& view_projection, uint32_t screen_width,
                                                uint32_t screen_height, ThreadPool& pool);
 // The same into `out`, reusing its capacity and `scratch`'s: for every frame, where fresh
-// memory costs page faults (docs: MACHINE.md).
+// memory costs page faults (docs/machine.md).
 struct FootprintScratch {
     std::vector<ObjectFootprint> all;  // one slot per object
     std::vector<uint8_t> kept;

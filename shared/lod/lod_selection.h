@@ -1,5 +1,5 @@
 #pragma once
-// LOD selection (ALGORITHMS.md 4 [design]): share a triangle budget N among the objects in
+// LOD selection (docs/method.md 4 [design]): share a triangle budget N among the objects in
 // the full-screen view frustum by their view-dependent importance, so that each gets a
 // vertex count vNum (and with it a triangle count tNum, a prefix of its mesh).
 //

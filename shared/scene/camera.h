@@ -1,6 +1,6 @@
 #pragma once
-// The camera every worker starts a frame with, and the one full-screen projection that all
-// regions are rendered with (ALGORITHMS.md 1 [design]: never a re-derived off-centre frustum).
+// The camera every worker starts a frame with, and the one full-screen projection every
+// pixel's projection is derived from, the same way by everyone (scene/canvas.h).
 //
 // Conventions: world Y-up, right-handed; Vulkan clip space (y down, depth 0..1); reversed-Z
 // with an infinite far plane (depth = near / distance), so that walkthroughs of kilometre

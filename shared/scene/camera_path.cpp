@@ -111,7 +111,11 @@ CameraPath loadCameraPath(const std::filesystem::path& file)
     std::string text(static_cast<size_t>(size), '\0');
     in.read(text.data(), static_cast<std::streamsize>(text.size()));
     if (static_cast<uint64_t>(in.gcount()) != size) fail(file, "cannot read file: read error");
+    return parseCameraPath(text, file);
+}
 
+CameraPath parseCameraPath(std::string_view text, const std::filesystem::path& file)
+{
     Json root;
     try {
         root = Json::parse(text);

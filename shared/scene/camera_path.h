@@ -1,5 +1,5 @@
 #pragma once
-// Camera paths: one camera per frame, the input of every benchmark run (ALGORITHMS.md 7: the
+// Camera paths: one camera per frame, the input of every benchmark run (docs/method.md 7: the
 // dissertation measures frame-by-frame over a 1,200-frame walkthrough of the power plant).
 //
 // A path comes either from the scene (walkthroughPath, so every scene has one) or from a file.
@@ -24,6 +24,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <string_view>
 #include <vector>
 
 #include "scene/camera.h"
@@ -79,6 +80,8 @@ float pathNearPlane(float size);
 // mistyped field, a non-finite number, position == target, up zero or parallel to the view
 // direction, fov outside (0, 180), near <= 0, no frames.
 CameraPath loadCameraPath(const std::filesystem::path& file);
+// The same for a file's text; errors name `name` where they would name the file.
+CameraPath parseCameraPath(std::string_view text, const std::filesystem::path& name);
 
 // Writes `path` (non-empty, every camera valid as above) in the format above, one frame per
 // line; floats are written so that loadCameraPath gives back exactly the same bits. Throws

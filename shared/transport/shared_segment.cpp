@@ -69,7 +69,7 @@ SharedSegment SharedSegment::create(const std::string& name, size_t bytes)
         if (error != 0) fail(name, fmt::format("reserve {} bytes", bytes), error);
         bip::mapped_region region(shm, bip::read_write, 0, bytes, nullptr, MAP_POPULATE);
         // MAP_POPULATE already mapped the pages; one write a page makes sure of it, so the
-        // first frame does not pay ~12 us a page (MACHINE.md).
+        // first frame does not pay ~12 us a page (docs/machine.md).
         auto* bytes_ptr = static_cast<volatile std::byte*>(region.get_address());
         size_t page = size_t(sysconf(_SC_PAGESIZE));
         for (size_t offset = 0; offset < bytes; offset += page) bytes_ptr[offset] = std::byte{0};

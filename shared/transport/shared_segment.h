@@ -24,7 +24,7 @@ public:
     enum class Access { ReadOnly, ReadWrite };
 
     // Creates segment `name` of `bytes` (> 0) bytes, reserves its memory and touches every
-    // page once, so that no page faults happen later (see MACHINE.md) and a full /dev/shm
+    // page once, so that no page faults happen later (see docs/machine.md) and a full /dev/shm
     // fails here rather than as SIGBUS mid-frame. Throws TransportError if the name exists.
     static SharedSegment create(const std::string& name, size_t bytes);
     // Maps an existing segment whole; its pages are mapped up front too. Throws

@@ -14,7 +14,7 @@ uint64_t parseFrame(std::string_view item, std::string_view whole)
     uint64_t value = 0;
     auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), value);
     if (item.empty() || ec != std::errc() || end != item.data() + item.size())
-        failInput("--save-frames: expected last, all, none or frame numbers and ranges like 0,10,20-30, got '{}'", whole);
+        failInput("--save-frames: expected last, all, none or frame numbers and ranges like 0,10,20-30,0-1000/50, got '{}'", whole);
     return value;
 }
 
@@ -35,12 +35,16 @@ FrameList FrameList::parse(std::string_view text)
         if (item == "last") {
             list.last_ = true;
         } else if (size_t dash = item.find('-'); dash != std::string_view::npos) {
-            uint64_t first = parseFrame(item.substr(0, dash), text), last = parseFrame(item.substr(dash + 1), text);
+            size_t slash = item.find('/');
+            std::string_view end = item.substr(dash + 1, slash == std::string_view::npos ? std::string_view::npos : slash - dash - 1);
+            uint64_t first = parseFrame(item.substr(0, dash), text), last = parseFrame(end, text);
+            uint64_t step = slash == std::string_view::npos ? 1 : parseFrame(item.substr(slash + 1), text);
             if (last < first) failInput("--save-frames: range '{}' ends before it starts", item);
-            list.ranges_.emplace_back(first, last);
+            if (step == 0) failInput("--save-frames: range '{}' has a step of 0", item);
+            list.ranges_.push_back({first, last, step});
         } else {
             uint64_t frame = parseFrame(item, text);
-            list.ranges_.emplace_back(frame, frame);
+            list.ranges_.push_back({frame, frame, 1});
         }
         start = comma + 1;
     }
@@ -50,7 +54,8 @@ FrameList FrameList::parse(std::string_view text)
 bool FrameList::contains(uint64_t frame, uint64_t frame_count) const
 {
     if (all_ || (last_ && frame + 1 == frame_count)) return true;
-    return std::any_of(ranges_.begin(), ranges_.end(), [&](const auto& r) { return frame >= r.first && frame <= r.second; });
+    return std::any_of(ranges_.begin(), ranges_.end(),
+                       [&](const Range& r) { return frame >= r.first && frame <= r.last && (frame - r.first) % r.step == 0; });
 }
 
 uint64_t FrameList::largestNamed() const

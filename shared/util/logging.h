@@ -10,7 +10,7 @@ namespace tessera {
 void initLogging(std::string_view role, std::string_view level = "info");
 
 // glibc creates and frees per-thread malloc arenas every frame under lavapipe's raster
-// threads, turning into thousands of page faults per frame (docs: MACHINE.md). One arena
+// threads, turning into thousands of page faults per frame (docs/machine.md). One arena
 // and generous trim/mmap thresholds remove them; harmless on a real GPU driver.
 // Must run before the Vulkan instance is created.
 void tuneMallocForRendering();

@@ -1,6 +1,6 @@
 #pragma once
 // A small pool of persistent threads for object-parallel loops (the balancer's footprint
-// projection and strip counting, ALGORITHMS.md 1: "object-parallel").
+// projection and strip counting, docs/method.md 1: "object-parallel").
 //
 // parallelFor hands out chunks of [0, count) to the pool's threads and to the calling
 // thread, which takes part and returns when every chunk is done. The `thread` argument of
@@ -90,7 +90,7 @@ std::vector<T> parallelGather(ThreadPool& pool, size_t count, size_t min_chunk, 
 }
 
 // Sets `out` to make(i) for every i in [0, count) with keep(i), in index order, reusing its
-// capacity (page faults on fresh memory are dear, docs: MACHINE.md). Two passes over fixed
+// capacity (page faults on fresh memory are dear, docs/machine.md). Two passes over fixed
 // blocks, count then write, so keep(i) runs twice: meant for cheap tests.
 template <typename T, typename Keep, typename Make>
 void parallelFilter(ThreadPool& pool, size_t count, size_t min_chunk, std::vector<T>& out, Keep&& keep, Make&& make)

@@ -10,9 +10,8 @@ void publishState(PublishedBlock& block, const PublishedState& state)
     std::memcpy(words, &state, sizeof words);
     uint64_t sequence = block.sequence.load(std::memory_order_relaxed);
     block.sequence.store(sequence + 1, std::memory_order_relaxed);
-    // The odd sequence is visible before any word changes (the writer's half of a sequence lock).
-    std::atomic_thread_fence(std::memory_order_release);
-    for (size_t i = 0; i < std::size(words); ++i) std::atomic_ref<uint64_t>(block.words[i]).store(words[i], std::memory_order_relaxed);
+    // release on every word: a reader that sees a new word (acquire) sees the odd sequence too.
+    for (size_t i = 0; i < std::size(words); ++i) std::atomic_ref<uint64_t>(block.words[i]).store(words[i], std::memory_order_release);
     // SYNC POINT release: pairs with the acquire load of the sequence in readState().
     block.sequence.store(sequence + 2, std::memory_order_release);
     // SYNC POINT release: pairs with the transport's acquire of the epoch in every wait.
@@ -25,10 +24,10 @@ PublishedState readState(const PublishedBlock& block, uint64_t& sequence)
     for (;;) {
         uint64_t before = block.sequence.load(std::memory_order_acquire);
         if (before % 2 == 0) {
+            // acquire on every word: the sequence below is read after them, and sees the writer's
+            // odd value if any word came from a write in progress.
             for (size_t i = 0; i < std::size(words); ++i)
-                words[i] = std::atomic_ref<uint64_t>(const_cast<uint64_t&>(block.words[i])).load(std::memory_order_relaxed);
-            // The words are read before the sequence is read again (the reader's half).
-            std::atomic_thread_fence(std::memory_order_acquire);
+                words[i] = std::atomic_ref<uint64_t>(const_cast<uint64_t&>(block.words[i])).load(std::memory_order_acquire);
             if (block.sequence.load(std::memory_order_relaxed) == before) {
                 sequence = before;
                 PublishedState state;

@@ -1,0 +1,29 @@
+#pragma once
+// What every fuzz target shares: the readers under test take files, so each input is written
+// to a file of this process's own in /dev/shm (memory, fast) before it is read. A reader may
+// refuse an input only with InputError; anything else it throws, and every crash, is a bug.
+
+#include <unistd.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace tessera::fuzz {
+
+inline std::filesystem::path inputFile(const std::string& extension)
+{
+    return std::filesystem::path("/dev/shm") / ("tessera-fuzz-" + std::to_string(getpid()) + "-input" + extension);
+}
+
+inline std::filesystem::path writeInput(const uint8_t* data, size_t size, const std::string& extension)
+{
+    std::filesystem::path file = inputFile(extension);
+    std::ofstream out(file, std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(data), std::streamsize(size));
+    return file;
+}
+
+}  // namespace tessera::fuzz
