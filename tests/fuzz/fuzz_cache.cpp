@@ -2,6 +2,7 @@
 #include <span>
 
 #include "cache/scene_cache.h"
+#include "fuzz_input.h"
 #include "util/error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)

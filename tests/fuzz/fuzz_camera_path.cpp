@@ -2,6 +2,7 @@
 #include <string_view>
 
 #include "scene/camera_path.h"
+#include "fuzz_input.h"
 #include "util/error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)

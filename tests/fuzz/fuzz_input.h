@@ -1,6 +1,6 @@
 #pragma once
-// What every fuzz target shares: the readers under test take files, so each input is written
-// to a file of this process's own in /dev/shm (memory, fast) before it is read. A reader may
+// What every fuzz target shares: quiet logging, and for the readers that take files, each
+// input written to a file of this process's own in /dev/shm (memory, fast) before it is read. A reader may
 // refuse an input only with InputError; anything else it throws, and every crash, is a bug.
 
 #include <unistd.h>
@@ -10,6 +10,16 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+
+#include <spdlog/spdlog.h>
+
+// Once per fuzz program (each includes this header from its one file): the readers' warnings
+// about odd but accepted input would otherwise fill the log at every execution.
+extern "C" int LLVMFuzzerInitialize(int*, char***)
+{
+    spdlog::set_level(spdlog::level::off);
+    return 0;
+}
 
 namespace tessera::fuzz {
 

@@ -1,6 +1,7 @@
 // libFuzzer target: wall files (JSON).
 #include <string_view>
 
+#include "fuzz_input.h"
 #include "util/error.h"
 #include "wall/wall_file.h"
 
