@@ -663,12 +663,15 @@ private:
         result_.written.push_back(file.string());
     }
 
+    // A Ctrl-C or SIGTERM during the linger ends it early (in a loop, the one that ended the
+    // loop does not).
     void linger()
     {
         spdlog::info("keeping the last frame on the displays for {:.1f} s", options_.linger_s);
+        g_interrupted = 0;
         auto until = SteadyClock::now() + std::chrono::milliseconds(int64_t(options_.linger_s * 1000.0));
         while (SteadyClock::now() < until) {
-            if (g_interrupted && !options_.loop) break;
+            if (g_interrupted) break;
             try {
                 watch();
             } catch (const MembershipMoved&) {

@@ -139,5 +139,41 @@ TEST(Display, AWallFileWithBezelsPlacesTheWindowsApart)
     expectScreenshotEqualsWallImage({"--wall", file.string()}, 172, 128, "bezels");
 }
 
+// A survivor shows a dead worker's tile in a window of its own at that tile's place (it can
+// reach the same X display here): the screen stays the whole wall.
+TEST(Display, ASurvivorShowsADeadWorkersTileInItsPlace)
+{
+    VirtualDisplay display(192, 128);
+    ASSERT_TRUE(display.ready()) << "Xvfb did not start (Debian: xvfb, installed by launch/setup)";
+    ScopedTempDir out("display-takeover");
+    TesseraProcess run({"--log-level", "info", "render", "--scene", "plant:300K", "--display", "x11", "--wall", "2x2", "--tile",
+                        "96x64", "--loop", "--restarts", "0", "--linger", "20", "--out", out.string(), "--validation"},
+                       {"DISPLAY=" + display.name()});
+    ASSERT_TRUE(waitForLog(run, "workers live)", 120s)) << run.err();
+    pid_t victim = workerOfRank(run.pid(), 1);
+    ASSERT_GT(victim, 0);
+    ASSERT_EQ(kill(victim, SIGKILL), 0);
+    ASSERT_TRUE(waitForLog(run, "tile 1: window 96x64 at 0,64", 60s)) << run.err();  // worker 0 opened tile 1's window
+    std::this_thread::sleep_for(1s);
+    kill(run.pid(), SIGTERM);  // ends the loop; the last frame lingers
+    ASSERT_TRUE(waitForLog(run, "keeping the last frame on the displays", 60s)) << run.err();
+    std::this_thread::sleep_for(1s);
+    fs::path shot = out / "screen.xwd";
+    std::string command = fmt::format("xwd -root -silent -display {} -out {}", display.name(), shot.string());
+    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+    kill(run.pid(), SIGINT);  // ends the linger
+    ProcessResult result = run.wait(60s);
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+    std::string last;
+    for (const auto& entry : fs::directory_iterator(out.path()))
+        if (entry.path().filename().string().starts_with("wall-")) last = std::max(last, entry.path().filename().string());
+    ASSERT_FALSE(last.empty()) << "the loop's last frame was not saved";
+    ImageRgba8 screen = readXwd(shot), wall = readPng(out / last);
+    ImageDifference diff = compareImages(screen, wall);
+    if (diff.differing_pixels != 0) writePng(out / "screen.png", screen);
+    EXPECT_EQ(diff.differing_pixels, 0u) << "the X screen differs from the wall image " << last;
+    EXPECT_NE(result.out.find("faults: 1 survived"), std::string::npos) << result.out;
+}
+
 }  // namespace
 }  // namespace tessera
