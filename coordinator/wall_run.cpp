@@ -168,10 +168,13 @@ uint64_t ringBytesFor(uint32_t workers, const WallLayout& layout)
     return std::max<uint64_t>(64, (ring + 63) / 64 * 64);
 }
 
-// How often restarts back off: 0.5 s, 1 s, 2 s, ...
-std::chrono::milliseconds backoff(uint32_t restarts_used)
+// How long a restart waits: 0.5 s after a worker's first failure, doubling with each failure
+// that follows within a minute of the one before (up to 32 s); a worker that ran well for a
+// minute starts again at 0.5 s.
+constexpr std::chrono::seconds kBackoffMemory{60};
+std::chrono::milliseconds backoff(uint32_t level)
 {
-    return std::chrono::milliseconds(500ll << std::min(restarts_used, 6u));
+    return std::chrono::milliseconds(500ll << std::min(level, 6u));
 }
 
 class WallRun {
@@ -240,6 +243,8 @@ private:
         bool live = false;          // a member of the current epoch
         bool starting = false;      // started, not yet admitted
         uint32_t restarts_used = 0;
+        uint32_t backoff_level = 0;                 // failures in a row, each within a minute of the last
+        std::optional<SteadyClock::time_point> last_failure;
         std::optional<SteadyClock::time_point> restart_at;
         uint64_t beat = 0;                     // heartbeat last seen
         SteadyClock::time_point beat_changed;  // when it last moved
@@ -296,12 +301,7 @@ private:
         d.magic = kRunControlMagic;
         d.version = kRunControlVersion;
         d.workers = workers_;
-        d.rows = l.rows;
-        d.columns = l.columns;
-        d.tile_width = l.tile_width;
-        d.tile_height = l.tile_height;
-        d.bezel_x = l.bezel_x;
-        d.bezel_y = l.bezel_y;
+        describeWall(d, l);
         d.balance_mode = uint32_t(options_.balance.mode);
         d.strip_count = options_.balance.strip_count;
         d.time_damping = options_.balance.time_damping;
@@ -312,13 +312,7 @@ private:
         d.device_memory = options_.device_memory;
         d.validation = options_.validation;
         d.region_outlines = options_.region_outlines;
-        for (uint32_t w = 0; w < workers_; ++w) {
-            d.device_index[w] = options_.devices.empty() ? kAutoDevice : options_.devices[w];
-            TileWindow window = l.windowOf(w);
-            copyName(d.windows[w].display, window.display, "display");
-            d.windows[w].x = window.x;
-            d.windows[w].y = window.y;
-        }
+        for (uint32_t w = 0; w < workers_; ++w) d.device_index[w] = options_.devices.empty() ? kAutoDevice : options_.devices[w];
         copyName(d.scene_segment, scene_->name(), "segment");
         copyName(d.exchange_segment, exchange_->name(), "segment");
         copyName(d.display_segment, display_segment_->name(), "segment");
@@ -464,9 +458,14 @@ private:
                 continue;
             }
             publish(f, false);
+            auto attempt = SteadyClock::now();
             try {
                 transport_->barrier(SyncPoint::Camera, f);
                 transport_->barrier(SyncPoint::Display, f);
+                // What the hang limit scales with: frames as the workers draw them, not the
+                // waits for a failed worker or for its restart.
+                recent_attempt_ms_.push_back(msSince(attempt));
+                if (recent_attempt_ms_.size() > 8) recent_attempt_ms_.pop_front();
                 break;
             } catch (const MembershipMoved& e) {
                 spdlog::debug("frame {}: {}", f, e.what());
@@ -503,8 +502,7 @@ private:
     double hangLimitMs(const Rank& rank) const
     {
         double recent = 0.0;
-        size_t n = result_.frame_ms.size();
-        for (size_t i = n > 8 ? n - 8 : 0; i < n; ++i) recent = std::max(recent, result_.frame_ms[i]);
+        for (double ms : recent_attempt_ms_) recent = std::max(recent, ms);
         double limit = std::max(double(options_.hang_timeout.count()), 4.0 * recent);
         return rank.first_frame ? 2.0 * limit : limit;
     }
@@ -515,36 +513,24 @@ private:
         if (g_interrupted && !options_.loop) throw Interrupted("interrupted");
         while (std::optional<WorkerExit> exit = processes_.pollExit()) onExit(*exit);
         auto now = SteadyClock::now();
+        // Members are hung after the hang limit. A restarted worker beats between the steps of
+        // its start; one that stops doing so for a start-up's worth of time (a device to open,
+        // a first frame) is hung too.
         for (uint32_t r = 0; r < workers_; ++r) {
             Rank& rank = ranks_[r];
-            if (!rank.live) continue;
+            if (!rank.live && !(rank.starting && !initial_start_)) continue;
             uint64_t beat = transport_->heartbeatOf(r, rank.incarnation);
             if (beat != rank.beat) {
                 rank.beat = beat;
                 rank.beat_changed = now;
                 rank.beat_changed_unix = unixMs();
-            } else if (double silent = std::chrono::duration<double, std::milli>(now - rank.beat_changed).count();
-                       silent > hangLimitMs(rank)) {
-                std::string what = fmt::format("hung: no sign of life for {:.1f} s", silent / 1e3);
-                if (!options_.spare_hung) processes_.kill(r, rank.incarnation);
-                declareDead(r, what);
+                continue;
             }
-        }
-        // A restarted worker beats between the steps of its start; one that stops doing so for
-        // a start-up's worth of time (a device to open, a first frame) is hung too.
-        for (uint32_t r = 0; r < workers_; ++r) {
-            Rank& rank = ranks_[r];
-            if (!rank.starting || initial_start_) continue;
-            uint64_t beat = transport_->heartbeatOf(r, rank.incarnation);
-            if (beat != rank.beat) {
-                rank.beat = beat;
-                rank.beat_changed = now;
-                rank.beat_changed_unix = unixMs();
-            } else if (double silent = std::chrono::duration<double, std::milli>(now - rank.beat_changed).count();
-                       silent > std::max(10'000.0, 4.0 * hangLimitMs(rank))) {
-                if (!options_.spare_hung) processes_.kill(r, rank.incarnation);
-                declareDead(r, fmt::format("hung while starting: no sign of life for {:.1f} s", silent / 1e3));
-            }
+            double silent = std::chrono::duration<double, std::milli>(now - rank.beat_changed).count();
+            double limit = rank.live ? hangLimitMs(rank) : std::max(10'000.0, 4.0 * hangLimitMs(rank));
+            if (silent <= limit) continue;
+            if (!options_.spare_hung) processes_.kill(r, rank.incarnation);
+            declareDead(r, fmt::format("hung{}: no sign of life for {:.1f} s", rank.live ? "" : " while starting", silent / 1e3));
         }
         for (uint32_t r = 0; r < workers_; ++r)
             if (ranks_[r].restart_at && now >= *ranks_[r].restart_at) {
@@ -592,13 +578,16 @@ private:
         rank.live = false;
         rank.starting = false;
         membership_.live &= ~(uint64_t(1) << r);
+        auto now = SteadyClock::now();
+        rank.backoff_level = rank.last_failure && now - *rank.last_failure < kBackoffMemory ? rank.backoff_level + 1 : 0;
+        rank.last_failure = now;
         if (rank.restarts_used < options_.restarts) {
-            rank.restart_at = SteadyClock::now() + backoff(rank.restarts_used);
+            rank.restart_at = now + backoff(rank.backoff_level);
             ++rank.restarts_used;
         }
         spdlog::warn("worker {} (pid {}) {} in frame {}; {}", r, fault.pid, what, current_frame_,
                      rank.restart_at ? fmt::format("restart {} of {} in {:.1f} s", rank.restarts_used, options_.restarts,
-                                                   double(backoff(rank.restarts_used - 1).count()) / 1e3)
+                                                   double(backoff(rank.backoff_level).count()) / 1e3)
                                      : std::string("no restart left"));
         rank.open_fault = int(result_.faults.size());
         result_.faults.push_back(fault);
@@ -733,6 +722,7 @@ private:
     std::vector<std::vector<std::pair<uint32_t, uint32_t>>> dead_writers_;
     ImageWriter writer_;
     WallRunResult result_;
+    std::deque<double> recent_attempt_ms_;  // the last frames' successful attempts
 };
 
 }  // namespace

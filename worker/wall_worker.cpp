@@ -72,20 +72,6 @@ RunDescription checkedDescription(const SharedSegment& segment, uint32_t rank, u
     return run;
 }
 
-WallLayout layoutOf(const RunDescription& run)
-{
-    WallLayout l;
-    l.rows = run.rows;
-    l.columns = run.columns;
-    l.tile_width = run.tile_width;
-    l.tile_height = run.tile_height;
-    l.bezel_x = run.bezel_x;
-    l.bezel_y = run.bezel_y;
-    for (uint32_t t = 0; t < run.workers; ++t)
-        l.windows.push_back({nameIn(run.windows[t].display, "display"), run.windows[t].x, run.windows[t].y});
-    return l;
-}
-
 // The published state, checked against the run before use.
 void checkState(const PublishedState& state, const RunDescription& run)
 {
@@ -109,7 +95,7 @@ public:
           run_(checkedDescription(control_segment_, rank, incarnation)),
           control_(static_cast<RunControl*>(control_segment_.data())),
           report_(attachReport()),
-          layout_(layoutOf(run_)),
+          layout_(wallOf(run_)),
           canvas_(canvasFor(layout_.screenWidth(), layout_.screenHeight())),
           scene_segment_(SharedSegment::open(nameIn(run_.scene_segment, "scene segment"), SharedSegment::Access::ReadOnly)),
           scene_(readSceneSegment(scene_segment_.data(), scene_segment_.size())),

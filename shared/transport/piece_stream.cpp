@@ -31,8 +31,7 @@ void PieceEncoder::start(uint64_t ticket, uint32_t sender, std::span<const Pixel
     source_rect_ = source_rect;
     total_ = sizeof(PieceHeader) + header_.pixel_bytes;
     offset_ = 0;
-    rect_ = row_ = 0;
-    in_row_ = 0;
+    at_ = {};
 }
 
 size_t PieceEncoder::fill(std::span<std::byte> out)
@@ -44,22 +43,15 @@ size_t PieceEncoder::fill(std::span<std::byte> out)
         written += n;
         offset_ += n;
     }
+    const std::span<const PixelRect> rects(header_.rects, header_.rect_count);
     while (written < out.size() && offset_ < total_) {
-        const PixelRect& r = header_.rects[rect_];
-        uint64_t row_bytes = uint64_t(r.width) * 4;
-        const uint8_t* row = source_->row(r.y - source_rect_.y + row_) + size_t(r.x - source_rect_.x) * 4;
-        size_t n = size_t(std::min<uint64_t>(out.size() - written, row_bytes - in_row_));
-        std::memcpy(out.data() + written, row + in_row_, n);
+        const PixelRect& r = rects[at_.rect];
+        const uint8_t* row = source_->row(r.y - source_rect_.y + at_.row) + size_t(r.x - source_rect_.x) * 4;
+        size_t n = size_t(std::min<uint64_t>(out.size() - written, uint64_t(r.width) * 4 - at_.in_row));
+        std::memcpy(out.data() + written, row + at_.in_row, n);
         written += n;
         offset_ += n;
-        in_row_ += n;
-        if (in_row_ == row_bytes) {
-            in_row_ = 0;
-            if (++row_ == r.height) {
-                row_ = 0;
-                ++rect_;
-            }
-        }
+        at_.advance(n, rects);
     }
     return written;
 }
@@ -87,8 +79,7 @@ void PieceDecoder::start(uint64_t ticket, uint32_t sender, TileTargets targets)
     header_done_ = false;
     total_ = sizeof(PieceHeader);
     offset_ = 0;
-    rect_ = row_ = 0;
-    in_row_ = 0;
+    at_ = {};
 }
 
 void PieceDecoder::checkHeader()
@@ -129,24 +120,17 @@ size_t PieceDecoder::drain(std::span<const std::byte> in)
         if (offset_ < sizeof(PieceHeader)) return read;
         checkHeader();
     }
+    const std::span<const PixelRect> rects(header_.rects, header_.rect_count);
     while (read < in.size() && offset_ < total_) {
-        const PixelRect& r = header_.rects[rect_];
-        const PixelRect& tile = targets_.tiles[tile_of_rect_[rect_]];
-        ImageRgba8& image = *targets_.images[tile_of_rect_[rect_]];
-        uint64_t row_bytes = uint64_t(r.width) * 4;
-        uint8_t* row = image.row(r.y - tile.y + row_) + size_t(r.x - tile.x) * 4;
-        size_t n = size_t(std::min<uint64_t>(in.size() - read, row_bytes - in_row_));
-        std::memcpy(row + in_row_, in.data() + read, n);
+        const PixelRect& r = rects[at_.rect];
+        const PixelRect& tile = targets_.tiles[tile_of_rect_[at_.rect]];
+        ImageRgba8& image = *targets_.images[tile_of_rect_[at_.rect]];
+        uint8_t* row = image.row(r.y - tile.y + at_.row) + size_t(r.x - tile.x) * 4;
+        size_t n = size_t(std::min<uint64_t>(in.size() - read, uint64_t(r.width) * 4 - at_.in_row));
+        std::memcpy(row + at_.in_row, in.data() + read, n);
         read += n;
         offset_ += n;
-        in_row_ += n;
-        if (in_row_ == row_bytes) {
-            in_row_ = 0;
-            if (++row_ == r.height) {
-                row_ = 0;
-                ++rect_;
-            }
-        }
+        at_.advance(n, rects);
     }
     return read;
 }

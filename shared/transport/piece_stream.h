@@ -29,6 +29,23 @@ struct PieceHeader {
 };
 static_assert(std::is_trivially_copyable_v<PieceHeader> && sizeof(PieceHeader) == 32 + 16 * kMaxRanks);
 
+// Where a message's pixel bytes are: the rectangle, the row in it and the byte in that row.
+struct PixelCursor {
+    uint32_t rect = 0, row = 0;
+    uint64_t in_row = 0;
+    // Moves on by `bytes` (at most the rest of the row) through rectangles of `rects`.
+    void advance(uint64_t bytes, std::span<const PixelRect> rects)
+    {
+        in_row += bytes;
+        if (in_row < uint64_t(rects[rect].width) * 4) return;
+        in_row = 0;
+        if (++row == rects[rect].height) {
+            row = 0;
+            ++rect;
+        }
+    }
+};
+
 class PieceEncoder {
 public:
     // Starts the message of `rects` (at most kMaxRanks, each inside source_rect) of `source`, an
@@ -47,8 +64,7 @@ private:
     const ImageRgba8* source_ = nullptr;
     PixelRect source_rect_;
     uint64_t total_ = 0, offset_ = 0;
-    uint32_t rect_ = 0, row_ = 0;  // where the pixel bytes are: rect, row in it,
-    uint64_t in_row_ = 0;          // and byte within that row
+    PixelCursor at_;
 };
 
 // Where a receiver puts what arrives: the tiles it assembles this frame.
@@ -81,8 +97,7 @@ private:
     bool header_done_ = false;
     uint32_t tile_of_rect_[kMaxRanks] = {};
     uint64_t total_ = 0, offset_ = 0;
-    uint32_t rect_ = 0, row_ = 0;
-    uint64_t in_row_ = 0;
+    PixelCursor at_;
 };
 
 }  // namespace tessera

@@ -2,7 +2,40 @@
 
 #include <cstring>
 
+#include "util/text.h"
+
 namespace tessera {
+
+void describeWall(RunDescription& run, const WallLayout& wall)
+{
+    run.rows = wall.rows;
+    run.columns = wall.columns;
+    run.tile_width = wall.tile_width;
+    run.tile_height = wall.tile_height;
+    run.bezel_x = wall.bezel_x;
+    run.bezel_y = wall.bezel_y;
+    for (uint32_t t = 0; t < wall.tiles(); ++t) {
+        TileWindow window = wall.windowOf(t);
+        copyName(run.windows[t].display, window.display, "display");
+        run.windows[t].x = window.x;
+        run.windows[t].y = window.y;
+    }
+}
+
+WallLayout wallOf(const RunDescription& run)
+{
+    WallLayout wall;
+    wall.rows = run.rows;
+    wall.columns = run.columns;
+    wall.tile_width = run.tile_width;
+    wall.tile_height = run.tile_height;
+    wall.bezel_x = run.bezel_x;
+    wall.bezel_y = run.bezel_y;
+    for (uint32_t t = 0; t < run.workers; ++t)
+        wall.windows.push_back({std::string(run.windows[t].display, strnlen(run.windows[t].display, sizeof run.windows[t].display)),
+                                run.windows[t].x, run.windows[t].y});
+    return wall;
+}
 
 void publishState(PublishedBlock& block, const PublishedState& state)
 {

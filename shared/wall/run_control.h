@@ -25,6 +25,7 @@
 #include "transport/membership.h"
 #include "util/pixel_rect.h"
 #include "wall/frame_stats.h"
+#include "wall/wall_layout.h"
 
 namespace tessera {
 
@@ -126,6 +127,11 @@ struct RunControl {
     PublishedBlock published;
     WorkerReport reports[kMaxWorkers][2];  // [rank][incarnation % 2]
 };
+
+// The wall into the description (rows to windows; `wall` was validated), and back out of one
+// a worker has checked (rows x columns == workers, names terminated).
+void describeWall(RunDescription& run, const WallLayout& wall);
+WallLayout wallOf(const RunDescription& run);
 
 // The coordinator's side of the sequence lock.
 void publishState(PublishedBlock& block, const PublishedState& state);

@@ -7,17 +7,29 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
 #include <spdlog/spdlog.h>
 
+namespace tessera::fuzz {
+
+inline std::filesystem::path inputFile(const std::string& extension);
+
+}  // namespace tessera::fuzz
+
 // Once per fuzz program (each includes this header from its one file): the readers' warnings
-// about odd but accepted input would otherwise fill the log at every execution.
+// about odd but accepted input would otherwise fill the log at every execution, and the input
+// files go when the program ends.
 extern "C" int LLVMFuzzerInitialize(int*, char***)
 {
     spdlog::set_level(spdlog::level::off);
+    std::atexit([] {
+        std::error_code ec;
+        for (const char* extension : {".glb", ".gltf", ".ply"}) std::filesystem::remove(tessera::fuzz::inputFile(extension), ec);
+    });
     return 0;
 }
 
