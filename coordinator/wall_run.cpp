@@ -510,6 +510,8 @@ private:
     // Runs between the sleeps of every coordinator wait: interrupts, exits, hangs, restarts.
     void watch()
     {
+        // relaxed: a counter the workers only compare with their last reading.
+        control()->published.coordinator_beat.fetch_add(1, std::memory_order_relaxed);
         if (g_interrupted && !options_.loop) throw Interrupted("interrupted");
         while (std::optional<WorkerExit> exit = processes_.pollExit()) onExit(*exit);
         auto now = SteadyClock::now();

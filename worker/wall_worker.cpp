@@ -189,12 +189,21 @@ private:
         if (uint32_t(getppid()) != coordinator_pid_) throw std::runtime_error("the coordinator has exited");
     }
 
+    // Waits for the coordinator's next decision; as long as the coordinator shows signs of
+    // life (a linger, a wait for restarts), without a time limit.
     PublishedState waitForState(uint64_t& sequence)
     {
         uint64_t seen = sequence;
-        transport_.waitFor([&] { return control_->published.sequence.load(std::memory_order_acquire) != seen; },
-                           "the coordinator's next frame");
-        return readState(control_->published, sequence);
+        for (;;) {
+            uint64_t beat = control_->published.coordinator_beat.load(std::memory_order_relaxed);
+            try {
+                transport_.waitFor([&] { return control_->published.sequence.load(std::memory_order_acquire) != seen; },
+                                   "the coordinator's next frame");
+                return readState(control_->published, sequence);
+            } catch (const SyncError&) {
+                if (transport_.aborted() || control_->published.coordinator_beat.load(std::memory_order_relaxed) == beat) throw;
+            }
+        }
     }
 
     // Before reporting ready, one frame of its own tile at the current camera, so that the

@@ -94,6 +94,9 @@ struct alignas(64) PublishedBlock {
     // The epoch of the last published membership, stored after it: the word the transport
     // checks during every wait (shm_transport.h).
     std::atomic<uint64_t> epoch;
+    // Bumped while the coordinator runs (it watches its workers in every wait): a worker
+    // waiting long for the next frame (a linger, a wait for restarts) knows it is not hung.
+    std::atomic<uint64_t> coordinator_beat;
     uint64_t words[sizeof(PublishedState) / 8];  // a PublishedState, accessed a word at a time
 };
 
