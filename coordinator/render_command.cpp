@@ -140,6 +140,7 @@ void runRender(const RenderOptions& options)
     fmt::print("{} worker(s) on {}, {}x{} wall of {}x{} tiles, balance {}\n", workers,
                result.device_names.empty() ? "?" : result.device_names[0], run.layout.rows, run.layout.columns,
                run.layout.tile_width, run.layout.tile_height, balanceModeName(run.balance.mode));
+    if (result.interrupted) fmt::print("the loop ended on a signal after {} frames\n", result.frames.size());
     fmt::print("{}", formatSummary(summarize(result, run.layout)));
     fmt::print("{}", formatFaults(result));
     if (!result.written.empty())

@@ -213,8 +213,8 @@ public:
             result_.frame_ms.push_back(msSince(frame_start));
             if (msSince(last_progress) > 2000.0 || (!options_.loop && f + 1 == options_.frames)) {
                 last_progress = SteadyClock::now();
-                std::string of = options_.loop ? std::string("looping") : std::to_string(options_.frames);
-                spdlog::info("frame {}/{} ({:.1f} frames/s, {} of {} workers live)", f + 1, of, double(f + 1) / (msSince(start) / 1e3),
+                std::string of = options_.loop ? std::string(" (looping)") : fmt::format("/{}", options_.frames);
+                spdlog::info("frame {}{} ({:.1f} frames/s, {} of {} workers live)", f + 1, of, double(f + 1) / (msSince(start) / 1e3),
                              membership_.liveCount(), workers_);
             }
         }
