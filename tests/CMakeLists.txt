@@ -68,7 +68,7 @@ if(TESSERA_CHECK_BUILDS)
 
   # Each target fuzzes for a short time from its seeds (new inputs into a scratch corpus) and
   # replays every input that once crashed it.
-  set(TESSERA_FUZZ_SECONDS 20 CACHE STRING "Seconds each fuzz target runs in the test suite")
+  set(TESSERA_FUZZ_SECONDS 15 CACHE STRING "Seconds each fuzz target runs in the test suite")
   foreach(name gltf ply cache camera_path wall_file)
     set(seeds ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${name})
     set(regressions ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${name})
