@@ -15,6 +15,7 @@
 
 #include "util/error.h"
 #include "util/file.h"
+#include "util/json_error.h"
 
 namespace tessera {
 const Camera& CameraPath::at(uint64_t frame) const
@@ -120,9 +121,7 @@ CameraPath parseCameraPath(std::string_view text, const std::filesystem::path& f
     try {
         root = Json::parse(text);
     } catch (const Json::exception& e) {
-        std::string what = e.what();
-        size_t bracket = what.find("] ");  // drop "[json.exception.parse_error.101] "
-        fail(file, "not valid JSON: " + (bracket == std::string::npos ? what : what.substr(bracket + 2)));
+        fail(file, "not valid JSON: " + jsonErrorText(e));
     }
     if (!root.is_object()) fail(file, fmt::format("expected a JSON object with \"format\": \"{}\"", kFormat));
     for (const auto& [key, value] : root.items())

@@ -11,6 +11,7 @@
 #include "transport/membership.h"
 #include "util/error.h"
 #include "util/file.h"
+#include "util/json_error.h"
 
 namespace tessera {
 
@@ -72,9 +73,7 @@ WallLayout parseWallFile(std::string_view text, const std::string& name)
     try {
         root = Json::parse(text);
     } catch (const Json::exception& e) {
-        std::string what = e.what();
-        size_t bracket = what.find("] ");  // drop "[json.exception.parse_error.101] "
-        fail(name, "not valid JSON: " + (bracket == std::string::npos ? what : what.substr(bracket + 2)));
+        fail(name, "not valid JSON: " + jsonErrorText(e));
     }
     if (!root.is_object()) fail(name, "expected a JSON object with \"rows\", \"columns\" and \"tile\"");
     for (const auto& [key, value] : root.items())
