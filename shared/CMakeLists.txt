@@ -54,6 +54,7 @@ add_library(tessera_shared STATIC
   plant/unit_parts.cpp
   plant/part_cache.cpp
   plant/part_meshes.cpp
+  lod/lod_error.cpp
   lod/lod_selection.cpp
   wall/scene_segment.cpp
   wall/run_control.cpp

@@ -1,6 +1,7 @@
 // LOD preprocessing: the prefix invariant at every vNum, manifoldness, error growth, the scene
 // pass and its validation.
 #include <algorithm>
+#include <limits>
 #include <bit>
 #include <cstring>
 #include <filesystem>
@@ -285,6 +286,36 @@ TEST(SimplifyMesh, ErrorGrowsAsVerticesFall)
     }
 }
 
+// Sampled distances never exceed the true Hausdorff distance, which the recorded error bounds.
+TEST(SimplifyMesh, RecordedErrorBoundsTheDistanceToFullDetail)
+{
+    uint64_t checked = 0;
+    for (uint64_t seed = 1; seed <= 6; ++seed) {
+        std::vector<TestMesh> meshes = randomMeshes(seed);
+        meshes.push_back(test::randomTorus(40, 24, seed));
+        meshes.push_back(test::randomSoup(30, 60, seed));
+        for (size_t i = 0; i < meshes.size(); ++i) {
+            Lod lod = simplify(meshes[i]);
+            uint32_t n = uint32_t(lod.mesh.vertices.size());
+            ASSERT_EQ(lod.steps[n - 1].error, 0.0f);
+            for (uint32_t v = 1; v < n; ++v) ASSERT_GE(lod.steps[v - 1].error, lod.steps[v].error) << v;
+            std::vector<uint32_t> drawn = lodAt(lod.mesh.indices, lod.collapse, lod.steps, n);
+            Aabb box;
+            for (const Vertex& v : lod.mesh.vertices) box.extend(v.position);
+            const double rounding = 1e-5 * box.diagonal();  // float sampling points
+            for (uint32_t vnum : sampledVnums(lod, 10)) {
+                std::vector<uint32_t> indices = lodAt(lod.mesh.indices, lod.collapse, lod.steps, vnum);
+                if (indices.empty()) continue;
+                double distance = hausdorffDistance({lod.mesh.vertices, drawn}, {lod.mesh.vertices, indices}, 5000);
+                ASSERT_LE(distance, double(lod.steps[vnum - 1].error) + rounding)
+                    << "seed " << seed << " mesh " << i << " vNum " << vnum;
+                ++checked;
+            }
+        }
+    }
+    EXPECT_GT(checked, 200u);
+}
+
 TEST(SimplifyMesh, DeterministicAndIndependentOfInputCopies)
 {
     TestMesh mesh = test::randomTorus(20, 10, 5);
@@ -464,6 +495,22 @@ TEST_F(ValidateLod, RejectsStepsThatShrinkAsVerticesGrow)
     SetUp();
     scene.lod_steps[torus_first() + vnum - 1].referenced = scene.lod_steps[torus_first() + vnum].referenced + 1;
     expectRejected("referenced shrinks");
+}
+
+TEST_F(ValidateLod, RejectsErrorsThatGrowWithVerticesOrAreNotNumbers)
+{
+    const Mesh& mesh = scene.meshes[1];
+    uint32_t vnum = mesh.vertex_count - 1;
+    scene.lod_steps[torus_first() + vnum].error = scene.lod_steps[torus_first() + vnum - 1].error + 1.0f;
+    expectRejected("error grows");
+    scene = Scene{};
+    SetUp();
+    scene.lod_steps[torus_first() + vnum - 1].error = std::numeric_limits<float>::quiet_NaN();
+    expectRejected("NaN error");
+    scene = Scene{};
+    SetUp();
+    scene.lod_steps[torus_first() + mesh.vertex_count - 1].error = -1.0f;
+    expectRejected("negative error");
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <random>
 #include <vector>
 
+#include "lod/lod_error.h"
 #include "lod/lod_prefix.h"
 
 namespace tessera::test {
@@ -76,6 +77,8 @@ void prepareSyntheticLod(Scene& scene, uint64_t seed, float coarsest)
             }
             steps[vnum - 1] = {alive, referenced};
         }
+        measureLodErrors({scene.vertices.data() + mesh.first_vertex, n}, {indices, size_t(triangles) * 3}, collapse,
+                         {steps, n});
         mesh.min_vertex_count = base;
     }
 }

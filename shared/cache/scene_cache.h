@@ -39,7 +39,7 @@
 namespace tessera {
 
 inline constexpr char kSceneCacheMagic[8] = {'T', 'E', 'S', 'S', 'C', 'A', 'C', 'H'};
-inline constexpr uint32_t kSceneCacheVersion = 1;  // bump with any change to the layout below
+inline constexpr uint32_t kSceneCacheVersion = 2;  // bump with any change to the layout below
 inline constexpr uint64_t kSceneCacheAlign = 4096;
 inline constexpr uint32_t kSceneCacheSectionCount = 7;
 inline constexpr uint32_t kSceneCacheMaxSourceBytes = 2048;  // longer specs are stored cut short
@@ -47,8 +47,9 @@ inline constexpr const char* kSceneCacheExtension = ".tcache";
 
 // The version of LOD preprocessing (lod/prepare_lod.h): part of every input hash, so that a
 // new simplifier invalidates the caches of the old one. Bump with any change to prepareLod's
-// or simplifyMesh's output. 2: simplify_mesh's lazy re-costing (5511e46).
-inline constexpr uint32_t kLodPreprocessVersion = 2;
+// or simplifyMesh's output. 2: simplify_mesh's lazy re-costing (5511e46). 3: each step's
+// geometric error (lod/lod_error.h).
+inline constexpr uint32_t kLodPreprocessVersion = 3;
 
 enum class SceneCacheSectionKind : uint32_t {
     name = 1,         // char: Scene::name
@@ -93,7 +94,7 @@ struct SceneCacheSection {
 static_assert(sizeof(SceneCacheSection) == 48);
 
 // The element types are stored as they lie in memory; a change of any is a format change.
-static_assert(sizeof(Vertex) == 24 && sizeof(Mesh) == 56 && sizeof(Object) == 96 && sizeof(LodStep) == 8,
+static_assert(sizeof(Vertex) == 24 && sizeof(Mesh) == 56 && sizeof(Object) == 96 && sizeof(LodStep) == 12,
               "scene layout changed: bump kSceneCacheVersion");
 
 // The checksum the format uses (XXH3-64), for tools and tests that patch a cache.

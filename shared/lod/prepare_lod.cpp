@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <mutex>
 #include <numeric>
 #include <thread>
@@ -50,7 +52,7 @@ void prepareLod(Scene& scene, uint32_t threads)
     checkDisjoint(scene);
     auto start = Clock::now();
     scene.collapse_to.assign(scene.vertices.size(), 0);
-    scene.lod_steps.assign(scene.vertices.size(), LodStep{0, 0});
+    scene.lod_steps.assign(scene.vertices.size(), LodStep{});
 
     std::vector<uint32_t> order(scene.meshes.size());
     std::iota(order.begin(), order.end(), 0u);
@@ -118,7 +120,7 @@ void validateLod(const SceneView& scene, const std::string& source)
                 failInput("{}: mesh {} vertex {} collapses into {} (min_vertex_count {})", source, m, v, collapse[v],
                           min);
         }
-        LodStep previous{0, 0};
+        LodStep previous{0, 0, std::numeric_limits<float>::infinity()};
         for (uint32_t vnum = min; vnum <= n; ++vnum) {
             LodStep s = steps[vnum - 1];
             if (s.triangles > mesh.triangleCount() || s.referenced > n)
@@ -126,6 +128,9 @@ void validateLod(const SceneView& scene, const std::string& source)
                           vnum, s.triangles, s.referenced, mesh.triangleCount(), n);
             if (s.triangles < previous.triangles || s.referenced < previous.referenced)
                 failInput("{}: mesh {} LOD {} shrinks against LOD {}", source, m, vnum, vnum - 1);
+            if (!(s.error >= 0.0f && s.error <= previous.error) || !std::isfinite(s.error))
+                failInput("{}: mesh {} LOD {} has error {}, not finite, non-negative and at most the coarser LOD's",
+                          source, m, vnum, s.error);
             previous = s;
         }
     }

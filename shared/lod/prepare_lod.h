@@ -20,7 +20,8 @@ void prepareLod(Scene& scene, uint32_t threads);
 // Checks what the renderer relies on in the LOD arrays, in O(vertices): both arrays parallel to
 // the vertices; per mesh 1 <= min_vertex_count <= vertex_count; collapse_to[v] == v below
 // min_vertex_count and < v from there on; for vNum in [min_vertex_count, vertex_count] steps
-// that never decrease, with triangles <= the mesh's and referenced <= vertex_count.
+// that never decrease, with triangles <= the mesh's and referenced <= vertex_count, and errors
+// that are finite, non-negative and never grow with vNum.
 // A scene without LOD arrays passes if no mesh claims a LOD. Throws InputError naming
 // `source`, the mesh and the problem.
 void validateLod(const SceneView& scene, const std::string& source);

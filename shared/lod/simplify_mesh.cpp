@@ -19,6 +19,8 @@
 #include <cstring>
 #include <vector>
 
+#include "lod/lod_error.h"
+
 namespace tessera {
 
 namespace {
@@ -592,6 +594,7 @@ uint32_t simplifyMesh(std::span<Vertex> vertices, std::span<uint32_t> indices, s
             for (int k = 0; k < 3; ++k) referenced = std::max(referenced, indices[3 * alive + k] + 1);
         lod_steps[vnum - 1] = LodStep{count, referenced};
     }
+    measureLodErrors(vertices, indices, collapse_to, lod_steps);
     return min_vertex_count;
 }
 

@@ -31,7 +31,8 @@ namespace tessera {
 //
 // Writes `collapse_to` and `lod_steps`, each vertices.size() long: collapse_to[v] < v is the
 // vertex v collapses into (v itself for v < the returned count), and lod_steps[v] describes
-// the LOD with vNum = v + 1 (entries below the coarsest LOD repeat the coarsest one).
+// the LOD with vNum = v + 1, its geometric error included (lod/lod_error.h); entries below
+// the coarsest LOD repeat the coarsest one.
 // Unreferenced vertices collapse first, then exact duplicates (same position and normal)
 // into their first copy, at no error.
 //

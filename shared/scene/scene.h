@@ -15,7 +15,8 @@
 // the LOD with vNum vertices is the first tNum triangles, each index i remapped by
 // `while (i >= vNum) i = collapse_to[i]` (lod/lod_prefix.h). The two LOD arrays run parallel
 // to the vertex array: for vertex v of a mesh, collapse_to[v] < v is the vertex v collapses
-// into (v itself for the coarsest LOD's vertices), and lod_steps[v] describes vNum = v + 1.
+// into (v itself for the coarsest LOD's vertices), and lod_steps[v] describes vNum = v + 1:
+// its triangle count and its geometric error.
 
 #include <cstdint>
 #include <span>
@@ -38,8 +39,9 @@ struct LodStep {
     uint32_t triangles;   // tNum: how many of the mesh's triangles the LOD draws
     uint32_t referenced;  // 1 + the largest index those triangles store before remapping: the
                           // collapse_to entries [vNum, referenced) are what remapping reads
+    float error = 0.0f;   // how far the LOD may lie from full detail, mesh units (lod/lod_error.h)
 };
-static_assert(sizeof(LodStep) == 8);
+static_assert(sizeof(LodStep) == 12);
 
 // Whether [first, first + count) lies inside an array of `size` elements, without overflow.
 constexpr bool rangeInside(uint64_t first, uint64_t count, uint64_t size)

@@ -14,7 +14,7 @@ namespace tessera {
 namespace {
 
 constexpr uint64_t kMagic = 0x314e4353'53455454ull;  // "TTESSCN1"
-constexpr uint32_t kVersion = 2;
+constexpr uint32_t kVersion = 3;
 constexpr size_t kAlign = 64;
 
 static_assert(std::is_trivially_copyable_v<Vertex> && std::is_trivially_copyable_v<Mesh> &&
