@@ -15,6 +15,8 @@ add_executable(tessera
   bench_wall.cpp
   bench_simplify.cpp
   bench_lod.cpp
+  bench_quality.cpp
+  tiled_render.cpp
 )
 # The coordinator starts tessera-worker from its own directory.
 add_dependencies(tessera tessera-worker)

@@ -2,6 +2,7 @@
 
 #include "bench_simplify.h"
 #include "bench_lod.h"
+#include "bench_quality.h"
 #include "bench_wall.h"
 
 #include <algorithm>
@@ -118,6 +119,7 @@ void addBenchCommand(CLI::App& app)
     addBenchWallCommand(*bench);
     addBenchSimplifyCommand(*bench);
     addBenchLodCommand(*bench);
+    addBenchQualityCommand(*bench);
 }
 
 }  // namespace tessera

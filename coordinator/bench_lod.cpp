@@ -17,6 +17,7 @@
 #include "run_options.h"
 #include "run_report.h"
 #include "scene_options.h"
+#include "tiled_render.h"
 #include "util/error.h"
 #include "util/parse.h"
 #include "util/temp_directory.h"
@@ -46,22 +47,6 @@ CameraPath sampledWalkthrough(const SceneView& view, float aspect, uint64_t coun
     CameraPath sampled;
     for (uint64_t i = 0; i < count; ++i) sampled.frames.push_back(full.at(i * full.frames.size() / count));
     return sampled;
-}
-
-// A frame of `lod` rendered by `renderer`, in as many tiles as the device memory needs.
-ImageRgba8 renderInTiles(Renderer& renderer, const Camera& camera, uint32_t w, uint32_t h, const LodSelection& lod)
-{
-    for (uint32_t n = 1; n <= 16; n *= 2) {
-        std::vector<PixelRect> tiles;
-        for (uint32_t ty = 0; ty < n; ++ty)
-            for (uint32_t tx = 0; tx < n; ++tx)
-                tiles.push_back({tx * w / n, ty * h / n, (tx + 1) * w / n - tx * w / n, (ty + 1) * h / n - ty * h / n});
-        if (!std::all_of(tiles.begin(), tiles.end(), [&](const PixelRect& t) { return renderer.fits(lod, w, h, t); })) continue;
-        ImageRgba8 image(w, h);
-        for (const PixelRect& t : tiles) paste(image, renderer.render(camera, w, h, t, &lod), t.x, t.y);
-        return image;
-    }
-    failInput("bench lod: a frame at N={} does not fit device memory even in 256 tiles", lod.budget);
 }
 
 struct QualityRow {

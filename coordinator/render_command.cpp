@@ -39,6 +39,7 @@ struct RenderOptions {
     double damping = 0.5;
     uint32_t balance_threads = 0;  // 0: the cores shared among the workers
     std::string budget = std::to_string(kDefaultTriangleBudget);
+    double max_error = 0.0;        // pixels; 0: only the budget limits
     std::string device_memory;     // empty: what the device reports
     std::string display = "none";
     std::string out = "tessera-out";
@@ -90,6 +91,7 @@ WallRunOptions runFromOptions(const RenderOptions& options)
     run.balance.time_damping = options.damping;
     run.balance_threads = options.balance_threads;
     run.triangle_budget = parseTriangleBudget(options.budget, "--budget");
+    run.max_error_pixels = options.max_error;
     if (!options.device_memory.empty()) run.device_memory = parseBytes(options.device_memory, "--device-memory");
     if (options.display == "x11") run.display = DisplayMode::X11;
     else if (options.display != "none") failInput("--display: expected x11 or none, got '{}'", options.display);
@@ -183,6 +185,9 @@ void addRenderCommand(CLI::App& app)
     command->add_option("--balance-threads", options->balance_threads, "Threads per worker for load balancing (default: cores / workers)")
         ->check(CLI::Range(0u, 256u));
     command->add_option("--budget", options->budget, "Triangle budget N shared among the visible objects by LOD selection, or full")
+        ->capture_default_str();
+    command->add_option("--max-error", options->max_error,
+                        "Stop refining LODs once no projected error exceeds this many pixels, even below the budget (0: off)")
         ->capture_default_str();
     command->add_option("--device-memory", options->device_memory,
                         "Device memory each worker may allocate, e.g. 512M or 2G (default: what the device reports)");

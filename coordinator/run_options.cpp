@@ -114,6 +114,8 @@ void validateWallRun(const WallRunOptions& run)
     if (run.frames > kMaxTicketFrame) failInput("--frames {}: at most {}", run.frames, kMaxTicketFrame);
     if (!run.loop && run.save_frames.largestNamed() >= run.frames)
         failInput("--save-frames: frame {} is past the run's last frame {}", run.save_frames.largestNamed(), run.frames - 1);
+    if (!(run.max_error_pixels >= 0.0 && run.max_error_pixels <= 1e6))
+        failInput("--max-error {}: must be between 0 and 1000000 pixels", run.max_error_pixels);
     if (run.balance.strip_count < 2) failInput("--strips {}: at least 2", run.balance.strip_count);
     if (!(run.balance.time_damping > 0.0 && run.balance.time_damping <= 1.0))
         failInput("--damping {}: must be in (0, 1]", run.balance.time_damping);

@@ -36,6 +36,12 @@ struct RunSummary {
     double resident_bytes_max = 0.0;  // the most any worker held
     double device_bytes_max = 0.0;    // the most device memory any worker allocated
     uint64_t degraded_frames = 0;     // frames in which some worker lowered N to fit its memory
+    // Projected LOD error in pixels (lod/lod_selection.h): each frame's largest, averaged over
+    // the frames and at worst, and the mean over each frame's visible objects, averaged.
+    double max_error_pixels = 0.0;
+    double worst_error_pixels = 0.0;
+    uint64_t worst_error_frame = 0;
+    double mean_error_pixels = 0.0;
     uint64_t frames_short_handed = 0; // frames drawn by fewer workers than the wall has
 };
 

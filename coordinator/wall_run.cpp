@@ -309,6 +309,7 @@ private:
                                                           : std::max(1u, std::thread::hardware_concurrency() / workers_);
         d.display_mode = uint32_t(options_.display);
         d.triangle_budget = options_.triangle_budget;
+        d.max_error_pixels = options_.max_error_pixels;
         d.device_memory = options_.device_memory;
         d.validation = options_.validation;
         d.region_outlines = options_.region_outlines;

@@ -44,6 +44,7 @@ struct WallRunOptions {
     BalanceSettings balance;
     uint32_t balance_threads = 0;   // per worker; 0: the machine's cores shared among the workers
     uint64_t triangle_budget = kDefaultTriangleBudget;  // N of LOD selection; kFullDetail: everything
+    double max_error_pixels = 0.0;  // LOD selection stops refining below this projected error; 0: none
     uint64_t device_memory = 0;     // per worker, bytes; 0: what the device reports
     DisplayMode display = DisplayMode::Headless;
     std::string out_dir;

@@ -1,10 +1,12 @@
 // LOD selection: the budget holds, the answer depends only on camera, screen and N (never on
-// threads), shares grow with N, and what is dropped is the least important.
+// threads), LODs grow finer with N, what is dropped is the smallest on screen, and the
+// projected error it reports bounds what the screen shows.
 #include <algorithm>
 #include <random>
 
 #include <gtest/gtest.h>
 
+#include "lod/hausdorff.h"
 #include "lod/lod_prefix.h"
 #include "lod/lod_selection.h"
 #include "lod/prepare_lod.h"
@@ -23,6 +25,17 @@ const Scene& lodPlant()
     static const Scene scene = [] {
         Scene s = generatePlant({2'000'000, 3});
         test::prepareSyntheticLod(s, 7);
+        return s;
+    }();
+    return scene;
+}
+
+// The plant simplified for real: LOD errors that mean something.
+const Scene& simplifiedPlant()
+{
+    static const Scene scene = [] {
+        Scene s = generatePlant({500'000, 6});
+        prepareLod(s, 2);
         return s;
     }();
     return scene;
@@ -86,9 +99,8 @@ TEST(LodSelection, UsesMostOfTheBudgetWhenCoarsestLodsFit)
         }
         uint64_t budget = coarsest + (full.selected_triangles - coarsest) / 3;
         selectLod(view, camera, kWidth, kHeight, budget, pool, lod);
-        ASSERT_EQ(lod.dropped_objects, 0u);
         EXPECT_LE(lod.selected_triangles, budget);
-        // Water-filling leaves only rounding to whole LOD steps unused.
+        // The bisection leaves only rounding to whole LOD steps unused.
         EXPECT_GT(double(lod.selected_triangles), 0.9 * double(budget));
     }
 }
@@ -148,7 +160,7 @@ TEST(LodSelection, SharesGrowWithTheBudget)
     }
 }
 
-TEST(LodSelection, DropsTheLeastImportantObjectsWhenEvenCoarsestLodsExceedTheBudget)
+TEST(LodSelection, DropsTheSmallestObjectsOnScreenWhenEvenCoarsestLodsExceedTheBudget)
 {
     SceneView view = lodPlant().view();
     ThreadPool pool(2);
@@ -158,12 +170,10 @@ TEST(LodSelection, DropsTheLeastImportantObjectsWhenEvenCoarsestLodsExceedTheBud
     ASSERT_GT(lod.dropped_objects, 0u);
     EXPECT_LE(lod.selected_triangles, 2'000u);
     expectConsistent(view, lod);
-    // Every drawn object is at least as important (larger r/d) as every dropped one.
+    // Every drawn object is at least as large on screen as every dropped one.
     auto importance = [&](uint32_t o) {
-        const Aabb& box = view.objects[o].world_bounds;
-        double r = 0.5 * double(glm::length(box.size()));
-        double d = std::max(double(glm::length(box.center() - camera.eye)), r);
-        return r / d;
+        return double(float(projectedErrorScale(camera, kWidth, kHeight, nearestDepth(camera, view.objects[o])) *
+                     view.objects[o].world_bounds.diagonal()));
     };
     double least_drawn = 1e30, most_dropped = 0.0;
     std::vector<ObjectFootprint> visible = computeFootprints(view.objects, view.meshes,
@@ -191,14 +201,12 @@ TEST(LodSelection, SceneWithoutLodIsDrawnAtFullDetailOrDropped)
 
 TEST(LodSelection, NeverStopsBetweenTheTwoVerticesOfASeamPoint)
 {
-    Scene scene = generatePlant({500'000, 6});
-    prepareLod(scene, 2);
-    SceneView view = scene.view();
+    SceneView view = simplifiedPlant().view();
     ThreadPool pool(2);
     LodSelection lod;
     uint64_t checked = 0;
     for (const Camera& camera : someCameras(view, 6)) {
-        for (uint64_t budget : {uint64_t(3'000), uint64_t(30'000), uint64_t(150'000)}) {
+        for (uint64_t budget : {uint64_t(3'000), uint64_t(30'000), uint64_t(150'000), uint64_t(300'000)}) {
             selectLod(view, camera, kWidth, kHeight, budget, pool, lod);
             for (const ObjectFootprint& f : lod.footprints) {
                 const Mesh& mesh = view.meshes[view.objects[f.object].mesh];
@@ -211,6 +219,97 @@ TEST(LodSelection, NeverStopsBetweenTheTwoVerticesOfASeamPoint)
         }
     }
     EXPECT_GT(checked, 200u);
+}
+
+// Sample points of a drawn object's full detail and the nearest points of its LOD, both
+// projected, and the other way round: on screen they lie within the selection's reported
+// error (the error is measured at sample points, lod/lod_error.h: half as much again allowed).
+TEST(LodSelection, ReportedErrorBoundsTheScreenSpaceDeviation)
+{
+    SceneView view = simplifiedPlant().view();
+    ThreadPool pool(2);
+    LodSelection lod;
+    std::mt19937 rng(5);
+    uint64_t measured = 0;
+    double largest_seen = 0.0;
+    struct World {
+        std::vector<glm::dvec3> corners;  // 3 per triangle, in double: float closest points on long triangles are off
+    };
+    auto worldTriangles = [&](const Object& object, const Mesh& mesh, const std::vector<uint32_t>& indices) {
+        World w;
+        for (uint32_t i : indices)
+            w.corners.push_back(glm::dmat4(object.transform) * glm::dvec4(glm::dvec3(view.vertices[mesh.first_vertex + i].position), 1.0));
+        return w;
+    };
+    auto nearest = [](const World& w, const glm::dvec3& p) {
+        glm::dvec3 best = w.corners[0];
+        for (size_t t = 0; t < w.corners.size(); t += 3) {
+            glm::dvec3 q = closestOnTriangle(p, w.corners[t], w.corners[t + 1], w.corners[t + 2]);
+            if (glm::dot(q - p, q - p) < glm::dot(best - p, best - p)) best = q;
+        }
+        return best;
+    };
+    for (const Camera& camera : someCameras(view, 8)) {
+        glm::mat4 vp = viewProjection(camera, float(kWidth) / kHeight);
+        auto project = [&](const glm::dvec3& p, glm::dvec2& pixel) {
+            glm::dvec4 clip = glm::dmat4(vp) * glm::dvec4(p, 1.0);
+            if (clip.w <= camera.near_plane) return false;
+            pixel = {(clip.x / clip.w * 0.5 + 0.5) * kWidth, (clip.y / clip.w * 0.5 + 0.5) * kHeight};
+            return pixel.x >= 0 && pixel.x <= kWidth && pixel.y >= 0 && pixel.y <= kHeight;
+        };
+        for (uint64_t budget : {uint64_t(20'000), uint64_t(120'000)}) {
+            selectLod(view, camera, kWidth, kHeight, budget, pool, lod);
+            ASSERT_LE(lod.mean_error_pixels, lod.max_error_pixels);
+            if (lod.dropped_objects == 0) { ASSERT_LE(lod.max_error_pixels, lod.threshold_pixels); }
+            for (int sample = 0; sample < 30 && !lod.footprints.empty(); ++sample) {
+                const ObjectFootprint& f = lod.footprints[rng() % lod.footprints.size()];
+                const Object& object = view.objects[f.object];
+                const Mesh& mesh = view.meshes[object.mesh];
+                uint32_t vnum = lod.vertices[f.object];
+                if (mesh.triangleCount() > 3000 || lodStepOf(view, mesh, vnum).triangles == 0) continue;
+                double reported = double(lodStepOf(view, mesh, vnum).error) * largestScale(object) *
+                                  projectedErrorScale(camera, kWidth, kHeight, nearestDepth(camera, object));
+                ASSERT_LE(reported, lod.max_error_pixels * (1 + 1e-9));
+                World full = worldTriangles(object, mesh, lodIndices(view, mesh, mesh.vertex_count));
+                World coarse = worldTriangles(object, mesh, lodIndices(view, mesh, vnum));
+                for (auto [from, to] : {std::pair{&full, &coarse}, std::pair{&coarse, &full}}) {
+                    for (int k = 0; k < 60; ++k) {
+                        size_t t = 3 * (rng() % (from->corners.size() / 3));
+                        double a = double(rng() % 1000) / 1000.0, b = double(rng() % 1000) / 1000.0 * (1.0 - a);
+                        glm::dvec3 p = from->corners[t] + a * (from->corners[t + 1] - from->corners[t]) +
+                                      b * (from->corners[t + 2] - from->corners[t]);
+                        glm::dvec2 at, near;
+                        if (!project(p, at) || !project(nearest(*to, p), near)) continue;
+                        double deviation = glm::length(at - near);
+                        // Float world positions are off by about 1e-7 of their size, magnified there.
+                        double depth = std::max(glm::dot(p - glm::dvec3(camera.eye), glm::normalize(glm::dvec3(camera.target - camera.eye))),
+                                                double(camera.near_plane));
+                        double rounding = 0.02 + 1e-6 * glm::length(p) * projectedErrorScale(camera, kWidth, kHeight, depth);
+                        ASSERT_LE(deviation, 1.5 * reported + rounding) << "object " << f.object << " vNum " << vnum;
+                        largest_seen = std::max(largest_seen, deviation);
+                        ++measured;
+                    }
+                }
+            }
+        }
+    }
+    EXPECT_GT(measured, 5'000u);
+    EXPECT_GT(largest_seen, 0.2);  // the LODs do move the surface: the test can fail
+}
+
+TEST(LodSelection, AnErrorLimitStopsBelowTheBudget)
+{
+    SceneView view = simplifiedPlant().view();
+    ThreadPool pool(2);
+    LodSelection unlimited, limited;
+    for (const Camera& camera : someCameras(view, 6)) {
+        selectLod(view, camera, kWidth, kHeight, 300'000, pool, unlimited);
+        selectLod(view, camera, kWidth, kHeight, 300'000, pool, limited, 4.0);
+        ASSERT_LE(limited.selected_triangles, unlimited.selected_triangles);
+        ASSERT_GE(limited.threshold_pixels, 4.0);
+        if (limited.dropped_objects == 0) { ASSERT_LE(limited.max_error_pixels, std::max(4.0, unlimited.threshold_pixels)); }
+        for (size_t o = 0; o < view.objects.size(); ++o) ASSERT_LE(limited.vertices[o], unlimited.vertices[o]) << o;
+    }
 }
 
 TEST(LodSelection, BudgetTextIsParsedOrRejected)

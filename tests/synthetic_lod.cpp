@@ -5,7 +5,6 @@
 #include <random>
 #include <vector>
 
-#include "lod/lod_error.h"
 #include "lod/lod_prefix.h"
 
 namespace tessera::test {
@@ -77,8 +76,8 @@ void prepareSyntheticLod(Scene& scene, uint64_t seed, float coarsest)
             }
             steps[vnum - 1] = {alive, referenced};
         }
-        measureLodErrors({scene.vertices.data() + mesh.first_vertex, n}, {indices, size_t(triangles) * 3}, collapse,
-                         {steps, n});
+        // Errors as made up as the forest: growing linearly from 0 at full detail to the mesh's size.
+        for (uint32_t vnum = 1; vnum <= n; ++vnum) steps[vnum - 1].error = mesh.bounds.diagonal() * float(n - vnum) / float(n);
         mesh.min_vertex_count = base;
     }
 }

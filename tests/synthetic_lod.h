@@ -11,7 +11,8 @@
 namespace tessera::test {
 
 // Gives every mesh of `scene` a random collapse forest (seeded) and the LOD arrays it implies;
-// the coarsest LOD keeps about `coarsest` of each mesh's vertices (at least 3).
+// the coarsest LOD keeps about `coarsest` of each mesh's vertices (at least 3). Errors are
+// made up too: from 0 at full detail, growing linearly to the mesh's diagonal.
 void prepareSyntheticLod(Scene& scene, uint64_t seed, float coarsest = 0.1f);
 
 }  // namespace tessera::test

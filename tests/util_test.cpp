@@ -1,6 +1,11 @@
 // The small helpers every command uses: frame lists, numbers for people, fixed-size names.
+#include <random>
+
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
+#include "util/image.h"
 #include "util/error.h"
 #include "util/frame_list.h"
 #include "util/text.h"
@@ -37,6 +42,26 @@ TEST(Text, GroupedNumbersAndNamesThatDoNotFit)
     EXPECT_THROW(copyName(field, "12345678", "name"), InputError);
     copyName(field, "1234567", "name");
     EXPECT_STREQ(field, "1234567");
+}
+
+TEST(Image, SsimIsOneForIdenticalImagesAndFallsWithNoise)
+{
+    ImageRgba8 image(64, 48);
+    std::mt19937 rng(3);
+    for (uint32_t y = 0; y < image.height; ++y)
+        for (uint32_t x = 0; x < image.width; ++x)
+            for (int c = 0; c < 3; ++c) image.row(y)[x * 4 + c] = uint8_t((x * 4 + y * 2 + c * 40) % 256);
+    EXPECT_DOUBLE_EQ(ssim(image, image), 1.0);
+    double previous = 1.0;
+    for (int amplitude : {4, 16, 64}) {
+        ImageRgba8 noisy = image;
+        for (uint8_t& v : noisy.pixels) v = uint8_t(std::clamp(int(v) + int(rng() % (2 * amplitude + 1)) - amplitude, 0, 255));
+        double s = ssim(noisy, image);
+        EXPECT_LT(s, previous) << amplitude;
+        EXPECT_NEAR(s, ssim(image, noisy), 1e-9);
+        previous = s;
+    }
+    EXPECT_LT(previous, 0.9);
 }
 
 }  // namespace

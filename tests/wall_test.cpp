@@ -131,7 +131,7 @@ TEST(Wall, CompositeEqualsTheSingleWorkerRenderWithLodUnderADeviceMemoryBudgetBe
     const uint64_t budget = 6ull << 20;
     Scene plain = loadScene(scene);
     ASSERT_LT(budget, plain.vertices.size() * sizeof(Vertex) + plain.indices.size() * sizeof(uint32_t));
-    std::vector<std::string> extra{"--budget", "150K", "--device-memory", std::to_string(budget)};
+    std::vector<std::string> extra{"--budget", "100K", "--device-memory", std::to_string(budget)};
     expectCompositeEqualsSingleWorker(scene, "lod-budget", extra, {{1, 2}, {2, 2}, {2, 3}});
 
     ScopedTempDir dir("wall-lod-memory");
@@ -143,7 +143,7 @@ TEST(Wall, CompositeEqualsTheSingleWorkerRenderWithLodUnderADeviceMemoryBudgetBe
     for (const auto& row : rows) EXPECT_EQ(row.at("selection_hash"), rows[size_t(row.at("frame")) * 4].at("selection_hash"));
     for (const auto& row : rows) {
         EXPECT_LE(row.at("device_bytes"), double(budget));
-        EXPECT_LE(row.at("selected_triangles"), 150'000.0);
+        EXPECT_LE(row.at("selected_triangles"), 100'000.0);
         EXPECT_GT(row.at("resident_bytes"), 0.0);
         EXPECT_LE(row.at("resident_bytes"), row.at("device_bytes"));
     }

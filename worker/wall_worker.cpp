@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <memory>
 #include <optional>
@@ -67,6 +68,7 @@ RunDescription checkedDescription(const SharedSegment& segment, uint32_t rank, u
         fail(fmt::format("tiles of {}x{} with bezels of {}x{}", run.tile_width, run.tile_height, run.bezel_x, run.bezel_y));
     if (run.display_mode > uint32_t(DisplayMode::X11)) fail(fmt::format("display mode {}", run.display_mode));
     if (run.timeout_ms <= 0) fail("a timeout of 0");
+    if (!(run.max_error_pixels >= 0.0 && std::isfinite(run.max_error_pixels))) fail(fmt::format("an error limit of {}", run.max_error_pixels));
     for (uint32_t t = 0; t < run.workers; ++t) nameIn(run.windows[t].display, "display");
     (void)incarnation;
     return run;
@@ -214,7 +216,7 @@ private:
         PublishedState state = readState(control_->published, sequence);
         if (sequence == 0) return;  // nothing published yet: the run is starting
         PixelRect tile = layout_.tile(rank_);
-        selectLod(scene_.view, state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_);
+        selectLod(scene_.view, state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_, run_.max_error_pixels);
         if (renderer.fits(lod_, canvas_, tile)) renderer.render(state.camera, canvas_, tile, &lod_, region_pixels_);
     }
 
@@ -272,7 +274,7 @@ private:
         stats.camera_sync_ms = msSince(step);
 
         step = Clock::now();
-        selectLod(scene_.view, state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_);
+        selectLod(scene_.view, state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_, run_.max_error_pixels);
         stats.lod_ms = msSince(step);
         transport_.beat();
         step = Clock::now();
@@ -294,6 +296,8 @@ private:
         stats.lod_budget = lod_.budget;
         stats.selection_hash = selectionHash(lod_);
         stats.selected_triangles = lod_.selected_triangles;
+        stats.max_error_pixels = lod_.max_error_pixels;
+        stats.mean_error_pixels = lod_.mean_error_pixels;
 
         transport_.beat();
         renderer.render(state.camera, canvas_, region, &lod_, region_pixels_);
@@ -391,11 +395,12 @@ private:
         uint64_t asked = lod_.budget, too_many = std::min(lod_.budget, lod_.selected_triangles), fitting = 0;
         while (too_many - fitting > std::max<uint64_t>(1, too_many / 64)) {
             uint64_t mid = fitting + (too_many - fitting) / 2;
-            selectLod(scene_.view, camera, canvas_.width, canvas_.height, mid, pool_, lod_);
+            selectLod(scene_.view, camera, canvas_.width, canvas_.height, mid, pool_, lod_, run_.max_error_pixels);
             (renderer.fits(lod_, canvas_, region) ? fitting : too_many) = mid;
             transport_.beat();
         }
-        selectLod(scene_.view, camera, canvas_.width, canvas_.height, std::max<uint64_t>(fitting, 1), pool_, lod_);
+        selectLod(scene_.view, camera, canvas_.width, canvas_.height, std::max<uint64_t>(fitting, 1), pool_, lod_,
+                  run_.max_error_pixels);
         if (!renderer.fits(lod_, canvas_, region))
             failInput("--device-memory {:.1f} MiB cannot hold even the coarsest LODs of the region", double(renderer.memoryBudget()) / (1 << 20));
         auto log_level = degraded_frames_++ == 0 ? spdlog::level::warn : spdlog::level::debug;

@@ -48,8 +48,8 @@ inline constexpr const char* kSceneCacheExtension = ".tcache";
 // The version of LOD preprocessing (lod/prepare_lod.h): part of every input hash, so that a
 // new simplifier invalidates the caches of the old one. Bump with any change to prepareLod's
 // or simplifyMesh's output. 2: simplify_mesh's lazy re-costing (5511e46). 3: each step's
-// geometric error (lod/lod_error.h).
-inline constexpr uint32_t kLodPreprocessVersion = 3;
+// geometric error (lod/lod_error.h); 4: measured from sample points, not vertex motion.
+inline constexpr uint32_t kLodPreprocessVersion = 4;
 
 enum class SceneCacheSectionKind : uint32_t {
     name = 1,         // char: Scene::name

@@ -1,5 +1,5 @@
 // Sampled Hausdorff distance with a bounding volume hierarchy over the target's triangles.
-// Closest point on a triangle: Ericson, "Real-Time Collision Detection" (2005), 5.1.5.
+// Closest point on a triangle: hausdorff.h.
 // Ours: the R2 low-discrepancy sequence (Roberts, 2018) places the samples in each triangle,
 // and each query starts from the previous sample's closest triangle as its bound, which
 // prunes most of the tree because samples come in surface order.
@@ -15,38 +15,6 @@
 namespace tessera {
 
 namespace {
-
-glm::vec3 closestOnTriangle(const glm::vec3& p, const glm::vec3& a, const glm::vec3& b, const glm::vec3& c)
-{
-    glm::vec3 ab = b - a, ac = c - a, ap = p - a;
-    float d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
-    if (d1 <= 0 && d2 <= 0) return a;
-    glm::vec3 bp = p - b;
-    float d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
-    if (d3 >= 0 && d4 <= d3) return b;
-    float vc = d1 * d4 - d3 * d2;
-    if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
-    glm::vec3 cp = p - c;
-    float d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
-    if (d6 >= 0 && d5 <= d6) return c;
-    float vb = d5 * d2 - d1 * d6;
-    if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
-    float va = d3 * d6 - d5 * d4;
-    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-    float denom = va + vb + vc;
-    if (!(denom > 0)) {  // degenerate triangle: the closest of its edges' points
-        glm::vec3 best = a;
-        for (auto [s, e] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}}) {
-            glm::vec3 d = e - s;
-            float len2 = glm::dot(d, d);
-            glm::vec3 q = len2 > 0 ? s + d * std::clamp(glm::dot(p - s, d) / len2, 0.0f, 1.0f) : s;
-            if (glm::dot(p - q, p - q) < glm::dot(p - best, p - best)) best = q;
-        }
-        return best;
-    }
-    float v = vb / denom, w = vc / denom;
-    return a + ab * v + ac * w;
-}
 
 float boxDistance2(const glm::vec3& p, const glm::vec3& lo, const glm::vec3& hi)
 {

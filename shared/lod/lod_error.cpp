@@ -1,11 +1,207 @@
 #include "lod/lod_error.h"
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
+#include <limits>
 #include <vector>
 
+#include "lod/hausdorff.h"
+
 namespace tessera {
+
+namespace {
+
+constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
+
+// At most this many triangles are searched for a moved point (and points for a changed
+// triangle): keeps the replay linear where a collapse leaves a vertex of very high degree.
+constexpr size_t kCandidates = 32;
+
+struct SamplePoint {
+    glm::vec3 position;
+    uint32_t origin;             // the full-detail triangle it lies on
+    uint32_t triangle = kNone;   // the current triangle it is attached to (kNone: an orphan)
+    float distance = 0.0f;       // to that triangle (an orphan: to its vertex)
+};
+
+class ErrorReplay {
+public:
+    ErrorReplay(std::span<const Vertex> vertices, std::span<const uint32_t> indices, uint32_t triangles)
+        : vertices_(vertices), corners_(triangles), alive_(triangles, 1), incident_(vertices.size()),
+          members_(triangles), orphans_(vertices.size()), reverse_(triangles, 0.0f)
+    {
+        original_first_.assign(vertices.size() + 1, 0);
+        for (uint32_t i = 0; i < 3 * triangles; ++i) ++original_first_[indices[i] + 1];
+        for (size_t v = 0; v < vertices.size(); ++v) original_first_[v + 1] += original_first_[v];
+        original_ring_.resize(3 * size_t(triangles));
+        std::vector<uint32_t> cursor(original_first_.begin(), original_first_.end() - 1);
+        for (uint32_t i = 0; i < 3 * triangles; ++i) original_ring_[cursor[indices[i]]++] = i / 3;
+        std::vector<uint8_t> sampled(vertices.size(), 0);
+        for (uint32_t t = 0; t < triangles; ++t) {
+            for (int k = 0; k < 3; ++k) corners_[t][k] = indices[3 * t + k];
+            glm::vec3 centre(0.0f);
+            for (uint32_t c : corners_[t]) {
+                incident_[c].push_back(t);
+                centre += vertices[c].position;
+                if (!sampled[c]) {
+                    sampled[c] = 1;
+                    addPoint({vertices[c].position, t, t}, t);
+                }
+            }
+            addPoint({centre / 3.0f, t, t}, t);
+            for (int k = 0; k < 3; ++k)
+                addPoint({(vertices[corners_[t][k]].position + vertices[corners_[t][(k + 1) % 3]].position) * 0.5f, t, t}, t);
+        }
+    }
+
+    // Vertex v goes into u: returns the error after it, given the error `so_far` before.
+    // Only the largest distance matters, so a point whose cheap bound (its old distance plus
+    // how far its triangle's corner moved) stays within `so_far` is not measured again: the
+    // result is the same as measuring everything, at a fraction of the cost.
+    double collapse(uint32_t v, uint32_t u, double so_far)
+    {
+        moved_.clear();
+        changed_.clear();
+        for (uint32_t t : incident_[v]) {
+            if (!alive_[t]) continue;
+            moved_.insert(moved_.end(), members_[t].begin(), members_[t].end());
+            members_[t].clear();
+            for (uint32_t& c : corners_[t])
+                if (c == v) c = u;
+            const auto& k = corners_[t];
+            if (k[0] == k[1] || k[1] == k[2] || k[0] == k[2]) {
+                alive_[t] = 0;
+            } else {
+                incident_[u].push_back(t);
+                changed_.push_back(t);
+            }
+        }
+        std::vector<uint32_t>().swap(incident_[v]);
+        moved_.insert(moved_.end(), orphans_[v].begin(), orphans_[v].end());
+        std::vector<uint32_t>().swap(orphans_[v]);
+        if (moved_.empty() && changed_.empty()) return so_far;
+
+        // Where the moved points go: the triangles that replaced v's, else what is left around u.
+        std::span<const uint32_t> candidates = changed_;
+        if (candidates.empty()) {
+            std::vector<uint32_t>& fan = incident_[u];
+            fan.erase(std::remove_if(fan.begin(), fan.end(), [&](uint32_t t) { return !alive_[t]; }), fan.end());
+            candidates = fan;
+        }
+        candidates = candidates.first(std::min<size_t>(candidates.size(), kCandidates));
+        const float step = glm::length(vertices_[v].position - vertices_[u].position);
+        double largest = so_far;
+        for (uint32_t p : moved_) {
+            SamplePoint& point = points_[p];
+            // No point of a triangle moved further than its corner did.
+            uint32_t successor = point.triangle == kNone ? kNone : successorOf(point.triangle, u, candidates);
+            float bound = point.distance + step;
+            if (successor != kNone && double(bound) <= largest) {
+                members_[successor].push_back(p);
+                point.distance = bound;
+                point.triangle = successor;
+                continue;
+            }
+            float best = successor != kNone ? bound * bound : std::numeric_limits<float>::infinity();
+            uint32_t best_triangle = successor;
+            for (uint32_t t : candidates) {
+                float d = distance2(point.position, t);
+                if (d < best) best = d, best_triangle = t;
+            }
+            best = std::sqrt(best);
+            if (best_triangle == kNone) {
+                // Its part of the mesh has shrunk to a point or an edge: measured to u and kept there.
+                best = glm::length(point.position - vertices_[u].position);
+                orphans_[u].push_back(p);
+            } else {
+                members_[best_triangle].push_back(p);
+            }
+            point.distance = best;
+            point.triangle = best_triangle;
+            largest = std::max(largest, double(best));
+        }
+        // The other way: a changed triangle's centre and edge midpoints against the full-detail
+        // triangles it stands for (some of its points') and those around its corners. They
+        // moved by at most half the step.
+        for (uint32_t t : changed_) {
+            float bound = reverse_[t] + 0.5f * step;
+            if (double(bound) <= largest) {
+                reverse_[t] = bound;
+                continue;
+            }
+            const glm::vec3 &a = position(t, 0), &b = position(t, 1), &c = position(t, 2);
+            std::span<const uint32_t> members(members_[t]);
+            members = members.first(std::min<size_t>(members.size(), kCandidates));
+            float worst = 0.0f;
+            for (const glm::vec3& at : {(a + b + c) / 3.0f, (a + b) * 0.5f, (b + c) * 0.5f, (c + a) * 0.5f}) {
+                float best = std::numeric_limits<float>::infinity();
+                for (uint32_t p : members) best = std::min(best, originDistance2(at, points_[p].origin));
+                for (uint32_t corner : corners_[t])
+                    for (uint32_t i = original_first_[corner]; i < original_first_[corner + 1]; ++i)
+                        best = std::min(best, originDistance2(at, original_ring_[i]));
+                worst = std::max(worst, std::sqrt(best));
+            }
+            reverse_[t] = worst;
+            largest = std::max(largest, double(worst));
+        }
+        return largest;
+    }
+
+    void setOriginal(std::span<const uint32_t> indices) { original_ = indices; }
+
+private:
+    // The triangle that now holds what `t` held: t itself if it survived the collapse, else
+    // (it shrank to an edge) a candidate with that edge; kNone if there is none.
+    uint32_t successorOf(uint32_t t, uint32_t u, std::span<const uint32_t> candidates) const
+    {
+        if (alive_[t]) return t;
+        const auto& k = corners_[t];
+        uint32_t w = k[0] != u ? k[0] : (k[1] != u ? k[1] : k[2]);
+        if (w == u) return kNone;  // shrank to a point
+        for (uint32_t c : candidates) {
+            const auto& ck = corners_[c];
+            bool has_u = ck[0] == u || ck[1] == u || ck[2] == u, has_w = ck[0] == w || ck[1] == w || ck[2] == w;
+            if (has_u && has_w) return c;
+        }
+        return kNone;
+    }
+
+    void addPoint(const SamplePoint& point, uint32_t triangle)
+    {
+        members_[triangle].push_back(uint32_t(points_.size()));
+        points_.push_back(point);
+    }
+    const glm::vec3& position(uint32_t t, int k) const { return vertices_[corners_[t][k]].position; }
+    float distance2(const glm::vec3& p, uint32_t t) const
+    {
+        glm::vec3 d = p - closestOnTriangle(p, position(t, 0), position(t, 1), position(t, 2));
+        return glm::dot(d, d);
+    }
+    float originDistance2(const glm::vec3& p, uint32_t t) const
+    {
+        const glm::vec3& a = vertices_[original_[3 * t]].position;
+        const glm::vec3& b = vertices_[original_[3 * t + 1]].position;
+        const glm::vec3& c = vertices_[original_[3 * t + 2]].position;
+        glm::vec3 d = p - closestOnTriangle(p, a, b, c);
+        return glm::dot(d, d);
+    }
+
+    std::span<const Vertex> vertices_;
+    std::span<const uint32_t> original_;
+    std::vector<std::array<uint32_t, 3>> corners_;  // current corners of full detail's triangles
+    std::vector<uint8_t> alive_;
+    std::vector<std::vector<uint32_t>> incident_;   // per vertex: triangles with it as a corner (some dead)
+    std::vector<SamplePoint> points_;
+    std::vector<std::vector<uint32_t>> members_;    // per triangle: the points attached to it
+    std::vector<std::vector<uint32_t>> orphans_;    // per vertex: points of parts shrunk into it
+    std::vector<uint32_t> moved_, changed_;
+    std::vector<float> reverse_;  // per triangle: its sample points' distance to full detail, or a bound of it
+    std::vector<uint32_t> original_first_, original_ring_;  // per vertex: full detail's triangles around it
+};
+
+}  // namespace
 
 void measureLodErrors(std::span<const Vertex> vertices, std::span<const uint32_t> indices,
                       std::span<const uint32_t> collapse_to, std::span<LodStep> lod_steps)
@@ -13,30 +209,18 @@ void measureLodErrors(std::span<const Vertex> vertices, std::span<const uint32_t
     const size_t n = vertices.size();
     assert(collapse_to.size() == n && lod_steps.size() == n);
     if (n == 0) return;
-    std::vector<uint8_t> referenced(n, 0);
-    const size_t drawn = size_t(lod_steps[n - 1].triangles) * 3;
-    for (size_t i = 0; i < drawn && i < indices.size(); ++i) referenced[indices[i]] = 1;
-
-    // Vertex p follows its chain p = c0 > c1 > ...: for vNum in (c[k+1], c[k]] its image is
-    // c[k+1]. Recording |p - c[k+1]| at vNum = c[k] and taking the maximum over every vNum at
-    // or above gives the envelope (lod_error.h) without range updates.
-    std::vector<double> at(n + 1, 0.0);
-    for (size_t p = 0; p < n; ++p) {
-        if (!referenced[p]) continue;
-        const glm::dvec3 from(vertices[p].position);
-        for (uint32_t c = uint32_t(p); collapse_to[c] != c;) {
-            uint32_t next = collapse_to[c];
-            at[c] = std::max(at[c], glm::length(from - glm::dvec3(vertices[next].position)));
-            c = next;
-        }
-    }
-    double envelope = 0.0;
-    for (size_t vnum = n; vnum >= 1; --vnum) {
-        envelope = std::max(envelope, at[vnum]);
-        // Rounded up to a float, so that the stored value stays a bound.
-        float stored = float(envelope);
-        if (double(stored) < envelope) stored = std::nextafter(stored, INFINITY);
-        lod_steps[vnum - 1].error = stored;
+    uint32_t triangles = std::min<uint32_t>(lod_steps[n - 1].triangles, uint32_t(indices.size() / 3));
+    ErrorReplay replay(vertices, indices, triangles);
+    replay.setOriginal(indices);
+    double error = 0.0;
+    lod_steps[n - 1].error = 0.0f;
+    // Going from vNum = v + 1 to vNum = v removes vertex v.
+    for (size_t v = n - 1; v >= 1; --v) {
+        if (collapse_to[v] < v) error = replay.collapse(uint32_t(v), collapse_to[v], error);
+        // Rounded up to a float, so that the stored value is never below the measured one.
+        float stored = float(error);
+        if (double(stored) < error) stored = std::nextafter(stored, INFINITY);
+        lod_steps[v - 1].error = stored;
     }
 }
 

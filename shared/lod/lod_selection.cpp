@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <numbers>
 #include <numeric>
 
 #include <xxhash.h>
@@ -16,106 +17,96 @@ namespace {
 
 constexpr size_t kMinChunk = 4096;
 
-// A candidate's budget share at water level `lambda`. Integer, so sums are exact and
-// independent of how the objects are split among threads.
-uint32_t shareAt(double weight, uint32_t lo, uint32_t hi, double lambda)
+// The smallest vNum in [coarse, fine] whose error is at most `limit` (mesh units). The caller
+// guarantees that `fine` qualifies and nothing below `coarse` does.
+uint32_t vertexCountWithin(const LodStep* steps, uint32_t coarse, uint32_t fine, double limit)
 {
-    double t = std::floor(lambda * weight);
-    if (!(t < double(hi))) return hi;  // also NaN and infinity
-    return std::max(lo, uint32_t(t));
+    const LodStep* first = steps + coarse - 1;
+    const LodStep* last = steps + fine;  // one past vNum = fine
+    const LodStep* found = std::partition_point(first, last, [&](const LodStep& s) { return double(s.error) > limit; });
+    return std::min(uint32_t(found - steps) + 1, fine);
 }
 
-uint64_t totalAt(const LodScratch& c, double lambda, ThreadPool& pool)
+// The two vertices of a seam point collapse one after the other (lod/simplify_mesh.h):
+// stopping between them would move one side of the seam and open a crack, so the LOD goes on
+// to the next vertex (finer, so its error stays within the threshold).
+uint32_t pastSeams(const SceneView& scene, const Mesh& mesh, uint32_t vnum)
 {
-    const size_t n = c.weight.size();
+    const Vertex* vertices = scene.vertices.data() + mesh.first_vertex;
+    while (vnum > mesh.min_vertex_count && vnum < mesh.vertex_count && vertices[vnum].position == vertices[vnum - 1].position)
+        ++vnum;
+    return vnum;
+}
+
+struct Candidates {
+    const SceneView& scene;
+    LodScratch& c;
+    const Mesh& meshOf(size_t i) const { return scene.meshes[scene.objects[c.visible[i].object].mesh]; }
+    uint32_t trianglesAt(size_t i, uint32_t raw) const
+    {
+        const Mesh& mesh = meshOf(i);
+        if (!mesh.hasLod()) return fullDetailOf(scene, mesh).triangles;
+        return scene.lod_steps[mesh.first_vertex + pastSeams(scene, mesh, raw) - 1].triangles;
+    }
+};
+
+// A candidate's vNum at threshold `tau` (before the seam rule), searched within its bracket;
+// 0 when it is no larger than tau on screen: not drawing it is then within the threshold.
+uint32_t vertexCountAt(const Candidates& k, size_t i, double tau)
+{
+    const LodScratch& c = k.c;
+    if (double(c.size_pixels[i]) <= tau) return 0;
+    const Mesh& mesh = k.meshOf(i);
+    if (!mesh.hasLod()) return mesh.vertex_count;
+    return vertexCountWithin(k.scene.lod_steps.data() + mesh.first_vertex, std::max(c.coarse[i], mesh.min_vertex_count),
+                             c.fine[i], tau / c.pixels_per_unit[i]);
+}
+
+// Every candidate's vNum at threshold `tau` into c.middle (searched within its bracket), and
+// their triangles' sum. Integer sums per fixed block, so the total is the same for any
+// number of threads.
+uint64_t evaluate(const Candidates& k, double tau, ThreadPool& pool)
+{
+    LodScratch& c = k.c;
+    const size_t n = c.visible.size();
     size_t blocks = std::max<size_t>(1, n / kMinChunk);
     std::vector<uint64_t> sums(blocks, 0);
     pool.parallelFor(blocks, 1, [&](size_t begin, size_t end, uint32_t) {
         for (size_t b = begin; b < end; ++b) {
             uint64_t sum = 0;
-            for (size_t i = b * n / blocks, last = (b + 1) * n / blocks; i < last; ++i)
-                sum += shareAt(c.weight[i], c.lo[i], c.hi[i], lambda);
+            for (size_t i = b * n / blocks, last = (b + 1) * n / blocks; i < last; ++i) {
+                uint32_t raw = vertexCountAt(k, i, tau);
+                c.middle[i] = raw;
+                if (raw != 0) sum += k.trianglesAt(i, raw);
+            }
             sums[b] = sum;
         }
     });
     return std::accumulate(sums.begin(), sums.end(), uint64_t(0));
 }
 
-// The largest vNum of `mesh` whose tNum does not exceed `share` (at least the coarsest LOD).
-uint32_t vertexCountFor(const SceneView& scene, const Mesh& mesh, uint32_t share)
+// The smallest threshold (as float bits, bisected) whose selection fits `budget`, leaving the
+// answer at it in c.coarse. `largest` is the largest candidate's size on screen: at it nothing
+// is drawn, which fits. Stops early once the unused part is below 1/4096 of the budget.
+float fittingThreshold(const Candidates& k, uint64_t budget, float largest, ThreadPool& pool)
 {
-    if (!mesh.hasLod()) return mesh.vertex_count;
-    const LodStep* steps = scene.lod_steps.data() + mesh.first_vertex;
-    // steps[v - 1].triangles is non-decreasing in v.
-    const LodStep* first = steps + mesh.min_vertex_count - 1;
-    const LodStep* last = steps + mesh.vertex_count;
-    const LodStep* above = std::upper_bound(first, last, share, [](uint32_t s, const LodStep& step) { return s < step.triangles; });
-    uint32_t vnum = above == first ? mesh.min_vertex_count : uint32_t(above - steps);
-    // The two vertices of a seam point collapse one after the other (lod/simplify_mesh.h):
-    // stopping between them would move one side of the seam and open a crack.
-    const Vertex* vertices = scene.vertices.data() + mesh.first_vertex;
-    while (vnum > mesh.min_vertex_count && vnum < mesh.vertex_count && vertices[vnum].position == vertices[vnum - 1].position)
-        --vnum;
-    return vnum;
-}
-
-// Keeps the most important candidates whose coarsest LODs fit `budget` together; returns how
-// many were dropped. Importance order is by weight, then object order.
-uint64_t dropLeastImportant(LodScratch& c, uint64_t budget)
-{
-    const size_t n = c.weight.size();
-    // One sort key per candidate: the weight's float bits (monotone for non-negative floats),
-    // inverted for descending order, above the candidate's position.
-    c.order.resize(n);
-    for (size_t i = 0; i < n; ++i) {
-        uint32_t bits = std::bit_cast<uint32_t>(float(c.weight[i]));
-        c.order[i] = (uint64_t(~bits) << 32) | i;
-    }
-    std::sort(c.order.begin(), c.order.end());
-    std::vector<char>& keep = c.keep;
-    keep.assign(n, 0);
-    uint64_t sum = 0;
-    for (uint64_t key : c.order) {
-        uint32_t i = uint32_t(key);
-        if (sum + c.lo[i] > budget) break;
-        sum += c.lo[i];
-        keep[i] = 1;
-    }
-    size_t kept = 0;
-    for (size_t i = 0; i < n; ++i) {
-        if (!keep[i]) continue;
-        c.index[kept] = c.index[i];
-        c.weight[kept] = c.weight[i];
-        c.lo[kept] = c.lo[i];
-        c.hi[kept] = c.hi[i];
-        ++kept;
-    }
-    for (auto* v : {&c.index, &c.lo, &c.hi}) v->resize(kept);
-    c.weight.resize(kept);
-    return n - kept;
-}
-
-// The largest water level whose total fits `budget` (totalAt is non-decreasing in lambda and
-// totalAt(0) fits). Bisection stops once the unused part is below 1/4096 of the budget.
-double waterLevel(const LodScratch& c, uint64_t budget, ThreadPool& pool)
-{
-    double low = 0.0, high = 0.0;
-    for (size_t i = 0; i < c.weight.size(); ++i)
-        if (c.weight[i] > 0.0) high = std::max(high, double(c.hi[i]) / c.weight[i]);
-    high = high * 2.0 + 1.0;
-    if (totalAt(c, high, pool) <= budget) return high;
+    LodScratch& c = k.c;
+    uint32_t fits = std::bit_cast<uint32_t>(largest), too_fine = 0;
+    std::fill(c.coarse.begin(), c.coarse.end(), 0u);  // the answer at `largest`: nothing drawn
     uint64_t slack = budget / 4096;
-    for (int iteration = 0; iteration < 64 && high - low > 1e-12 * high; ++iteration) {
-        double mid = 0.5 * (low + high);
-        uint64_t total = totalAt(c, mid, pool);
+    while (fits - too_fine > 1) {
+        uint32_t mid = too_fine + (fits - too_fine) / 2;
+        uint64_t total = evaluate(k, double(std::bit_cast<float>(mid)), pool);
         if (total > budget) {
-            high = mid;
+            too_fine = mid;
+            std::swap(c.fine, c.middle);
         } else {
-            low = mid;
+            fits = mid;
+            std::swap(c.coarse, c.middle);
             if (budget - total <= slack) break;
         }
     }
-    return low;
+    return std::bit_cast<float>(fits);
 }
 
 }  // namespace
@@ -126,8 +117,30 @@ LodStep fullDetailOf(const SceneView& scene, const Mesh& mesh)
     return scene.lod_steps[mesh.first_vertex + mesh.vertex_count - 1];
 }
 
-void selectLod(const SceneView& scene, const glm::mat4& view_projection, const glm::vec3& eye, uint32_t screen_width,
-               uint32_t screen_height, uint64_t budget, ThreadPool& pool, LodSelection& out)
+double projectedErrorScale(const Camera& camera, uint32_t screen_width, uint32_t screen_height, double depth)
+{
+    double tan_y = std::tan(double(camera.fov_y_degrees) * std::numbers::pi / 360.0);
+    double tan_x = tan_y * double(screen_width) / double(screen_height);
+    double focal = double(screen_height) / (2.0 * tan_y);
+    return focal * std::sqrt(1.0 + tan_x * tan_x + tan_y * tan_y) / depth;
+}
+
+double nearestDepth(const Camera& camera, const Object& object)
+{
+    glm::dvec3 forward = glm::normalize(glm::dvec3(camera.target) - glm::dvec3(camera.eye));
+    glm::dvec3 center(object.world_bounds.center()), half(object.world_bounds.size() * 0.5f);
+    double depth = glm::dot(center - glm::dvec3(camera.eye), forward) - glm::dot(half, glm::abs(forward));
+    return std::max(depth, double(camera.near_plane));
+}
+
+double largestScale(const Object& object)
+{
+    const glm::mat4& m = object.transform;
+    return std::max({glm::length(glm::dvec3(m[0])), glm::length(glm::dvec3(m[1])), glm::length(glm::dvec3(m[2]))});
+}
+
+void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_width, uint32_t screen_height,
+               uint64_t budget, ThreadPool& pool, LodSelection& out, double max_error_pixels)
 {
     const size_t count = scene.objects.size();
     LodScratch& c = out.scratch;
@@ -135,68 +148,85 @@ void selectLod(const SceneView& scene, const glm::mat4& view_projection, const g
     out.triangles.assign(count, 0);
     out.footprints.clear();
     out.budget = budget;
+    out.error_limit = max_error_pixels;
     out.selected_triangles = out.visible_objects = out.dropped_objects = 0;
+    out.threshold_pixels = out.max_error_pixels = out.mean_error_pixels = 0.0;
 
     // Visibility as the balancer sees it: an object is visible when it has a footprint.
-    computeFootprints(scene.objects, scene.meshes, view_projection, screen_width, screen_height, pool, c.footprints,
-                      c.visible);
+    glm::mat4 vp = viewProjection(camera, float(screen_width) / float(screen_height));
+    computeFootprints(scene.objects, scene.meshes, vp, screen_width, screen_height, pool, c.footprints, c.visible);
     const size_t n = c.visible.size();
-    c.index.resize(n);
-    c.weight.resize(n);
-    c.lo.resize(n);
-    c.hi.resize(n);
+    c.pixels_per_unit.resize(n);
+    c.size_pixels.resize(n);
+    for (auto* v : {&c.coarse, &c.fine, &c.middle}) v->resize(n);
     pool.parallelFor(n, kMinChunk, [&](size_t begin, size_t end, uint32_t) {
         for (size_t i = begin; i < end; ++i) {
             const Object& object = scene.objects[c.visible[i].object];
             const Mesh& mesh = scene.meshes[object.mesh];
-            glm::vec3 center = object.world_bounds.center();
-            double r = 0.5 * double(glm::length(object.world_bounds.size()));
-            double d = std::max(double(glm::length(center - eye)), r);
-            double weight = d > 0.0 ? (r / d) * (r / d) : 1.0;
-            c.index[i] = uint32_t(i);
-            c.weight[i] = std::isfinite(weight) ? weight : 0.0;
-            c.hi[i] = fullDetailOf(scene, mesh).triangles;
-            c.lo[i] = mesh.hasLod() ? scene.lod_steps[mesh.first_vertex + mesh.min_vertex_count - 1].triangles : c.hi[i];
+            double per_world_unit = projectedErrorScale(camera, screen_width, screen_height, nearestDepth(camera, object));
+            double scale = per_world_unit * largestScale(object);
+            c.pixels_per_unit[i] = std::isfinite(scale) && scale > 0.0 ? scale : std::numeric_limits<double>::max();
+            c.size_pixels[i] = float(std::min(double(object.world_bounds.diagonal()) * per_world_unit, 1e30));
+            c.coarse[i] = mesh.hasLod() ? mesh.min_vertex_count : mesh.vertex_count;
+            c.fine[i] = mesh.vertex_count;
         }
     });
-    uint64_t full = 0, coarsest = 0;
+    Candidates k{scene, c};
+    uint64_t full = 0;
+    float largest = 0.0f;
     for (size_t i = 0; i < n; ++i) {
-        full += c.hi[i];
-        coarsest += c.lo[i];
-        out.visible_objects += c.hi[i] > 0;
+        full += k.trianglesAt(i, c.fine[i]);
+        largest = std::max(largest, c.size_pixels[i]);
     }
+    out.visible_objects = n;
 
-    double lambda = std::numeric_limits<double>::infinity();  // everything at full detail
+    // Full detail when it fits and no error limit asks for less (tau = 0 would also coarsen
+    // steps of zero error).
+    double tau = 0.0;
     if (full > budget) {
-        if (coarsest > budget) out.dropped_objects = dropLeastImportant(c, budget);
-        lambda = waterLevel(c, budget, pool);
+        tau = fittingThreshold(k, budget, largest, pool);
+    } else {
+        std::swap(c.coarse, c.fine);
+        for (size_t i = 0; i < n; ++i) c.fine[i] = c.coarse[i];
     }
-
-    const size_t kept = c.weight.size();
-    pool.parallelFor(kept, kMinChunk, [&](size_t begin, size_t end, uint32_t) {
-        for (size_t i = begin; i < end; ++i) {
-            uint32_t object = c.visible[c.index[i]].object;
-            const Mesh& mesh = scene.meshes[scene.objects[object].mesh];
-            uint32_t vnum = vertexCountFor(scene, mesh, shareAt(c.weight[i], c.lo[i], c.hi[i], lambda));
-            out.vertices[object] = vnum;
-            out.triangles[object] = mesh.hasLod() ? scene.lod_steps[mesh.first_vertex + vnum - 1].triangles : c.hi[i];
+    if (max_error_pixels > tau) {
+        // Coarser than the budget needs: search between nothing and the budget's answer.
+        for (size_t i = 0; i < n; ++i) {
+            if (c.coarse[i] != 0) c.fine[i] = c.coarse[i];
+            c.coarse[i] = 0;
         }
-    });
-    for (size_t i = 0; i < kept; ++i) {
-        ObjectFootprint f = c.visible[c.index[i]];
+        tau = max_error_pixels;
+        evaluate(k, tau, pool);
+        std::swap(c.coarse, c.middle);
+    }
+    out.threshold_pixels = tau;
+
+    double error_sum = 0.0, error_max = 0.0;
+    for (size_t i = 0; i < n; ++i) {
+        uint32_t object = c.visible[i].object;
+        const Mesh& mesh = k.meshOf(i);
+        double error = double(c.size_pixels[i]);  // dropped: its whole size
+        if (c.coarse[i] != 0) {
+            uint32_t vnum = mesh.hasLod() ? pastSeams(scene, mesh, c.coarse[i]) : mesh.vertex_count;
+            out.vertices[object] = vnum;
+            out.triangles[object] = k.trianglesAt(i, vnum);
+            error = mesh.hasLod() ? double(scene.lod_steps[mesh.first_vertex + vnum - 1].error) * c.pixels_per_unit[i] : 0.0;
+        } else {
+            ++out.dropped_objects;
+        }
+        error_sum += error;
+        error_max = std::max(error_max, error);
+    }
+    out.max_error_pixels = error_max;
+    out.mean_error_pixels = n > 0 ? error_sum / double(n) : 0.0;
+    for (size_t i = 0; i < n; ++i) {
+        ObjectFootprint f = c.visible[i];
         uint32_t t = out.triangles[f.object];
         out.selected_triangles += t;
         if (t == 0) continue;
         f.triangles = t;
         out.footprints.push_back(f);
     }
-}
-
-void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_width, uint32_t screen_height,
-               uint64_t budget, ThreadPool& pool, LodSelection& out)
-{
-    glm::mat4 vp = viewProjection(camera, float(screen_width) / float(screen_height));
-    selectLod(scene, vp, camera.eye, screen_width, screen_height, budget, pool, out);
 }
 
 uint64_t selectionHash(const LodSelection& lod)

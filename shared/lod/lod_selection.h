@@ -1,18 +1,22 @@
 #pragma once
 // LOD selection (docs/method.md 4 [design]): share a triangle budget N among the objects in
-// the full-screen view frustum by their view-dependent importance, so that each gets a
-// vertex count vNum (and with it a triangle count tNum, a prefix of its mesh).
+// the full-screen view frustum so that the largest error on screen is as small as it can be,
+// giving each object a vertex count vNum (and with it a triangle count tNum, a prefix of its
+// mesh).
 //
-// Importance is the projected area of the object's bounding sphere, (r / d)^2 (d clamped to
-// at least r). The budget is water-filled: every visible object gets clamp(lambda * w, its
-// coarsest LOD, full detail) triangles for the largest lambda whose total fits N, which hands
-// what clamping frees to the others. The vNum chosen is the largest whose tNum does not exceed
-// that share. When even the coarsest LODs of all visible objects exceed N, the least important
-// objects are dropped (not drawn) until the rest fit.
+// Each LOD step records how far it lies from full detail (lod/lod_error.h). Seen from the
+// camera, a displacement of e world units at view depth z moves a point by at most
+// e * F * c / z pixels (projectedErrorScale). Not drawing an object at all is off by its whole
+// size on screen. For a threshold tau in pixels every object takes the cheapest choice within
+// tau: nothing when it is no larger than tau, else its coarsest LOD whose projected error is
+// at most tau. The selection is the smallest tau whose triangles fit N (bisection over tau's
+// float bits, so at most 31 passes): it minimises the largest error on screen under the
+// budget, dropping the smallest objects exactly when that frees triangles for larger errors
+// elsewhere. `max_error_pixels` optionally stops earlier: tau is never below it.
 //
-// The result depends only on the scene, the camera, the screen and N: never on the screen
-// partition or the number of threads (all sums are exact integer sums), so every worker
-// computes the same selection.
+// The result depends only on the scene, the camera, the screen, N and the error limit: never
+// on the screen partition or the number of threads (all sums are exact integer sums), so
+// every worker computes the same selection.
 
 #include <cstdint>
 #include <limits>
@@ -29,15 +33,15 @@ inline constexpr uint64_t kFullDetail = std::numeric_limits<uint64_t>::max();  /
 inline constexpr uint64_t kDefaultTriangleBudget = 2'000'000;  // about 4 fps of lavapipe, all cores
 
 // Working memory of selectLod, kept from frame to frame (fresh memory costs page faults).
+// One entry per candidate (a visible object with at least one triangle), in object order.
 struct LodScratch {
     FootprintScratch footprints;
     std::vector<ObjectFootprint> visible;
-    // The visible objects with at least one triangle, in object order:
-    std::vector<uint32_t> index;   // into `visible`
-    std::vector<double> weight;    // importance (r / d)^2
-    std::vector<uint32_t> lo, hi;  // tNum of the coarsest LOD and of full detail
-    std::vector<uint64_t> order;   // importance order, for dropping
-    std::vector<char> keep;        // which candidates survive dropping
+    std::vector<double> pixels_per_unit;  // projected error of one mesh unit of deviation
+    std::vector<float> size_pixels;       // how large it is on screen: the error of not drawing it
+    // vNum brackets of the bisection (before the seam rule; 0: not drawn): the answers at the
+    // two ends of the threshold interval, and the one at its middle.
+    std::vector<uint32_t> coarse, fine, middle;
 };
 
 struct LodSelection {
@@ -46,9 +50,15 @@ struct LodSelection {
     // One per drawn object, in object order, triangles = tNum: what the balancer works on.
     std::vector<ObjectFootprint> footprints;
     uint64_t budget = 0;              // N it was selected for
+    double error_limit = 0.0;         // the max_error_pixels it was selected with (0: none)
     uint64_t selected_triangles = 0;  // sum of triangles, <= budget
     uint64_t visible_objects = 0;     // in the frustum, with at least one triangle
-    uint64_t dropped_objects = 0;     // visible, but not even their coarsest LOD fitted
+    uint64_t dropped_objects = 0;     // visible, but no larger on screen than the threshold: not drawn
+    double threshold_pixels = 0.0;    // tau: no drawn object's projected error exceeds it
+    // Projected errors in pixels (bounds, lod_error.h) of what is drawn; a dropped object
+    // counts with its whole size on screen. Mean over the visible objects.
+    double max_error_pixels = 0.0;
+    double mean_error_pixels = 0.0;
     LodScratch scratch;
 };
 
@@ -56,15 +66,24 @@ struct LodSelection {
 // degenerate (all of them without LOD data) and the vertices they reference.
 LodStep fullDetailOf(const SceneView& scene, const Mesh& mesh);
 
-// Selects the LOD of every object of `scene` seen by `view_projection` on a W x H screen,
-// eye at `eye`, under `budget` triangles (kFullDetail: every visible object at full detail).
-// Reuses `out`'s capacity.
-void selectLod(const SceneView& scene, const glm::mat4& view_projection, const glm::vec3& eye, uint32_t screen_width,
-               uint32_t screen_height, uint64_t budget, ThreadPool& pool, LodSelection& out);
+// Pixels on a screen `screen_height` pixels high that a deviation of one world unit at view
+// depth `depth` may move a point by, anywhere in the view: F * c / depth with the focal length
+// F = H / (2 tan(fov_y / 2)) and c = sqrt(1 + tan_x^2 + tan_y^2) of the screen's half angles
+// (the largest stretch of the perspective divide at the screen's corners).
+double projectedErrorScale(const Camera& camera, uint32_t screen_width, uint32_t screen_height, double depth);
 
-// The same from a camera.
+// The depth at which `object` is nearest the eye along the view direction, at least the near
+// plane: what its projected error is measured at.
+double nearestDepth(const Camera& camera, const Object& object);
+
+// How much `object`'s transform may stretch a length (its largest column norm).
+double largestScale(const Object& object);
+
+// Selects the LOD of every object of `scene` seen by `camera` on a W x H screen under `budget`
+// triangles (kFullDetail: every visible object at full detail) and, when max_error_pixels > 0,
+// no finer than that error needs. Reuses `out`'s capacity.
 void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_width, uint32_t screen_height,
-               uint64_t budget, ThreadPool& pool, LodSelection& out);
+               uint64_t budget, ThreadPool& pool, LodSelection& out, double max_error_pixels = 0.0);
 
 // A hash of the selection's vNum of every object: equal in every worker of a frame.
 uint64_t selectionHash(const LodSelection& lod);

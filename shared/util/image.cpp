@@ -2,9 +2,10 @@
 
 #include <cassert>
 #include <cmath>
-#include <limits>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
+#include <vector>
 
 #include <stb_image.h>
 #include <stb_image_write.h>
@@ -79,6 +80,65 @@ double psnr(const ImageRgba8& image, const ImageRgba8& reference)
     if (squared == 0 || pixel_count == 0) return std::numeric_limits<double>::infinity();
     double mse = double(squared) / double(pixel_count * 3);
     return 10.0 * std::log10(255.0 * 255.0 / mse);
+}
+
+namespace {
+
+std::vector<float> lumaOf(const ImageRgba8& image)
+{
+    std::vector<float> y(size_t(image.width) * image.height);
+    for (size_t p = 0; p < y.size(); ++p)
+        y[p] = 0.299f * image.pixels[p * 4] + 0.587f * image.pixels[p * 4 + 1] + 0.114f * image.pixels[p * 4 + 2];
+    return y;
+}
+
+// The 11x11 Gaussian filter, separable, "valid" part only: (w - 10) x (h - 10) results.
+std::vector<float> gaussianValid(const std::vector<float>& in, uint32_t w, uint32_t h)
+{
+    constexpr int kRadius = 5;
+    float kernel[2 * kRadius + 1], sum = 0.0f;
+    for (int i = -kRadius; i <= kRadius; ++i) sum += kernel[i + kRadius] = std::exp(-float(i * i) / (2.0f * 1.5f * 1.5f));
+    for (float& k : kernel) k /= sum;
+    uint32_t ow = w - 2 * kRadius, oh = h - 2 * kRadius;
+    std::vector<float> rows(size_t(ow) * h), out(size_t(ow) * oh);
+    for (uint32_t y = 0; y < h; ++y)
+        for (uint32_t x = 0; x < ow; ++x) {
+            float a = 0.0f;
+            for (int k = 0; k <= 2 * kRadius; ++k) a += kernel[k] * in[size_t(y) * w + x + k];
+            rows[size_t(y) * ow + x] = a;
+        }
+    for (uint32_t y = 0; y < oh; ++y)
+        for (uint32_t x = 0; x < ow; ++x) {
+            float a = 0.0f;
+            for (int k = 0; k <= 2 * kRadius; ++k) a += kernel[k] * rows[size_t(y + k) * ow + x];
+            out[size_t(y) * ow + x] = a;
+        }
+    return out;
+}
+
+}  // namespace
+
+double ssim(const ImageRgba8& image, const ImageRgba8& reference)
+{
+    assert(image.width == reference.width && image.height == reference.height);
+    const uint32_t w = image.width, h = image.height;
+    if (w < 11 || h < 11) return compareImages(image, reference).differing_pixels == 0 ? 1.0 : 0.0;
+    std::vector<float> a = lumaOf(image), b = lumaOf(reference), aa(a.size()), bb(a.size()), ab(a.size());
+    for (size_t p = 0; p < a.size(); ++p) {
+        aa[p] = a[p] * a[p];
+        bb[p] = b[p] * b[p];
+        ab[p] = a[p] * b[p];
+    }
+    std::vector<float> ma = gaussianValid(a, w, h), mb = gaussianValid(b, w, h), saa = gaussianValid(aa, w, h),
+                       sbb = gaussianValid(bb, w, h), sab = gaussianValid(ab, w, h);
+    const double c1 = (0.01 * 255) * (0.01 * 255), c2 = (0.03 * 255) * (0.03 * 255);
+    double sum = 0.0;
+    for (size_t p = 0; p < ma.size(); ++p) {
+        double mx = ma[p], my = mb[p];
+        double vx = saa[p] - mx * mx, vy = sbb[p] - my * my, cov = sab[p] - mx * my;
+        sum += ((2 * mx * my + c1) * (2 * cov + c2)) / ((mx * mx + my * my + c1) * (vx + vy + c2));
+    }
+    return sum / double(ma.size());
 }
 
 }  // namespace tessera

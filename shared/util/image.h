@@ -40,4 +40,10 @@ ImageDifference compareImages(const ImageRgba8& a, const ImageRgba8& b, uint32_t
 // infinity for identical images.
 double psnr(const ImageRgba8& image, const ImageRgba8& reference);
 
+// Structural similarity of `image` against `reference` (same size), on luma (Rec. 601), with
+// the 11x11 Gaussian window (sigma 1.5) and constants of Wang, Bovik, Sheikh and Simoncelli,
+// "Image quality assessment: from error visibility to structural similarity" (2004): the mean
+// over the pixels whose window lies inside the image. 1 for identical images.
+double ssim(const ImageRgba8& image, const ImageRgba8& reference);
+
 }  // namespace tessera

@@ -38,8 +38,8 @@ inline constexpr int kWorkerExitBadInput = 2;   // the run's input was wrong: th
 inline constexpr int kWorkerExitAborted = 3;    // the run was aborted by someone else
 inline constexpr int kWorkerExitFatal = 4;      // the run cannot go on (e.g. validation messages): it ends
 inline constexpr int kWorkerExitFenced = 5;     // it found itself declared dead and stepped aside
-inline constexpr uint64_t kRunControlMagic = 0x334c5254'53455454ull;  // "TTESTRL3"
-inline constexpr uint32_t kRunControlVersion = 3;
+inline constexpr uint64_t kRunControlMagic = 0x344c5254'53455454ull;  // "TTESTRL4"
+inline constexpr uint32_t kRunControlVersion = 4;
 inline constexpr uint64_t kWorkerReportMagic = 0x31545052'53455454ull;  // "TTESPRT1"
 
 enum class DisplayMode : uint32_t { Headless = 0, X11 = 1 };
@@ -64,6 +64,7 @@ struct RunDescription {
     uint32_t display_mode;  // DisplayMode
     // Level of detail and device memory.
     uint64_t triangle_budget;  // N; kFullDetail (lod/lod_selection.h) for everything
+    double max_error_pixels;   // LOD selection stops refining below it; 0: only N limits
     uint64_t device_memory;    // per worker, bytes; 0: what the device reports
     uint32_t validation;
     uint32_t region_outlines;

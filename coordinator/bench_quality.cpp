@@ -1,0 +1,159 @@
+#include "bench_quality.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <thread>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "lod/lod_selection.h"
+#include "renderer.h"
+#include "scene/camera_path.h"
+#include "scene_options.h"
+#include "tiled_render.h"
+#include "util/error.h"
+#include "util/parse.h"
+#include "util/time.h"
+
+namespace tessera {
+
+namespace {
+
+struct BenchQualityOptions {
+    SceneOptions scene;
+    std::vector<std::string> budgets{"10%", "2M"};
+    std::string screen = "1920x1080";
+    uint32_t frames = 12;
+    double max_error = 0.0;
+    std::string pictures;  // directory for the worst frames side by side; empty: none
+};
+
+// "10%" of the scene's triangles, or a budget as --budget takes it.
+uint64_t budgetOf(const std::string& text, uint64_t scene_triangles)
+{
+    if (!text.empty() && text.back() == '%') {
+        std::string number = text.substr(0, text.size() - 1);
+        char* end = nullptr;
+        double percent = number.empty() ? 0.0 : std::strtod(number.c_str(), &end);
+        if (number.empty() || end != number.c_str() + number.size()) failInput("--budgets {}: expected a share such as 10%", text);
+        if (!(percent > 0.0 && percent <= 100.0)) failInput("--budgets {}: a share must be in (0, 100]%", text);
+        return std::max<uint64_t>(1, uint64_t(double(scene_triangles) * percent / 100.0));
+    }
+    return parseTriangleBudget(text, "--budgets");
+}
+
+struct BudgetRow {
+    uint64_t budget = 0;
+    double triangles = 0.0, psnr_mean = 0.0, ssim_mean = 0.0, error_max_mean = 0.0, select_ms = 0.0;
+    double psnr_worst = std::numeric_limits<double>::infinity(), ssim_worst = 2.0;
+    uint64_t worst_frame = 0;
+    ImageRgba8 worst_full, worst_lod;
+};
+
+ImageRgba8 sideBySide(const ImageRgba8& left, const ImageRgba8& right)
+{
+    ImageRgba8 out(left.width + right.width, std::max(left.height, right.height));
+    paste(out, left, 0, 0);
+    paste(out, right, left.width, 0);
+    return out;
+}
+
+void benchQuality(const BenchQualityOptions& options)
+{
+    auto [w, h] = parseExtent(options.screen, "--screen");
+    if (w < 16 || h < 16 || w > 16384 || h > 16384) failInput("--screen {}x{}: 16 to 16384 pixels a side", w, h);
+    if (options.frames == 0 || options.frames > 10000) failInput("--frames {}: 1 to 10000", options.frames);
+    if (!(options.max_error >= 0.0 && options.max_error <= 1e6)) failInput("--max-error {}: 0 to 1000000 pixels", options.max_error);
+    for (const std::string& b : options.budgets) budgetOf(b, 100);  // checked before the scene loads
+    if (!options.pictures.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(options.pictures, ec);
+        if (!std::filesystem::is_directory(options.pictures, ec)) failInput("--pictures {}: cannot create the directory", options.pictures);
+    }
+
+    Scene scene = loadSceneFromOptions(options.scene);
+    SceneView view = scene.view();
+    if (!view.hasLod()) failInput("bench quality: {} has no LOD data", scene.name);
+    SceneStats stats = computeStats(view);
+    std::vector<BudgetRow> rows;
+    for (const std::string& b : options.budgets) rows.push_back({budgetOf(b, stats.triangles)});
+
+    CameraPath path = walkthroughPath(view, float(w) / float(h));
+    Renderer renderer(RendererOptions{});
+    renderer.setScene(view);
+    ThreadPool pool(std::max(1u, std::thread::hardware_concurrency()));
+    LodSelection lod;
+    for (uint32_t q = 0; q < options.frames; ++q) {
+        uint64_t frame = options.frames == 1 ? 0 : uint64_t(q) * (path.frames.size() - 1) / (options.frames - 1);
+        const Camera& camera = path.at(frame);
+        selectLod(view, camera, w, h, kFullDetail, pool, lod);
+        spdlog::info("frame {} ({}/{}): full detail, {:.1f} M triangles", frame, q + 1, options.frames,
+                     double(lod.selected_triangles) / 1e6);
+        ImageRgba8 reference = renderInTiles(renderer, camera, w, h, lod);
+        for (BudgetRow& row : rows) {
+            auto start = std::chrono::steady_clock::now();
+            selectLod(view, camera, w, h, row.budget, pool, lod, options.max_error);
+            row.select_ms += msSince(start) / options.frames;
+            ImageRgba8 image = renderInTiles(renderer, camera, w, h, lod);
+            double p = std::min(psnr(image, reference), 99.0);  // identical images: 99 dB, not infinity
+            double s = ssim(image, reference);
+            row.triangles += double(lod.selected_triangles) / options.frames;
+            row.psnr_mean += p / options.frames;
+            row.ssim_mean += s / options.frames;
+            row.error_max_mean += lod.max_error_pixels / options.frames;
+            row.ssim_worst = std::min(row.ssim_worst, s);
+            if (p < row.psnr_worst) {
+                row.psnr_worst = p;
+                row.worst_frame = frame;
+                if (!options.pictures.empty()) {
+                    row.worst_full = reference;
+                    row.worst_lod = image;
+                }
+            }
+        }
+    }
+
+    fmt::print("{}: {} triangles; {}x{} screen, {} frames evenly spread over the {}-frame walkthrough{}\n\n", scene.name,
+               stats.triangles, w, h, options.frames, path.frames.size(),
+               options.max_error > 0.0 ? fmt::format(", --max-error {}", options.max_error) : std::string());
+    fmt::print("| N | M triangles drawn | PSNR dB mean | PSNR dB worst (frame) | SSIM mean | SSIM worst | largest projected error px (mean) | selection ms |\n");
+    fmt::print("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    for (const BudgetRow& row : rows) {
+        fmt::print("| {:.2f}M | {:.2f} | {:.2f} | {:.2f} ({}) | {:.4f} | {:.4f} | {:.2f} | {:.1f} |\n", double(row.budget) / 1e6,
+                   row.triangles / 1e6, row.psnr_mean, row.psnr_worst, row.worst_frame, row.ssim_mean, row.ssim_worst,
+                   row.error_max_mean, row.select_ms);
+        if (!options.pictures.empty()) {
+            std::filesystem::path file = std::filesystem::path(options.pictures) /
+                                         fmt::format("quality-{}-frame{}.png", row.budget, row.worst_frame);
+            writePng(file, sideBySide(row.worst_full, row.worst_lod));
+            spdlog::info("wrote {} (full detail left, N = {} right)", file.string(), row.budget);
+        }
+    }
+}
+
+}  // namespace
+
+void addBenchQualityCommand(CLI::App& bench)
+{
+    auto options = std::make_shared<BenchQualityOptions>();
+    CLI::App* quality = bench.add_subcommand("quality", "Image quality (PSNR, SSIM) of LOD selection against full detail along the walkthrough");
+    quality->add_option("--scene", options->scene.spec, "Scene spec, file or cache")->capture_default_str();
+    addReplicateOption(*quality, options->scene);
+    addCacheOptions(*quality, options->scene);
+    quality->add_option("--budgets", options->budgets, "Triangle budgets N: counts (2M) or shares of the scene (10%)")
+        ->delimiter(',')->capture_default_str();
+    quality->add_option("--screen", options->screen, "WxH of the screen")->capture_default_str();
+    quality->add_option("--frames", options->frames, "Frames compared, evenly spread over the walkthrough")->capture_default_str();
+    quality->add_option("--max-error", options->max_error, "Projected error limit in pixels for the selection (0: off)")
+        ->capture_default_str();
+    quality->add_option("--pictures", options->pictures, "Write each budget's worst frame, full detail beside it, into this directory");
+    quality->callback([options] { benchQuality(*options); });
+}
+
+}  // namespace tessera
