@@ -31,6 +31,7 @@ endif()
 add_library(tessera_shared STATIC
   scene/scene.cpp
   scene/camera.cpp
+  scene/object_hierarchy.cpp
   scene/replicate.cpp
   scene/camera_path.cpp
   scene/walkthrough.cpp

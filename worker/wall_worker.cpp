@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -216,7 +217,7 @@ private:
         PublishedState state = readState(control_->published, sequence);
         if (sequence == 0) return;  // nothing published yet: the run is starting
         PixelRect tile = layout_.tile(rank_);
-        selectLod(scene_.view, state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_, run_.max_error_pixels);
+        selectLod(scene_.view, state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_, run_.max_error_pixels, beat_);
         if (renderer.fits(lod_, canvas_, tile)) renderer.render(state.camera, canvas_, tile, &lod_, region_pixels_);
     }
 
@@ -274,7 +275,7 @@ private:
         stats.camera_sync_ms = msSince(step);
 
         step = Clock::now();
-        selectLod(scene_.view, state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_, run_.max_error_pixels);
+        selectLod(scene_.view, state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_, run_.max_error_pixels, beat_);
         stats.lod_ms = msSince(step);
         transport_.beat();
         step = Clock::now();
@@ -395,12 +396,12 @@ private:
         uint64_t asked = lod_.budget, too_many = std::min(lod_.budget, lod_.selected_triangles), fitting = 0;
         while (too_many - fitting > std::max<uint64_t>(1, too_many / 64)) {
             uint64_t mid = fitting + (too_many - fitting) / 2;
-            selectLod(scene_.view, camera, canvas_.width, canvas_.height, mid, pool_, lod_, run_.max_error_pixels);
+            selectLod(scene_.view, camera, canvas_.width, canvas_.height, mid, pool_, lod_, run_.max_error_pixels, beat_);
             (renderer.fits(lod_, canvas_, region) ? fitting : too_many) = mid;
             transport_.beat();
         }
         selectLod(scene_.view, camera, canvas_.width, canvas_.height, std::max<uint64_t>(fitting, 1), pool_, lod_,
-                  run_.max_error_pixels);
+                  run_.max_error_pixels, beat_);
         if (!renderer.fits(lod_, canvas_, region))
             failInput("--device-memory {:.1f} MiB cannot hold even the coarsest LODs of the region", double(renderer.memoryBudget()) / (1 << 20));
         auto log_level = degraded_frames_++ == 0 ? spdlog::level::warn : spdlog::level::debug;
@@ -445,6 +446,7 @@ private:
     uint32_t coordinator_pid_;
     SharedSegment control_segment_;
     RunDescription run_;
+    std::function<void()> beat_ = [this] { transport_.beat(); };  // between long steps' passes
     RunControl* control_;
     WorkerReport& report_;
     WallLayout layout_;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <cstring>
 
 namespace tessera {
 
@@ -20,49 +21,68 @@ uint64_t trianglesIn(std::span<const ObjectFootprint> footprints, const PixelRec
 // Every overload: `triangles_of(i)` gives object i's T. Each object's footprint is written to
 // its own slot in parallel, then the kept ones are packed in object order.
 template <typename TrianglesOf>
-static void footprintsOf(std::span<const Object> objects, TrianglesOf triangles_of, const glm::mat4& view_projection,
-                         uint32_t width, uint32_t height, ThreadPool& pool, FootprintScratch& scratch,
-                         std::vector<ObjectFootprint>& out)
+static void footprintsOf(std::span<const Object> objects, const HierarchyView& hierarchy, TrianglesOf triangles_of,
+                         const glm::mat4& view_projection, uint32_t width, uint32_t height, ThreadPool& pool,
+                         FootprintScratch& scratch, std::vector<ObjectFootprint>& out,
+                         const std::function<void()>& progress = {})
 {
     PixelRect screen{0, 0, width, height};
     float w = float(width), h = float(height);
     scratch.all.resize(objects.size());
     scratch.kept.resize(objects.size());
-    pool.parallelFor(objects.size(), kMinChunk, [&](size_t begin, size_t end, uint32_t) {
-        for (size_t i = begin; i < end; ++i) {
-            scratch.kept[i] = 0;
-            uint32_t t = triangles_of(i);
-            if (t == 0) continue;
-            ScreenExtent extent = projectBox(objects[i].world_bounds, view_projection, width, height);
-            ObjectFootprint f{0.0f, 0.0f, w, h, t, uint32_t(i)};
-            if (extent.kind == ScreenExtent::Kind::Outside) continue;
-            // A non-finite corner (a degenerate matrix) is taken as covering everything.
-            if (extent.kind == ScreenExtent::Kind::Partial && std::isfinite(extent.min.x) && std::isfinite(extent.min.y) &&
-                std::isfinite(extent.max.x) && std::isfinite(extent.max.y)) {
-                f.x0 = std::clamp(extent.min.x, 0.0f, w);
-                f.y0 = std::clamp(extent.min.y, 0.0f, h);
-                f.x1 = std::clamp(extent.max.x, 0.0f, w);
-                f.y1 = std::clamp(extent.max.y, 0.0f, h);
-                if (!overlaps(f, screen)) continue;  // touches the screen's far edge only
-            }
-            scratch.all[i] = f;
-            scratch.kept[i] = 1;
+    // Object i's footprint into its slot; false if it has none.
+    auto footprint = [&](size_t i) {
+        uint32_t t = triangles_of(i);
+        if (t == 0) return false;
+        ScreenExtent extent = projectBox(objects[i].world_bounds, view_projection, width, height);
+        ObjectFootprint f{0.0f, 0.0f, w, h, t, uint32_t(i)};
+        if (extent.kind == ScreenExtent::Kind::Outside) return false;
+        // A non-finite corner (a degenerate matrix) is taken as covering everything.
+        if (extent.kind == ScreenExtent::Kind::Partial && std::isfinite(extent.min.x) && std::isfinite(extent.min.y) &&
+            std::isfinite(extent.max.x) && std::isfinite(extent.max.y)) {
+            f.x0 = std::clamp(extent.min.x, 0.0f, w);
+            f.y0 = std::clamp(extent.min.y, 0.0f, h);
+            f.x1 = std::clamp(extent.max.x, 0.0f, w);
+            f.y1 = std::clamp(extent.max.y, 0.0f, h);
+            if (!overlaps(f, screen)) return false;  // touches the screen's far edge only
         }
-    });
+        scratch.all[i] = f;
+        if (progress && (i & 0xffff) == 0) progress();
+        return true;
+    };
+    if (!hierarchy.empty() && hierarchy.block_objects * uint64_t(hierarchy.copy_offsets.size()) == objects.size()) {
+        markVisibleObjects(hierarchy, objects, view_projection, pool, [&](uint32_t i) { return footprint(i); }, scratch.kept);
+    } else {
+        pool.parallelFor(objects.size(), kMinChunk, [&](size_t begin, size_t end, uint32_t) {
+            for (size_t i = begin; i < end; ++i) scratch.kept[i] = footprint(i) ? 1 : 0;
+        });
+    }
     out.clear();
-    for (size_t i = 0; i < objects.size(); ++i)
+    // Eight flags at a time: most are zero when the hierarchy culled most of the scene.
+    const size_t n = objects.size();
+    size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+        uint64_t word;
+        std::memcpy(&word, scratch.kept.data() + i, 8);
+        if (word == 0) continue;
+        for (size_t j = i; j < i + 8; ++j)
+            if (scratch.kept[j]) out.push_back(scratch.all[j]);
+    }
+    for (; i < n; ++i)
         if (scratch.kept[i]) out.push_back(scratch.all[i]);
 }
 
 void computeFootprints(std::span<const Object> objects, std::span<const Mesh> meshes, const glm::mat4& view_projection,
                        uint32_t screen_width, uint32_t screen_height, ThreadPool& pool, FootprintScratch& scratch,
-                       std::vector<ObjectFootprint>& out)
+                       std::vector<ObjectFootprint>& out, const HierarchyView& hierarchy,
+                       const std::function<void()>& progress)
 {
     auto triangles_of = [&](size_t i) {
         assert(objects[i].mesh < meshes.size());
         return meshes[objects[i].mesh].triangleCount();
     };
-    footprintsOf(objects, triangles_of, view_projection, screen_width, screen_height, pool, scratch, out);
+    footprintsOf(objects, hierarchy, triangles_of, view_projection, screen_width, screen_height, pool, scratch, out,
+                 progress);
 }
 
 std::vector<ObjectFootprint> computeFootprints(std::span<const Object> objects, std::span<const Mesh> meshes,
@@ -83,7 +103,7 @@ std::vector<ObjectFootprint> computeFootprints(std::span<const Object> objects, 
     auto triangles_of = [&](size_t i) { return triangles[i]; };
     FootprintScratch scratch;
     std::vector<ObjectFootprint> out;
-    footprintsOf(objects, triangles_of, view_projection, screen_width, screen_height, pool, scratch, out);
+    footprintsOf(objects, HierarchyView{}, triangles_of, view_projection, screen_width, screen_height, pool, scratch, out);
     return out;
 }
 

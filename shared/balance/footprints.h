@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -61,9 +62,13 @@ struct FootprintScratch {
     std::vector<ObjectFootprint> all;  // one slot per object
     std::vector<uint8_t> kept;
 };
+// With a hierarchy over `objects` (scene/object_hierarchy.h), only the objects of subtrees
+// that may be in view are projected; the result is the same. `progress`, if given, is called
+// now and then from the pool's threads (a worker's heartbeat: it must be thread-safe).
 void computeFootprints(std::span<const Object> objects, std::span<const Mesh> meshes, const glm::mat4& view_projection,
                        uint32_t screen_width, uint32_t screen_height, ThreadPool& pool, FootprintScratch& scratch,
-                       std::vector<ObjectFootprint>& out);
+                       std::vector<ObjectFootprint>& out, const HierarchyView& hierarchy = {},
+                       const std::function<void()>& progress = {});
 // The same with T given per object (triangles.size() == objects.size()), e.g. by LOD selection.
 std::vector<ObjectFootprint> computeFootprints(std::span<const Object> objects, std::span<const uint32_t> triangles,
                                                const glm::mat4& view_projection, uint32_t screen_width,

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 #include <numeric>
+#include <span>
 
 #include <xxhash.h>
 
@@ -41,6 +42,7 @@ uint32_t pastSeams(const SceneView& scene, const Mesh& mesh, uint32_t vnum)
 struct Candidates {
     const SceneView& scene;
     LodScratch& c;
+    const std::function<void()>& passed;  // after each pass over the candidates
     const Mesh& meshOf(size_t i) const { return scene.meshes[scene.objects[c.visible[i].object].mesh]; }
     uint32_t trianglesAt(size_t i, uint32_t raw) const
     {
@@ -62,19 +64,20 @@ uint32_t vertexCountAt(const Candidates& k, size_t i, double tau)
                              c.fine[i], tau / c.pixels_per_unit[i]);
 }
 
-// Every candidate's vNum at threshold `tau` into c.middle (searched within its bracket), and
-// their triangles' sum. Integer sums per fixed block, so the total is the same for any
-// number of threads.
-uint64_t evaluate(const Candidates& k, double tau, ThreadPool& pool)
+// The vNum at threshold `tau` of every candidate in `which` into c.middle (searched within its
+// bracket), and their triangles' sum. Integer sums per fixed block, so the total is the same
+// for any number of threads.
+uint64_t evaluate(const Candidates& k, std::span<const uint32_t> which, double tau, ThreadPool& pool)
 {
     LodScratch& c = k.c;
-    const size_t n = c.visible.size();
+    const size_t n = which.size();
     size_t blocks = std::max<size_t>(1, n / kMinChunk);
     std::vector<uint64_t> sums(blocks, 0);
     pool.parallelFor(blocks, 1, [&](size_t begin, size_t end, uint32_t) {
         for (size_t b = begin; b < end; ++b) {
             uint64_t sum = 0;
-            for (size_t i = b * n / blocks, last = (b + 1) * n / blocks; i < last; ++i) {
+            for (size_t j = b * n / blocks, last = (b + 1) * n / blocks; j < last; ++j) {
+                uint32_t i = which[j];
                 uint32_t raw = vertexCountAt(k, i, tau);
                 c.middle[i] = raw;
                 if (raw != 0) sum += k.trianglesAt(i, raw);
@@ -82,29 +85,46 @@ uint64_t evaluate(const Candidates& k, double tau, ThreadPool& pool)
             sums[b] = sum;
         }
     });
+    k.passed();
     return std::accumulate(sums.begin(), sums.end(), uint64_t(0));
 }
 
 // The smallest threshold (as float bits, bisected) whose selection fits `budget`, leaving the
 // answer at it in c.coarse. `largest` is the largest candidate's size on screen: at it nothing
 // is drawn, which fits. Stops early once the unused part is below 1/4096 of the budget.
+//
+// Candidates whose answer no threshold left in the interval can change (dropped below its low
+// end, or the same vNum at both ends) leave the passes, their triangles kept as a constant:
+// most of a large scene settles within a few passes.
 float fittingThreshold(const Candidates& k, uint64_t budget, float largest, ThreadPool& pool)
 {
     LodScratch& c = k.c;
     uint32_t fits = std::bit_cast<uint32_t>(largest), too_fine = 0;
     std::fill(c.coarse.begin(), c.coarse.end(), 0u);  // the answer at `largest`: nothing drawn
-    uint64_t slack = budget / 4096;
+    c.active.resize(c.visible.size());
+    std::iota(c.active.begin(), c.active.end(), 0u);
+    uint64_t settled = 0;  // triangles of the candidates that left
+    const uint64_t slack = budget / 4096;
     while (fits - too_fine > 1) {
         uint32_t mid = too_fine + (fits - too_fine) / 2;
-        uint64_t total = evaluate(k, double(std::bit_cast<float>(mid)), pool);
-        if (total > budget) {
-            too_fine = mid;
-            std::swap(c.fine, c.middle);
-        } else {
-            fits = mid;
-            std::swap(c.coarse, c.middle);
-            if (budget - total <= slack) break;
+        uint64_t total = settled + evaluate(k, c.active, double(std::bit_cast<float>(mid)), pool);
+        std::vector<uint32_t>& end = total > budget ? c.fine : c.coarse;
+        for (uint32_t i : c.active) end[i] = c.middle[i];
+        (total > budget ? too_fine : fits) = mid;
+        if (total <= budget && budget - total <= slack) break;
+        const double low = double(std::bit_cast<float>(too_fine)), high = double(std::bit_cast<float>(fits));
+        size_t kept = 0;
+        for (uint32_t i : c.active) {
+            double size = double(c.size_pixels[i]);
+            if (size <= low) {
+                c.coarse[i] = 0;
+            } else if (size > high && (c.coarse[i] == c.fine[i] || !k.meshOf(i).hasLod())) {
+                settled += k.trianglesAt(i, c.coarse[i]);
+            } else {
+                c.active[kept++] = i;
+            }
         }
+        c.active.resize(kept);
     }
     return std::bit_cast<float>(fits);
 }
@@ -140,8 +160,12 @@ double largestScale(const Object& object)
 }
 
 void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_width, uint32_t screen_height,
-               uint64_t budget, ThreadPool& pool, LodSelection& out, double max_error_pixels)
+               uint64_t budget, ThreadPool& pool, LodSelection& out, double max_error_pixels,
+               const std::function<void()>& progress)
 {
+    auto passed = [&] {
+        if (progress) progress();
+    };
     const size_t count = scene.objects.size();
     LodScratch& c = out.scratch;
     out.vertices.assign(count, 0);
@@ -154,7 +178,8 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
 
     // Visibility as the balancer sees it: an object is visible when it has a footprint.
     glm::mat4 vp = viewProjection(camera, float(screen_width) / float(screen_height));
-    computeFootprints(scene.objects, scene.meshes, vp, screen_width, screen_height, pool, c.footprints, c.visible);
+    computeFootprints(scene.objects, scene.meshes, vp, screen_width, screen_height, pool, c.footprints, c.visible, scene.hierarchy,
+                      progress);
     const size_t n = c.visible.size();
     c.pixels_per_unit.resize(n);
     c.size_pixels.resize(n);
@@ -171,7 +196,8 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
             c.fine[i] = mesh.vertex_count;
         }
     });
-    Candidates k{scene, c};
+    passed();
+    Candidates k{scene, c, passed};
     uint64_t full = 0;
     float largest = 0.0f;
     for (size_t i = 0; i < n; ++i) {
@@ -196,7 +222,9 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
             c.coarse[i] = 0;
         }
         tau = max_error_pixels;
-        evaluate(k, tau, pool);
+        c.active.resize(n);
+        std::iota(c.active.begin(), c.active.end(), 0u);
+        evaluate(k, c.active, tau, pool);
         std::swap(c.coarse, c.middle);
     }
     out.threshold_pixels = tau;

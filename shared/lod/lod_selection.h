@@ -19,6 +19,7 @@
 // every worker computes the same selection.
 
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <vector>
 
@@ -42,6 +43,7 @@ struct LodScratch {
     // vNum brackets of the bisection (before the seam rule; 0: not drawn): the answers at the
     // two ends of the threshold interval, and the one at its middle.
     std::vector<uint32_t> coarse, fine, middle;
+    std::vector<uint32_t> active;  // the candidates whose answer the bisection has not settled
 };
 
 struct LodSelection {
@@ -81,9 +83,12 @@ double largestScale(const Object& object);
 
 // Selects the LOD of every object of `scene` seen by `camera` on a W x H screen under `budget`
 // triangles (kFullDetail: every visible object at full detail) and, when max_error_pixels > 0,
-// no finer than that error needs. Reuses `out`'s capacity.
+// no finer than that error needs. Reuses `out`'s capacity. `progress`, if given, is called
+// between passes and now and then during them, also from the pool's threads (a worker's
+// heartbeat on large scenes: it must be thread-safe).
 void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_width, uint32_t screen_height,
-               uint64_t budget, ThreadPool& pool, LodSelection& out, double max_error_pixels = 0.0);
+               uint64_t budget, ThreadPool& pool, LodSelection& out, double max_error_pixels = 0.0,
+               const std::function<void()>& progress = {});
 
 // A hash of the selection's vNum of every object: equal in every worker of a frame.
 uint64_t selectionHash(const LodSelection& lod);

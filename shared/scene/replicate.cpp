@@ -18,12 +18,18 @@ void replicateScene(Scene& scene, uint32_t rows, uint32_t cols)
     glm::vec3 size = bounds.size();
     // A tenth of the extent between copies, as between the dissertation's Power Plant copies.
     glm::vec3 pitch = size * 1.1f;
+    // The block's hierarchy serves every copy, moved by the copy's offset.
+    if (scene.hierarchy.nodes.empty() || scene.hierarchy.copy_offsets.size() != 1 ||
+        scene.hierarchy.block_objects != scene.objects.size())
+        scene.buildHierarchy();
+    scene.hierarchy.copy_offsets.clear();
     std::vector<Object> original = std::move(scene.objects);
     scene.objects.clear();
     scene.objects.reserve(original.size() * rows * cols);
     for (uint32_t r = 0; r < rows; ++r) {
         for (uint32_t c = 0; c < cols; ++c) {
             glm::vec3 offset(pitch.x * float(c), 0.0f, pitch.z * float(r));
+            scene.hierarchy.copy_offsets.push_back(offset);
             glm::mat4 shift = glm::translate(glm::mat4(1.0f), offset);
             for (const Object& o : original) {
                 Object copy = o;

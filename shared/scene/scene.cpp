@@ -40,7 +40,7 @@ Aabb Scene::bounds() const
 
 SceneView Scene::view() const
 {
-    return SceneView{vertices, indices, meshes, objects, bounds(), collapse_to, lod_steps};
+    return SceneView{vertices, indices, meshes, objects, bounds(), collapse_to, lod_steps, hierarchy.view()};
 }
 
 Scene flattenInstances(const SceneView& scene)

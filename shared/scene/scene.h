@@ -26,6 +26,7 @@
 #include <glm/glm.hpp>
 
 #include "scene/aabb.h"
+#include "scene/object_hierarchy.h"
 
 namespace tessera {
 
@@ -90,6 +91,7 @@ struct SceneView {
     Aabb bounds;
     std::span<const uint32_t> collapse_to;  // empty, or parallel to vertices
     std::span<const LodStep> lod_steps;     // empty, or parallel to vertices
+    HierarchyView hierarchy;                // empty, or over all objects (scene/object_hierarchy.h)
 
     bool hasLod() const { return !collapse_to.empty(); }
 };
@@ -103,6 +105,7 @@ public:
     std::vector<Object> objects;
     std::vector<uint32_t> collapse_to;  // LOD arrays: empty until preprocessing fills them
     std::vector<LodStep> lod_steps;
+    ObjectHierarchy hierarchy;          // empty until buildHierarchy()
 
     // Appends a mesh; indices are mesh-local and must be < vertices.size(). Returns its index.
     uint32_t addMesh(std::span<const Vertex> mesh_vertices, std::span<const uint32_t> mesh_indices);
@@ -110,6 +113,8 @@ public:
     uint32_t addObject(uint32_t mesh, const glm::mat4& transform, uint32_t color);
 
     Aabb bounds() const;  // union of all objects' world bounds
+    // (Re)builds the object hierarchy over all objects, as one block.
+    void buildHierarchy() { hierarchy = buildObjectHierarchy(objects); }
     SceneView view() const;
 };
 

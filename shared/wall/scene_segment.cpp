@@ -14,12 +14,12 @@ namespace tessera {
 namespace {
 
 constexpr uint64_t kMagic = 0x314e4353'53455454ull;  // "TTESSCN1"
-constexpr uint32_t kVersion = 3;
+constexpr uint32_t kVersion = 4;
 constexpr size_t kAlign = 64;
 
 static_assert(std::is_trivially_copyable_v<Vertex> && std::is_trivially_copyable_v<Mesh> &&
               std::is_trivially_copyable_v<Object> && std::is_trivially_copyable_v<Aabb> &&
-              std::is_trivially_copyable_v<LodStep>);
+              std::is_trivially_copyable_v<LodStep> && std::is_trivially_copyable_v<HierarchyNode>);
 
 struct Range {
     uint64_t offset;
@@ -33,12 +33,15 @@ struct SceneHeader {
     uint64_t total_bytes;
     Aabb bounds;
     Range name, vertices, indices, meshes, objects, collapse_to, lod_steps;
+    Range hierarchy_nodes, hierarchy_slots, copy_offsets;
+    uint64_t block_objects;
 };
 
 size_t alignUp(size_t n) { return (n + kAlign - 1) / kAlign * kAlign; }
 
 struct Layout {
     Range name, vertices, indices, meshes, objects, collapse_to, lod_steps;
+    Range hierarchy_nodes, hierarchy_slots, copy_offsets;
     size_t total = 0;
 };
 
@@ -58,6 +61,9 @@ Layout layoutFor(const SceneView& scene, const std::string& name)
     l.objects = place(scene.objects.size(), sizeof(Object));
     l.collapse_to = place(scene.collapse_to.size(), sizeof(uint32_t));
     l.lod_steps = place(scene.lod_steps.size(), sizeof(LodStep));
+    l.hierarchy_nodes = place(scene.hierarchy.nodes.size(), sizeof(HierarchyNode));
+    l.hierarchy_slots = place(scene.hierarchy.slots.size(), sizeof(uint32_t));
+    l.copy_offsets = place(scene.hierarchy.copy_offsets.size(), sizeof(glm::vec3));
     l.total = at;
     return l;
 }
@@ -80,7 +86,8 @@ void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const
     if (bytes < l.total) throw std::logic_error("writeSceneSegment: block too small");
     auto* base = static_cast<std::byte*>(memory);
     SceneHeader header{kMagic, kVersion, uint32_t(sizeof(SceneHeader)), l.total, scene.bounds,
-                       l.name, l.vertices, l.indices, l.meshes, l.objects, l.collapse_to, l.lod_steps};
+                       l.name, l.vertices, l.indices, l.meshes, l.objects, l.collapse_to, l.lod_steps,
+                       l.hierarchy_nodes, l.hierarchy_slots, l.copy_offsets, scene.hierarchy.block_objects};
     std::memcpy(base, &header, sizeof header);
     // memcpy from an empty vector's null data() is undefined even for 0 bytes.
     auto copy = [&](const Range& r, const void* data, size_t size) {
@@ -93,6 +100,9 @@ void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const
     copy(l.objects, scene.objects.data(), scene.objects.size_bytes());
     copy(l.collapse_to, scene.collapse_to.data(), scene.collapse_to.size_bytes());
     copy(l.lod_steps, scene.lod_steps.data(), scene.lod_steps.size_bytes());
+    copy(l.hierarchy_nodes, scene.hierarchy.nodes.data(), scene.hierarchy.nodes.size_bytes());
+    copy(l.hierarchy_slots, scene.hierarchy.slots.data(), scene.hierarchy.slots.size_bytes());
+    copy(l.copy_offsets, scene.hierarchy.copy_offsets.data(), scene.hierarchy.copy_offsets.size_bytes());
 }
 
 MappedScene readSceneSegment(const void* memory, size_t bytes)
@@ -115,6 +125,11 @@ MappedScene readSceneSegment(const void* memory, size_t bytes)
     out.view.bounds = header.bounds;
     out.view.collapse_to = spanOf<uint32_t>(base, bytes, header.collapse_to, "collapse");
     out.view.lod_steps = spanOf<LodStep>(base, bytes, header.lod_steps, "LOD step");
+    out.view.hierarchy.nodes = spanOf<HierarchyNode>(base, bytes, header.hierarchy_nodes, "hierarchy node");
+    out.view.hierarchy.slots = spanOf<uint32_t>(base, bytes, header.hierarchy_slots, "hierarchy slot");
+    out.view.hierarchy.copy_offsets = spanOf<glm::vec3>(base, bytes, header.copy_offsets, "copy offset");
+    if (header.block_objects > UINT32_MAX) throw std::runtime_error("scene segment: the hierarchy's block is too large");
+    out.view.hierarchy.block_objects = uint32_t(header.block_objects);
     bool has_lod = !out.view.collapse_to.empty();
     if ((has_lod && out.view.collapse_to.size() != out.view.vertices.size()) ||
         out.view.lod_steps.size() != out.view.collapse_to.size())
@@ -133,6 +148,7 @@ MappedScene readSceneSegment(const void* memory, size_t bytes)
     try {
         validateScene(out.view, "scene segment");
         validateLod(out.view, "scene segment");
+        validateHierarchy(out.view.hierarchy, out.view.objects, "scene segment");
     } catch (const InputError& e) {
         throw std::runtime_error(e.what());
     }

@@ -12,7 +12,8 @@
 
 namespace tessera {
 
-// Bytes needed to hold `scene` (header, name and the four arrays, each 64-byte aligned).
+// Bytes needed to hold `scene` (header, name, the geometry and LOD arrays and the object
+// hierarchy, each array 64-byte aligned).
 size_t sceneSegmentBytes(const SceneView& scene, const std::string& name);
 
 // Writes `scene` into `memory` (at least sceneSegmentBytes bytes, 64-byte aligned).
@@ -26,7 +27,8 @@ struct MappedScene {
 // Reads a block written by writeSceneSegment; throws std::runtime_error when the block is
 // not one (wrong magic or version), a count or offset does not fit inside it, or the scene
 // breaks an invariant (validateScene, validateLod: indices below their vertex counts,
-// collapse_to[v] < v, finite positions).
+// collapse_to[v] < v, finite positions; validateHierarchy: links in the tree, every object in
+// one leaf, boxes that contain what is below them).
 MappedScene readSceneSegment(const void* memory, size_t bytes);
 
 }  // namespace tessera

@@ -1,0 +1,178 @@
+#include "scene/object_hierarchy.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+
+#include "scene/scene.h"
+#include "util/error.h"
+
+namespace tessera {
+
+namespace {
+
+struct Builder {
+    std::span<const Object> objects;
+    std::vector<uint32_t> order;  // object indices, partitioned as the tree is built
+    ObjectHierarchy out;
+
+    glm::vec3 centre(uint32_t o) const { return objects[o].world_bounds.center(); }
+
+    // Fills node `at` with objects order[begin, end).
+    void build(uint32_t at, uint32_t begin, uint32_t end)
+    {
+        Aabb box, centres;
+        for (uint32_t i = begin; i < end; ++i) {
+            box.extend(objects[order[i]].world_bounds);
+            centres.extend(centre(order[i]));
+        }
+        out.nodes[at].bounds = box;
+        if (end - begin <= kHierarchyLeafObjects) {
+            std::sort(order.begin() + begin, order.begin() + end);
+            out.nodes[at].first = uint32_t(out.slots.size());
+            out.nodes[at].count = end - begin;
+            out.slots.insert(out.slots.end(), order.begin() + begin, order.begin() + end);
+            return;
+        }
+        glm::vec3 size = centres.size();
+        int axis = size.x >= size.y && size.x >= size.z ? 0 : (size.y >= size.z ? 1 : 2);
+        uint32_t mid = begin + (end - begin) / 2;
+        // Ties by object index: the same input always splits the same way.
+        std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end, [&](uint32_t a, uint32_t b) {
+            float ca = centre(a)[axis], cb = centre(b)[axis];
+            return ca < cb || (ca == cb && a < b);
+        });
+        uint32_t child = uint32_t(out.nodes.size());
+        out.nodes.resize(out.nodes.size() + 2);
+        out.nodes[at].first = child;
+        out.nodes[at].count = 0;
+        build(child, begin, mid);
+        build(child + 1, mid, end);
+    }
+};
+
+// Whether every corner of `box` lies outside one clip plane, by a margin that covers rounding.
+bool outsideFrustum(const Aabb& box, const glm::mat4& vp)
+{
+    int left = 0, right = 0, above = 0, below = 0, behind = 0;
+    for (int c = 0; c < 8; ++c) {
+        glm::vec3 p((c & 1) ? box.max.x : box.min.x, (c & 2) ? box.max.y : box.min.y, (c & 4) ? box.max.z : box.min.z);
+        glm::vec4 clip = vp * glm::vec4(p, 1.0f);
+        float margin = 1e-4f * (std::abs(clip.x) + std::abs(clip.y) + std::abs(clip.w)) + 1e-6f;
+        left += clip.x < -clip.w - margin;
+        right += clip.x > clip.w + margin;
+        above += clip.y < -clip.w - margin;
+        below += clip.y > clip.w + margin;
+        behind += clip.w < 1e-6f - margin;
+    }
+    return left == 8 || right == 8 || above == 8 || below == 8 || behind == 8;
+}
+
+Aabb shifted(const Aabb& box, const glm::vec3& offset) { return {box.min + offset, box.max + offset}; }
+
+}  // namespace
+
+ObjectHierarchy buildObjectHierarchy(std::span<const Object> objects)
+{
+    Builder b{objects, {}, {}};
+    b.out.block_objects = uint32_t(objects.size());
+    if (objects.empty()) return b.out;
+    b.order.resize(objects.size());
+    std::iota(b.order.begin(), b.order.end(), 0u);
+    b.out.nodes.reserve(2 * objects.size() / kHierarchyLeafObjects * 2 + 1);
+    b.out.slots.reserve(objects.size());
+    b.out.nodes.resize(1);
+    b.build(0, 0, uint32_t(objects.size()));
+    return std::move(b.out);
+}
+
+void validateHierarchy(const HierarchyView& h, std::span<const Object> objects, const std::string& source)
+{
+    if (h.empty()) return;
+    const uint64_t copies = h.copy_offsets.size();
+    if (copies == 0 || uint64_t(h.block_objects) * copies != objects.size())
+        failInput("{}: the hierarchy's {} copies of {} objects do not make the scene's {}", source, copies, h.block_objects,
+                  objects.size());
+    if (h.slots.size() != h.block_objects) failInput("{}: the hierarchy lists {} objects of {}", source, h.slots.size(), h.block_objects);
+    for (const glm::vec3& o : h.copy_offsets)
+        if (!std::isfinite(o.x) || !std::isfinite(o.y) || !std::isfinite(o.z)) failInput("{}: a copy offset is not finite", source);
+    std::vector<uint8_t> seen(h.block_objects, 0);
+    for (size_t n = 0; n < h.nodes.size(); ++n) {
+        const HierarchyNode& node = h.nodes[n];
+        if (node.leaf()) {
+            if (!rangeInside(node.first, node.count, h.slots.size())) failInput("{}: hierarchy leaf {} lies outside the slots", source, n);
+            for (uint32_t i = node.first; i < node.first + node.count; ++i) {
+                uint32_t o = h.slots[i];
+                if (o >= h.block_objects || seen[o]++ || (i > node.first && h.slots[i - 1] >= o))
+                    failInput("{}: hierarchy leaf {} lists object {} out of order, twice or out of range", source, n, o);
+                const Aabb& box = objects[o].world_bounds;
+                if (glm::any(glm::lessThan(box.min, node.bounds.min)) || glm::any(glm::greaterThan(box.max, node.bounds.max)))
+                    failInput("{}: hierarchy node {} does not contain object {}", source, n, o);
+            }
+        } else {
+            if (node.first <= n || uint64_t(node.first) + 2 > h.nodes.size())
+                failInput("{}: hierarchy node {} has children outside the tree", source, n);
+            for (uint32_t c = node.first; c < node.first + 2; ++c) {
+                const Aabb& box = h.nodes[c].bounds;
+                if (glm::any(glm::lessThan(box.min, node.bounds.min)) || glm::any(glm::greaterThan(box.max, node.bounds.max)))
+                    failInput("{}: hierarchy node {} does not contain its child {}", source, n, c);
+            }
+        }
+    }
+    if (std::count(seen.begin(), seen.end(), uint8_t(1)) != h.block_objects)
+        failInput("{}: the hierarchy's leaves miss some objects", source);
+}
+
+void markVisibleObjects(const HierarchyView& h, std::span<const Object> objects, const glm::mat4& vp, ThreadPool& pool,
+                        const std::function<bool(uint32_t)>& visible, std::span<uint8_t> accepted)
+{
+    std::memset(accepted.data(), 0, accepted.size());
+    if (h.empty() || objects.empty()) return;
+    // Work items: (copy, node) pairs a few levels down, enough to keep every thread busy.
+    struct Item {
+        uint32_t copy, node;
+    };
+    std::vector<Item> items, next;
+    for (uint32_t k = 0; k < h.copy_offsets.size(); ++k)
+        if (!outsideFrustum(shifted(h.nodes[0].bounds, h.copy_offsets[k]), vp)) items.push_back({k, 0});
+    while (items.size() < 16 * size_t(pool.size()) && !items.empty()) {
+        next.clear();
+        bool split = false;
+        for (const Item& item : items) {
+            const HierarchyNode& node = h.nodes[item.node];
+            if (node.leaf()) {
+                next.push_back(item);
+                continue;
+            }
+            split = true;
+            for (uint32_t c = node.first; c < node.first + 2; ++c)
+                if (!outsideFrustum(shifted(h.nodes[c].bounds, h.copy_offsets[item.copy]), vp)) next.push_back({item.copy, c});
+        }
+        items.swap(next);
+        if (!split) break;
+    }
+    pool.parallelFor(items.size(), 1, [&](size_t begin, size_t end, uint32_t) {
+        std::vector<uint32_t> stack;
+        for (size_t i = begin; i < end; ++i) {
+            const glm::vec3& offset = h.copy_offsets[items[i].copy];
+            const uint32_t base = items[i].copy * h.block_objects;
+            stack.assign(1, items[i].node);
+            while (!stack.empty()) {
+                const HierarchyNode& node = h.nodes[stack.back()];
+                stack.pop_back();
+                if (node.leaf()) {
+                    for (uint32_t s = node.first; s < node.first + node.count; ++s) {
+                        uint32_t o = base + h.slots[s];
+                        accepted[o] = visible(o) ? 1 : 0;
+                    }
+                    continue;
+                }
+                for (uint32_t c = node.first + 2; c-- > node.first;)
+                    if (!outsideFrustum(shifted(h.nodes[c].bounds, offset), vp)) stack.push_back(c);
+            }
+        }
+    });
+}
+
+}  // namespace tessera
