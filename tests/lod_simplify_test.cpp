@@ -501,8 +501,8 @@ TEST_F(ValidateLod, RejectsStepsThatShrinkAsVerticesGrow)
 
 TEST_F(ValidateLod, RejectsErrorsThatGrowWithVerticesOrAreNotNumbers)
 {
-    const Mesh& mesh = scene.meshes[1];
-    uint32_t vnum = mesh.vertex_count - 1;
+    // Counts, not references: SetUp() builds the scene anew.
+    const uint32_t n = scene.meshes[1].vertex_count, vnum = n - 1;
     scene.lod_steps[torus_first() + vnum].error = scene.lod_steps[torus_first() + vnum - 1].error + 1.0f;
     expectRejected("error grows");
     scene = Scene{};
@@ -511,7 +511,7 @@ TEST_F(ValidateLod, RejectsErrorsThatGrowWithVerticesOrAreNotNumbers)
     expectRejected("NaN error");
     scene = Scene{};
     SetUp();
-    scene.lod_steps[torus_first() + mesh.vertex_count - 1].error = -1.0f;
+    scene.lod_steps[torus_first() + n - 1].error = -1.0f;
     expectRejected("negative error");
 }
 
