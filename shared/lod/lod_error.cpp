@@ -58,8 +58,8 @@ public:
 
     // Vertex v goes into u: returns the error after it, given the error `so_far` before.
     // Only the largest distance matters, so a point whose cheap bound (its old distance plus
-    // how far its triangle's corner moved) stays within `so_far` is not measured again: the
-    // result is the same as measuring everything, at a fraction of the cost.
+    // how far its triangle's corner moved) stays within `so_far` is not measured again: on the
+    // triangle that now holds it, it could not raise the error. A fraction of the cost.
     double collapse(uint32_t v, uint32_t u, double so_far)
     {
         moved_.clear();
