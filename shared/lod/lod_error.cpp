@@ -29,7 +29,7 @@ struct SamplePoint {
 class ErrorReplay {
 public:
     ErrorReplay(std::span<const Vertex> vertices, std::span<const uint32_t> indices, uint32_t triangles)
-        : vertices_(vertices), corners_(triangles), alive_(triangles, 1), incident_(vertices.size()),
+        : vertices_(vertices), original_(indices.first(3 * size_t(triangles))), corners_(triangles), alive_(triangles, 1), incident_(vertices.size()),
           members_(triangles), orphans_(vertices.size()), reverse_(triangles, 0.0f)
     {
         original_first_.assign(vertices.size() + 1, 0);
@@ -149,8 +149,6 @@ public:
         return largest;
     }
 
-    void setOriginal(std::span<const uint32_t> indices) { original_ = indices; }
-
 private:
     // The triangle that now holds what `t` held: t itself if it survived the collapse, else
     // (it shrank to an edge) a candidate with that edge; kNone if there is none.
@@ -189,7 +187,7 @@ private:
     }
 
     std::span<const Vertex> vertices_;
-    std::span<const uint32_t> original_;
+    std::span<const uint32_t> original_;  // full detail's triangles
     std::vector<std::array<uint32_t, 3>> corners_;  // current corners of full detail's triangles
     std::vector<uint8_t> alive_;
     std::vector<std::vector<uint32_t>> incident_;   // per vertex: triangles with it as a corner (some dead)
@@ -211,7 +209,6 @@ void measureLodErrors(std::span<const Vertex> vertices, std::span<const uint32_t
     if (n == 0) return;
     uint32_t triangles = std::min<uint32_t>(lod_steps[n - 1].triangles, uint32_t(indices.size() / 3));
     ErrorReplay replay(vertices, indices, triangles);
-    replay.setOriginal(indices);
     double error = 0.0;
     lod_steps[n - 1].error = 0.0f;
     // Going from vNum = v + 1 to vNum = v removes vertex v.
