@@ -171,8 +171,9 @@ TEST(LodSelection, DropsTheSmallestObjectsOnScreenWhenEvenCoarsestLodsExceedTheB
     EXPECT_LE(lod.selected_triangles, 2'000u);
     expectConsistent(view, lod);
     // Every drawn object is at least as large on screen as every dropped one.
+    const ErrorProjection projection(camera, kWidth, kHeight);
     auto importance = [&](uint32_t o) {
-        return double(float(projectedErrorScale(camera, kWidth, kHeight, nearestDepth(camera, view.objects[o])) *
+        return double(float(projection.scaleAt(projection.nearestDepth(view.objects[o])) *
                      view.objects[o].world_bounds.diagonal()));
     };
     double least_drawn = 1e30, most_dropped = 0.0;
@@ -250,6 +251,7 @@ TEST(LodSelection, ReportedErrorBoundsTheScreenSpaceDeviation)
         return best;
     };
     for (const Camera& camera : someCameras(view, 8)) {
+        const ErrorProjection projection(camera, kWidth, kHeight);
         glm::mat4 vp = viewProjection(camera, float(kWidth) / kHeight);
         auto project = [&](const glm::dvec3& p, glm::dvec2& pixel) {
             glm::dvec4 clip = glm::dmat4(vp) * glm::dvec4(p, 1.0);
@@ -268,7 +270,7 @@ TEST(LodSelection, ReportedErrorBoundsTheScreenSpaceDeviation)
                 uint32_t vnum = lod.vertices[f.object];
                 if (mesh.triangleCount() > 3000 || lodStepOf(view, mesh, vnum).triangles == 0) continue;
                 double reported = double(lodStepOf(view, mesh, vnum).error) * largestScale(object) *
-                                  projectedErrorScale(camera, kWidth, kHeight, nearestDepth(camera, object));
+                                  projection.scaleAt(projection.nearestDepth(object));
                 ASSERT_LE(reported, lod.max_error_pixels * (1 + 1e-9));
                 World full = worldTriangles(object, mesh, lodIndices(view, mesh, mesh.vertex_count));
                 World coarse = worldTriangles(object, mesh, lodIndices(view, mesh, vnum));
@@ -284,7 +286,7 @@ TEST(LodSelection, ReportedErrorBoundsTheScreenSpaceDeviation)
                         // Float world positions are off by about 1e-7 of their size, magnified there.
                         double depth = std::max(glm::dot(p - glm::dvec3(camera.eye), glm::normalize(glm::dvec3(camera.target - camera.eye))),
                                                 double(camera.near_plane));
-                        double rounding = 0.02 + 1e-6 * glm::length(p) * projectedErrorScale(camera, kWidth, kHeight, depth);
+                        double rounding = 0.02 + 1e-6 * glm::length(p) * projection.scaleAt(depth);
                         ASSERT_LE(deviation, 1.5 * reported + rounding) << "object " << f.object << " vNum " << vnum;
                         largest_seen = std::max(largest_seen, deviation);
                         ++measured;

@@ -137,20 +137,21 @@ LodStep fullDetailOf(const SceneView& scene, const Mesh& mesh)
     return scene.lod_steps[mesh.first_vertex + mesh.vertex_count - 1];
 }
 
-double projectedErrorScale(const Camera& camera, uint32_t screen_width, uint32_t screen_height, double depth)
+ErrorProjection::ErrorProjection(const Camera& camera, uint32_t screen_width, uint32_t screen_height)
+    : eye_(camera.eye), forward_(glm::normalize(glm::dvec3(camera.target) - glm::dvec3(camera.eye))),
+      near_plane_(camera.near_plane)
 {
     double tan_y = std::tan(double(camera.fov_y_degrees) * std::numbers::pi / 360.0);
     double tan_x = tan_y * double(screen_width) / double(screen_height);
     double focal = double(screen_height) / (2.0 * tan_y);
-    return focal * std::sqrt(1.0 + tan_x * tan_x + tan_y * tan_y) / depth;
+    focal_stretch_ = focal * std::sqrt(1.0 + tan_x * tan_x + tan_y * tan_y);
 }
 
-double nearestDepth(const Camera& camera, const Object& object)
+double ErrorProjection::nearestDepth(const Object& object) const
 {
-    glm::dvec3 forward = glm::normalize(glm::dvec3(camera.target) - glm::dvec3(camera.eye));
     glm::dvec3 center(object.world_bounds.center()), half(object.world_bounds.size() * 0.5f);
-    double depth = glm::dot(center - glm::dvec3(camera.eye), forward) - glm::dot(half, glm::abs(forward));
-    return std::max(depth, double(camera.near_plane));
+    double depth = glm::dot(center - eye_, forward_) - glm::dot(half, glm::abs(forward_));
+    return std::max(depth, near_plane_);
 }
 
 double largestScale(const Object& object)
@@ -181,6 +182,7 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
     computeFootprints(scene.objects, scene.meshes, vp, screen_width, screen_height, pool, c.footprints, c.visible, scene.hierarchy,
                       progress);
     const size_t n = c.visible.size();
+    const ErrorProjection projection(camera, screen_width, screen_height);
     c.pixels_per_unit.resize(n);
     c.size_pixels.resize(n);
     for (auto* v : {&c.coarse, &c.fine, &c.middle}) v->resize(n);
@@ -188,7 +190,7 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
         for (size_t i = begin; i < end; ++i) {
             const Object& object = scene.objects[c.visible[i].object];
             const Mesh& mesh = scene.meshes[object.mesh];
-            double per_world_unit = projectedErrorScale(camera, screen_width, screen_height, nearestDepth(camera, object));
+            double per_world_unit = projection.scaleAt(projection.nearestDepth(object));
             double scale = per_world_unit * largestScale(object);
             c.pixels_per_unit[i] = std::isfinite(scale) && scale > 0.0 ? scale : std::numeric_limits<double>::max();
             c.size_pixels[i] = float(std::min(double(object.world_bounds.diagonal()) * per_world_unit, 1e30));

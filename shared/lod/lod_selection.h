@@ -6,7 +6,7 @@
 //
 // Each LOD step records how far it lies from full detail (lod/lod_error.h). Seen from the
 // camera, a displacement of e world units at view depth z moves a point by at most
-// e * F * c / z pixels (projectedErrorScale). Not drawing an object at all is off by its whole
+// e * F * c / z pixels (ErrorProjection). Not drawing an object at all is off by its whole
 // size on screen. For a threshold tau in pixels every object takes the cheapest choice within
 // tau: nothing when it is no larger than tau, else its coarsest LOD whose projected error is
 // at most tau. The selection is the smallest tau whose triangles fit N (bisection over tau's
@@ -68,15 +68,25 @@ struct LodSelection {
 // degenerate (all of them without LOD data) and the vertices they reference.
 LodStep fullDetailOf(const SceneView& scene, const Mesh& mesh);
 
-// Pixels on a screen `screen_height` pixels high that a deviation of one world unit at view
-// depth `depth` may move a point by, anywhere in the view: F * c / depth with the focal length
-// F = H / (2 tan(fov_y / 2)) and c = sqrt(1 + tan_x^2 + tan_y^2) of the screen's half angles
-// (the largest stretch of the perspective divide at the screen's corners).
-double projectedErrorScale(const Camera& camera, uint32_t screen_width, uint32_t screen_height, double depth);
+// How far on screen a deviation in the world may move a point, for one camera and screen:
+// computed once a frame, asked once per object.
+class ErrorProjection {
+public:
+    ErrorProjection(const Camera& camera, uint32_t screen_width, uint32_t screen_height);
+    // Pixels a deviation of one world unit at view depth `depth` may move a point by, anywhere
+    // in the view: F * c / depth with the focal length F = H / (2 tan(fov_y / 2)) and
+    // c = sqrt(1 + tan_x^2 + tan_y^2) of the screen's half angles (the largest stretch of the
+    // perspective divide at the screen's corners).
+    double scaleAt(double depth) const { return focal_stretch_ / depth; }
+    // The depth at which `object` is nearest the eye along the view direction, at least the
+    // near plane: what its projected error is measured at.
+    double nearestDepth(const Object& object) const;
 
-// The depth at which `object` is nearest the eye along the view direction, at least the near
-// plane: what its projected error is measured at.
-double nearestDepth(const Camera& camera, const Object& object);
+private:
+    double focal_stretch_;  // F * c
+    glm::dvec3 eye_, forward_;
+    double near_plane_;
+};
 
 // How much `object`'s transform may stretch a length (its largest column norm).
 double largestScale(const Object& object);
