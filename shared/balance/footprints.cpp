@@ -47,14 +47,15 @@ static void footprintsOf(std::span<const Object> objects, const HierarchyView& h
             if (!overlaps(f, screen)) return false;  // touches the screen's far edge only
         }
         scratch.all[i] = f;
-        if (progress && (i & 0xffff) == 0) progress();
         return true;
     };
     if (!hierarchy.empty() && hierarchy.block_objects * uint64_t(hierarchy.copy_offsets.size()) == objects.size()) {
-        markVisibleObjects(hierarchy, objects, view_projection, pool, [&](uint32_t i) { return footprint(i); }, scratch.kept);
+        markVisibleObjects(hierarchy, objects, view_projection, pool, [&](uint32_t i) { return footprint(i); }, scratch.kept,
+                           progress);
     } else {
         pool.parallelFor(objects.size(), kMinChunk, [&](size_t begin, size_t end, uint32_t) {
             for (size_t i = begin; i < end; ++i) scratch.kept[i] = footprint(i) ? 1 : 0;
+            if (progress) progress();
         });
     }
     out.clear();
@@ -62,6 +63,7 @@ static void footprintsOf(std::span<const Object> objects, const HierarchyView& h
     const size_t n = objects.size();
     size_t i = 0;
     for (; i + 8 <= n; i += 8) {
+        if (progress && i % (1 << 16) == 0) progress();  // millions of objects take seconds, the first time
         uint64_t word;
         std::memcpy(&word, scratch.kept.data() + i, 8);
         if (word == 0) continue;
@@ -70,6 +72,7 @@ static void footprintsOf(std::span<const Object> objects, const HierarchyView& h
     }
     for (; i < n; ++i)
         if (scratch.kept[i]) out.push_back(scratch.all[i]);
+    if (progress) progress();
 }
 
 void computeFootprints(std::span<const Object> objects, std::span<const Mesh> meshes, const glm::mat4& view_projection,

@@ -42,7 +42,7 @@ uint32_t pastSeams(const SceneView& scene, const Mesh& mesh, uint32_t vnum)
 struct Candidates {
     const SceneView& scene;
     LodScratch& c;
-    const std::function<void()>& passed;  // after each pass over the candidates
+    const std::function<void()>& passed;  // after each block of candidates, on the pool's threads
     const Mesh& meshOf(size_t i) const { return scene.meshes[scene.objects[c.visible[i].object].mesh]; }
     uint32_t trianglesAt(size_t i, uint32_t raw) const
     {
@@ -83,9 +83,9 @@ uint64_t evaluate(const Candidates& k, std::span<const uint32_t> which, double t
                 if (raw != 0) sum += k.trianglesAt(i, raw);
             }
             sums[b] = sum;
+            k.passed();
         }
     });
-    k.passed();
     return std::accumulate(sums.begin(), sums.end(), uint64_t(0));
 }
 
@@ -197,8 +197,8 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
             c.coarse[i] = mesh.hasLod() ? mesh.min_vertex_count : mesh.vertex_count;
             c.fine[i] = mesh.vertex_count;
         }
+        passed();
     });
-    passed();
     Candidates k{scene, c, passed};
     uint64_t full = 0;
     float largest = 0.0f;
@@ -214,8 +214,7 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
     if (full > budget) {
         tau = fittingThreshold(k, budget, largest, pool);
     } else {
-        std::swap(c.coarse, c.fine);
-        for (size_t i = 0; i < n; ++i) c.fine[i] = c.coarse[i];
+        c.coarse = c.fine;
     }
     if (max_error_pixels > tau) {
         // Coarser than the budget needs: search between nothing and the budget's answer.

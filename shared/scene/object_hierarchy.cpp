@@ -125,7 +125,8 @@ void validateHierarchy(const HierarchyView& h, std::span<const Object> objects, 
 }
 
 void markVisibleObjects(const HierarchyView& h, std::span<const Object> objects, const glm::mat4& vp, ThreadPool& pool,
-                        const std::function<bool(uint32_t)>& visible, std::span<uint8_t> accepted)
+                        const std::function<bool(uint32_t)>& visible, std::span<uint8_t> accepted,
+                        const std::function<void()>& progress)
 {
     std::memset(accepted.data(), 0, accepted.size());
     if (h.empty() || objects.empty()) return;
@@ -171,6 +172,7 @@ void markVisibleObjects(const HierarchyView& h, std::span<const Object> objects,
                 for (uint32_t c = node.first + 2; c-- > node.first;)
                     if (!outsideFrustum(shifted(h.nodes[c].bounds, offset), vp)) stack.push_back(c);
             }
+            if (progress) progress();
         }
     });
 }

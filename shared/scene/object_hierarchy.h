@@ -70,8 +70,9 @@ void validateHierarchy(const HierarchyView& hierarchy, std::span<const Object> o
 // outside one clip plane of `view_projection`. The margin of that test keeps rounding from
 // skipping an object `visible` would accept, as long as `visible` rejects only boxes whose
 // corners all lie outside one plane (as projectBox does). `visible` runs on the pool's threads,
-// each object at most once.
+// each object at most once; so does `progress`, if given, after each subtree it walks.
 void markVisibleObjects(const HierarchyView& hierarchy, std::span<const Object> objects, const glm::mat4& view_projection,
-                        ThreadPool& pool, const std::function<bool(uint32_t)>& visible, std::span<uint8_t> accepted);
+                        ThreadPool& pool, const std::function<bool(uint32_t)>& visible, std::span<uint8_t> accepted,
+                        const std::function<void()>& progress = {});
 
 }  // namespace tessera
