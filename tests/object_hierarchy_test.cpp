@@ -64,7 +64,18 @@ TEST(ObjectHierarchy, BoundsContainTheirSubtreesAndEveryObjectIsInOneLeaf)
     SceneView view = scene.view();
     ASSERT_GT(view.hierarchy.nodes.size(), 1000u);
     EXPECT_NO_THROW(validateHierarchy(view.hierarchy, view.objects, "plant"));
-    for (const HierarchyNode& node : view.hierarchy.nodes) ASSERT_LE(node.count, kHierarchyLeafObjects);
+    for (const HierarchyNode& node : view.hierarchy.nodes) {
+        ASSERT_LE(node.count, kHierarchyLeafObjects);
+        if (node.leaf()) {
+            float largest = 0.0f;
+            for (uint32_t s = node.first; s < node.first + node.count; ++s)
+                largest = std::max(largest, view.objects[view.hierarchy.slots[s]].world_bounds.diagonal());
+            ASSERT_EQ(node.largest_diagonal, largest);  // the tightest bound, not just a bound
+        } else {
+            ASSERT_EQ(node.largest_diagonal, std::max(view.hierarchy.nodes[node.first].largest_diagonal,
+                                                      view.hierarchy.nodes[node.first + 1].largest_diagonal));
+        }
+    }
     // The same input, the same hierarchy.
     ObjectHierarchy again = buildObjectHierarchy(scene.objects);
     ASSERT_EQ(again.slots, scene.hierarchy.slots);
@@ -82,6 +93,7 @@ TEST(ObjectHierarchy, DamagedHierarchiesAreRejected)
     };
     rejected([](ObjectHierarchy& h) { h.nodes[1].bounds.max.x -= 1.0f; }, "a child's box shrunk");
     rejected([](ObjectHierarchy& h) { h.nodes[0].first = 0; }, "a cycle");
+    rejected([](ObjectHierarchy& h) { h.nodes[0].largest_diagonal *= 0.5f; }, "a largest object understated");
     rejected([](ObjectHierarchy& h) { h.slots[0] = h.slots[1]; }, "an object twice");
     rejected([](ObjectHierarchy& h) { h.copy_offsets.push_back(glm::vec3(1.0f)); }, "copies that do not fit the objects");
     for (HierarchyNode& node : scene.hierarchy.nodes)
@@ -143,16 +155,25 @@ TEST(ObjectHierarchy, SelectionWithItEqualsSelectionWithout)
     ASSERT_FALSE(a.hierarchy.empty());
     ASSERT_TRUE(b.hierarchy.empty());
     ThreadPool pool(2);
+    // la and lb are reused from frame to frame, as a worker does; `fresh` is not.
     LodSelection la, lb;
+    uint64_t dropped = 0;
     for (const Camera& camera : randomCameras(a.bounds, 20, 4)) {
-        for (uint64_t budget : {uint64_t(20'000), uint64_t(400'000)}) {
+        for (uint64_t budget : {uint64_t(2'000), uint64_t(20'000), uint64_t(100'000), uint64_t(400'000)}) {
             selectLod(a, camera, kWidth, kHeight, budget, pool, la);
             selectLod(b, camera, kWidth, kHeight, budget, pool, lb);
             ASSERT_EQ(la.vertices, lb.vertices);
             ASSERT_EQ(la.footprints, lb.footprints);
             ASSERT_EQ(selectionHash(la), selectionHash(lb));
+            LodSelection fresh;
+            selectLod(a, camera, kWidth, kHeight, budget, pool, fresh);
+            ASSERT_EQ(fresh.vertices, la.vertices);
+            ASSERT_EQ(fresh.triangles, la.triangles);
+            ASSERT_EQ(selectionHash(fresh), selectionHash(la));
+            dropped += la.dropped_objects;
         }
     }
+    EXPECT_GT(dropped, 0u);  // thresholds large enough to leave subtrees out were tried
 }
 
 }  // namespace

@@ -18,6 +18,27 @@ uint64_t trianglesIn(std::span<const ObjectFootprint> footprints, const PixelRec
     return sum;
 }
 
+bool footprintOf(const Object& object, uint32_t index, uint32_t triangles, const glm::mat4& view_projection,
+                 uint32_t width, uint32_t height, ObjectFootprint& out)
+{
+    if (triangles == 0) return false;
+    ScreenExtent extent = projectBox(object.world_bounds, view_projection, width, height);
+    if (extent.kind == ScreenExtent::Kind::Outside) return false;
+    float w = float(width), h = float(height);
+    ObjectFootprint f{0.0f, 0.0f, w, h, triangles, index};
+    // A non-finite corner (a degenerate matrix) is taken as covering everything.
+    if (extent.kind == ScreenExtent::Kind::Partial && std::isfinite(extent.min.x) && std::isfinite(extent.min.y) &&
+        std::isfinite(extent.max.x) && std::isfinite(extent.max.y)) {
+        f.x0 = std::clamp(extent.min.x, 0.0f, w);
+        f.y0 = std::clamp(extent.min.y, 0.0f, h);
+        f.x1 = std::clamp(extent.max.x, 0.0f, w);
+        f.y1 = std::clamp(extent.max.y, 0.0f, h);
+        if (!overlaps(f, PixelRect{0, 0, width, height})) return false;  // touches the screen's far edge only
+    }
+    out = f;
+    return true;
+}
+
 // Every overload: `triangles_of(i)` gives object i's T. Each object's footprint is written to
 // its own slot in parallel, then the kept ones are packed in object order.
 template <typename TrianglesOf>
@@ -26,28 +47,10 @@ static void footprintsOf(std::span<const Object> objects, const HierarchyView& h
                          FootprintScratch& scratch, std::vector<ObjectFootprint>& out,
                          const std::function<void()>& progress = {})
 {
-    PixelRect screen{0, 0, width, height};
-    float w = float(width), h = float(height);
     scratch.all.resize(objects.size());
     scratch.kept.resize(objects.size());
-    // Object i's footprint into its slot; false if it has none.
     auto footprint = [&](size_t i) {
-        uint32_t t = triangles_of(i);
-        if (t == 0) return false;
-        ScreenExtent extent = projectBox(objects[i].world_bounds, view_projection, width, height);
-        ObjectFootprint f{0.0f, 0.0f, w, h, t, uint32_t(i)};
-        if (extent.kind == ScreenExtent::Kind::Outside) return false;
-        // A non-finite corner (a degenerate matrix) is taken as covering everything.
-        if (extent.kind == ScreenExtent::Kind::Partial && std::isfinite(extent.min.x) && std::isfinite(extent.min.y) &&
-            std::isfinite(extent.max.x) && std::isfinite(extent.max.y)) {
-            f.x0 = std::clamp(extent.min.x, 0.0f, w);
-            f.y0 = std::clamp(extent.min.y, 0.0f, h);
-            f.x1 = std::clamp(extent.max.x, 0.0f, w);
-            f.y1 = std::clamp(extent.max.y, 0.0f, h);
-            if (!overlaps(f, screen)) return false;  // touches the screen's far edge only
-        }
-        scratch.all[i] = f;
-        return true;
+        return footprintOf(objects[i], uint32_t(i), triangles_of(i), view_projection, width, height, scratch.all[i]);
     };
     if (!hierarchy.empty() && hierarchy.block_objects * uint64_t(hierarchy.copy_offsets.size()) == objects.size()) {
         markVisibleObjects(hierarchy, objects, view_projection, pool, [&](uint32_t i) { return footprint(i); }, scratch.kept,

@@ -49,6 +49,11 @@ inline bool overlaps(const ObjectFootprint& footprint, const PixelRect& region);
 // region's load (an object straddling regions counts in each, since each must draw it).
 uint64_t trianglesIn(std::span<const ObjectFootprint> footprints, const PixelRect& region);
 
+// Object `index`'s footprint with T = `triangles` into `out`, by the rules below; false (and
+// `out` untouched) when it has none.
+bool footprintOf(const Object& object, uint32_t index, uint32_t triangles, const glm::mat4& view_projection,
+                 uint32_t screen_width, uint32_t screen_height, ObjectFootprint& out);
+
 // One footprint per object that can be on screen with T > 0, in object order (identical for
 // any number of threads). T = meshes[object.mesh].index_count / 3. Objects projectBox calls
 // Outside are dropped; Unbounded ones (a corner at or behind the eye) cover the whole screen;

@@ -7,6 +7,7 @@
 #include <numeric>
 #include <span>
 
+#include <glm/gtx/component_wise.hpp>
 #include <xxhash.h>
 
 #include "util/error.h"
@@ -52,6 +53,13 @@ struct Candidates {
     }
 };
 
+uint64_t fullTriangles(const Candidates& k)
+{
+    uint64_t full = 0;
+    for (size_t i = 0; i < k.c.visible.size(); ++i) full += k.trianglesAt(i, k.c.fine[i]);
+    return full;
+}
+
 // A candidate's vNum at threshold `tau` (before the seam rule), searched within its bracket;
 // 0 when it is no larger than tau on screen: not drawing it is then within the threshold.
 uint32_t vertexCountAt(const Candidates& k, size_t i, double tau)
@@ -89,20 +97,185 @@ uint64_t evaluate(const Candidates& k, std::span<const uint32_t> which, double t
     return std::accumulate(sums.begin(), sums.end(), uint64_t(0));
 }
 
-// The smallest threshold (as float bits, bisected) whose selection fits `budget`, leaving the
-// answer at it in c.coarse. `largest` is the largest candidate's size on screen: at it nothing
-// is drawn, which fits. Stops early once the unused part is below 1/4096 of the budget.
+// One frame's view: what every walk over the objects needs.
+struct Frame {
+    const SceneView& scene;
+    glm::mat4 view_projection;
+    ErrorProjection projection;
+    uint32_t width, height;
+    std::function<void()> passed;
+};
+
+// How an object is seen: the projected error of one mesh unit, and its size on screen.
+struct Seen {
+    double pixels_per_unit;
+    float size_pixels;
+};
+
+// The size on screen of a box whose nearest point projects `per_world_unit` pixels per unit.
+float sizeAt(const Aabb& box, double per_world_unit)
+{
+    return float(std::min(double(box.diagonal()) * per_world_unit, 1e30));
+}
+
+float sizeOnScreen(const ErrorProjection& projection, const Aabb& box)
+{
+    return sizeAt(box, projection.scaleAt(projection.nearestDepth(box)));
+}
+
+double pixelsPerUnit(const Object& object, double per_world_unit)
+{
+    double scale = per_world_unit * largestScale(object);
+    return std::isfinite(scale) && scale > 0.0 ? scale : std::numeric_limits<double>::max();
+}
+
+// A bound on sizeOnScreen of every object below `node`, whose box moved to its copy is `box`:
+// no object's diagonal is longer and none is nearer. The objects' boxes were moved by the
+// same offset, which may round their diagonals and depths by an ulp of the coordinates; the
+// margins cover that and the rounding of the two computations.
+double largestOnScreen(const ErrorProjection& projection, const HierarchyNode& node, const Aabb& box)
+{
+    double coordinates = double(std::max(glm::compMax(glm::abs(box.min)), glm::compMax(glm::abs(box.max))));
+    double slack = 1e-6 * coordinates;
+    double depth = std::max(projection.nearestDepth(box) - slack, projection.nearPlane());
+    return (double(node.largest_diagonal) + slack) * projection.scaleAt(depth) * (1.0 + 1e-4);
+}
+
+// Calls visit(footprint, seen, thread) for every object in view that is larger on screen than
+// `tau` (every object in view when tau < 0). With a hierarchy it walks only the subtrees that
+// may hold one: a box holds boxes no larger on screen than itself (larger diagonal, nearer
+// depth).
+template <typename Visit>
+void forEachLargerThan(const Frame& f, double tau, ThreadPool& pool, Visit&& visit)
+{
+    const SceneView& scene = f.scene;
+    auto consider = [&](uint32_t o, uint32_t thread) {
+        const Object& object = scene.objects[o];
+        double per_world_unit = f.projection.scaleAt(f.projection.nearestDepth(object.world_bounds));
+        float size = sizeAt(object.world_bounds, per_world_unit);
+        if (!(double(size) > tau)) return;
+        ObjectFootprint footprint;
+        if (footprintOf(object, o, scene.meshes[object.mesh].triangleCount(), f.view_projection, f.width, f.height, footprint))
+            visit(footprint, Seen{pixelsPerUnit(object, per_world_unit), size}, thread);
+    };
+    const HierarchyView& h = scene.hierarchy;
+    if (!h.empty() && h.block_objects * uint64_t(h.copy_offsets.size()) == scene.objects.size()) {
+        auto enter = [&](const HierarchyNode& node, const Aabb& box) {
+            return largestOnScreen(f.projection, node, box) > tau;
+        };
+        visitObjectsInView(h, f.view_projection, pool, enter, consider, f.passed);
+    } else {
+        pool.parallelFor(scene.objects.size(), kMinChunk, [&](size_t begin, size_t end, uint32_t thread) {
+            for (size_t i = begin; i < end; ++i) consider(uint32_t(i), thread);
+            f.passed();
+        });
+    }
+}
+
+// The triangles of the selection at threshold `tau`, by one walk (an exact integer sum), and
+// the objects it draws into `found` (one list per thread, in no particular order).
+uint64_t walkAt(const Frame& f, double tau, ThreadPool& pool, std::vector<std::vector<ObjectFootprint>>& found)
+{
+    std::vector<uint64_t> sums(pool.size(), 0);
+    found.resize(pool.size());
+    for (auto& part : found) part.clear();
+    forEachLargerThan(f, tau, pool, [&](const ObjectFootprint& footprint, const Seen& seen, uint32_t thread) {
+        found[thread].push_back(footprint);
+        const Mesh& mesh = f.scene.meshes[f.scene.objects[footprint.object].mesh];
+        if (!mesh.hasLod()) {
+            sums[thread] += fullDetailOf(f.scene, mesh).triangles;
+            return;
+        }
+        uint32_t raw = vertexCountWithin(f.scene.lod_steps.data() + mesh.first_vertex, mesh.min_vertex_count,
+                                         mesh.vertex_count, tau / seen.pixels_per_unit);
+        sums[thread] += f.scene.lod_steps[mesh.first_vertex + pastSeams(f.scene, mesh, raw) - 1].triangles;
+    });
+    return std::accumulate(sums.begin(), sums.end(), uint64_t(0));
+}
+
+// Below this (pixels) the halving stops and every object in view is a candidate.
+constexpr double kSmallestThreshold = 1.0 / 1024.0;
+
+// The thresholds the bisection runs between: `low` too fine for the budget (or -1: none is),
+// `high` fitting it. Halves from the largest size on screen until the budget no longer fits,
+// each step a walk that visits only what is larger than its threshold, so the cost grows with
+// what can be seen at the screen's resolution and not with the object count.
+struct Bracket {
+    double low = -1.0, high = 0.0;
+    bool limit_fits = false;  // the error limit is the low end, and the budget fits at it
+};
+
+// Leaves in c.found the objects of the walk at `low` when low >= 0.
+Bracket bracketThreshold(const Frame& f, uint64_t budget, double stop_at, ThreadPool& pool, LodScratch& c)
+{
+    Bracket b;
+    float largest = 0.0f;
+    const HierarchyView& h = f.scene.hierarchy;
+    if (!h.empty() && h.block_objects * uint64_t(h.copy_offsets.size()) == f.scene.objects.size()) {
+        for (const glm::vec3& offset : h.copy_offsets) {
+            double bound = largestOnScreen(f.projection, h.nodes[0], {h.nodes[0].bounds.min + offset, h.nodes[0].bounds.max + offset});
+            largest = std::max(largest, float(std::min(bound, 1e30)));
+        }
+    } else {
+        for (const Object& object : f.scene.objects) largest = std::max(largest, sizeOnScreen(f.projection, object.world_bounds));
+    }
+    // A power of two at least as large as every object with its margin: nothing drawn fits.
+    b.high = std::exp2(std::ceil(std::log2(std::max(double(largest), 1e-30) * 1.001)));
+    for (double tau = b.high / 2.0; tau >= kSmallestThreshold; tau /= 2.0) {
+        if (stop_at > 0.0 && tau <= stop_at) {  // no threshold below the error limit is wanted
+            b.low = stop_at;
+            b.limit_fits = walkAt(f, stop_at, pool, c.found) <= budget;
+            return b;
+        }
+        if (walkAt(f, tau, pool, c.found) > budget) {
+            b.low = tau;
+            return b;
+        }
+        b.high = tau;
+    }
+    return b;
+}
+
+// Fills the candidates from the objects c.found holds, in object order.
+void gatherCandidates(const Frame& f, ThreadPool& pool, LodScratch& c)
+{
+    c.visible.clear();
+    for (const auto& part : c.found) c.visible.insert(c.visible.end(), part.begin(), part.end());
+    std::sort(c.visible.begin(), c.visible.end(), [](const ObjectFootprint& a, const ObjectFootprint& b) { return a.object < b.object; });
+    const size_t n = c.visible.size();
+    c.pixels_per_unit.resize(n);
+    c.size_pixels.resize(n);
+    for (auto* v : {&c.coarse, &c.fine, &c.middle}) v->resize(n);
+    pool.parallelFor(n, kMinChunk, [&](size_t begin, size_t end, uint32_t) {
+        for (size_t i = begin; i < end; ++i) {
+            const Object& object = f.scene.objects[c.visible[i].object];
+            const Mesh& mesh = f.scene.meshes[object.mesh];
+            double per_world_unit = f.projection.scaleAt(f.projection.nearestDepth(object.world_bounds));
+            c.pixels_per_unit[i] = pixelsPerUnit(object, per_world_unit);
+            c.size_pixels[i] = sizeAt(object.world_bounds, per_world_unit);
+            c.coarse[i] = mesh.hasLod() ? mesh.min_vertex_count : mesh.vertex_count;
+            c.fine[i] = mesh.vertex_count;
+        }
+        f.passed();
+    });
+}
+
+// The smallest threshold in (bracket.low, bracket.high] (as float bits, bisected) whose
+// selection fits `budget`, leaving the answer at it in c.coarse. Stops early once the unused
+// part is below 1/4096 of the budget.
 //
 // Candidates whose answer no threshold left in the interval can change (dropped below its low
 // end, or the same vNum at both ends) leave the passes, their triangles kept as a constant:
 // most of a large scene settles within a few passes.
-float fittingThreshold(const Candidates& k, uint64_t budget, float largest, ThreadPool& pool)
+float fittingThreshold(const Candidates& k, uint64_t budget, const Bracket& bracket, ThreadPool& pool)
 {
     LodScratch& c = k.c;
-    uint32_t fits = std::bit_cast<uint32_t>(largest), too_fine = 0;
-    std::fill(c.coarse.begin(), c.coarse.end(), 0u);  // the answer at `largest`: nothing drawn
+    uint32_t fits = std::bit_cast<uint32_t>(float(bracket.high));
+    uint32_t too_fine = bracket.low < 0.0 ? 0u : std::bit_cast<uint32_t>(float(bracket.low));
     c.active.resize(c.visible.size());
     std::iota(c.active.begin(), c.active.end(), 0u);
+    evaluate(k, c.active, bracket.high, pool);  // the answer at the fitting end
+    c.coarse.swap(c.middle);
     uint64_t settled = 0;  // triangles of the candidates that left
     const uint64_t slack = budget / 4096;
     while (fits - too_fine > 1) {
@@ -147,9 +320,9 @@ ErrorProjection::ErrorProjection(const Camera& camera, uint32_t screen_width, ui
     focal_stretch_ = focal * std::sqrt(1.0 + tan_x * tan_x + tan_y * tan_y);
 }
 
-double ErrorProjection::nearestDepth(const Object& object) const
+double ErrorProjection::nearestDepth(const Aabb& box) const
 {
-    glm::dvec3 center(object.world_bounds.center()), half(object.world_bounds.size() * 0.5f);
+    glm::dvec3 center(box.center()), half(box.size() * 0.5f);
     double depth = glm::dot(center - eye_, forward_) - glm::dot(half, glm::abs(forward_));
     return std::max(depth, near_plane_);
 }
@@ -169,50 +342,38 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
     };
     const size_t count = scene.objects.size();
     LodScratch& c = out.scratch;
-    out.vertices.assign(count, 0);
-    out.triangles.assign(count, 0);
+    // The per-object arrays are as long as the scene, but only the last selection's drawn
+    // objects hold anything: clearing just those keeps the cost with what is seen.
+    if (out.vertices.size() == count && out.triangles.size() == count) {
+        for (uint32_t o : c.written) out.vertices[o] = out.triangles[o] = 0;
+    } else {
+        out.vertices.assign(count, 0);
+        out.triangles.assign(count, 0);
+    }
+    c.written.clear();
     out.footprints.clear();
     out.budget = budget;
     out.error_limit = max_error_pixels;
     out.selected_triangles = out.visible_objects = out.dropped_objects = 0;
     out.threshold_pixels = out.max_error_pixels = out.mean_error_pixels = 0.0;
 
-    // Visibility as the balancer sees it: an object is visible when it has a footprint.
-    glm::mat4 vp = viewProjection(camera, float(screen_width) / float(screen_height));
-    computeFootprints(scene.objects, scene.meshes, vp, screen_width, screen_height, pool, c.footprints, c.visible, scene.hierarchy,
-                      progress);
+    // Only objects larger on screen than the bracket's low end can be drawn at any threshold
+    // the bisection tries: they are the candidates, found by walking the hierarchy.
+    const Frame frame{scene, viewProjection(camera, float(screen_width) / float(screen_height)),
+                      ErrorProjection(camera, screen_width, screen_height), screen_width, screen_height, passed};
+    Bracket bracket;
+    if (budget != kFullDetail) bracket = bracketThreshold(frame, budget, max_error_pixels, pool, c);
+    if (bracket.low < 0.0) walkAt(frame, -1.0, pool, c.found);  // every object in view
+    gatherCandidates(frame, pool, c);
     const size_t n = c.visible.size();
-    const ErrorProjection projection(camera, screen_width, screen_height);
-    c.pixels_per_unit.resize(n);
-    c.size_pixels.resize(n);
-    for (auto* v : {&c.coarse, &c.fine, &c.middle}) v->resize(n);
-    pool.parallelFor(n, kMinChunk, [&](size_t begin, size_t end, uint32_t) {
-        for (size_t i = begin; i < end; ++i) {
-            const Object& object = scene.objects[c.visible[i].object];
-            const Mesh& mesh = scene.meshes[object.mesh];
-            double per_world_unit = projection.scaleAt(projection.nearestDepth(object));
-            double scale = per_world_unit * largestScale(object);
-            c.pixels_per_unit[i] = std::isfinite(scale) && scale > 0.0 ? scale : std::numeric_limits<double>::max();
-            c.size_pixels[i] = float(std::min(double(object.world_bounds.diagonal()) * per_world_unit, 1e30));
-            c.coarse[i] = mesh.hasLod() ? mesh.min_vertex_count : mesh.vertex_count;
-            c.fine[i] = mesh.vertex_count;
-        }
-        passed();
-    });
     Candidates k{scene, c, passed};
-    uint64_t full = 0;
-    float largest = 0.0f;
-    for (size_t i = 0; i < n; ++i) {
-        full += k.trianglesAt(i, c.fine[i]);
-        largest = std::max(largest, c.size_pixels[i]);
-    }
     out.visible_objects = n;
 
     // Full detail when it fits and no error limit asks for less (tau = 0 would also coarsen
     // steps of zero error).
     double tau = 0.0;
-    if (full > budget) {
-        tau = fittingThreshold(k, budget, largest, pool);
+    if (!bracket.limit_fits && (bracket.low >= 0.0 || (budget != kFullDetail && fullTriangles(k) > budget))) {
+        tau = fittingThreshold(k, budget, bracket, pool);
     } else {
         c.coarse = c.fine;
     }
@@ -239,6 +400,7 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
             uint32_t vnum = mesh.hasLod() ? pastSeams(scene, mesh, c.coarse[i]) : mesh.vertex_count;
             out.vertices[object] = vnum;
             out.triangles[object] = k.trianglesAt(i, vnum);
+            c.written.push_back(object);
             error = mesh.hasLod() ? double(scene.lod_steps[mesh.first_vertex + vnum - 1].error) * c.pixels_per_unit[i] : 0.0;
         } else {
             ++out.dropped_objects;
@@ -260,7 +422,17 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
 
 uint64_t selectionHash(const LodSelection& lod)
 {
-    return XXH3_64bits(lod.vertices.data(), lod.vertices.size() * sizeof(uint32_t));
+    // (object, vNum) of every object drawn, in object order: the same as hashing the whole
+    // vNum array, at the cost of what is drawn.
+    XXH3_state_t* state = XXH3_createState();
+    XXH3_64bits_reset(state);
+    for (uint32_t o : lod.scratch.written) {
+        uint32_t pair[2] = {o, lod.vertices[o]};
+        XXH3_64bits_update(state, pair, sizeof pair);
+    }
+    uint64_t hash = XXH3_64bits_digest(state);
+    XXH3_freeState(state);
+    return hash;
 }
 
 uint64_t parseTriangleBudget(const std::string& text, const char* option)

@@ -44,6 +44,8 @@ struct LodScratch {
     // two ends of the threshold interval, and the one at its middle.
     std::vector<uint32_t> coarse, fine, middle;
     std::vector<uint32_t> active;  // the candidates whose answer the bisection has not settled
+    std::vector<uint32_t> written;  // the objects given a vNum, ascending: all that is not 0
+    std::vector<std::vector<ObjectFootprint>> found;  // per thread: what the last walk drew
 };
 
 struct LodSelection {
@@ -80,7 +82,9 @@ public:
     double scaleAt(double depth) const { return focal_stretch_ / depth; }
     // The depth at which `object` is nearest the eye along the view direction, at least the
     // near plane: what its projected error is measured at.
-    double nearestDepth(const Object& object) const;
+    double nearestDepth(const Object& object) const { return nearestDepth(object.world_bounds); }
+    double nearestDepth(const Aabb& box) const;
+    double nearPlane() const { return near_plane_; }
 
 private:
     double focal_stretch_;  // F * c

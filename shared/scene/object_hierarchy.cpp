@@ -23,11 +23,14 @@ struct Builder {
     void build(uint32_t at, uint32_t begin, uint32_t end)
     {
         Aabb box, centres;
+        float largest = 0.0f;
         for (uint32_t i = begin; i < end; ++i) {
             box.extend(objects[order[i]].world_bounds);
             centres.extend(centre(order[i]));
+            largest = std::max(largest, objects[order[i]].world_bounds.diagonal());
         }
         out.nodes[at].bounds = box;
+        out.nodes[at].largest_diagonal = largest;
         if (end - begin <= kHierarchyLeafObjects) {
             std::sort(order.begin() + begin, order.begin() + end);
             out.nodes[at].first = uint32_t(out.slots.size());
@@ -52,10 +55,14 @@ struct Builder {
     }
 };
 
-// Whether every corner of `box` lies outside one clip plane, by a margin that covers rounding.
-bool outsideFrustum(const Aabb& box, const glm::mat4& vp)
+// Where `box` lies against the view frustum, by margins that cover rounding: Outside when
+// every corner lies outside one clip plane, Inside when every corner lies inside all of them
+// (so every box within it does too, and its subtree needs no more tests).
+enum class Frustum { Outside, Straddles, Inside };
+
+Frustum classify(const Aabb& box, const glm::mat4& vp)
 {
-    int left = 0, right = 0, above = 0, below = 0, behind = 0;
+    int left = 0, right = 0, above = 0, below = 0, behind = 0, inside = 0;
     for (int c = 0; c < 8; ++c) {
         glm::vec3 p((c & 1) ? box.max.x : box.min.x, (c & 2) ? box.max.y : box.min.y, (c & 4) ? box.max.z : box.min.z);
         glm::vec4 clip = vp * glm::vec4(p, 1.0f);
@@ -65,8 +72,11 @@ bool outsideFrustum(const Aabb& box, const glm::mat4& vp)
         above += clip.y < -clip.w - margin;
         below += clip.y > clip.w + margin;
         behind += clip.w < 1e-6f - margin;
+        inside += clip.x > -clip.w + margin && clip.x < clip.w - margin && clip.y > -clip.w + margin &&
+                  clip.y < clip.w - margin && clip.w > 1e-6f + 2.0f * margin;
     }
-    return left == 8 || right == 8 || above == 8 || below == 8 || behind == 8;
+    if (left == 8 || right == 8 || above == 8 || below == 8 || behind == 8) return Frustum::Outside;
+    return inside == 8 ? Frustum::Inside : Frustum::Straddles;
 }
 
 Aabb shifted(const Aabb& box, const glm::vec3& offset) { return {box.min + offset, box.max + offset}; }
@@ -97,6 +107,8 @@ void validateHierarchy(const HierarchyView& h, std::span<const Object> objects, 
     if (h.slots.size() != h.block_objects) failInput("{}: the hierarchy lists {} objects of {}", source, h.slots.size(), h.block_objects);
     for (const glm::vec3& o : h.copy_offsets)
         if (!std::isfinite(o.x) || !std::isfinite(o.y) || !std::isfinite(o.z)) failInput("{}: a copy offset is not finite", source);
+    for (const HierarchyNode& node : h.nodes)
+        if (!std::isfinite(node.largest_diagonal)) failInput("{}: a hierarchy node's largest diagonal is not finite", source);
     std::vector<uint8_t> seen(h.block_objects, 0);
     for (size_t n = 0; n < h.nodes.size(); ++n) {
         const HierarchyNode& node = h.nodes[n];
@@ -107,7 +119,8 @@ void validateHierarchy(const HierarchyView& h, std::span<const Object> objects, 
                 if (o >= h.block_objects || seen[o]++ || (i > node.first && h.slots[i - 1] >= o))
                     failInput("{}: hierarchy leaf {} lists object {} out of order, twice or out of range", source, n, o);
                 const Aabb& box = objects[o].world_bounds;
-                if (glm::any(glm::lessThan(box.min, node.bounds.min)) || glm::any(glm::greaterThan(box.max, node.bounds.max)))
+                if (glm::any(glm::lessThan(box.min, node.bounds.min)) || glm::any(glm::greaterThan(box.max, node.bounds.max)) ||
+                    !(box.diagonal() <= node.largest_diagonal))
                     failInput("{}: hierarchy node {} does not contain object {}", source, n, o);
             }
         } else {
@@ -115,7 +128,8 @@ void validateHierarchy(const HierarchyView& h, std::span<const Object> objects, 
                 failInput("{}: hierarchy node {} has children outside the tree", source, n);
             for (uint32_t c = node.first; c < node.first + 2; ++c) {
                 const Aabb& box = h.nodes[c].bounds;
-                if (glm::any(glm::lessThan(box.min, node.bounds.min)) || glm::any(glm::greaterThan(box.max, node.bounds.max)))
+                if (glm::any(glm::lessThan(box.min, node.bounds.min)) || glm::any(glm::greaterThan(box.max, node.bounds.max)) ||
+                    !(h.nodes[c].largest_diagonal <= node.largest_diagonal))
                     failInput("{}: hierarchy node {} does not contain its child {}", source, n, c);
             }
         }
@@ -124,19 +138,24 @@ void validateHierarchy(const HierarchyView& h, std::span<const Object> objects, 
         failInput("{}: the hierarchy's leaves miss some objects", source);
 }
 
-void markVisibleObjects(const HierarchyView& h, std::span<const Object> objects, const glm::mat4& vp, ThreadPool& pool,
-                        const std::function<bool(uint32_t)>& visible, std::span<uint8_t> accepted,
+void visitObjectsInView(const HierarchyView& h, const glm::mat4& vp, ThreadPool& pool,
+                        const std::function<bool(const HierarchyNode&, const Aabb&)>& enter, const std::function<void(uint32_t, uint32_t)>& visit,
                         const std::function<void()>& progress)
 {
-    std::memset(accepted.data(), 0, accepted.size());
-    if (h.empty() || objects.empty()) return;
-    // Work items: (copy, node) pairs a few levels down, enough to keep every thread busy.
+    if (h.empty()) return;
+    // A node to walk into, and whether it lies wholly inside the frustum.
     struct Item {
         uint32_t copy, node;
+        bool inside;
     };
+    auto wanted = [&](uint32_t copy, uint32_t node, bool inside, std::vector<Item>& into) {
+        Aabb box = shifted(h.nodes[node].bounds, h.copy_offsets[copy]);
+        Frustum where = inside ? Frustum::Inside : classify(box, vp);
+        if (where != Frustum::Outside && (!enter || enter(h.nodes[node], box))) into.push_back({copy, node, where == Frustum::Inside});
+    };
+    // Work items: (copy, node) pairs a few levels down, enough to keep every thread busy.
     std::vector<Item> items, next;
-    for (uint32_t k = 0; k < h.copy_offsets.size(); ++k)
-        if (!outsideFrustum(shifted(h.nodes[0].bounds, h.copy_offsets[k]), vp)) items.push_back({k, 0});
+    for (uint32_t k = 0; k < h.copy_offsets.size(); ++k) wanted(k, 0, false, items);
     while (items.size() < 16 * size_t(pool.size()) && !items.empty()) {
         next.clear();
         bool split = false;
@@ -147,34 +166,39 @@ void markVisibleObjects(const HierarchyView& h, std::span<const Object> objects,
                 continue;
             }
             split = true;
-            for (uint32_t c = node.first; c < node.first + 2; ++c)
-                if (!outsideFrustum(shifted(h.nodes[c].bounds, h.copy_offsets[item.copy]), vp)) next.push_back({item.copy, c});
+            for (uint32_t c = node.first; c < node.first + 2; ++c) wanted(item.copy, c, item.inside, next);
         }
         items.swap(next);
         if (!split) break;
     }
-    pool.parallelFor(items.size(), 1, [&](size_t begin, size_t end, uint32_t) {
-        std::vector<uint32_t> stack;
+    if (items.empty()) return;
+    pool.parallelFor(items.size(), 1, [&](size_t begin, size_t end, uint32_t thread) {
+        std::vector<Item> stack;
         for (size_t i = begin; i < end; ++i) {
-            const glm::vec3& offset = h.copy_offsets[items[i].copy];
             const uint32_t base = items[i].copy * h.block_objects;
-            stack.assign(1, items[i].node);
+            stack.assign(1, items[i]);
             while (!stack.empty()) {
-                const HierarchyNode& node = h.nodes[stack.back()];
+                Item item = stack.back();
                 stack.pop_back();
+                const HierarchyNode& node = h.nodes[item.node];
                 if (node.leaf()) {
-                    for (uint32_t s = node.first; s < node.first + node.count; ++s) {
-                        uint32_t o = base + h.slots[s];
-                        accepted[o] = visible(o) ? 1 : 0;
-                    }
+                    for (uint32_t s = node.first; s < node.first + node.count; ++s) visit(base + h.slots[s], thread);
                     continue;
                 }
-                for (uint32_t c = node.first + 2; c-- > node.first;)
-                    if (!outsideFrustum(shifted(h.nodes[c].bounds, offset), vp)) stack.push_back(c);
+                for (uint32_t c = node.first + 2; c-- > node.first;) wanted(item.copy, c, item.inside, stack);
             }
             if (progress) progress();
         }
     });
+}
+
+void markVisibleObjects(const HierarchyView& h, std::span<const Object> objects, const glm::mat4& vp, ThreadPool& pool,
+                        const std::function<bool(uint32_t)>& visible, std::span<uint8_t> accepted,
+                        const std::function<void()>& progress)
+{
+    std::memset(accepted.data(), 0, accepted.size());
+    if (objects.empty()) return;
+    visitObjectsInView(h, vp, pool, {}, [&](uint32_t o, uint32_t) { accepted[o] = visible(o) ? 1 : 0; }, progress);
 }
 
 }  // namespace tessera

@@ -32,9 +32,14 @@ struct HierarchyNode {
     Aabb bounds;         // of every object below it, in the block's (copy 0's) world space
     uint32_t first = 0;  // inner: first child; leaf: first slot
     uint32_t count = 0;  // inner: 0; leaf: objects in it
+    // The largest diagonal of an object's box below it: with the box's nearest depth, a bound
+    // on how large any of them is on screen, so walks that want only large objects stop at
+    // subtrees of small ones however far those spread.
+    float largest_diagonal = 0.0f;
+    uint32_t reserved = 0;
     bool leaf() const { return count != 0; }
 };
-static_assert(sizeof(HierarchyNode) == 32);
+static_assert(sizeof(HierarchyNode) == 40);
 
 inline constexpr uint32_t kHierarchyLeafObjects = 8;  // at most, per leaf
 
@@ -71,6 +76,15 @@ void validateHierarchy(const HierarchyView& hierarchy, std::span<const Object> o
 // skipping an object `visible` would accept, as long as `visible` rejects only boxes whose
 // corners all lie outside one plane (as projectBox does). `visible` runs on the pool's threads,
 // each object at most once; so does `progress`, if given, after each subtree it walks.
+// Calls visit(object, thread) (the object's index in the whole scene; the pool's thread
+// index) for every object below the nodes that do not lie wholly outside one clip plane of
+// `view_projection` (with the margin above) and that `enter`, if given, accepts: it sees the
+// node and its box moved to its copy, and may refuse a subtree for reasons of its own (one
+// whose objects are all too small on screen). Each object at most once; `progress`, if given, after each subtree.
+void visitObjectsInView(const HierarchyView& hierarchy, const glm::mat4& view_projection, ThreadPool& pool,
+                        const std::function<bool(const HierarchyNode&, const Aabb&)>& enter,
+                        const std::function<void(uint32_t, uint32_t)>& visit, const std::function<void()>& progress = {});
+
 void markVisibleObjects(const HierarchyView& hierarchy, std::span<const Object> objects, const glm::mat4& view_projection,
                         ThreadPool& pool, const std::function<bool(uint32_t)>& visible, std::span<uint8_t> accepted,
                         const std::function<void()>& progress = {});
