@@ -182,7 +182,7 @@ void addBenchLodCommand(CLI::App& bench)
     lod->add_option("--frames", options->frames, "Frames per run, evenly spaced along the walkthrough")->capture_default_str();
     lod->add_option("--quality-frames", options->quality_frames, "Frames compared with full detail for PSNR")
         ->check(CLI::Range(1u, 1000u))->capture_default_str();
-    lod->add_option("--device-memory", options->device_memory, "Device memory per worker (default: what the device reports)");
+    lod->add_option("--device-memory", options->device_memory, "Device memory per worker (default: what the run needs, up to what the device reports)");
     lod->add_flag("--compare", options->compare, "Also run LOD and balancing, LOD only and balancing only");
     lod->add_option("--compare-frames", options->compare_frames, "Frames of each comparison run")->capture_default_str();
     lod->callback([options] { benchLod(*options); });

@@ -190,7 +190,7 @@ void addRenderCommand(CLI::App& app)
                         "Stop refining LODs once no projected error exceeds this many pixels, even below the budget (0: off)")
         ->capture_default_str();
     command->add_option("--device-memory", options->device_memory,
-                        "Device memory each worker may allocate, e.g. 512M or 2G (default: what the device reports)");
+                        "Device memory each worker may allocate, e.g. 512M or 2G (default: what the run needs, up to what the device reports)");
     command->add_option("--display", options->display, "x11: every tile in its own window, presented by its worker; none: headless")
         ->capture_default_str();
     command->add_option("--out", options->out, "Directory for wall-FRAME.png and tile-J-FRAME.png")->capture_default_str();

@@ -31,7 +31,7 @@ PreparedScene prepareSceneFromOptions(const SceneOptions& options)
     policy.preprocess = options.preprocess;
     policy.dir = options.cache_dir;
     PreparedScene prepared = prepareScene(options.spec, policy);
-    prepared.scene.buildHierarchy();
+    if (prepared.scene.hierarchy.nodes.empty()) prepared.scene.buildHierarchy();  // not preprocessed, or no objects
     replicateScene(prepared.scene, rows, cols);
     double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     spdlog::info("scene ready in {:.2f} s: {} objects, {} meshes", seconds, prepared.scene.objects.size(), prepared.scene.meshes.size());

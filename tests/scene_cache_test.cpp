@@ -51,6 +51,7 @@ Scene tinyScene(bool lod)
     Scene scene = test::threeQuadInstances();
     scene.name = "three quads";
     if (lod) addSyntheticLod(scene);
+    scene.buildHierarchy();
     return scene;
 }
 
@@ -72,6 +73,9 @@ void expectBitExact(const Scene& a, const Scene& b)
     expectSameBytes(a.objects, b.objects, "objects");
     expectSameBytes(a.collapse_to, b.collapse_to, "collapse_to");
     expectSameBytes(a.lod_steps, b.lod_steps, "lod_steps");
+    expectSameBytes(a.hierarchy.nodes, b.hierarchy.nodes, "hierarchy nodes");
+    expectSameBytes(a.hierarchy.slots, b.hierarchy.slots, "hierarchy slots");
+    if (!a.hierarchy.nodes.empty()) EXPECT_EQ(a.hierarchy.block_objects, b.hierarchy.block_objects);
 }
 
 // A cache in memory that tests take apart: header and table fields are patched through copies
@@ -190,6 +194,8 @@ TEST(SceneCacheFormat, RoundTripIsBitExactWithLod)
 {
     Scene scene = test::randomScene(40, 8);
     addSyntheticLod(scene);
+    scene.buildHierarchy();
+    ASSERT_GT(scene.hierarchy.nodes.size(), 1u);
     SceneCacheRead read = decodeSceneCache(encodeSceneCache(scene, "random:40", 1), "x.tcache");
     ASSERT_TRUE(read.ok()) << read.error;
     expectBitExact(scene, read.scene);
@@ -325,7 +331,7 @@ TEST(SceneCacheCorruption, EveryFlippedBitOfTheHeaderAndTableIsDetected)
 TEST(SceneCacheCorruption, EveryFlippedBitOfEverySectionIsDetectedAndNamed)
 {
     CacheBytes c = encodeTiny(true);
-    const char* names[] = {"", "name", "vertices", "indices", "meshes", "objects", "collapse_to", "lod_steps"};
+    const char* names[] = {"", "name", "vertices", "indices", "meshes", "objects", "collapse_to", "lod_steps", "hierarchy_nodes", "hierarchy_slots"};
     for (size_t i = 0; i < kSceneCacheSectionCount; ++i) {
         SceneCacheSection s = c.entry(i);
         ASSERT_GT(s.bytes, 0u) << names[s.kind];
@@ -492,6 +498,18 @@ TEST(SceneCacheCorruption, SealedSceneLiesAreCaughtByTheSceneChecks)
         CacheBytes d = c;
         d.setElement<uint32_t>(K::collapse_to, 2, 3);  // upwards: remapping would never end
         expectRejected(d.decode(), "vertex 2 collapses into 3");
+    }
+    {
+        CacheBytes d = c;
+        HierarchyNode root = d.element<HierarchyNode>(K::hierarchy_nodes, 0);
+        root.bounds.max.x -= 0.5f;  // no longer holds every object
+        d.setElement(K::hierarchy_nodes, 0, root);
+        expectRejected(d.decode(), "does not contain object");
+    }
+    {
+        CacheBytes d = c;
+        d.setElement<uint32_t>(K::hierarchy_slots, 1, 0);  // object 0 twice, object 1 nowhere
+        expectRejected(d.decode(), "out of order, twice or out of range");
     }
     {
         CacheBytes d = c;

@@ -138,7 +138,8 @@ void planFrame(const SceneView& scene, const LodSelection& lod, const Canvas& ca
     }
 }
 
-void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneView& scene, uint64_t budget_bytes)
+void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneView& scene, uint64_t budget_bytes,
+                          uint64_t triangle_budget)
 {
     g.residency.reset(scene, 0);
     uint64_t table_bytes = std::max<uint64_t>(16, uint64_t(g.residency.tableEntries()) * sizeof(uint32_t));
@@ -148,8 +149,20 @@ void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneVi
                   double(budget_bytes) / double(1 << 20), double(table_bytes) / double(1 << 20));
     uint64_t rest = budget_bytes - table_bytes - slack;
 
-    // A tenth for the frame records, shared between jobs and chunks; no more jobs than objects.
-    uint64_t records = rest / 10;
+    // A tenth for the frame records, shared between jobs and chunks, but no more than a frame
+    // can use: a job per drawn object (at most one per triangle of N), and the chunks of N
+    // triangles spread over them (twice that, for the draws of objects straddling blocks).
+    uint64_t full_chunks = 0;
+    for (const Object& object : scene.objects) full_chunks += chunksOf(scene.meshes[object.mesh].triangleCount());
+    uint64_t most_jobs = std::min<uint64_t>(scene.objects.size(), triangle_budget);
+    uint64_t most_chunks = triangle_budget == UINT64_MAX ? full_chunks
+                                                         : std::min(full_chunks, triangle_budget / TESSERA_PAGE_TRIANGLES + most_jobs);
+    uint64_t records = std::min(rest / 10, most_jobs * sizeof(gpu::DrawJob) + most_chunks * kChunkRecordBytes + 4096);
+    // Reformed indices are packed chunk after chunk, and a page wastes less than one chunk's
+    // room, so N triangles fill at most twice the pages their indices take.
+    uint64_t most_output_pages = most_chunks;
+    if (triangle_budget != UINT64_MAX)
+        most_output_pages = std::min(most_output_pages, 2 * (triangle_budget * 3 * sizeof(uint32_t) / kPageBytes + 1));
     g.job_capacity = uint32_t(std::min<uint64_t>({scene.objects.size(), records / 2 / sizeof(gpu::DrawJob), UINT32_MAX}));
     g.job_capacity = std::max(g.job_capacity, 1u);
     g.chunk_capacity = uint32_t(std::min<uint64_t>((records - g.job_capacity * sizeof(gpu::DrawJob)) / kChunkRecordBytes, UINT32_MAX));
@@ -158,7 +171,7 @@ void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneVi
     uint64_t staging_reserve = std::min<uint64_t>(kStagingBytes, rest / 20);
 
     // The pool: the rest, but no more than one buffer can be, nor than the whole scene needs.
-    uint64_t full_pages = g.chunk_capacity;
+    uint64_t full_pages = std::min<uint64_t>(g.chunk_capacity, most_output_pages);
     for (const Mesh& mesh : scene.meshes)
         full_pages += pagesFor({mesh.vertex_count, scene.hasLod() ? mesh.vertex_count : 0, mesh.triangleCount()});
     uint64_t pool_bytes = rest - std::min(rest, records + staging_reserve);

@@ -33,6 +33,7 @@ struct Renderer::Impl {
     SceneView scene;
     bool has_scene = false;
     uint64_t budget = 0;
+    uint64_t triangle_budget = UINT64_MAX;
     Buffer readback[2];  // a block's part of the region, tightly packed; one per frame context
     Image color;         // one canvas block: see renderer.h
     Image depth;
@@ -45,6 +46,7 @@ struct Renderer::Impl {
     {
         createDevice(device, DeviceOptions{options.device_index, options.validation, options.presentation});
         budget = options.device_memory ? options.device_memory : device.device_local_bytes;
+        triangle_budget = options.triangle_budget;
         createMeshPipeline(mesh_pipeline, device);
         createReformPipeline(reform_pipeline, device);
         createCommandContext(frame[0], device, "frame commands 0");
@@ -110,7 +112,7 @@ struct Renderer::Impl {
             failInput("device memory budget {:.1f} MiB: the {}x{} canvas-block render targets alone take {:.1f} MiB",
                       double(budget) / double(1 << 20), width, height, double(targets) / double(1 << 20));
         }
-        createDeviceGeometry(geometry, device, scene, budget - targets);
+        createDeviceGeometry(geometry, device, scene, budget - targets, triangle_budget);
     }
 
     const LodSelection& fullDetail(const Camera& camera, const Canvas& canvas)

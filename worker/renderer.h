@@ -33,6 +33,10 @@ struct RendererOptions {
     uint64_t device_memory = 0;  // the most device memory the renderer allocates, in bytes;
                                  // 0: the device's largest device-local heap
     bool presentation = false;   // the device also presents to X11 windows (tile_presenter.h)
+    // The most triangles a frame's selection holds (the run's N; UINT64_MAX: full detail).
+    // Device memory is taken for what such frames need, up to device_memory: the scene's
+    // geometry once and the draw records of N triangles.
+    uint64_t triangle_budget = UINT64_MAX;
 };
 
 struct RenderStats {

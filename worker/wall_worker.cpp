@@ -122,7 +122,7 @@ public:
         uint32_t device = run_.device_index[rank_];
         if (device == UINT32_MAX) device = rank_ % uint32_t(std::max<size_t>(1, listDevices().size()));
         const bool windows = DisplayMode(run_.display_mode) == DisplayMode::X11;
-        Renderer renderer(RendererOptions{device, run_.validation != 0, run_.device_memory, windows});
+        Renderer renderer(RendererOptions{device, run_.validation != 0, run_.device_memory, windows, run_.triangle_budget});
         transport_.beat();  // each step of the start says "still running" to the coordinator
         copyText(report_.device_name, renderer.deviceName());
         renderer.setScene(scene_.view);
@@ -132,7 +132,7 @@ public:
             std::unique_ptr<TilePresenter>& presenter;
             ~ClosesWindows() { presenter.reset(); }
         } closes_windows{presenter_};
-        spdlog::info("{} objects on {} with a {:.1f} MiB device memory budget; tile {}x{} at {},{}",
+        spdlog::info("{} objects on {} with at most {:.1f} MiB of device memory; tile {}x{} at {},{}",
                      scene_.view.objects.size(), renderer.deviceName(), double(renderer.memoryBudget()) / (1 << 20),
                      layout_.tile_width, layout_.tile_height, layout_.tile(rank_).x, layout_.tile(rank_).y);
         transport_.beat();

@@ -35,6 +35,7 @@ std::filesystem::path sceneCachePath(const std::filesystem::path& dir, uint64_t 
 
 void preprocessScene(Scene& scene, uint32_t threads)
 {
+    if (scene.hierarchy.nodes.empty()) scene.buildHierarchy();
     if (!scene.collapse_to.empty()) return;
     // A scene the simplifier cannot take (meshes sharing vertices) still renders, at full detail.
     try {

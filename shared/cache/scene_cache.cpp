@@ -57,8 +57,10 @@ constexpr std::array<SectionType, kSceneCacheSectionCount> kSectionTypes{{
     {SceneCacheSectionKind::indices, "indices", sizeof(uint32_t)},
     {SceneCacheSectionKind::collapse_to, "collapse_to", sizeof(uint32_t)},
     {SceneCacheSectionKind::lod_steps, "lod_steps", sizeof(LodStep)},
+    {SceneCacheSectionKind::hierarchy_nodes, "hierarchy_nodes", sizeof(HierarchyNode)},
+    {SceneCacheSectionKind::hierarchy_slots, "hierarchy_slots", sizeof(uint32_t)},
 }};
-enum Slot : size_t { kName, kMeshes, kObjects, kVertices, kIndices, kCollapseTo, kLodSteps };
+enum Slot : size_t { kName, kMeshes, kObjects, kVertices, kIndices, kCollapseTo, kLodSteps, kHierarchyNodes, kHierarchySlots };
 
 int slotOf(uint32_t kind)
 {
@@ -101,6 +103,11 @@ Encoded encode(const Scene& scene, const std::string& source_spec, uint64_t inpu
     e.data[kIndices] = bytesOf(scene.indices);
     e.data[kCollapseTo] = bytesOf(scene.collapse_to);
     e.data[kLodSteps] = bytesOf(scene.lod_steps);
+    // A replicated scene's hierarchy holds copies the file cannot: it is rebuilt on loading.
+    if (scene.hierarchy.copy_offsets.size() == 1 && scene.hierarchy.block_objects == scene.objects.size()) {
+        e.data[kHierarchyNodes] = bytesOf(scene.hierarchy.nodes);
+        e.data[kHierarchySlots] = bytesOf(scene.hierarchy.slots);
+    }
     uint64_t metadata_end = sizeof(SceneCacheHeader) + kTableBytes + source.size();
     uint64_t at = alignUp(metadata_end);
     for (size_t i = 0; i < kSectionTypes.size(); ++i) {
@@ -382,6 +389,9 @@ private:
             fail(SceneCacheStatus::damaged, "LOD arrays of {} and {} entries do not match {} vertices{}", collapse, steps, vertices,
                  result_.info.has_lod ? "" : " without LOD");
         if (result_.info.has_lod && vertices == 0) fail(SceneCacheStatus::damaged, "LOD flag set without vertices");
+        if ((sections_[kHierarchyNodes].count == 0) != (sections_[kHierarchySlots].count == 0))
+            fail(SceneCacheStatus::damaged, "a hierarchy of {} nodes over {} slots", sections_[kHierarchyNodes].count,
+                 sections_[kHierarchySlots].count);
     }
 
     // Every byte outside the header, table and sections is zero, so that no bit of the file
@@ -491,6 +501,10 @@ private:
         check(kIndices, loadArray(kIndices, scene.indices));
         check(kCollapseTo, loadArray(kCollapseTo, scene.collapse_to));
         check(kLodSteps, loadArray(kLodSteps, scene.lod_steps));
+        check(kHierarchyNodes, loadArray(kHierarchyNodes, scene.hierarchy.nodes));
+        check(kHierarchySlots, loadArray(kHierarchySlots, scene.hierarchy.slots));
+        scene.hierarchy.copy_offsets.assign(1, glm::vec3(0.0f));
+        scene.hierarchy.block_objects = uint32_t(std::min<size_t>(scene.objects.size(), UINT32_MAX));
         if (vertices_apart) {
             helper.join();
             if (vertex_error) std::rethrow_exception(vertex_error);
@@ -529,6 +543,7 @@ private:
         try {
             validateScene(scene, "");
             validateLod(scene.view(), "");
+            validateHierarchy(scene.hierarchy.view(), scene.objects, "");
         } catch (const InputError& e) {
             std::string what = e.what();
             if (what.starts_with(": ")) what.erase(0, 2);

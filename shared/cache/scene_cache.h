@@ -39,9 +39,9 @@
 namespace tessera {
 
 inline constexpr char kSceneCacheMagic[8] = {'T', 'E', 'S', 'S', 'C', 'A', 'C', 'H'};
-inline constexpr uint32_t kSceneCacheVersion = 2;  // bump with any change to the layout below
+inline constexpr uint32_t kSceneCacheVersion = 3;  // bump with any change to the layout below
 inline constexpr uint64_t kSceneCacheAlign = 4096;
-inline constexpr uint32_t kSceneCacheSectionCount = 7;
+inline constexpr uint32_t kSceneCacheSectionCount = 9;
 inline constexpr uint32_t kSceneCacheMaxSourceBytes = 2048;  // longer specs are stored cut short
 inline constexpr const char* kSceneCacheExtension = ".tcache";
 
@@ -59,6 +59,8 @@ enum class SceneCacheSectionKind : uint32_t {
     objects = 5,      // Object
     collapse_to = 6,  // uint32_t; empty without LOD, else parallel to vertices
     lod_steps = 7,    // LodStep; empty without LOD, else parallel to vertices
+    hierarchy_nodes = 8,  // HierarchyNode: the object hierarchy over all objects, one copy
+    hierarchy_slots = 9,  // uint32_t; empty exactly when hierarchy_nodes is
 };
 
 inline constexpr uint32_t kSceneCacheHasLod = 1u << 0;  // SceneCacheHeader::flags

@@ -64,8 +64,7 @@ void writeGltf(const SceneView& scene, const std::filesystem::path& path)
     std::memcpy(buffer.data.data() + scene.vertices.size_bytes(), scene.indices.data(), scene.indices.size_bytes());
     if (!binary) buffer.uri = path.stem().string() + ".bin";
     model.buffers.push_back(std::move(buffer));
-    int vertex_view = addView(model, 0, scene.vertices.size_bytes(), sizeof(Vertex), TINYGLTF_TARGET_ARRAY_BUFFER);
-    int index_view = addView(model, scene.vertices.size_bytes(), scene.indices.size_bytes(), 0, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+    const size_t index_start = scene.vertices.size_bytes();
 
     // A glTF mesh carries its material, so a mesh drawn in several colours becomes one glTF
     // mesh per colour; they share the accessors, so the geometry is still stored once.
@@ -74,16 +73,21 @@ void writeGltf(const SceneView& scene, const std::filesystem::path& path)
     std::vector<std::pair<int, int>> mesh_accessors(scene.meshes.size(), {-1, -1});
     for (const Object& object : scene.objects) {
         const Mesh& mesh = scene.meshes[object.mesh];
+        if (mesh.index_count == 0) continue;  // draws nothing, and glTF has no empty buffer views
         auto& [positions, indices] = mesh_accessors[object.mesh];
         if (positions < 0) {
-            positions = addAccessor(model, vertex_view, mesh.first_vertex * sizeof(Vertex), mesh.vertex_count,
-                                    TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3);
+            // A buffer view per mesh: tinygltf writes an accessor's byteOffset as an int, so
+            // offsets into one view of all the geometry would wrap past 2 GiB.
+            int vertex_view = addView(model, mesh.first_vertex * sizeof(Vertex), mesh.vertex_count * sizeof(Vertex), sizeof(Vertex),
+                                      TINYGLTF_TARGET_ARRAY_BUFFER);
+            int index_view = addView(model, index_start + mesh.first_index * sizeof(uint32_t), mesh.index_count * sizeof(uint32_t), 0,
+                                     TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+            positions = addAccessor(model, vertex_view, 0, mesh.vertex_count, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3);
             model.accessors[positions].minValues = {mesh.bounds.min.x, mesh.bounds.min.y, mesh.bounds.min.z};
             model.accessors[positions].maxValues = {mesh.bounds.max.x, mesh.bounds.max.y, mesh.bounds.max.z};
-            addAccessor(model, vertex_view, mesh.first_vertex * sizeof(Vertex) + offsetof(Vertex, normal), mesh.vertex_count,
-                        TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3);
-            indices = addAccessor(model, index_view, mesh.first_index * sizeof(uint32_t), mesh.index_count,
-                                  TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR);
+            addAccessor(model, vertex_view, offsetof(Vertex, normal), mesh.vertex_count, TINYGLTF_COMPONENT_TYPE_FLOAT,
+                        TINYGLTF_TYPE_VEC3);
+            indices = addAccessor(model, index_view, 0, mesh.index_count, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR);
         }
         auto [it, inserted] = gltf_mesh.try_emplace({object.mesh, object.color}, int(model.meshes.size()));
         if (inserted) {
