@@ -16,8 +16,9 @@ namespace {
 constexpr uint64_t kStagingBytes = 16ull << 20;
 constexpr uint64_t kAllocationSlack = 64ull << 10;  // per buffer: alignment the driver may add
 constexpr uint32_t kMinPoolPages = 64;
-// Each chunk has room for two indirect draws: a region's objects mostly lie in one canvas
-// block, and those that straddle a block edge are drawn once per block (fits() checks).
+// Where the budget cannot hold a draw per chunk and canvas block, each chunk has room for two
+// indirect draws: a region's objects mostly lie in one canvas block, and those that straddle
+// a block edge are drawn once per block (fits() checks).
 constexpr uint32_t kDrawsPerChunk = 2;
 constexpr uint64_t kChunkRecordBytes = sizeof(gpu::DrawChunk) + kDrawsPerChunk * sizeof(VkDrawIndexedIndirectCommand);
 
@@ -139,7 +140,7 @@ void planFrame(const SceneView& scene, const LodSelection& lod, const Canvas& ca
 }
 
 void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneView& scene, uint64_t budget_bytes,
-                          uint64_t triangle_budget)
+                          uint64_t triangle_budget, uint32_t canvas_blocks)
 {
     g.residency.reset(scene, 0);
     uint64_t table_bytes = std::max<uint64_t>(16, uint64_t(g.residency.tableEntries()) * sizeof(uint32_t));
@@ -149,25 +150,36 @@ void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneVi
                   double(budget_bytes) / double(1 << 20), double(table_bytes) / double(1 << 20));
     uint64_t rest = budget_bytes - table_bytes - slack;
 
-    // A tenth for the frame records, shared between jobs and chunks, but no more than a frame
-    // can use: a job per drawn object (at most one per triangle of N), and the chunks of N
-    // triangles spread over them (twice that, for the draws of objects straddling blocks).
+    // The frame records: what a frame can use when that fits in a tenth of the rest (a job per
+    // drawn object, at most one per triangle of N; the chunks of N triangles over them; a draw
+    // per chunk and canvas block), else that tenth shared between jobs and chunks.
     uint64_t full_chunks = 0;
     for (const Object& object : scene.objects) full_chunks += chunksOf(scene.meshes[object.mesh].triangleCount());
-    uint64_t most_jobs = std::min<uint64_t>(scene.objects.size(), triangle_budget);
-    uint64_t most_chunks = triangle_budget == UINT64_MAX ? full_chunks
-                                                         : std::min(full_chunks, triangle_budget / TESSERA_PAGE_TRIANGLES + most_jobs);
-    uint64_t records = std::min(rest / 10, most_jobs * sizeof(gpu::DrawJob) + most_chunks * kChunkRecordBytes + 4096);
+    uint64_t most_jobs = std::max<uint64_t>(1, std::min<uint64_t>(scene.objects.size(), triangle_budget));
+    uint64_t most_chunks = std::max<uint64_t>(
+        1, triangle_budget == UINT64_MAX ? full_chunks : std::min(full_chunks, triangle_budget / TESSERA_PAGE_TRIANGLES + most_jobs));
+    uint64_t draws_per_chunk = std::max<uint32_t>(1, canvas_blocks);
+    uint64_t needed = most_jobs * sizeof(gpu::DrawJob) +
+                      most_chunks * (sizeof(gpu::DrawChunk) + draws_per_chunk * sizeof(VkDrawIndexedIndirectCommand));
+    uint64_t records = 0;
+    if (needed <= rest / 10 && most_chunks * draws_per_chunk <= UINT32_MAX) {
+        records = needed;
+        g.job_capacity = uint32_t(most_jobs);
+        g.chunk_capacity = uint32_t(most_chunks);
+        g.draw_capacity = uint32_t(most_chunks * draws_per_chunk);
+    } else {
+        records = rest / 10;
+        g.job_capacity = uint32_t(std::min<uint64_t>({scene.objects.size(), records / 2 / sizeof(gpu::DrawJob), UINT32_MAX}));
+        g.job_capacity = std::max(g.job_capacity, 1u);
+        g.chunk_capacity = uint32_t(std::min<uint64_t>((records - g.job_capacity * sizeof(gpu::DrawJob)) / kChunkRecordBytes, UINT32_MAX));
+        g.chunk_capacity = std::max(g.chunk_capacity, 1u);
+        g.draw_capacity = uint32_t(std::min<uint64_t>(uint64_t(g.chunk_capacity) * kDrawsPerChunk, UINT32_MAX));
+    }
     // Reformed indices are packed chunk after chunk, and a page wastes less than one chunk's
     // room, so N triangles fill at most twice the pages their indices take.
     uint64_t most_output_pages = most_chunks;
     if (triangle_budget != UINT64_MAX)
         most_output_pages = std::min(most_output_pages, 2 * (triangle_budget * 3 * sizeof(uint32_t) / kPageBytes + 1));
-    g.job_capacity = uint32_t(std::min<uint64_t>({scene.objects.size(), records / 2 / sizeof(gpu::DrawJob), UINT32_MAX}));
-    g.job_capacity = std::max(g.job_capacity, 1u);
-    g.chunk_capacity = uint32_t(std::min<uint64_t>((records - g.job_capacity * sizeof(gpu::DrawJob)) / kChunkRecordBytes, UINT32_MAX));
-    g.chunk_capacity = std::max(g.chunk_capacity, 1u);
-    g.draw_capacity = uint32_t(std::min<uint64_t>(uint64_t(g.chunk_capacity) * kDrawsPerChunk, UINT32_MAX));
     uint64_t staging_reserve = std::min<uint64_t>(kStagingBytes, rest / 20);
 
     // The pool: the rest, but no more than one buffer can be, nor than the whole scene needs.

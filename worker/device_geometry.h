@@ -63,10 +63,11 @@ struct DeviceGeometry {
 // Splits `budget_bytes` among the page table, the frame records, a staging buffer where needed
 // and the pool, never allocating more in total. Throws InputError when the budget cannot hold
 // the page table and a useful pool.
-// `triangle_budget` is the most triangles a frame selects (UINT64_MAX: any number): it bounds
-// the draw records, so that a worker takes what its frames can use and not the whole budget.
+// `triangle_budget` is the most triangles a frame selects (UINT64_MAX: any number) and
+// `canvas_blocks` the blocks of the canvas drawn into: they bound the draw records and output
+// pages, so that a worker takes what its frames can use and not the whole budget.
 void createDeviceGeometry(DeviceGeometry& result, const Device& device, const SceneView& scene, uint64_t budget_bytes,
-                          uint64_t triangle_budget = UINT64_MAX);
+                          uint64_t triangle_budget = UINT64_MAX, uint32_t canvas_blocks = 1);
 void destroyDeviceGeometry(DeviceGeometry& geometry, const Device& device);
 
 // Whether `demand` fits: its geometry plus its output pages in the pool, its records in theirs.

@@ -34,6 +34,7 @@ struct Renderer::Impl {
     bool has_scene = false;
     uint64_t budget = 0;
     uint64_t triangle_budget = UINT64_MAX;
+    uint32_t canvas_blocks = 0;  // of the canvas the targets and geometry were made for
     Buffer readback[2];  // a block's part of the region, tightly packed; one per frame context
     Image color;         // one canvas block: see renderer.h
     Image depth;
@@ -95,7 +96,9 @@ struct Renderer::Impl {
     {
         if (!has_scene) failInput("render: no scene set");
         uint32_t width = canvas.block_width, height = canvas.block_height;
-        if (color.extent.width == width && color.extent.height == height) return;
+        const uint32_t blocks = canvas.columns * canvas.rows;  // the draw records are sized for them
+        if (color.extent.width == width && color.extent.height == height && blocks == canvas_blocks) return;
+        canvas_blocks = blocks;
         VK_CHECK(vkDeviceWaitIdle(device.device));
         destroyTargets();
         uint64_t before = device.allocated_bytes->load(std::memory_order_relaxed);
@@ -112,7 +115,7 @@ struct Renderer::Impl {
             failInput("device memory budget {:.1f} MiB: the {}x{} canvas-block render targets alone take {:.1f} MiB",
                       double(budget) / double(1 << 20), width, height, double(targets) / double(1 << 20));
         }
-        createDeviceGeometry(geometry, device, scene, budget - targets, triangle_budget);
+        createDeviceGeometry(geometry, device, scene, budget - targets, triangle_budget, blocks);
     }
 
     const LodSelection& fullDetail(const Camera& camera, const Canvas& canvas)
