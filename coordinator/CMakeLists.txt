@@ -12,6 +12,7 @@ add_executable(tessera
   wall_run.cpp
   worker_processes.cpp
   run_report.cpp
+  bench_scale.cpp
   bench_wall.cpp
   bench_simplify.cpp
   bench_lod.cpp

@@ -3,6 +3,7 @@
 #include "bench_simplify.h"
 #include "bench_lod.h"
 #include "bench_quality.h"
+#include "bench_scale.h"
 #include "bench_wall.h"
 
 #include <algorithm>
@@ -120,6 +121,7 @@ void addBenchCommand(CLI::App& app)
     addBenchSimplifyCommand(*bench);
     addBenchLodCommand(*bench);
     addBenchQualityCommand(*bench);
+    addBenchScaleCommand(*bench);
 }
 
 }  // namespace tessera

@@ -40,15 +40,6 @@ struct BenchLodOptions {
     uint64_t compare_frames = 24;
 };
 
-// `count` cameras evenly spaced along the full walkthrough.
-CameraPath sampledWalkthrough(const SceneView& view, float aspect, uint64_t count)
-{
-    CameraPath full = walkthroughPath(view, aspect);
-    CameraPath sampled;
-    for (uint64_t i = 0; i < count; ++i) sampled.frames.push_back(full.at(i * full.frames.size() / count));
-    return sampled;
-}
-
 struct QualityRow {
     double mean_psnr = 0.0, worst_psnr = std::numeric_limits<double>::infinity();
 };

@@ -20,7 +20,7 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
     for (uint64_t f = 0; f < s.frames; ++f) {
         const auto& workers = result.frames[f];
         uint64_t most = 0, total = 0;
-        double slowest_balancer = 0.0, slowest_lod = 0.0;
+        double slowest_balancer = 0.0, slowest_lod = 0.0, slowest_balance = 0.0, slowest_render = 0.0;
         bool degraded = false;
         if (!workers.empty()) {
             s.selected_triangles += double(workers[0].selected_triangles);
@@ -33,6 +33,8 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
         }
         for (const WorkerFrameStats& w : workers) {
             slowest_lod = std::max(slowest_lod, w.lod_ms);
+            slowest_balance = std::max(slowest_balance, w.balance_ms);
+            slowest_render = std::max(slowest_render, w.render_ms);
             s.uploaded_bytes += double(w.uploaded_bytes);
             s.selection_bytes += double(w.selection_bytes);
             s.resident_bytes_max = std::max(s.resident_bytes_max, double(w.resident_bytes));
@@ -54,6 +56,8 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
         triangles += mean;
         balancer_ms += slowest_balancer;
         s.lod_ms += slowest_lod;
+        s.balance_ms += slowest_balance;
+        s.render_ms += slowest_render;
         s.degraded_frames += degraded ? 1 : 0;
         frame_ms += f < result.frame_ms.size() ? result.frame_ms[f] : 0.0;
     }
@@ -67,6 +71,8 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
     s.coherence_ratio = s.selection_bytes > 0.0 ? s.uploaded_bytes / s.selection_bytes : 0.0;
     s.selected_triangles /= n;
     s.lod_ms /= n;
+    s.balance_ms /= n;
+    s.render_ms /= n;
     s.max_error_pixels /= n;
     s.mean_error_pixels /= n;
     s.uploaded_bytes /= n;

@@ -30,6 +30,8 @@ struct RunSummary {
     // Level of detail and out-of-core, per frame.
     double selected_triangles = 0.0;  // the whole screen's selection (worker 0's, the same everywhere)
     double lod_ms = 0.0;              // the slowest worker's LOD selection
+    double balance_ms = 0.0;          // the slowest worker's balancing (regionOf)
+    double render_ms = 0.0;           // the slowest worker's drawing of its region
     double uploaded_bytes = 0.0;      // streamed into device memory, all workers
     double selection_bytes = 0.0;     // what re-uploading every worker's selection would stream
     double coherence_ratio = 0.0;     // uploaded / selection: what frame coherence saves

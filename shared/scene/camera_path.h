@@ -71,6 +71,10 @@ inline constexpr uint32_t kWalkthroughFrames = 1200;
 // towards the cluster.
 CameraPath walkthroughPath(const SceneView& scene, float aspect, uint32_t frames = kWalkthroughFrames);
 
+// `count` cameras evenly spaced along the full walkthrough: what benchmarks measure when the
+// whole path would take too long.
+CameraPath sampledWalkthrough(const SceneView& scene, float aspect, uint64_t count);
+
 // The near plane every frame of a path gets for a scene of diagonal `size`: defaultCamera's
 // rule, capped at 1% of the size (walkthrough.cpp; camera_path.cpp for files without "near").
 float pathNearPlane(float size);

@@ -468,4 +468,12 @@ CameraPath walkthroughPath(const SceneView& scene, float aspect, uint32_t frames
     return path;
 }
 
+CameraPath sampledWalkthrough(const SceneView& scene, float aspect, uint64_t count)
+{
+    CameraPath full = walkthroughPath(scene, aspect);
+    CameraPath sampled;
+    for (uint64_t i = 0; i < count; ++i) sampled.frames.push_back(full.at(i * full.frames.size() / count));
+    return sampled;
+}
+
 }  // namespace tessera

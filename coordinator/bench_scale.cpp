@@ -1,0 +1,107 @@
+#include "bench_scale.h"
+
+#include <memory>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "lod/lod_selection.h"
+#include "loaders/scene_source.h"
+#include "run_options.h"
+#include "run_report.h"
+#include "scene/camera_path.h"
+#include "scene_options.h"
+#include "util/error.h"
+#include "util/parse.h"
+#include "util/temp_directory.h"
+#include "wall/run_control.h"
+#include "wall_run.h"
+
+namespace tessera {
+
+namespace {
+
+struct BenchScaleOptions {
+    // SCENE@RxC: a scene and how it is replicated.
+    std::vector<std::string> runs{"plant@1x1", "plant@2x2", "plant@5x5"};
+    std::string wall = "2x2";
+    std::string tile = "960x540";
+    std::string budget = "2M";
+    uint64_t frames = 24;  // evenly spaced along the walkthrough
+    std::string cache_dir;
+};
+
+struct ScaleRun {
+    SceneOptions scene;
+    std::string label;
+};
+
+ScaleRun parseRun(const std::string& text, const BenchScaleOptions& options)
+{
+    size_t at = text.rfind('@');
+    ScaleRun run;
+    run.scene.spec = at == std::string::npos ? text : text.substr(0, at);
+    run.scene.replicate = at == std::string::npos ? "1x1" : text.substr(at + 1);
+    run.scene.cache_dir = options.cache_dir;
+    if (run.scene.spec.empty()) failInput("--runs: '{}' names no scene", text);
+    parseSceneSpec(run.scene.spec);  // a missing file or a malformed spec fails here, before any run
+    parseExtent(run.scene.replicate, "--runs");
+    run.label = fmt::format("{} {}", run.scene.spec, run.scene.replicate);
+    return run;
+}
+
+void benchScale(const BenchScaleOptions& options)
+{
+    if (options.frames == 0) failInput("--frames: expected at least 1");
+    std::vector<ScaleRun> runs;
+    for (const std::string& text : options.runs) runs.push_back(parseRun(text, options));
+    TempDirectory out("tessera-bench-scale");
+    WallRunOptions wall;
+    wall.layout = wallFromOptions(options.wall, options.tile, 0);
+    wall.frames = options.frames;
+    wall.triangle_budget = parseTriangleBudget(options.budget, "--budget");
+    wall.save_frames = FrameList::parse("none");
+    wall.out_dir = out.path().string();
+    validateWallRun(wall);
+    const float aspect = float(wall.layout.screenWidth()) / float(wall.layout.screenHeight());
+
+    std::vector<std::string> rows;
+    for (const ScaleRun& run : runs) {
+        Scene scene = loadSceneFromOptions(run.scene);
+        SceneView view = scene.view();
+        SceneStats stats = computeStats(view);
+        CameraPath path = sampledWalkthrough(view, aspect, options.frames);
+        spdlog::info("{}: {} objects, {} frames on the {}x{} wall", run.label, stats.objects, options.frames, wall.layout.rows,
+                     wall.layout.columns);
+        RunSummary s = summarize(runWall(wall, view, scene.name, path), wall.layout);
+        rows.push_back(fmt::format("| {} | {} | {:.1f} | {:.1f} | {:.2f} | {:.1f} | {:.2f} | {:.3f} | {} |", run.label,
+                                   stats.objects, double(stats.triangles) / 1e6, s.lod_ms, s.balance_ms, s.render_ms,
+                                   s.frames_per_second, s.balance_mean, s.degraded_frames));
+    }
+    fmt::print("{}x{} wall of {}x{} tiles, N = {}, {} frames evenly spaced along the walkthrough; times are the slowest "
+               "worker's, mean over the frames\n\n",
+               wall.layout.rows, wall.layout.columns, wall.layout.tile_width, wall.layout.tile_height, options.budget,
+               options.frames);
+    fmt::print("| scene | objects | M triangles | selection ms | balance ms | draw ms | frames/s | triangles max/mean | degraded frames |\n");
+    fmt::print("|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    for (const std::string& row : rows) fmt::print("{}\n", row);
+}
+
+}  // namespace
+
+void addBenchScaleCommand(CLI::App& bench)
+{
+    auto options = std::make_shared<BenchScaleOptions>();
+    CLI::App* scale = bench.add_subcommand("scale", "One wall and budget over growing object counts, in one table");
+    scale->add_option("--runs", options->runs, "SCENE@RxC: a scene (spec, file or cache) and its replication")
+        ->delimiter(',')
+        ->capture_default_str();
+    scale->add_option("--wall", options->wall, "RxC or a wall file")->capture_default_str();
+    scale->add_option("--tile", options->tile, "WxH per tile with --wall RxC")->capture_default_str();
+    scale->add_option("--budget", options->budget, "Triangle budget N")->capture_default_str();
+    scale->add_option("--frames", options->frames, "Frames per run, evenly spaced along the walkthrough")->capture_default_str();
+    scale->add_option("--cache", options->cache_dir, "Directory of preprocessed-scene caches");
+    scale->callback([options] { benchScale(*options); });
+}
+
+}  // namespace tessera
