@@ -140,6 +140,11 @@ TEST(Cli, BadRunOptionsOfEveryCommandAreOneLineErrors)
     expectOneLineError(runTessera({"--log-level", "off", "bench", "wall", "--scene", "plant:10K", "--screen", "20x20"}), "--screen");
     expectOneLineError(runTessera({"--log-level", "off", "bench", "lod", "--scene", "plant:10K", "--frames", "0"}), "--frames");
     expectOneLineError(runTessera({"--log-level", "off", "bench", "lod", "--scene", "plant:10K", "--screen", "8x8"}), "--screen");
+    expectOneLineError(runTessera({"--log-level", "off", "bench", "scale", "--runs", "plant:10K@0x2"}), "--runs");
+    expectOneLineError(runTessera({"--log-level", "off", "bench", "scale", "--runs", "plant:10K,nowhere.glb@2x2"}), "nowhere.glb");
+    expectOneLineError(runTessera({"--log-level", "off", "bench", "scale", "--runs", "plant:10K", "--frames", "0"}), "--frames");
+    expectOneLineError(runTessera({"--log-level", "off", "bench", "scale", "--runs", "plant:10K", "--budget", "0"}), "--budget");
+    expectOneLineError(runTessera({"--log-level", "off", "bench", "scale", "--runs", "plant:10K", "--tile", "8x8"}), "--tile");
     expectOneLineError(render({"--sync-timeout", "0.0001"}), "--sync-timeout");
     expectOneLineError(render({"--hang-timeout", "0"}), "--hang-timeout");
     expectOneLineError(render({"--hang-timeout", "500"}), "--hang-timeout");

@@ -30,6 +30,7 @@
 
 #include "loaders/tinygltf.h"
 #include "util/error.h"
+#include "util/time.h"
 #include "util/file.h"
 
 #if defined(__linux__)
@@ -985,9 +986,16 @@ private:
     {
         std::vector<Pending> stack;
         for (auto it = roots.rbegin(); it != roots.rend(); ++it) stack.push_back({*it, glm::dmat4(1.0), 1});
+        auto start = SteadyClock::now(), shown = start;
+        uint64_t visited = 0;
         while (!stack.empty()) {
             Pending pending = stack.back();
             stack.pop_back();
+            if (++visited % 4096 == 0 && secondsSince(shown) >= 2.0) {  // a large file takes minutes
+                shown = SteadyClock::now();
+                spdlog::info("{}: {} nodes of {} read into {} objects, {:.0f} s", source_, visited, model_.nodes.size(),
+                             scene_.objects.size(), secondsSince(start));
+            }
             if (pending.depth > kMaxNodeDepth) fail(fmt::format("node hierarchy is deeper than {} levels", kMaxNodeDepth));
             const tinygltf::Node& node = model_.nodes[pending.node];
             glm::dmat4 world = pending.parent * localTransform(node, pending.node);
@@ -1735,7 +1743,11 @@ Scene loadGltf(const std::filesystem::path& path)
     std::string source = path.string();
     Scene scene;
     Prefault prefault;  // of the scene's arrays, stopped before they could be freed
+    auto start = SteadyClock::now();
     tinygltf::Model model = loadModel(path, source, scene, prefault);  // the file's bytes are freed by now
+    if (secondsSince(start) >= 2.0)
+        spdlog::info("{}: parsed {} nodes and {} accessors in {:.1f} s", source, model.nodes.size(), model.accessors.size(),
+                     secondsSince(start));
     GltfLoader(model, source, scene).load();
     prefault.stop();
     validateScene(scene, source);
