@@ -134,11 +134,12 @@ void runRender(const RenderOptions& options)
                  run.layout.columns, run.layout.tile_width, run.layout.tile_height, run.layout.screenWidth(),
                  run.layout.screenHeight(), balanceModeName(run.balance.mode),
                  run.loop ? std::string("looping until Ctrl-C") : fmt::format("{} frame(s)", run.frames));
-    WallRunResult result = runWall(run, view, scene.name, path);
+    SceneStats size = computeStats(view);
+    const std::string scene_name = scene.name;
+    WallRunResult result = runWall(run, std::move(scene), path);
     if (!options.stats.empty()) writeStatsCsv(options.stats, result);
 
-    SceneStats size = computeStats(view);
-    fmt::print("{}: {} triangles in {} objects\n", scene.name, groupedNumber(size.triangles), groupedNumber(size.objects));
+    fmt::print("{}: {} triangles in {} objects\n", scene_name, groupedNumber(size.triangles), groupedNumber(size.objects));
     fmt::print("{} worker(s) on {}, {}x{} wall of {}x{} tiles, balance {}\n", workers,
                result.device_names.empty() ? "?" : result.device_names[0], run.layout.rows, run.layout.columns,
                run.layout.tile_width, run.layout.tile_height, balanceModeName(run.balance.mode));

@@ -728,18 +728,34 @@ private:
     std::deque<double> recent_attempt_ms_;  // the last frames' successful attempts
 };
 
-}  // namespace
-
-WallRunResult runWall(const WallRunOptions& options, const SceneView& scene, const std::string& scene_name, const CameraPath& path)
+WallRunResult runToEnd(WallRun& run)
 {
-    SignalGuard signals;
-    WallRun run(options, scene, scene_name, path);
     try {
         return run.run();
     } catch (...) {
         run.abort();
         throw;
     }
+}
+
+}  // namespace
+
+WallRunResult runWall(const WallRunOptions& options, const SceneView& scene, const std::string& scene_name, const CameraPath& path)
+{
+    SignalGuard signals;
+    WallRun run(options, scene, scene_name, path);
+    return runToEnd(run);
+}
+
+WallRunResult runWall(const WallRunOptions& options, Scene&& scene, const CameraPath& path)
+{
+    SignalGuard signals;
+    std::optional<WallRun> run;
+    {
+        Scene owned = std::move(scene);
+        run.emplace(options, owned.view(), owned.name, path);
+    }  // the workers read the scene segment: the coordinator's own copy is freed here
+    return runToEnd(*run);
 }
 
 }  // namespace tessera

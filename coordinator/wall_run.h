@@ -90,5 +90,8 @@ struct WallRunResult {
 // fatal worker error such as validation messages).
 WallRunResult runWall(const WallRunOptions& options, const SceneView& scene, const std::string& scene_name,
                       const CameraPath& path);
+// The same, taking the scene: once it is in shared memory the coordinator frees its own copy,
+// so that a scene of gigabytes is held once and not twice.
+WallRunResult runWall(const WallRunOptions& options, Scene&& scene, const CameraPath& path);
 
 }  // namespace tessera
