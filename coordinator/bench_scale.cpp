@@ -1,6 +1,8 @@
 #include "bench_scale.h"
 
+#include <filesystem>
 #include <memory>
+#include <thread>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -14,6 +16,8 @@
 #include "util/error.h"
 #include "util/parse.h"
 #include "util/temp_directory.h"
+#include "util/thread_pool.h"
+#include "util/time.h"
 #include "wall/run_control.h"
 #include "wall_run.h"
 
@@ -46,8 +50,26 @@ ScaleRun parseRun(const std::string& text, const BenchScaleOptions& options)
     if (run.scene.spec.empty()) failInput("--runs: '{}' names no scene", text);
     parseSceneSpec(run.scene.spec);  // a missing file or a malformed spec fails here, before any run
     parseExtent(run.scene.replicate, "--runs");
-    run.label = fmt::format("{} {}", run.scene.spec, run.scene.replicate);
+    std::filesystem::path file(run.scene.spec);
+    run.label = fmt::format("{} {}", file.has_parent_path() ? file.filename().string() : run.scene.spec, run.scene.replicate);
     return run;
+}
+
+// The selection's own cost: the same frames selected in this process with every core, as a
+// worker with the machine to itself would (in the wall, four workers share two cores with
+// each other's drawing). The first frame, which touches the per-object arrays for the first
+// time, is not counted.
+double selectionAlone(const SceneView& view, const CameraPath& path, const WallRunOptions& wall)
+{
+    ThreadPool pool(std::max(1u, std::thread::hardware_concurrency()));
+    LodSelection lod;
+    double total_ms = 0.0;
+    for (size_t f = 0; f < path.frames.size(); ++f) {
+        auto start = SteadyClock::now();
+        selectLod(view, path.frames[f], wall.layout.screenWidth(), wall.layout.screenHeight(), wall.triangle_budget, pool, lod);
+        if (f > 0) total_ms += msSince(start);
+    }
+    return path.frames.size() > 1 ? total_ms / double(path.frames.size() - 1) : 0.0;
 }
 
 void benchScale(const BenchScaleOptions& options)
@@ -74,16 +96,18 @@ void benchScale(const BenchScaleOptions& options)
         spdlog::info("{}: {} objects, {} frames on the {}x{} wall", run.label, stats.objects, options.frames, wall.layout.rows,
                      wall.layout.columns);
         RunSummary s = summarize(runWall(wall, view, scene.name, path), wall.layout);
-        rows.push_back(fmt::format("| {} | {} | {:.1f} | {:.1f} | {:.2f} | {:.1f} | {:.2f} | {:.3f} | {} |", run.label,
-                                   stats.objects, double(stats.triangles) / 1e6, s.lod_ms, s.balance_ms, s.render_ms,
+        double alone_ms = selectionAlone(view, path, wall);
+        rows.push_back(fmt::format("| {} | {} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.1f} | {:.2f} | {:.3f} | {} |", run.label,
+                                   stats.objects, double(stats.triangles) / 1e6, s.lod_ms, alone_ms, s.balance_ms, s.render_ms,
                                    s.frames_per_second, s.balance_mean, s.degraded_frames));
     }
     fmt::print("{}x{} wall of {}x{} tiles, N = {}, {} frames evenly spaced along the walkthrough; times are the slowest "
-               "worker's, mean over the frames\n\n",
+               "worker's, mean over the frames; 'alone': one process with every core, the first frame left out\n\n",
                wall.layout.rows, wall.layout.columns, wall.layout.tile_width, wall.layout.tile_height, options.budget,
                options.frames);
-    fmt::print("| scene | objects | M triangles | selection ms | balance ms | draw ms | frames/s | triangles max/mean | degraded frames |\n");
-    fmt::print("|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    fmt::print("| scene | objects | M triangles | selection ms | selection ms, alone | balance ms | draw ms | frames/s | "
+               "triangles max/mean | degraded frames |\n");
+    fmt::print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const std::string& row : rows) fmt::print("{}\n", row);
 }
 

@@ -260,9 +260,13 @@ void gatherCandidates(const Frame& f, ThreadPool& pool, LodScratch& c)
     });
 }
 
-// The smallest threshold in (bracket.low, bracket.high] (as float bits, bisected) whose
-// selection fits `budget`, leaving the answer at it in c.coarse. Stops early once the unused
-// part is below 1/4096 of the budget.
+// Thresholds closer than this many float steps (2^13 of the mantissa's 2^23: about 0.1%)
+// are not told apart: a finer tau changes no picture, and each halving is a pass.
+constexpr uint32_t kThresholdPrecision = 1u << 13;
+
+// The smallest threshold in (bracket.low, bracket.high] (as float bits, bisected to within
+// kThresholdPrecision) whose selection fits `budget`, leaving the answer at it in c.coarse.
+// Stops early once the unused part is below 1/4096 of the budget.
 //
 // Candidates whose answer no threshold left in the interval can change (dropped below its low
 // end, or the same vNum at both ends) leave the passes, their triangles kept as a constant:
@@ -278,7 +282,7 @@ float fittingThreshold(const Candidates& k, uint64_t budget, const Bracket& brac
     c.coarse.swap(c.middle);
     uint64_t settled = 0;  // triangles of the candidates that left
     const uint64_t slack = budget / 4096;
-    while (fits - too_fine > 1) {
+    while (fits - too_fine > kThresholdPrecision) {
         uint32_t mid = too_fine + (fits - too_fine) / 2;
         uint64_t total = settled + evaluate(k, c.active, double(std::bit_cast<float>(mid)), pool);
         std::vector<uint32_t>& end = total > budget ? c.fine : c.coarse;
