@@ -75,7 +75,9 @@ void expectBitExact(const Scene& a, const Scene& b)
     expectSameBytes(a.lod_steps, b.lod_steps, "lod_steps");
     expectSameBytes(a.hierarchy.nodes, b.hierarchy.nodes, "hierarchy nodes");
     expectSameBytes(a.hierarchy.slots, b.hierarchy.slots, "hierarchy slots");
-    if (!a.hierarchy.nodes.empty()) EXPECT_EQ(a.hierarchy.block_objects, b.hierarchy.block_objects);
+    if (!a.hierarchy.nodes.empty()) {
+        EXPECT_EQ(a.hierarchy.block_objects, b.hierarchy.block_objects);
+    }
 }
 
 // A cache in memory that tests take apart: header and table fields are patched through copies

@@ -283,7 +283,7 @@ private:
         last_render_ms_.assign(m.liveCount(), 0.0);
         for (uint32_t leaf = 0; leaf < m.liveCount(); ++leaf)
             if (const FrameReport* r = f > 0 ? peerReport(m, m.liveRank(leaf), f - 1) : nullptr) last_render_ms_[leaf] = r->render_ms;
-        PixelRect region = balancer_->regionOf(m.liveIndex(rank_), lod_.footprints, last_render_ms_);
+        PixelRect region = balancer_->regionOf(m.liveIndex(rank_), guardedFootprints(), last_render_ms_);
         stats.balance_ms = msSince(step);
         stats.region = region;
         stats.balancer_triangles = balancer_->lastStats().triangles;
@@ -389,6 +389,23 @@ private:
                         source.row(piece.y - source_rect.y + y) + size_t(piece.x - source_rect.x) * 4, size_t(piece.width) * 4);
     }
 
+    // The renderer draws every object within mayCover's guard band of its region, so the
+    // balancer weighs each footprint grown by that band: it balances what is drawn.
+    std::span<const ObjectFootprint> guardedFootprints()
+    {
+        const float w = float(canvas_.width), h = float(canvas_.height), g = kCoverGuardPixels;
+        guarded_.resize(lod_.footprints.size());
+        for (size_t i = 0; i < guarded_.size(); ++i) {
+            ObjectFootprint f = lod_.footprints[i];
+            f.x0 = std::max(f.x0 - g, 0.0f);
+            f.y0 = std::max(f.y0 - g, 0.0f);
+            f.x1 = std::min(f.x1 + g, w);
+            f.y1 = std::min(f.y1 + g, h);
+            guarded_[i] = f;
+        }
+        return guarded_;
+    }
+
     // The region's selection does not fit the device memory budget: lower N (by bisection) to
     // the largest that fits. The region stays what the balancer gave.
     void degradeToFit(Renderer& renderer, const Camera& camera, const PixelRect& region, uint64_t frame)
@@ -467,6 +484,7 @@ private:
     ImageRgba8 region_pixels_;
     ImageRgba8 outlined_;
     std::vector<double> last_render_ms_;
+    std::vector<ObjectFootprint> guarded_;  // the selection's footprints as the renderer culls them
     std::vector<uint32_t> owned_tiles_;
     std::vector<PixelRect> tile_rects_;
     std::vector<ImageRgba8> tile_images_;

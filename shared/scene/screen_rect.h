@@ -65,6 +65,9 @@ inline ScreenExtent projectBox(const Aabb& box, const glm::mat4& view_projection
     return out;
 }
 
+// How far outside a rectangle mayCover still takes a box to reach into it, in pixels.
+inline constexpr float kCoverGuardPixels = 1.0f;
+
 // Whether a box may put a fragment into `rect`: conservative, with a pixel of margin for
 // the rounding between this projection and the rasteriser's.
 inline bool mayCover(const ScreenExtent& extent, const PixelRect& rect)
@@ -73,8 +76,8 @@ inline bool mayCover(const ScreenExtent& extent, const PixelRect& rect)
     case ScreenExtent::Kind::Outside: return false;
     case ScreenExtent::Kind::Unbounded: return true;
     case ScreenExtent::Kind::Partial:
-        return extent.max.x >= float(rect.x) - 1.0f && extent.min.x <= float(rect.x + rect.width) + 1.0f &&
-               extent.max.y >= float(rect.y) - 1.0f && extent.min.y <= float(rect.y + rect.height) + 1.0f;
+        return extent.max.x >= float(rect.x) - kCoverGuardPixels && extent.min.x <= float(rect.x + rect.width) + kCoverGuardPixels &&
+               extent.max.y >= float(rect.y) - kCoverGuardPixels && extent.min.y <= float(rect.y + rect.height) + kCoverGuardPixels;
     }
     return true;
 }
