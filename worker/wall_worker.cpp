@@ -126,6 +126,10 @@ public:
         transport_.beat();  // each step of the start says "still running" to the coordinator
         copyText(report_.device_name, renderer.deviceName());
         renderer.setScene(scene_.view);
+        // The selection's per-object arrays, touched now: at millions of objects their first
+        // page faults would otherwise cost the first frame a few hundred milliseconds.
+        lod_.vertices.assign(scene_.view.objects.size(), 0);
+        lod_.triangles.assign(scene_.view.objects.size(), 0);
         if (windows) presenter_ = std::make_unique<TilePresenter>(renderer, layout_, rank_);
         // The windows go before the device they present with, on every way out.
         struct ClosesWindows {
