@@ -63,6 +63,7 @@ add_library(tessera_shared STATIC
   wall/tile_owners.cpp
   wall/wall_file.cpp
   wall/region_outlines.cpp
+  lod/cluster_mesh.cpp
   lod/simplify_mesh.cpp
   lod/prepare_lod.cpp
   lod/hausdorff.cpp

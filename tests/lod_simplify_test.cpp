@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "loaders/scene_source.h"
+#include "lod/cluster_mesh.h"
 #include "lod/hausdorff.h"
 #include "lod/lod_prefix.h"
 #include "lod/prepare_lod.h"
@@ -513,6 +514,102 @@ TEST_F(ValidateLod, RejectsErrorsThatGrowWithVerticesOrAreNotNumbers)
     SetUp();
     scene.lod_steps[torus_first() + n - 1].error = -1.0f;
     expectRejected("negative error");
+}
+
+// ---- clustering (lod/cluster_mesh.h) ---------------------------------------------------------
+
+Lod cluster(TestMesh mesh, float cell)
+{
+    Lod lod{std::move(mesh), {}, {}, 0};
+    lod.collapse.resize(lod.mesh.vertices.size());
+    lod.steps.resize(lod.mesh.vertices.size());
+    lod.min = clusterMesh(lod.mesh.vertices, lod.mesh.indices, lod.collapse, lod.steps, cell);
+    return lod;
+}
+
+// `count` x `count` separate unit boxes (12 triangles each, flat normals: 24 vertices), a gap
+// of `gap` between neighbours: what a far subtree of small parts looks like once merged.
+TestMesh boxField(uint32_t count, float gap)
+{
+    TestMesh out;
+    for (uint32_t i = 0; i < count; ++i)
+        for (uint32_t j = 0; j < count; ++j) {
+            glm::vec3 at(float(i) * (1.0f + gap), 0.0f, float(j) * (1.0f + gap));
+            for (int axis = 0; axis < 3; ++axis)
+                for (int side = 0; side < 2; ++side) {
+                    glm::vec3 normal(0.0f);
+                    normal[axis] = side ? 1.0f : -1.0f;
+                    int u = (axis + 1) % 3, v = (axis + 2) % 3;
+                    uint32_t base = uint32_t(out.vertices.size());
+                    for (int corner = 0; corner < 4; ++corner) {
+                        glm::vec3 p(0.0f);
+                        p[axis] = float(side);
+                        p[u] = float(corner & 1);
+                        p[v] = float(corner >> 1);
+                        out.vertices.push_back({at + p, normal});
+                    }
+                    uint32_t quad[6] = {0, 1, 3, 0, 3, 2};
+                    if (!side) std::swap(quad[1], quad[2]), std::swap(quad[4], quad[5]);
+                    for (uint32_t q : quad) out.indices.push_back(base + q);
+                }
+        }
+    return out;
+}
+
+TEST(ClusterMesh, EveryLodIsAValidPrefix)
+{
+    for (uint64_t seed = 1; seed <= 4; ++seed) {
+        std::vector<TestMesh> meshes = randomMeshes(seed);
+        meshes.push_back(test::randomSoup(30, 60, seed));
+        meshes.push_back(boxField(4, 0.5f));
+        for (size_t i = 0; i < meshes.size(); ++i)
+            for (float cell : {0.01f, 0.2f, 1.0f}) {
+                Lod lod = cluster(meshes[i], cell);
+                expectValidPrefixes(lod, fmt::format("seed {} mesh {} cell {}", seed, i, cell));
+                if (::testing::Test::HasFatalFailure()) return;
+            }
+    }
+}
+
+TEST(ClusterMesh, SeparatePartsFuseBelowWhatCollapsingEachCanReach)
+{
+    // 64 boxes: half-edge collapse keeps each closed box at 4 triangles at least (256 in all).
+    TestMesh field = boxField(8, 0.25f);
+    Lod clustered = cluster(field, 0.5f);
+    Lod collapsed = simplify(field);
+    EXPECT_GE(collapsed.steps[collapsed.min - 1].triangles, 64u * 4u);
+    // Some LOD of the clustered field draws fewer triangles than that, within a few box widths.
+    bool fewer = false;
+    for (uint32_t vnum = clustered.min; vnum <= clustered.mesh.vertices.size(); ++vnum)
+        if (clustered.steps[vnum - 1].triangles < 64u && clustered.steps[vnum - 1].error < 4.0f) fewer = true;
+    EXPECT_TRUE(fewer);
+}
+
+TEST(ClusterMesh, RecordedErrorBoundsTheDistanceToFullDetail)
+{
+    uint64_t checked = 0;
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+        std::vector<TestMesh> meshes = randomMeshes(seed);
+        meshes.push_back(boxField(5, 0.5f));
+        for (size_t i = 0; i < meshes.size(); ++i) {
+            Lod lod = cluster(meshes[i], 0.1f);
+            uint32_t n = uint32_t(lod.mesh.vertices.size());
+            ASSERT_EQ(lod.steps[n - 1].error, 0.0f);
+            std::vector<uint32_t> drawn = lodAt(lod.mesh.indices, lod.collapse, lod.steps, n);
+            Aabb box;
+            for (const Vertex& v : lod.mesh.vertices) box.extend(v.position);
+            const double rounding = 1e-5 * box.diagonal();
+            for (uint32_t vnum : sampledVnums(lod, 10)) {
+                std::vector<uint32_t> indices = lodAt(lod.mesh.indices, lod.collapse, lod.steps, vnum);
+                if (indices.empty()) continue;
+                double distance = hausdorffDistance({lod.mesh.vertices, drawn}, {lod.mesh.vertices, indices}, 5000);
+                ASSERT_LE(distance, 1.5 * double(lod.steps[vnum - 1].error) + rounding)
+                    << "seed " << seed << " mesh " << i << " vNum " << vnum;
+                ++checked;
+            }
+        }
+    }
+    EXPECT_GT(checked, 50u);
 }
 
 }  // namespace
