@@ -171,9 +171,46 @@ TEST(ObjectHierarchy, SelectionWithItEqualsSelectionWithout)
             ASSERT_EQ(fresh.triangles, la.triangles);
             ASSERT_EQ(selectionHash(fresh), selectionHash(la));
             dropped += la.dropped_objects;
+            // The largest error it reports covers every object in view it did not draw.
+            const ErrorProjection projection(camera, kWidth, kHeight);
+            glm::mat4 vp = viewProjection(camera, float(kWidth) / kHeight);
+            for (uint32_t o = 0; o < a.objects.size(); ++o) {
+                if (la.vertices[o] != 0 || projectBox(a.objects[o].world_bounds, vp, kWidth, kHeight).kind == ScreenExtent::Kind::Outside)
+                    continue;
+                double size = double(a.objects[o].world_bounds.diagonal()) * projection.scaleAt(projection.nearestDepth(a.objects[o]));
+                ASSERT_LE(size, la.max_error_pixels * (1.0 + 1e-5)) << "object " << o << " budget " << budget;
+            }
         }
     }
     EXPECT_GT(dropped, 0u);  // thresholds large enough to leave subtrees out were tried
+}
+
+TEST(ObjectHierarchy, TheLargestReportedErrorCoversWhatTheWalkLeftOut)
+{
+    // No LOD: whatever is drawn has error 0, so only what was left out can make up the largest
+    // error, and under an error limit the walk leaves subtrees out without looking at them.
+    Scene scene = generatePlant({1'000'000, 6});
+    scene.buildHierarchy();
+    SceneView view = scene.view();
+    ThreadPool pool(2);
+    LodSelection lod;
+    uint64_t checked = 0;
+    for (const Camera& camera : randomCameras(view.bounds, 20, 11)) {
+        selectLod(view, camera, kWidth, kHeight, 50'000'000, pool, lod, 6.0);
+        const ErrorProjection projection(camera, kWidth, kHeight);
+        glm::mat4 vp = viewProjection(camera, float(kWidth) / kHeight);
+        double largest_left_out = 0.0;
+        for (uint32_t o = 0; o < view.objects.size(); ++o) {
+            if (lod.vertices[o] != 0 || projectBox(view.objects[o].world_bounds, vp, kWidth, kHeight).kind == ScreenExtent::Kind::Outside)
+                continue;
+            double size = double(view.objects[o].world_bounds.diagonal()) * projection.scaleAt(projection.nearestDepth(view.objects[o]));
+            largest_left_out = std::max(largest_left_out, size);
+        }
+        ASSERT_LE(largest_left_out, lod.max_error_pixels * (1.0 + 1e-5));
+        ASSERT_LE(lod.max_error_pixels, 6.0 * (1.0 + 1e-3));  // and it is still a bound within the limit
+        checked += largest_left_out > 0.0 ? 1 : 0;
+    }
+    EXPECT_GT(checked, 5u);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "lod/lod_selection.h"
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <numbers>
@@ -146,22 +147,39 @@ double largestOnScreen(const ErrorProjection& projection, const HierarchyNode& n
 // may hold one: a box holds boxes no larger on screen than itself (larger diagonal, nearer
 // depth).
 template <typename Visit>
-void forEachLargerThan(const Frame& f, double tau, ThreadPool& pool, Visit&& visit)
+double forEachLargerThan(const Frame& f, double tau, ThreadPool& pool, Visit&& visit)
 {
     const SceneView& scene = f.scene;
+    // The largest size on screen of what was left out for being no larger than tau: exact
+    // for objects (in view), a bound for subtrees. Relaxed: read after the threads joined.
+    std::atomic<double> left_out{0.0};
+    auto leave_out = [&](double size) {
+        double seen = left_out.load(std::memory_order_relaxed);
+        while (size > seen && !left_out.compare_exchange_weak(seen, size, std::memory_order_relaxed)) {
+        }
+    };
     auto consider = [&](uint32_t o, uint32_t thread) {
         const Object& object = scene.objects[o];
         double per_world_unit = f.projection.scaleAt(f.projection.nearestDepth(object.world_bounds));
         float size = sizeAt(object.world_bounds, per_world_unit);
-        if (!(double(size) > tau)) return;
+        const uint32_t triangles = scene.meshes[object.mesh].triangleCount();
         ObjectFootprint footprint;
-        if (footprintOf(object, o, scene.meshes[object.mesh].triangleCount(), f.view_projection, f.width, f.height, footprint))
+        if (!(double(size) > tau)) {
+            if (double(size) > left_out.load(std::memory_order_relaxed) &&
+                footprintOf(object, o, triangles, f.view_projection, f.width, f.height, footprint))
+                leave_out(double(size));
+            return;
+        }
+        if (footprintOf(object, o, triangles, f.view_projection, f.width, f.height, footprint))
             visit(footprint, Seen{pixelsPerUnit(object, per_world_unit), size}, thread);
     };
     const HierarchyView& h = scene.hierarchy;
     if (!h.empty() && h.block_objects * uint64_t(h.copy_offsets.size()) == scene.objects.size()) {
         auto enter = [&](const HierarchyNode& node, const Aabb& box) {
-            return largestOnScreen(f.projection, node, box) > tau;
+            double bound = largestOnScreen(f.projection, node, box);
+            if (bound > tau) return true;
+            leave_out(bound);
+            return false;
         };
         visitObjectsInView(h, f.view_projection, pool, enter, consider, f.passed);
     } else {
@@ -170,16 +188,19 @@ void forEachLargerThan(const Frame& f, double tau, ThreadPool& pool, Visit&& vis
             f.passed();
         });
     }
+    return left_out.load(std::memory_order_relaxed);
 }
 
-// The triangles of the selection at threshold `tau`, by one walk (an exact integer sum), and
-// the objects it draws into `found` (one list per thread, in no particular order).
-uint64_t walkAt(const Frame& f, double tau, ThreadPool& pool, std::vector<std::vector<ObjectFootprint>>& found)
+// The triangles of the selection at threshold `tau`, by one walk (an exact integer sum), the
+// objects it draws into c.found (one list per thread, in no particular order) and the largest
+// size of what it left out into c.left_out_pixels.
+uint64_t walkAt(const Frame& f, double tau, ThreadPool& pool, LodScratch& c)
 {
     std::vector<uint64_t> sums(pool.size(), 0);
+    auto& found = c.found;
     found.resize(pool.size());
     for (auto& part : found) part.clear();
-    forEachLargerThan(f, tau, pool, [&](const ObjectFootprint& footprint, const Seen& seen, uint32_t thread) {
+    c.left_out_pixels = forEachLargerThan(f, tau, pool, [&](const ObjectFootprint& footprint, const Seen& seen, uint32_t thread) {
         found[thread].push_back(footprint);
         const Mesh& mesh = f.scene.meshes[f.scene.objects[footprint.object].mesh];
         if (!mesh.hasLod()) {
@@ -205,7 +226,7 @@ struct Bracket {
     bool limit_fits = false;  // the error limit is the low end, and the budget fits at it
 };
 
-// Leaves in c.found the objects of the walk at `low` when low >= 0.
+// Leaves in c the walk at `low` when low >= 0.
 Bracket bracketThreshold(const Frame& f, uint64_t budget, double stop_at, ThreadPool& pool, LodScratch& c)
 {
     Bracket b;
@@ -224,10 +245,10 @@ Bracket bracketThreshold(const Frame& f, uint64_t budget, double stop_at, Thread
     for (double tau = b.high / 2.0; tau >= kSmallestThreshold; tau /= 2.0) {
         if (stop_at > 0.0 && tau <= stop_at) {  // no threshold below the error limit is wanted
             b.low = stop_at;
-            b.limit_fits = walkAt(f, stop_at, pool, c.found) <= budget;
+            b.limit_fits = walkAt(f, stop_at, pool, c) <= budget;
             return b;
         }
-        if (walkAt(f, tau, pool, c.found) > budget) {
+        if (walkAt(f, tau, pool, c) > budget) {
             b.low = tau;
             return b;
         }
@@ -367,7 +388,7 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
                       ErrorProjection(camera, screen_width, screen_height), screen_width, screen_height, passed};
     Bracket bracket;
     if (budget != kFullDetail) bracket = bracketThreshold(frame, budget, max_error_pixels, pool, c);
-    if (bracket.low < 0.0) walkAt(frame, -1.0, pool, c.found);  // every object in view
+    if (bracket.low < 0.0) walkAt(frame, -1.0, pool, c);  // every object in view
     gatherCandidates(frame, pool, c);
     const size_t n = c.visible.size();
     Candidates k{scene, c, passed};
@@ -412,7 +433,8 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
         error_sum += error;
         error_max = std::max(error_max, error);
     }
-    out.max_error_pixels = error_max;
+    // What no walk reached was no larger on screen than the candidates' low end.
+    out.max_error_pixels = std::max(error_max, c.left_out_pixels);
     out.mean_error_pixels = n > 0 ? error_sum / double(n) : 0.0;
     for (size_t i = 0; i < n; ++i) {
         ObjectFootprint f = c.visible[i];

@@ -46,6 +46,7 @@ struct LodScratch {
     std::vector<uint32_t> active;  // the candidates whose answer the bisection has not settled
     std::vector<uint32_t> written;  // the objects given a vNum, ascending: all that is not 0
     std::vector<std::vector<ObjectFootprint>> found;  // per thread: what the last walk drew
+    double left_out_pixels = 0.0;  // the largest size on screen the last walk left out (a bound)
 };
 
 struct LodSelection {
@@ -56,11 +57,13 @@ struct LodSelection {
     uint64_t budget = 0;              // N it was selected for
     double error_limit = 0.0;         // the max_error_pixels it was selected with (0: none)
     uint64_t selected_triangles = 0;  // sum of triangles, <= budget
-    uint64_t visible_objects = 0;     // in the frustum, with at least one triangle
+    uint64_t visible_objects = 0;     // candidates: in the frustum, with a triangle, larger on screen than the bracket's low end
     uint64_t dropped_objects = 0;     // visible, but no larger on screen than the threshold: not drawn
     double threshold_pixels = 0.0;    // tau: no drawn object's projected error exceeds it
     // Projected errors in pixels (bounds, lod_error.h) of what is drawn; a dropped object
-    // counts with its whole size on screen. Mean over the visible objects.
+    // counts with its whole size on screen. The largest includes what the hierarchy walk left
+    // out without looking at each object (bounded by the subtree's largest object); the mean is
+    // over the candidates (visible_objects).
     double max_error_pixels = 0.0;
     double mean_error_pixels = 0.0;
     LodScratch scratch;
