@@ -14,6 +14,7 @@
 #include "loaders/scene_source.h"
 #include "lod/cluster_mesh.h"
 #include "lod/hausdorff.h"
+#include "lod/proxy_mesh.h"
 #include "lod/lod_prefix.h"
 #include "lod/prepare_lod.h"
 #include "lod/simplify_mesh.h"
@@ -610,6 +611,51 @@ TEST(ClusterMesh, RecordedErrorBoundsTheDistanceToFullDetail)
         }
     }
     EXPECT_GT(checked, 50u);
+}
+
+// ---- far-field proxies (lod/proxy_mesh.h) -------------------------------------------------------
+
+TEST(ProxyMesh, IsAValidPrefixAndItsErrorBoundsTheSubtreesDistanceToIt)
+{
+    Scene scene = loadScene("plant:300K:3");
+    prepareLod(scene, 2);
+    scene.buildHierarchy();
+    SceneView view = scene.view();
+    // Nodes a few levels down, each with a few dozen objects and more.
+    std::vector<uint32_t> nodes, next{0};
+    for (int depth = 0; depth < 6; ++depth) {
+        std::vector<uint32_t> level;
+        for (uint32_t n : next)
+            if (!view.hierarchy.nodes[n].leaf()) level.insert(level.end(), {view.hierarchy.nodes[n].first, view.hierarchy.nodes[n].first + 1});
+        next = level;
+        if (depth >= 3) nodes.insert(nodes.end(), next.begin(), next.begin() + std::min<size_t>(next.size(), 3));
+    }
+    ASSERT_GE(nodes.size(), 6u);
+    uint64_t checked = 0, fused = 0;
+    for (uint32_t node : nodes) {
+        const float detail = 0.01f * view.hierarchy.nodes[node].bounds.diagonal();
+        ProxyMesh proxy = buildProxy(view, node, detail);
+        const std::string what = fmt::format("node {}", node);
+        expectValidPrefixes(proxy.indices, proxy.collapse_to, proxy.lod_steps, proxy.min_vertex_count, what);
+        if (::testing::Test::HasFatalFailure()) return;
+        std::vector<Vertex> full_vertices;
+        std::vector<uint32_t> full_indices;
+        mergeSubtree(view, node, 0.0f, full_vertices, full_indices);
+        const uint32_t n = uint32_t(proxy.vertices.size());
+        const double rounding = 1e-5 * double(view.hierarchy.nodes[node].bounds.diagonal());
+        for (uint32_t i = 0; i <= 6; ++i) {
+            uint32_t vnum = n - uint32_t(uint64_t(n - proxy.min_vertex_count) * i / 6);
+            std::vector<uint32_t> lod = lodAt(proxy.indices, proxy.collapse_to, proxy.lod_steps, vnum);
+            if (lod.empty()) continue;
+            double distance = hausdorffDistance({full_vertices, full_indices}, {proxy.vertices, lod}, 5000);
+            ASSERT_LE(distance, 1.5 * double(proxy.lod_steps[vnum - 1].error) + rounding) << what << " vNum " << vnum;
+            ++checked;
+        }
+        // Coarse proxies come far below the parts' own coarsest LODs.
+        fused += proxy.lod_steps[proxy.min_vertex_count - 1].triangles * 4 < full_indices.size() / 3 ? 1 : 0;
+    }
+    EXPECT_GT(checked, 20u);
+    EXPECT_GT(fused, nodes.size() / 2);
 }
 
 }  // namespace
