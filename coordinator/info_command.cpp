@@ -40,6 +40,15 @@ static void printInfo(const SceneOptions& options)
         }
         fmt::print("lod         {} of {} meshes, {} vertices at the coarsest\n", with_lod, scene.meshes.size(), coarsest);
     }
+    const ObjectHierarchy& h = scene.hierarchy;
+    if (h.nodes.empty()) {
+        fmt::print("hierarchy   none\n");
+    } else {
+        uint64_t bytes = h.nodes.size() * sizeof(HierarchyNode) + h.slots.size() * sizeof(uint32_t) +
+                         h.copy_offsets.size() * sizeof(glm::vec3);
+        fmt::print("hierarchy   {} nodes over {} objects, {} cop{} ({})\n", h.nodes.size(), h.block_objects,
+                   h.copy_offsets.size(), h.copy_offsets.size() == 1 ? "y" : "ies", mebibytes(bytes));
+    }
     fmt::print("cache       {}\n", describeOrigin(prepared));
 }
 

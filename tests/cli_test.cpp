@@ -47,6 +47,15 @@ TEST(Cli, InfoOfReplicatedSceneMultipliesObjects)
     ASSERT_TRUE(std::regex_search(one.out, a, triangles));
     ASSERT_TRUE(std::regex_search(six.out, b, triangles));
     EXPECT_EQ(std::stoull(b[1]), 6 * std::stoull(a[1]));
+    // One block's hierarchy, shared by the six copies.
+    std::smatch ha, hb;
+    std::regex hierarchy(R"(hierarchy   (\d+) nodes over (\d+) objects, (\d+) cop)");
+    ASSERT_TRUE(std::regex_search(one.out, ha, hierarchy)) << one.out;
+    ASSERT_TRUE(std::regex_search(six.out, hb, hierarchy)) << six.out;
+    EXPECT_EQ(ha[1], hb[1]);
+    EXPECT_EQ(ha[2], hb[2]);
+    EXPECT_EQ(std::stoull(ha[3]), 1u);
+    EXPECT_EQ(std::stoull(hb[3]), 6u);
 }
 
 // launch/demo passes its own options and then the caller's: the caller's must win.
