@@ -57,6 +57,21 @@ std::vector<uint8_t> throughHierarchy(const SceneView& view, const glm::mat4& vp
     return out;
 }
 
+// The largest size on screen (the selection's measure: box diagonal at its nearest depth) of
+// the objects in view that `lod` does not draw.
+double largestLeftOut(const SceneView& view, const Camera& camera, const LodSelection& lod)
+{
+    const ErrorProjection projection(camera, kWidth, kHeight);
+    glm::mat4 vp = viewProjection(camera, float(kWidth) / kHeight);
+    double largest = 0.0;
+    for (uint32_t o = 0; o < view.objects.size(); ++o) {
+        if (lod.vertices[o] != 0 || projectBox(view.objects[o].world_bounds, vp, kWidth, kHeight).kind == ScreenExtent::Kind::Outside)
+            continue;
+        largest = std::max(largest, double(view.objects[o].world_bounds.diagonal()) * projection.scaleAt(projection.nearestDepth(view.objects[o])));
+    }
+    return largest;
+}
+
 TEST(ObjectHierarchy, BoundsContainTheirSubtreesAndEveryObjectIsInOneLeaf)
 {
     Scene scene = generatePlant({2'000'000, 4});
@@ -172,14 +187,7 @@ TEST(ObjectHierarchy, SelectionWithItEqualsSelectionWithout)
             ASSERT_EQ(selectionHash(fresh), selectionHash(la));
             dropped += la.dropped_objects;
             // The largest error it reports covers every object in view it did not draw.
-            const ErrorProjection projection(camera, kWidth, kHeight);
-            glm::mat4 vp = viewProjection(camera, float(kWidth) / kHeight);
-            for (uint32_t o = 0; o < a.objects.size(); ++o) {
-                if (la.vertices[o] != 0 || projectBox(a.objects[o].world_bounds, vp, kWidth, kHeight).kind == ScreenExtent::Kind::Outside)
-                    continue;
-                double size = double(a.objects[o].world_bounds.diagonal()) * projection.scaleAt(projection.nearestDepth(a.objects[o]));
-                ASSERT_LE(size, la.max_error_pixels * (1.0 + 1e-5)) << "object " << o << " budget " << budget;
-            }
+            ASSERT_LE(largestLeftOut(a, camera, la), la.max_error_pixels * (1.0 + 1e-5)) << "budget " << budget;
         }
     }
     EXPECT_GT(dropped, 0u);  // thresholds large enough to leave subtrees out were tried
@@ -197,15 +205,7 @@ TEST(ObjectHierarchy, TheLargestReportedErrorCoversWhatTheWalkLeftOut)
     uint64_t checked = 0;
     for (const Camera& camera : randomCameras(view.bounds, 20, 11)) {
         selectLod(view, camera, kWidth, kHeight, 50'000'000, pool, lod, 6.0);
-        const ErrorProjection projection(camera, kWidth, kHeight);
-        glm::mat4 vp = viewProjection(camera, float(kWidth) / kHeight);
-        double largest_left_out = 0.0;
-        for (uint32_t o = 0; o < view.objects.size(); ++o) {
-            if (lod.vertices[o] != 0 || projectBox(view.objects[o].world_bounds, vp, kWidth, kHeight).kind == ScreenExtent::Kind::Outside)
-                continue;
-            double size = double(view.objects[o].world_bounds.diagonal()) * projection.scaleAt(projection.nearestDepth(view.objects[o]));
-            largest_left_out = std::max(largest_left_out, size);
-        }
+        double largest_left_out = largestLeftOut(view, camera, lod);
         ASSERT_LE(largest_left_out, lod.max_error_pixels * (1.0 + 1e-5));
         ASSERT_LE(lod.max_error_pixels, 6.0 * (1.0 + 1e-3));  // and it is still a bound within the limit
         checked += largest_left_out > 0.0 ? 1 : 0;

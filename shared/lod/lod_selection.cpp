@@ -41,17 +41,19 @@ uint32_t pastSeams(const SceneView& scene, const Mesh& mesh, uint32_t vnum)
     return vnum;
 }
 
+// The triangles `mesh` draws at vNum `raw` (before the seam rule; any vNum without LOD data).
+uint32_t lodTriangles(const SceneView& scene, const Mesh& mesh, uint32_t raw)
+{
+    if (!mesh.hasLod()) return fullDetailOf(scene, mesh).triangles;
+    return scene.lod_steps[mesh.first_vertex + pastSeams(scene, mesh, raw) - 1].triangles;
+}
+
 struct Candidates {
     const SceneView& scene;
     LodScratch& c;
     const std::function<void()>& passed;  // after each block of candidates, on the pool's threads
     const Mesh& meshOf(size_t i) const { return scene.meshes[scene.objects[c.visible[i].object].mesh]; }
-    uint32_t trianglesAt(size_t i, uint32_t raw) const
-    {
-        const Mesh& mesh = meshOf(i);
-        if (!mesh.hasLod()) return fullDetailOf(scene, mesh).triangles;
-        return scene.lod_steps[mesh.first_vertex + pastSeams(scene, mesh, raw) - 1].triangles;
-    }
+    uint32_t trianglesAt(size_t i, uint32_t raw) const { return lodTriangles(scene, meshOf(i), raw); }
 };
 
 uint64_t fullTriangles(const Candidates& k)
@@ -201,15 +203,12 @@ uint64_t walkAt(const Frame& f, double tau, ThreadPool& pool, LodScratch& c)
     found.resize(pool.size());
     for (auto& part : found) part.clear();
     c.left_out_pixels = forEachLargerThan(f, tau, pool, [&](const ObjectFootprint& footprint, const Seen& seen, uint32_t thread) {
-        found[thread].push_back(footprint);
+        found[thread].push_back({footprint, seen.pixels_per_unit, seen.size_pixels});
         const Mesh& mesh = f.scene.meshes[f.scene.objects[footprint.object].mesh];
-        if (!mesh.hasLod()) {
-            sums[thread] += fullDetailOf(f.scene, mesh).triangles;
-            return;
-        }
-        uint32_t raw = vertexCountWithin(f.scene.lod_steps.data() + mesh.first_vertex, mesh.min_vertex_count,
-                                         mesh.vertex_count, tau / seen.pixels_per_unit);
-        sums[thread] += f.scene.lod_steps[mesh.first_vertex + pastSeams(f.scene, mesh, raw) - 1].triangles;
+        uint32_t raw = mesh.hasLod() ? vertexCountWithin(f.scene.lod_steps.data() + mesh.first_vertex, mesh.min_vertex_count,
+                                                         mesh.vertex_count, tau / seen.pixels_per_unit)
+                                     : mesh.vertex_count;
+        sums[thread] += lodTriangles(f.scene, mesh, raw);
     });
     return std::accumulate(sums.begin(), sums.end(), uint64_t(0));
 }
@@ -257,28 +256,26 @@ Bracket bracketThreshold(const Frame& f, uint64_t budget, double stop_at, Thread
     return b;
 }
 
-// Fills the candidates from the objects c.found holds, in object order.
-void gatherCandidates(const Frame& f, ThreadPool& pool, LodScratch& c)
+// Fills the candidates from what the last walk found and measured, in object order.
+void gatherCandidates(const SceneView& scene, LodScratch& c)
 {
-    c.visible.clear();
-    for (const auto& part : c.found) c.visible.insert(c.visible.end(), part.begin(), part.end());
-    std::sort(c.visible.begin(), c.visible.end(), [](const ObjectFootprint& a, const ObjectFootprint& b) { return a.object < b.object; });
-    const size_t n = c.visible.size();
+    c.sorted.clear();
+    for (const auto& part : c.found) c.sorted.insert(c.sorted.end(), part.begin(), part.end());
+    std::sort(c.sorted.begin(), c.sorted.end(), [](const FoundObject& a, const FoundObject& b) { return a.footprint.object < b.footprint.object; });
+    const size_t n = c.sorted.size();
+    c.visible.resize(n);
     c.pixels_per_unit.resize(n);
     c.size_pixels.resize(n);
     for (auto* v : {&c.coarse, &c.fine, &c.middle}) v->resize(n);
-    pool.parallelFor(n, kMinChunk, [&](size_t begin, size_t end, uint32_t) {
-        for (size_t i = begin; i < end; ++i) {
-            const Object& object = f.scene.objects[c.visible[i].object];
-            const Mesh& mesh = f.scene.meshes[object.mesh];
-            double per_world_unit = f.projection.scaleAt(f.projection.nearestDepth(object.world_bounds));
-            c.pixels_per_unit[i] = pixelsPerUnit(object, per_world_unit);
-            c.size_pixels[i] = sizeAt(object.world_bounds, per_world_unit);
-            c.coarse[i] = mesh.hasLod() ? mesh.min_vertex_count : mesh.vertex_count;
-            c.fine[i] = mesh.vertex_count;
-        }
-        f.passed();
-    });
+    for (size_t i = 0; i < n; ++i) {
+        const FoundObject& found = c.sorted[i];
+        const Mesh& mesh = scene.meshes[scene.objects[found.footprint.object].mesh];
+        c.visible[i] = found.footprint;
+        c.pixels_per_unit[i] = found.pixels_per_unit;
+        c.size_pixels[i] = found.size_pixels;
+        c.coarse[i] = mesh.hasLod() ? mesh.min_vertex_count : mesh.vertex_count;
+        c.fine[i] = mesh.vertex_count;
+    }
 }
 
 // Thresholds closer than this many float steps (2^13 of the mantissa's 2^23: about 0.1%)
@@ -389,7 +386,7 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
     Bracket bracket;
     if (budget != kFullDetail) bracket = bracketThreshold(frame, budget, max_error_pixels, pool, c);
     if (bracket.low < 0.0) walkAt(frame, -1.0, pool, c);  // every object in view
-    gatherCandidates(frame, pool, c);
+    gatherCandidates(scene, c);
     const size_t n = c.visible.size();
     Candidates k{scene, c, passed};
     out.visible_objects = n;

@@ -33,6 +33,13 @@ namespace tessera {
 inline constexpr uint64_t kFullDetail = std::numeric_limits<uint64_t>::max();  // N = everything
 inline constexpr uint64_t kDefaultTriangleBudget = 2'000'000;  // about 4 fps of lavapipe, all cores
 
+// An object a walk of the hierarchy found in view and large enough, as it measured it.
+struct FoundObject {
+    ObjectFootprint footprint;
+    double pixels_per_unit;  // projected error of one mesh unit of deviation
+    float size_pixels;       // how large it is on screen
+};
+
 // Working memory of selectLod, kept from frame to frame (fresh memory costs page faults).
 // One entry per candidate (a visible object with at least one triangle), in object order.
 struct LodScratch {
@@ -45,7 +52,8 @@ struct LodScratch {
     std::vector<uint32_t> coarse, fine, middle;
     std::vector<uint32_t> active;  // the candidates whose answer the bisection has not settled
     std::vector<uint32_t> written;  // the objects given a vNum, ascending: all that is not 0
-    std::vector<std::vector<ObjectFootprint>> found;  // per thread: what the last walk drew
+    std::vector<std::vector<FoundObject>> found;  // per thread: what the last walk drew
+    std::vector<FoundObject> sorted;              // all of it, in object order
     double left_out_pixels = 0.0;  // the largest size on screen the last walk left out (a bound)
 };
 
