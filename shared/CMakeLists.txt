@@ -64,6 +64,7 @@ add_library(tessera_shared STATIC
   wall/wall_file.cpp
   wall/region_outlines.cpp
   lod/cluster_mesh.cpp
+  lod/far_field.cpp
   lod/proxy_mesh.cpp
   lod/simplify_mesh.cpp
   lod/prepare_lod.cpp

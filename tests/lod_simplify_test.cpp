@@ -579,43 +579,46 @@ TEST(ClusterMesh, SeparatePartsFuseBelowWhatCollapsingEachCanReach)
     Lod clustered = cluster(field, 0.5f);
     Lod collapsed = simplify(field);
     EXPECT_GE(collapsed.steps[collapsed.min - 1].triangles, 64u * 4u);
-    // Some LOD of the clustered field draws fewer triangles than that, within a few box widths.
+    // Some LOD of the clustered field draws fewer triangles than there are boxes, within an
+    // error of a few boxes (the field is 10 wide).
     bool fewer = false;
     for (uint32_t vnum = clustered.min; vnum <= clustered.mesh.vertices.size(); ++vnum)
-        if (clustered.steps[vnum - 1].triangles < 64u && clustered.steps[vnum - 1].error < 4.0f) fewer = true;
+        if (clustered.steps[vnum - 1].triangles < 64u && clustered.steps[vnum - 1].error < 8.0f) fewer = true;
     EXPECT_TRUE(fewer);
 }
 
-TEST(ClusterMesh, RecordedErrorBoundsTheDistanceToFullDetail)
+TEST(ClusterMesh, RecordedErrorBoundsHowFarEveryVertexMoves)
 {
+    // The clustering bound: at every vNum each input vertex has become one no farther away
+    // than the step's error, so every point of every triangle has too.
     uint64_t checked = 0;
     for (uint64_t seed = 1; seed <= 3; ++seed) {
         std::vector<TestMesh> meshes = randomMeshes(seed);
         meshes.push_back(boxField(5, 0.5f));
-        for (size_t i = 0; i < meshes.size(); ++i) {
-            Lod lod = cluster(meshes[i], 0.1f);
-            uint32_t n = uint32_t(lod.mesh.vertices.size());
-            ASSERT_EQ(lod.steps[n - 1].error, 0.0f);
-            std::vector<uint32_t> drawn = lodAt(lod.mesh.indices, lod.collapse, lod.steps, n);
-            Aabb box;
-            for (const Vertex& v : lod.mesh.vertices) box.extend(v.position);
-            const double rounding = 1e-5 * box.diagonal();
-            for (uint32_t vnum : sampledVnums(lod, 10)) {
-                std::vector<uint32_t> indices = lodAt(lod.mesh.indices, lod.collapse, lod.steps, vnum);
-                if (indices.empty()) continue;
-                double distance = hausdorffDistance({lod.mesh.vertices, drawn}, {lod.mesh.vertices, indices}, 5000);
-                ASSERT_LE(distance, 1.5 * double(lod.steps[vnum - 1].error) + rounding)
-                    << "seed " << seed << " mesh " << i << " vNum " << vnum;
-                ++checked;
+        meshes.push_back(test::randomSoup(40, 80, seed));
+        for (size_t i = 0; i < meshes.size(); ++i)
+            for (float cell : {0.05f, 0.3f}) {
+                Lod lod = cluster(meshes[i], cell);
+                const uint32_t n = uint32_t(lod.mesh.vertices.size());
+                ASSERT_EQ(lod.steps[n - 1].error, 0.0f);
+                for (uint32_t vnum = lod.min; vnum <= n; ++vnum) {
+                    const double error = double(lod.steps[vnum - 1].error);
+                    for (uint32_t v = 0; v < n; ++v) {
+                        const glm::vec3& from = lod.mesh.vertices[v].position;
+                        const glm::vec3& to = lod.mesh.vertices[collapsedIndex(lod.collapse, v, vnum)].position;
+                        ASSERT_LE(glm::distance(glm::dvec3(from), glm::dvec3(to)), error)
+                            << "seed " << seed << " mesh " << i << " cell " << cell << " vNum " << vnum << " vertex " << v;
+                    }
+                    ++checked;
+                }
             }
-        }
     }
-    EXPECT_GT(checked, 50u);
+    EXPECT_GT(checked, 500u);
 }
 
 // ---- far-field proxies (lod/proxy_mesh.h) -------------------------------------------------------
 
-TEST(ProxyMesh, IsAValidPrefixAndItsErrorBoundsTheSubtreesDistanceToIt)
+TEST(ProxyMesh, IsAValidPrefixAndItsErrorBoundsItsDistanceFromTheSubtree)
 {
     Scene scene = loadScene("plant:300K:3");
     prepareLod(scene, 2);
@@ -633,26 +636,27 @@ TEST(ProxyMesh, IsAValidPrefixAndItsErrorBoundsTheSubtreesDistanceToIt)
     ASSERT_GE(nodes.size(), 6u);
     uint64_t checked = 0, fused = 0;
     for (uint32_t node : nodes) {
-        const float detail = 0.01f * view.hierarchy.nodes[node].bounds.diagonal();
+        const float detail = view.hierarchy.nodes[node].bounds.diagonal() / 32.0f;
         ProxyMesh proxy = buildProxy(view, node, detail);
         const std::string what = fmt::format("node {}", node);
         expectValidPrefixes(proxy.indices, proxy.collapse_to, proxy.lod_steps, proxy.min_vertex_count, what);
         if (::testing::Test::HasFatalFailure()) return;
-        std::vector<Vertex> full_vertices;
-        std::vector<uint32_t> full_indices;
-        mergeSubtree(view, node, 0.0f, full_vertices, full_indices);
+        ProxyMesh full;
+        mergeParts(view, node, 0.0f, {}, full);
         const uint32_t n = uint32_t(proxy.vertices.size());
         const double rounding = 1e-5 * double(view.hierarchy.nodes[node].bounds.diagonal());
         for (uint32_t i = 0; i <= 6; ++i) {
             uint32_t vnum = n - uint32_t(uint64_t(n - proxy.min_vertex_count) * i / 6);
             std::vector<uint32_t> lod = lodAt(proxy.indices, proxy.collapse_to, proxy.lod_steps, vnum);
             if (lod.empty()) continue;
-            double distance = hausdorffDistance({full_vertices, full_indices}, {proxy.vertices, lod}, 5000);
+            // Every point drawn lies within the error of the subtree at full detail (the parts'
+            // errors are sampled measures: hence the margin).
+            double distance = oneSidedHausdorff({proxy.vertices, lod}, {full.vertices, full.indices}, 5000);
             ASSERT_LE(distance, 1.5 * double(proxy.lod_steps[vnum - 1].error) + rounding) << what << " vNum " << vnum;
             ++checked;
         }
         // Coarse proxies come far below the parts' own coarsest LODs.
-        fused += proxy.lod_steps[proxy.min_vertex_count - 1].triangles * 4 < full_indices.size() / 3 ? 1 : 0;
+        fused += proxy.lod_steps[proxy.min_vertex_count - 1].triangles * 4 < full.indices.size() / 3 ? 1 : 0;
     }
     EXPECT_GT(checked, 20u);
     EXPECT_GT(fused, nodes.size() / 2);

@@ -52,7 +52,7 @@ static void footprintsOf(std::span<const Object> objects, const HierarchyView& h
     auto footprint = [&](size_t i) {
         return footprintOf(objects[i], uint32_t(i), triangles_of(i), view_projection, width, height, scratch.all[i]);
     };
-    if (!hierarchy.empty() && hierarchy.block_objects * uint64_t(hierarchy.copy_offsets.size()) == objects.size()) {
+    if (hierarchy.covers(objects.size())) {
         markVisibleObjects(hierarchy, objects, view_projection, pool, [&](uint32_t i) { return footprint(i); }, scratch.kept,
                            progress);
     } else {

@@ -9,6 +9,7 @@
 
 #include "cache/scene_cache.h"
 #include "loaders/scene_source.h"
+#include "lod/far_field.h"
 #include "lod/prepare_lod.h"
 #include "util/error.h"
 #include "util/time.h"
@@ -40,6 +41,7 @@ void preprocessScene(Scene& scene, uint32_t threads)
     // A scene the simplifier cannot take (meshes sharing vertices) still renders, at full detail.
     try {
         prepareLod(scene, threads);
+        addFarField(scene, threads);
     } catch (const InputError& e) {
         spdlog::warn("{}; continuing without LOD", e.what());
         scene.collapse_to.clear();

@@ -104,7 +104,7 @@ Encoded encode(const Scene& scene, const std::string& source_spec, uint64_t inpu
     e.data[kCollapseTo] = bytesOf(scene.collapse_to);
     e.data[kLodSteps] = bytesOf(scene.lod_steps);
     // A replicated scene's hierarchy holds copies the file cannot: it is rebuilt on loading.
-    if (scene.hierarchy.copy_offsets.size() == 1 && scene.hierarchy.block_objects == scene.objects.size()) {
+    if (scene.hierarchy.copy_offsets.size() == 1 && scene.hierarchy.view().covers(scene.objects.size())) {
         e.data[kHierarchyNodes] = bytesOf(scene.hierarchy.nodes);
         e.data[kHierarchySlots] = bytesOf(scene.hierarchy.slots);
     }
@@ -503,8 +503,12 @@ private:
         check(kLodSteps, loadArray(kLodSteps, scene.lod_steps));
         check(kHierarchyNodes, loadArray(kHierarchyNodes, scene.hierarchy.nodes));
         check(kHierarchySlots, loadArray(kHierarchySlots, scene.hierarchy.slots));
+        // The proxies are the objects after the block, one per node that names one.
         scene.hierarchy.copy_offsets.assign(1, glm::vec3(0.0f));
-        scene.hierarchy.block_objects = uint32_t(std::min<size_t>(scene.objects.size(), UINT32_MAX));
+        scene.hierarchy.block_proxies = uint32_t(std::count_if(scene.hierarchy.nodes.begin(), scene.hierarchy.nodes.end(),
+                                                               [](const HierarchyNode& n) { return n.proxy != 0; }));
+        scene.hierarchy.block_objects =
+            uint32_t(std::min<size_t>(scene.objects.size() - std::min<size_t>(scene.objects.size(), scene.hierarchy.block_proxies), UINT32_MAX));
         if (vertices_apart) {
             helper.join();
             if (vertex_error) std::rethrow_exception(vertex_error);

@@ -39,7 +39,7 @@
 namespace tessera {
 
 inline constexpr char kSceneCacheMagic[8] = {'T', 'E', 'S', 'S', 'C', 'A', 'C', 'H'};
-inline constexpr uint32_t kSceneCacheVersion = 3;  // bump with any change to the layout below
+inline constexpr uint32_t kSceneCacheVersion = 4;  // bump with any change to the layout below
 inline constexpr uint64_t kSceneCacheAlign = 4096;
 inline constexpr uint32_t kSceneCacheSectionCount = 9;
 inline constexpr uint32_t kSceneCacheMaxSourceBytes = 2048;  // longer specs are stored cut short
@@ -48,8 +48,9 @@ inline constexpr const char* kSceneCacheExtension = ".tcache";
 // The version of LOD preprocessing (lod/prepare_lod.h): part of every input hash, so that a
 // new simplifier invalidates the caches of the old one. Bump with any change to prepareLod's
 // or simplifyMesh's output. 2: simplify_mesh's lazy re-costing (5511e46). 3: each step's
-// geometric error (lod/lod_error.h); 4: measured from sample points, not vertex motion.
-inline constexpr uint32_t kLodPreprocessVersion = 4;
+// geometric error (lod/lod_error.h); 4: measured from sample points, not vertex motion; 5:
+// far-field proxies (lod/far_field.h).
+inline constexpr uint32_t kLodPreprocessVersion = 5;
 
 enum class SceneCacheSectionKind : uint32_t {
     name = 1,         // char: Scene::name

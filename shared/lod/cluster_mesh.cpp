@@ -7,8 +7,6 @@
 #include <unordered_map>
 #include <vector>
 
-#include "lod/hausdorff.h"
-#include "lod/lod_error.h"
 #include "lod/lod_prefix.h"
 
 namespace tessera {
@@ -53,40 +51,6 @@ Deaths clusterLevels(std::span<const Vertex> vertices, float cell_size)
         alive.swap(next);
     }
     return d;
-}
-
-// The replay of lod_error follows each point to the triangles around the vertex it collapses
-// into, which a contraction across parts may leave with none: a part that fuses away would
-// count as no error. So the LOD at each level's end (every cell of the level merged) is also
-// measured against full detail directly, by sampled Hausdorff distance, and every vNum of the
-// level, down to the next one's end, gets at least that; errors still never grow with vNum.
-void clusterLevelErrors(std::span<const Vertex> vertices, std::span<const uint32_t> indices,
-                        std::span<const uint32_t> collapse_to, std::span<LodStep> lod_steps,
-                        std::span<const uint32_t> death_level, std::span<const uint32_t> order, uint32_t min_vertex_count)
-{
-    const uint32_t n = uint32_t(vertices.size());
-    const LodStep& full = lod_steps[n - 1];
-    const TriangleMesh full_mesh{vertices, indices.first(size_t(full.triangles) * 3)};
-    Aabb box;
-    for (const Vertex& v : vertices) box.extend(v.position);
-    std::vector<uint32_t> lod;
-    // vNum runs from n down; death levels fall with it (the new order sorts them so).
-    uint32_t vnum = n;
-    double level_error = 0.0;
-    while (vnum > min_vertex_count) {
-        uint32_t level = death_level[order[vnum - 1]];
-        uint32_t end = vnum;  // the level's vertices are [end, vnum)
-        while (end > min_vertex_count && death_level[order[end - 1]] == level) --end;
-        const LodStep& step = lod_steps[end - 1];
-        lod.resize(size_t(step.triangles) * 3);
-        for (size_t i = 0; i < lod.size(); ++i) lod[i] = collapsedIndex(collapse_to, indices[i], end);
-        double measured = lod.empty() ? double(box.diagonal()) : hausdorffDistance(full_mesh, {vertices, lod}, 4000);
-        level_error = std::max(level_error, measured);
-        for (uint32_t v = end; v <= vnum && v >= 1; ++v)
-            if (v < n) lod_steps[v - 1].error = std::max(lod_steps[v - 1].error, float(level_error));
-        vnum = end;
-    }
-    for (uint32_t v = 1; v < min_vertex_count; ++v) lod_steps[v - 1] = lod_steps[min_vertex_count - 1];
 }
 
 }  // namespace
@@ -168,8 +132,16 @@ uint32_t clusterMesh(std::span<Vertex> vertices, std::span<uint32_t> indices, st
         collapse_to[v] = v;
         lod_steps[v] = lod_steps[min_vertex_count - 1];
     }
-    measureLodErrors(vertices, indices, collapse_to, lod_steps);
-    clusterLevelErrors(vertices, indices, collapse_to, lod_steps, deaths.level, order, min_vertex_count);
+    // Every vertex of the LOD with vNum vertices has moved to a vertex of its own cell at the
+    // coarsest level merged so far, the level of vertex vNum (levels fall with the index): no
+    // point of a triangle moves farther than that cell's diagonal, nor does any LOD point lie
+    // farther from the input (each is the same convex combination of moved corners).
+    // Features thinner than the cell may fold flat and vanish.
+    for (uint32_t vnum = min_vertex_count; vnum < n; ++vnum) {
+        const double cell = double(cell_size) * std::exp2(double(deaths.level[order[vnum]]));
+        lod_steps[vnum - 1].error = float(cell * std::sqrt(3.0) * (1.0 + 1e-6));
+    }
+    for (uint32_t v = 1; v < min_vertex_count; ++v) lod_steps[v - 1].error = lod_steps[min_vertex_count - 1].error;
     return min_vertex_count;
 }
 

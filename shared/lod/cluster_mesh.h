@@ -20,8 +20,9 @@ namespace tessera {
 
 // Clusters one mesh and reorders it in place, with simplifyMesh's contract (lod/simplify_mesh.h):
 // `vertices` permuted into collapse order, `indices` renumbered and their triangles ordered by
-// when they vanish (those degenerate on input last), `collapse_to` and `lod_steps` written
-// (errors by lod/lod_error.h). `cell_size` (> 0, finite) is the finest level's cell width.
+// when they vanish (those degenerate on input last), `collapse_to` and `lod_steps` written.
+// A step's error is the diagonal of the coarsest cell merged at it: no vertex has moved farther
+// (the classic bound of vertex clustering), so neither has any point of a triangle. `cell_size` (> 0, finite) is the finest level's cell width.
 // Returns min_vertex_count: the vNum of the coarsest LOD that still draws a triangle (the
 // vertex count when none does).
 uint32_t clusterMesh(std::span<Vertex> vertices, std::span<uint32_t> indices, std::span<uint32_t> collapse_to,

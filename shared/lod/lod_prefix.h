@@ -3,6 +3,7 @@
 // index remapped along the collapse chain until it falls below vNum. The GPU's reformation
 // shader runs the same loop; this is the CPU reference that tests and tools use.
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -17,6 +18,17 @@ inline uint32_t collapsedIndex(std::span<const uint32_t> collapse_to, uint32_t i
 {
     while (index >= vnum) index = collapse_to[index];
     return index;
+}
+
+// The smallest vNum in [coarse, fine] whose error, in the steps' units, is at most `limit`;
+// `steps` is a mesh's LodStep array (steps[v - 1] describes vNum = v). The caller guarantees
+// that `fine` qualifies or is the finest there is, and that nothing below `coarse` does.
+inline uint32_t vertexCountWithin(const LodStep* steps, uint32_t coarse, uint32_t fine, double limit)
+{
+    const LodStep* first = steps + coarse - 1;
+    const LodStep* last = steps + fine;  // one past vNum = fine
+    const LodStep* found = std::partition_point(first, last, [&](const LodStep& s) { return double(s.error) > limit; });
+    return std::min(uint32_t(found - steps) + 1, fine);
 }
 
 // The LOD step of a prepared mesh with `vnum` vertices, min_vertex_count <= vnum <= vertex_count.

@@ -11,6 +11,7 @@
 #include <glm/gtx/component_wise.hpp>
 #include <xxhash.h>
 
+#include "lod/lod_prefix.h"
 #include "util/error.h"
 #include "util/parse.h"
 
@@ -19,16 +20,6 @@ namespace tessera {
 namespace {
 
 constexpr size_t kMinChunk = 4096;
-
-// The smallest vNum in [coarse, fine] whose error is at most `limit` (mesh units). The caller
-// guarantees that `fine` qualifies and nothing below `coarse` does.
-uint32_t vertexCountWithin(const LodStep* steps, uint32_t coarse, uint32_t fine, double limit)
-{
-    const LodStep* first = steps + coarse - 1;
-    const LodStep* last = steps + fine;  // one past vNum = fine
-    const LodStep* found = std::partition_point(first, last, [&](const LodStep& s) { return double(s.error) > limit; });
-    return std::min(uint32_t(found - steps) + 1, fine);
-}
 
 // The two vertices of a seam point collapse one after the other (lod/simplify_mesh.h):
 // stopping between them would move one side of the seam and open a crack, so the LOD goes on
@@ -54,25 +45,35 @@ struct Candidates {
     const std::function<void()>& passed;  // after each block of candidates, on the pool's threads
     const Mesh& meshOf(size_t i) const { return scene.meshes[scene.objects[c.visible[i].object].mesh]; }
     uint32_t trianglesAt(size_t i, uint32_t raw) const { return lodTriangles(scene, meshOf(i), raw); }
+    bool isProxy(size_t i) const { return c.enter_pixels[i] >= 0.0f; }
+    // Whether candidate i is drawn at threshold tau: larger than tau on screen, and (a proxy)
+    // fine enough or (anything) not stood in for by a proxy above it.
+    bool drawnAt(size_t i, double tau) const { return reachedAt(i, tau) && tau < double(c.size_pixels[i]); }
+    // Whether the threshold's cut through the hierarchy reaches candidate i: drawn, or dropped
+    // for its size; otherwise a proxy stands in for it, or its subtree for a proxy.
+    bool reachedAt(size_t i, double tau) const { return double(c.enter_pixels[i]) <= tau && tau < double(c.cover_pixels[i]); }
 };
 
+// The triangles of every object candidate at full detail (where no proxy is drawn).
 uint64_t fullTriangles(const Candidates& k)
 {
     uint64_t full = 0;
-    for (size_t i = 0; i < k.c.visible.size(); ++i) full += k.trianglesAt(i, k.c.fine[i]);
+    for (size_t i = 0; i < k.c.visible.size(); ++i)
+        if (!k.isProxy(i)) full += k.trianglesAt(i, k.c.fine[i]);
     return full;
 }
 
-// A candidate's vNum at threshold `tau` (before the seam rule), searched within its bracket;
-// 0 when it is no larger than tau on screen: not drawing it is then within the threshold.
+// A candidate's vNum at threshold `tau` (before the seam rule), searched within its bracket
+// (an end at which it is not drawn bounds nothing); 0 when it is not drawn: no larger than tau
+// on screen, so that leaving it out is within the threshold, or stood in for.
 uint32_t vertexCountAt(const Candidates& k, size_t i, double tau)
 {
     const LodScratch& c = k.c;
-    if (double(c.size_pixels[i]) <= tau) return 0;
+    if (!k.drawnAt(i, tau)) return 0;
     const Mesh& mesh = k.meshOf(i);
     if (!mesh.hasLod()) return mesh.vertex_count;
     return vertexCountWithin(k.scene.lod_steps.data() + mesh.first_vertex, std::max(c.coarse[i], mesh.min_vertex_count),
-                             c.fine[i], tau / c.pixels_per_unit[i]);
+                             c.fine[i] != 0 ? c.fine[i] : mesh.vertex_count, tau / c.pixels_per_unit[i]);
 }
 
 // The vNum at threshold `tau` of every candidate in `which` into c.middle (searched within its
@@ -109,11 +110,15 @@ struct Frame {
     std::function<void()> passed;
 };
 
-// How an object is seen: the projected error of one mesh unit, and its size on screen.
+// How an object is seen: the projected error of one mesh unit, its size on screen, and the
+// thresholds between which it may be drawn (FoundObject).
 struct Seen {
     double pixels_per_unit;
     float size_pixels;
+    float enter_pixels, cover_pixels;
 };
+
+constexpr float kInfinity = std::numeric_limits<float>::infinity();
 
 // The size on screen of a box whose nearest point projects `per_world_unit` pixels per unit.
 float sizeAt(const Aabb& box, double per_world_unit)
@@ -145,9 +150,9 @@ double largestOnScreen(const ErrorProjection& projection, const HierarchyNode& n
 }
 
 // Calls visit(footprint, seen, thread) for every object in view that is larger on screen than
-// `tau` (every object in view when tau < 0). With a hierarchy it walks only the subtrees that
-// may hold one: a box holds boxes no larger on screen than itself (larger diagonal, nearer
-// depth).
+// `tau` (every object in view when tau < 0) and not stood in for by a proxy fine enough at tau,
+// and for every proxy on the way to them. With a hierarchy it walks only the subtrees that may
+// hold one: a box holds boxes no larger on screen than itself (larger diagonal, nearer depth).
 template <typename Visit>
 double forEachLargerThan(const Frame& f, double tau, ThreadPool& pool, Visit&& visit)
 {
@@ -160,7 +165,7 @@ double forEachLargerThan(const Frame& f, double tau, ThreadPool& pool, Visit&& v
         while (size > seen && !left_out.compare_exchange_weak(seen, size, std::memory_order_relaxed)) {
         }
     };
-    auto consider = [&](uint32_t o, uint32_t thread) {
+    auto consider = [&](uint32_t o, uint32_t thread, float cover) {
         const Object& object = scene.objects[o];
         double per_world_unit = f.projection.scaleAt(f.projection.nearestDepth(object.world_bounds));
         float size = sizeAt(object.world_bounds, per_world_unit);
@@ -173,20 +178,42 @@ double forEachLargerThan(const Frame& f, double tau, ThreadPool& pool, Visit&& v
             return;
         }
         if (footprintOf(object, o, triangles, f.view_projection, f.width, f.height, footprint))
-            visit(footprint, Seen{pixelsPerUnit(object, per_world_unit), size}, thread);
+            visit(footprint, Seen{pixelsPerUnit(object, per_world_unit), size, -kInfinity, cover}, thread);
     };
     const HierarchyView& h = scene.hierarchy;
-    if (!h.empty() && h.block_objects * uint64_t(h.copy_offsets.size()) == scene.objects.size()) {
-        auto enter = [&](const HierarchyNode& node, const Aabb& box) {
-            double bound = largestOnScreen(f.projection, node, box);
+    if (h.covers(scene.objects.size())) {
+        auto enter = [&](NodeVisit& at) {
+            if (at.node.proxy != 0) {
+                // A proxy is a candidate wherever the walk reaches it larger than tau; below
+                // it the walk goes on only while it is not fine enough.
+                const uint32_t p = h.proxyObject(at.copy, at.node);
+                const Object& proxy = scene.objects[p];
+                const Mesh& mesh = scene.meshes[proxy.mesh];
+                double per_world_unit = f.projection.scaleAt(f.projection.nearestDepth(proxy.world_bounds));
+                double pixels_per_unit = pixelsPerUnit(proxy, per_world_unit);
+                float finest = float(double(fullDetailOf(scene, mesh).error) * pixels_per_unit);
+                float size = sizeAt(proxy.world_bounds, per_world_unit);
+                if (!(double(size) > tau)) {
+                    leave_out(double(size));
+                    return false;
+                }
+                ObjectFootprint footprint;
+                if (footprintOf(proxy, p, mesh.triangleCount(), f.view_projection, f.width, f.height, footprint))
+                    visit(footprint, Seen{pixels_per_unit, size, finest, at.carried}, at.thread);
+                if (double(finest) <= tau) return false;
+                at.carried = std::min(at.carried, finest);
+                return true;  // its children may have proxies fine enough, however small its objects
+            }
+            double bound = largestOnScreen(f.projection, at.node, at.box);
             if (bound > tau) return true;
             leave_out(bound);
             return false;
         };
         visitObjectsInView(h, f.view_projection, pool, enter, consider, f.passed);
     } else {
-        pool.parallelFor(scene.objects.size(), kMinChunk, [&](size_t begin, size_t end, uint32_t thread) {
-            for (size_t i = begin; i < end; ++i) consider(uint32_t(i), thread);
+        const size_t placed = scene.placedObjects().size();
+        pool.parallelFor(placed, kMinChunk, [&](size_t begin, size_t end, uint32_t thread) {
+            for (size_t i = begin; i < end; ++i) consider(uint32_t(i), thread, kInfinity);
             f.passed();
         });
     }
@@ -203,7 +230,8 @@ uint64_t walkAt(const Frame& f, double tau, ThreadPool& pool, LodScratch& c)
     found.resize(pool.size());
     for (auto& part : found) part.clear();
     c.left_out_pixels = forEachLargerThan(f, tau, pool, [&](const ObjectFootprint& footprint, const Seen& seen, uint32_t thread) {
-        found[thread].push_back({footprint, seen.pixels_per_unit, seen.size_pixels});
+        found[thread].push_back({footprint, seen.pixels_per_unit, seen.size_pixels, seen.enter_pixels, seen.cover_pixels});
+        if (double(seen.enter_pixels) > tau) return;  // a proxy not fine enough: its subtree is drawn instead
         const Mesh& mesh = f.scene.meshes[f.scene.objects[footprint.object].mesh];
         uint32_t raw = mesh.hasLod() ? vertexCountWithin(f.scene.lod_steps.data() + mesh.first_vertex, mesh.min_vertex_count,
                                                          mesh.vertex_count, tau / seen.pixels_per_unit)
@@ -231,13 +259,15 @@ Bracket bracketThreshold(const Frame& f, uint64_t budget, double stop_at, Thread
     Bracket b;
     float largest = 0.0f;
     const HierarchyView& h = f.scene.hierarchy;
-    if (!h.empty() && h.block_objects * uint64_t(h.copy_offsets.size()) == f.scene.objects.size()) {
+    if (h.covers(f.scene.objects.size())) {
         for (const glm::vec3& offset : h.copy_offsets) {
-            double bound = largestOnScreen(f.projection, h.nodes[0], {h.nodes[0].bounds.min + offset, h.nodes[0].bounds.max + offset});
+            const Aabb box{h.nodes[0].bounds.min + offset, h.nodes[0].bounds.max + offset};
+            double bound = largestOnScreen(f.projection, h.nodes[0], box);
+            if (h.nodes[0].proxy != 0) bound = std::max(bound, double(sizeOnScreen(f.projection, box)));  // the root's proxy
             largest = std::max(largest, float(std::min(bound, 1e30)));
         }
     } else {
-        for (const Object& object : f.scene.objects) largest = std::max(largest, sizeOnScreen(f.projection, object.world_bounds));
+        for (const Object& object : f.scene.placedObjects()) largest = std::max(largest, sizeOnScreen(f.projection, object.world_bounds));
     }
     // A power of two at least as large as every object with its margin: nothing drawn fits.
     b.high = std::exp2(std::ceil(std::log2(std::max(double(largest), 1e-30) * 1.001)));
@@ -266,6 +296,8 @@ void gatherCandidates(const SceneView& scene, LodScratch& c)
     c.visible.resize(n);
     c.pixels_per_unit.resize(n);
     c.size_pixels.resize(n);
+    c.enter_pixels.resize(n);
+    c.cover_pixels.resize(n);
     for (auto* v : {&c.coarse, &c.fine, &c.middle}) v->resize(n);
     for (size_t i = 0; i < n; ++i) {
         const FoundObject& found = c.sorted[i];
@@ -273,6 +305,8 @@ void gatherCandidates(const SceneView& scene, LodScratch& c)
         c.visible[i] = found.footprint;
         c.pixels_per_unit[i] = found.pixels_per_unit;
         c.size_pixels[i] = found.size_pixels;
+        c.enter_pixels[i] = found.enter_pixels;
+        c.cover_pixels[i] = found.cover_pixels;
         c.coarse[i] = mesh.hasLod() ? mesh.min_vertex_count : mesh.vertex_count;
         c.fine[i] = mesh.vertex_count;
     }
@@ -310,10 +344,11 @@ float fittingThreshold(const Candidates& k, uint64_t budget, const Bracket& brac
         const double low = double(std::bit_cast<float>(too_fine)), high = double(std::bit_cast<float>(fits));
         size_t kept = 0;
         for (uint32_t i : c.active) {
-            double size = double(c.size_pixels[i]);
-            if (size <= low) {
+            // Drawn for tau in [enter, hi): never in (low, high], or throughout with one vNum.
+            const double enter = double(c.enter_pixels[i]), hi = std::min(double(c.size_pixels[i]), double(c.cover_pixels[i]));
+            if (low >= hi || high < enter) {
                 c.coarse[i] = 0;
-            } else if (size > high && (c.coarse[i] == c.fine[i] || !k.meshOf(i).hasLod())) {
+            } else if (enter <= low && high < hi && (c.coarse[i] == c.fine[i] || !k.meshOf(i).hasLod())) {
                 settled += k.trianglesAt(i, c.coarse[i]);
             } else {
                 c.active[kept++] = i;
@@ -376,7 +411,7 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
     out.footprints.clear();
     out.budget = budget;
     out.error_limit = max_error_pixels;
-    out.selected_triangles = out.visible_objects = out.dropped_objects = 0;
+    out.selected_triangles = out.visible_objects = out.dropped_objects = out.drawn_proxies = 0;
     out.threshold_pixels = out.max_error_pixels = out.mean_error_pixels = 0.0;
 
     // Only objects larger on screen than the bracket's low end can be drawn at any threshold
@@ -389,7 +424,6 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
     gatherCandidates(scene, c);
     const size_t n = c.visible.size();
     Candidates k{scene, c, passed};
-    out.visible_objects = n;
 
     // Full detail when it fits and no error limit asks for less (tau = 0 would also coarsen
     // steps of zero error).
@@ -397,7 +431,7 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
     if (!bracket.limit_fits && (bracket.low >= 0.0 || (budget != kFullDetail && fullTriangles(k) > budget))) {
         tau = fittingThreshold(k, budget, bracket, pool);
     } else {
-        c.coarse = c.fine;
+        for (size_t i = 0; i < n; ++i) c.coarse[i] = k.isProxy(i) ? 0 : c.fine[i];
     }
     if (max_error_pixels > tau) {
         // Coarser than the budget needs: search between nothing and the budget's answer.
@@ -414,11 +448,15 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
     out.threshold_pixels = tau;
 
     double error_sum = 0.0, error_max = 0.0;
+    out.visible_objects = 0;
     for (size_t i = 0; i < n; ++i) {
         uint32_t object = c.visible[i].object;
         const Mesh& mesh = k.meshOf(i);
+        if (c.coarse[i] == 0 && !k.reachedAt(i, tau)) continue;  // stood in for, or standing in for nothing
+        ++out.visible_objects;
         double error = double(c.size_pixels[i]);  // dropped: its whole size
         if (c.coarse[i] != 0) {
+            out.drawn_proxies += k.isProxy(i) ? 1 : 0;
             uint32_t vnum = mesh.hasLod() ? pastSeams(scene, mesh, c.coarse[i]) : mesh.vertex_count;
             out.vertices[object] = vnum;
             out.triangles[object] = k.trianglesAt(i, vnum);
@@ -432,7 +470,7 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
     }
     // What no walk reached was no larger on screen than the candidates' low end.
     out.max_error_pixels = std::max(error_max, c.left_out_pixels);
-    out.mean_error_pixels = n > 0 ? error_sum / double(n) : 0.0;
+    out.mean_error_pixels = out.visible_objects > 0 ? error_sum / double(out.visible_objects) : 0.0;
     for (size_t i = 0; i < n; ++i) {
         ObjectFootprint f = c.visible[i];
         uint32_t t = out.triangles[f.object];

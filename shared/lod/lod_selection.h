@@ -14,6 +14,12 @@
 // budget, dropping the smallest objects exactly when that frees triangles for larger errors
 // elsewhere. `max_error_pixels` optionally stops earlier: tau is never below it.
 //
+// The threshold picks a cut through the object hierarchy where it has far-field proxies
+// (lod/far_field.h): a node no larger than tau is dropped; a node whose proxy's finest error
+// is within tau is drawn as its proxy, at the proxy's coarsest LOD within tau, and nothing
+// below it is; otherwise the cut goes on to its children. So a distant cluster of objects, each
+// too small to draw, keeps its mass in a few triangles.
+//
 // The result depends only on the scene, the camera, the screen, N and the error limit: never
 // on the screen partition or the number of threads (all sums are exact integer sums), so
 // every worker computes the same selection.
@@ -34,10 +40,14 @@ inline constexpr uint64_t kFullDetail = std::numeric_limits<uint64_t>::max();  /
 inline constexpr uint64_t kDefaultTriangleBudget = 2'000'000;  // about 4 fps of lavapipe, all cores
 
 // An object a walk of the hierarchy found in view and large enough, as it measured it.
+// A far-field proxy is found like an object, with the threshold from which it may stand in.
 struct FoundObject {
     ObjectFootprint footprint;
     double pixels_per_unit;  // projected error of one mesh unit of deviation
     float size_pixels;       // how large it is on screen
+    // It is drawn at a threshold tau with enter_pixels <= tau < min(size_pixels, cover_pixels).
+    float enter_pixels;  // a proxy: its finest error on screen; an object: -infinity
+    float cover_pixels;  // the smallest enter_pixels of the proxies above it (+infinity: none)
 };
 
 // Working memory of selectLod, kept from frame to frame (fresh memory costs page faults).
@@ -47,6 +57,7 @@ struct LodScratch {
     std::vector<ObjectFootprint> visible;
     std::vector<double> pixels_per_unit;  // projected error of one mesh unit of deviation
     std::vector<float> size_pixels;       // how large it is on screen: the error of not drawing it
+    std::vector<float> enter_pixels, cover_pixels;  // as FoundObject's
     // vNum brackets of the bisection (before the seam rule; 0: not drawn): the answers at the
     // two ends of the threshold interval, and the one at its middle.
     std::vector<uint32_t> coarse, fine, middle;
@@ -65,8 +76,11 @@ struct LodSelection {
     uint64_t budget = 0;              // N it was selected for
     double error_limit = 0.0;         // the max_error_pixels it was selected with (0: none)
     uint64_t selected_triangles = 0;  // sum of triangles, <= budget
-    uint64_t visible_objects = 0;     // candidates: in the frustum, with a triangle, larger on screen than the bracket's low end
+    // Candidates the threshold's cut reaches (in the frustum, with a triangle, larger on screen
+    // than the bracket's low end, and not stood in for by a proxy), far-field proxies included.
+    uint64_t visible_objects = 0;
     uint64_t dropped_objects = 0;     // visible, but no larger on screen than the threshold: not drawn
+    uint64_t drawn_proxies = 0;       // far-field proxies drawn, each for a subtree of objects
     double threshold_pixels = 0.0;    // tau: no drawn object's projected error exceeds it
     // Projected errors in pixels (bounds, lod_error.h) of what is drawn; a dropped object
     // counts with its whole size on screen. The largest includes what the hierarchy walk left

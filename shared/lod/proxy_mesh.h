@@ -1,14 +1,16 @@
 #pragma once
-// Far-field proxies (docs/method.md 4): one merged, simplified stand-in for the objects below a
+// One far-field proxy (docs/method.md 4): a merged, simplified stand-in for the objects below a
 // hierarchy node, drawn instead of them once the node is small on screen.
 //
-// The node's objects, each at its coarsest LOD within `detail` world units, are merged into
-// one mesh in world space (copy 0's: copies move it by their offset) and clustered
-// (lod/cluster_mesh.h) from cells `detail` wide, which fuses nearby parts. Each step's error
-// adds the largest error of the parts it was made from, so it bounds the distance from the
-// subtree at full detail, as the triangle inequality gives for the sampled measures.
+// The parts (the node's objects, or the proxies of proxied nodes below it, each at its coarsest
+// LOD within `detail` world units) are merged into one mesh in world space (copy 0's: copies
+// move it by their offset) and clustered (lod/cluster_mesh.h) from cells `detail` wide, which
+// fuses nearby parts. The proxy's finest LOD is the first clustered level: finer, it would cost
+// what its parts cost. Each step's error adds the largest error of the parts it was made from,
+// so by the triangle inequality it bounds the distance from the subtree at full detail.
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "scene/scene.h"
@@ -16,21 +18,26 @@
 namespace tessera {
 
 struct ProxyMesh {
-    uint32_t node = 0;  // of the scene's hierarchy
     std::vector<Vertex> vertices;   // world space, in collapse order
     std::vector<uint32_t> indices;  // ordered by when they vanish
     std::vector<uint32_t> collapse_to;
     std::vector<LodStep> lod_steps;  // errors in world units, from the subtree at full detail
     uint32_t min_vertex_count = 0;
     float parts_error = 0.0f;  // the largest error of the parts' LODs, in every step's error
+    glm::dvec3 area_color{0.0};  // the parts' RGB (0-255) weighted by their triangles' area
+    double area = 0.0;
 };
 
-// The proxy of hierarchy node `node` (block-relative, copy 0). `detail` > 0 and finite.
-ProxyMesh buildProxy(const SceneView& scene, uint32_t node, float detail);
+// Appends the parts below hierarchy node `node` (block-relative, copy 0) at their LOD within
+// `detail` world units (0: full detail) to `out`'s vertices and indices, and their largest
+// error, colours and area to out.parts_error, area_color and area. `proxy_of(n)` gives the
+// built proxy of a node below, or nullptr: where it gives one, that proxy stands for its
+// subtree; if not given, only objects are merged.
+void mergeParts(const SceneView& scene, uint32_t node, float detail, const std::function<const ProxyMesh*(uint32_t)>& proxy_of,
+                ProxyMesh& out);
 
-// The world-space geometry of the objects below `node` at the LOD within `detail` world units
-// (0: full detail), merged: what buildProxy starts from, and what tests measure it against.
-void mergeSubtree(const SceneView& scene, uint32_t node, float detail, std::vector<Vertex>& vertices,
-                  std::vector<uint32_t>& indices, float* parts_error = nullptr);
+// The proxy of `node`: its parts merged and clustered. `detail` > 0 and finite.
+ProxyMesh buildProxy(const SceneView& scene, uint32_t node, float detail,
+                     const std::function<const ProxyMesh*(uint32_t)>& proxy_of = {});
 
 }  // namespace tessera

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <numeric>
 
 #include "scene/scene.h"
@@ -101,14 +102,25 @@ void validateHierarchy(const HierarchyView& h, std::span<const Object> objects, 
 {
     if (h.empty()) return;
     const uint64_t copies = h.copy_offsets.size();
-    if (copies == 0 || uint64_t(h.block_objects) * copies != objects.size())
-        failInput("{}: the hierarchy's {} copies of {} objects do not make the scene's {}", source, copies, h.block_objects,
-                  objects.size());
+    if (copies == 0 || !h.covers(objects.size()))
+        failInput("{}: the hierarchy's {} copies of {} objects and {} proxies do not make the scene's {}", source, copies,
+                  h.block_objects, h.block_proxies, objects.size());
     if (h.slots.size() != h.block_objects) failInput("{}: the hierarchy lists {} objects of {}", source, h.slots.size(), h.block_objects);
     for (const glm::vec3& o : h.copy_offsets)
         if (!std::isfinite(o.x) || !std::isfinite(o.y) || !std::isfinite(o.z)) failInput("{}: a copy offset is not finite", source);
-    for (const HierarchyNode& node : h.nodes)
+    uint32_t proxies = 0;
+    for (size_t n = 0; n < h.nodes.size(); ++n) {
+        const HierarchyNode& node = h.nodes[n];
         if (!std::isfinite(node.largest_diagonal)) failInput("{}: a hierarchy node's largest diagonal is not finite", source);
+        if (node.proxy == 0) continue;
+        if (node.leaf() || node.proxy != ++proxies || proxies > h.block_proxies)
+            failInput("{}: hierarchy node {} names proxy {} out of order or out of range", source, n, node.proxy);
+        // A proxy draws within its node's box: the walk measures its size by the node's.
+        const Aabb& box = objects[h.proxyObject(0, node)].world_bounds;
+        if (glm::any(glm::lessThan(box.min, node.bounds.min)) || glm::any(glm::greaterThan(box.max, node.bounds.max)))
+            failInput("{}: hierarchy node {} does not contain its proxy", source, n);
+    }
+    if (proxies != h.block_proxies) failInput("{}: the hierarchy names {} proxies of {}", source, proxies, h.block_proxies);
     std::vector<uint8_t> seen(h.block_objects, 0);
     for (size_t n = 0; n < h.nodes.size(); ++n) {
         const HierarchyNode& node = h.nodes[n];
@@ -138,24 +150,28 @@ void validateHierarchy(const HierarchyView& h, std::span<const Object> objects, 
         failInput("{}: the hierarchy's leaves miss some objects", source);
 }
 
-void visitObjectsInView(const HierarchyView& h, const glm::mat4& vp, ThreadPool& pool,
-                        const std::function<bool(const HierarchyNode&, const Aabb&)>& enter, const std::function<void(uint32_t, uint32_t)>& visit,
-                        const std::function<void()>& progress)
+void visitObjectsInView(const HierarchyView& h, const glm::mat4& vp, ThreadPool& pool, const std::function<bool(NodeVisit&)>& enter,
+                        const std::function<void(uint32_t, uint32_t, float)>& visit, const std::function<void()>& progress)
 {
     if (h.empty()) return;
-    // A node to walk into, and whether it lies wholly inside the frustum.
+    // A node to walk into, whether it lies wholly inside the frustum, and what the walk carries.
     struct Item {
         uint32_t copy, node;
         bool inside;
+        float carried;
     };
-    auto wanted = [&](uint32_t copy, uint32_t node, bool inside, std::vector<Item>& into) {
-        Aabb box = shifted(h.nodes[node].bounds, h.copy_offsets[copy]);
-        Frustum where = inside ? Frustum::Inside : classify(box, vp);
-        if (where != Frustum::Outside && (!enter || enter(h.nodes[node], box))) into.push_back({copy, node, where == Frustum::Inside});
+    auto wanted = [&](const Item& parent, uint32_t node, uint32_t thread, std::vector<Item>& into) {
+        Aabb box = shifted(h.nodes[node].bounds, h.copy_offsets[parent.copy]);
+        Frustum where = parent.inside ? Frustum::Inside : classify(box, vp);
+        if (where == Frustum::Outside) return;
+        NodeVisit at{h.nodes[node], box, parent.copy, thread, parent.carried};
+        if (!enter || enter(at)) into.push_back({parent.copy, node, where == Frustum::Inside, at.carried});
     };
-    // Work items: (copy, node) pairs a few levels down, enough to keep every thread busy.
+    // Work items: (copy, node) pairs a few levels down, enough to keep every thread busy. This
+    // part runs on the calling thread, as thread 0, while no other thread works.
     std::vector<Item> items, next;
-    for (uint32_t k = 0; k < h.copy_offsets.size(); ++k) wanted(k, 0, false, items);
+    constexpr float kNothing = std::numeric_limits<float>::infinity();
+    for (uint32_t k = 0; k < h.copy_offsets.size(); ++k) wanted({k, 0, false, kNothing}, 0, 0, items);
     while (items.size() < 16 * size_t(pool.size()) && !items.empty()) {
         next.clear();
         bool split = false;
@@ -166,7 +182,7 @@ void visitObjectsInView(const HierarchyView& h, const glm::mat4& vp, ThreadPool&
                 continue;
             }
             split = true;
-            for (uint32_t c = node.first; c < node.first + 2; ++c) wanted(item.copy, c, item.inside, next);
+            for (uint32_t c = node.first; c < node.first + 2; ++c) wanted(item, c, 0, next);
         }
         items.swap(next);
         if (!split) break;
@@ -182,10 +198,10 @@ void visitObjectsInView(const HierarchyView& h, const glm::mat4& vp, ThreadPool&
                 stack.pop_back();
                 const HierarchyNode& node = h.nodes[item.node];
                 if (node.leaf()) {
-                    for (uint32_t s = node.first; s < node.first + node.count; ++s) visit(base + h.slots[s], thread);
+                    for (uint32_t s = node.first; s < node.first + node.count; ++s) visit(base + h.slots[s], thread, item.carried);
                     continue;
                 }
-                for (uint32_t c = node.first + 2; c-- > node.first;) wanted(item.copy, c, item.inside, stack);
+                for (uint32_t c = node.first + 2; c-- > node.first;) wanted(item, c, thread, stack);
             }
             if (progress) progress();
         }
@@ -198,7 +214,7 @@ void markVisibleObjects(const HierarchyView& h, std::span<const Object> objects,
 {
     std::memset(accepted.data(), 0, accepted.size());
     if (objects.empty()) return;
-    visitObjectsInView(h, vp, pool, {}, [&](uint32_t o, uint32_t) { accepted[o] = visible(o) ? 1 : 0; }, progress);
+    visitObjectsInView(h, vp, pool, {}, [&](uint32_t o, uint32_t, float) { accepted[o] = visible(o) ? 1 : 0; }, progress);
 }
 
 }  // namespace tessera

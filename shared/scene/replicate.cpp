@@ -19,27 +19,30 @@ void replicateScene(Scene& scene, uint32_t rows, uint32_t cols)
     // A tenth of the extent between copies, as between the dissertation's Power Plant copies.
     glm::vec3 pitch = size * 1.1f;
     // The block's hierarchy serves every copy, moved by the copy's offset.
-    if (scene.hierarchy.nodes.empty() || scene.hierarchy.copy_offsets.size() != 1 ||
-        scene.hierarchy.block_objects != scene.objects.size())
+    if (scene.hierarchy.nodes.empty() || scene.hierarchy.copy_offsets.size() != 1 || !scene.hierarchy.view().covers(scene.objects.size()))
         scene.buildHierarchy();
-    scene.hierarchy.copy_offsets.clear();
     std::vector<Object> original = std::move(scene.objects);
+    const size_t placed = scene.hierarchy.block_objects;
     scene.objects.clear();
     scene.objects.reserve(original.size() * rows * cols);
-    for (uint32_t r = 0; r < rows; ++r) {
-        for (uint32_t c = 0; c < cols; ++c) {
-            glm::vec3 offset(pitch.x * float(c), 0.0f, pitch.z * float(r));
-            scene.hierarchy.copy_offsets.push_back(offset);
+    scene.hierarchy.copy_offsets.clear();
+    for (uint32_t r = 0; r < rows; ++r)
+        for (uint32_t c = 0; c < cols; ++c) scene.hierarchy.copy_offsets.push_back(glm::vec3(pitch.x * float(c), 0.0f, pitch.z * float(r)));
+    // Every copy's placed objects, then every copy's proxies (scene/object_hierarchy.h).
+    auto place = [&](size_t first, size_t last) {
+        for (const glm::vec3& offset : scene.hierarchy.copy_offsets) {
             glm::mat4 shift = glm::translate(glm::mat4(1.0f), offset);
-            for (const Object& o : original) {
-                Object copy = o;
-                copy.transform = shift * o.transform;
+            for (size_t i = first; i < last; ++i) {
+                Object copy = original[i];
+                copy.transform = shift * copy.transform;
                 copy.world_bounds.min += offset;
                 copy.world_bounds.max += offset;
                 scene.objects.push_back(copy);
             }
         }
-    }
+    };
+    place(0, placed);
+    place(placed, original.size());
     scene.name += " replicated " + std::to_string(rows) + "x" + std::to_string(cols);
 }
 

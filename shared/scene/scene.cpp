@@ -43,13 +43,19 @@ SceneView Scene::view() const
     return SceneView{vertices, indices, meshes, objects, bounds(), collapse_to, lod_steps, hierarchy.view()};
 }
 
+void Scene::buildHierarchy()
+{
+    objects.resize(placedObjects().size());
+    hierarchy = buildObjectHierarchy(objects);
+}
+
 Scene flattenInstances(const SceneView& scene)
 {
     Scene flat;
     SceneStats stats = computeStats(scene);
     flat.vertices.reserve(stats.vertices);
     flat.indices.reserve(stats.triangles * 3);
-    for (const Object& o : scene.objects) {
+    for (const Object& o : scene.placedObjects()) {
         const Mesh& m = scene.meshes[o.mesh];
         uint32_t mesh = flat.addMesh(scene.vertices.subspan(m.first_vertex, m.vertex_count),
                                      scene.indices.subspan(m.first_index, m.index_count));
@@ -68,14 +74,19 @@ Scene flattenInstances(const SceneView& scene)
 SceneStats computeStats(const SceneView& scene)
 {
     SceneStats stats;
-    stats.objects = scene.objects.size();
+    const auto placed = scene.placedObjects();
+    stats.objects = placed.size();
     stats.meshes = scene.meshes.size();
     stats.stored_vertices = scene.vertices.size();
     stats.stored_triangles = scene.indices.size() / 3;
-    for (const Object& o : scene.objects) {
+    for (const Object& o : placed) {
         const Mesh& m = scene.meshes[o.mesh];
         stats.triangles += m.triangleCount();
         stats.vertices += m.vertex_count;
+    }
+    for (const Object& o : scene.objects.subspan(placed.size())) {
+        ++stats.proxies;
+        stats.proxy_triangles += scene.meshes[o.mesh].triangleCount();
     }
     uint64_t object_bytes = scene.objects.size() * sizeof(Object);
     uint64_t mesh_bytes = scene.meshes.size() * sizeof(Mesh);

@@ -94,6 +94,12 @@ struct SceneView {
     HierarchyView hierarchy;                // empty, or over all objects (scene/object_hierarchy.h)
 
     bool hasLod() const { return !collapse_to.empty(); }
+    // The objects the scene is made of, without the far-field proxies that stand in for them.
+    std::span<const Object> placedObjects() const { return placedPart(objects, hierarchy); }
+    static std::span<const Object> placedPart(std::span<const Object> all, const HierarchyView& h)
+    {
+        return h.empty() ? all : all.first(std::min<size_t>(all.size(), h.placedObjects()));
+    }
 };
 
 class Scene {
@@ -113,13 +119,17 @@ public:
     uint32_t addObject(uint32_t mesh, const glm::mat4& transform, uint32_t color);
 
     Aabb bounds() const;  // union of all objects' world bounds
-    // (Re)builds the object hierarchy over all objects, as one block.
-    void buildHierarchy() { hierarchy = buildObjectHierarchy(objects); }
+    // (Re)builds the object hierarchy over the placed objects, as one block, dropping the
+    // far-field proxies (whose meshes stay, unused).
+    void buildHierarchy();
+    std::span<const Object> placedObjects() const { return SceneView::placedPart(objects, hierarchy.view()); }
     SceneView view() const;
 };
 
 struct SceneStats {
-    uint64_t objects = 0;          // instances drawn
+    uint64_t objects = 0;          // instances drawn (placed objects, not counting far-field proxies)
+    uint64_t proxies = 0;          // far-field proxies (lod/far_field.h), and their triangles at full detail
+    uint64_t proxy_triangles = 0;
     uint64_t meshes = 0;           // unique meshes stored
     uint64_t triangles = 0;        // drawn: sum over objects of their mesh's triangles
     uint64_t vertices = 0;         // drawn: sum over objects of their mesh's vertices
@@ -137,8 +147,8 @@ SceneStats computeStats(const SceneView& scene);
 void validateScene(const SceneView& scene, const std::string& source);
 inline void validateScene(const Scene& scene, const std::string& source) { validateScene(scene.view(), source); }
 
-// A copy of `scene` in which every object has a mesh of its own (the geometry of shared
-// meshes duplicated), as most CAD exports store it.
+// A copy of `scene` in which every placed object has a mesh of its own (the geometry of shared
+// meshes duplicated), as most CAD exports store it. Far-field proxies are left out.
 Scene flattenInstances(const SceneView& scene);
 
 // Recomputes area-weighted smooth vertex normals of one mesh in place.

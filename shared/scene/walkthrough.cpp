@@ -442,9 +442,12 @@ Pose evaluateLoop(const std::vector<Key>& keys, float t)
 
 }  // namespace
 
-CameraPath walkthroughPath(const SceneView& scene, float aspect, uint32_t frames)
+CameraPath walkthroughPath(const SceneView& whole, float aspect, uint32_t frames)
 {
     assert(frames >= 1 && aspect > 0.0f);
+    // The path follows what the scene is made of; far-field proxies only stand in for it.
+    SceneView scene = whole;
+    scene.objects = whole.placedObjects();
     Site site = siteOf(scene);
     Camera overview = defaultCamera(site.bounds, aspect);
     float near_plane = pathNearPlane(site.size);

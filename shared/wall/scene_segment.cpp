@@ -14,7 +14,7 @@ namespace tessera {
 namespace {
 
 constexpr uint64_t kMagic = 0x314e4353'53455454ull;  // "TTESSCN1"
-constexpr uint32_t kVersion = 4;
+constexpr uint32_t kVersion = 5;
 constexpr size_t kAlign = 64;
 
 static_assert(std::is_trivially_copyable_v<Vertex> && std::is_trivially_copyable_v<Mesh> &&
@@ -35,6 +35,7 @@ struct SceneHeader {
     Range name, vertices, indices, meshes, objects, collapse_to, lod_steps;
     Range hierarchy_nodes, hierarchy_slots, copy_offsets;
     uint64_t block_objects;
+    uint64_t block_proxies;
 };
 
 size_t alignUp(size_t n) { return (n + kAlign - 1) / kAlign * kAlign; }
@@ -87,7 +88,8 @@ void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const
     auto* base = static_cast<std::byte*>(memory);
     SceneHeader header{kMagic, kVersion, uint32_t(sizeof(SceneHeader)), l.total, scene.bounds,
                        l.name, l.vertices, l.indices, l.meshes, l.objects, l.collapse_to, l.lod_steps,
-                       l.hierarchy_nodes, l.hierarchy_slots, l.copy_offsets, scene.hierarchy.block_objects};
+                       l.hierarchy_nodes, l.hierarchy_slots, l.copy_offsets, scene.hierarchy.block_objects,
+                       scene.hierarchy.block_proxies};
     std::memcpy(base, &header, sizeof header);
     // memcpy from an empty vector's null data() is undefined even for 0 bytes.
     auto copy = [&](const Range& r, const void* data, size_t size) {
@@ -128,8 +130,10 @@ MappedScene readSceneSegment(const void* memory, size_t bytes)
     out.view.hierarchy.nodes = spanOf<HierarchyNode>(base, bytes, header.hierarchy_nodes, "hierarchy node");
     out.view.hierarchy.slots = spanOf<uint32_t>(base, bytes, header.hierarchy_slots, "hierarchy slot");
     out.view.hierarchy.copy_offsets = spanOf<glm::vec3>(base, bytes, header.copy_offsets, "copy offset");
-    if (header.block_objects > UINT32_MAX) throw std::runtime_error("scene segment: the hierarchy's block is too large");
+    if (header.block_objects > UINT32_MAX || header.block_proxies > UINT32_MAX)
+        throw std::runtime_error("scene segment: the hierarchy's block is too large");
     out.view.hierarchy.block_objects = uint32_t(header.block_objects);
+    out.view.hierarchy.block_proxies = uint32_t(header.block_proxies);
     bool has_lod = !out.view.collapse_to.empty();
     if ((has_lod && out.view.collapse_to.size() != out.view.vertices.size()) ||
         out.view.lod_steps.size() != out.view.collapse_to.size())
