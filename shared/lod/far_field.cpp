@@ -79,8 +79,7 @@ void addFarField(Scene& scene, uint32_t threads)
         m.bounds = h.nodes[n].bounds;  // contains the parts' LODs; the walk sizes the proxy by its node
         scene.collapse_to.insert(scene.collapse_to.end(), p.collapse_to.begin(), p.collapse_to.end());
         scene.lod_steps.insert(scene.lod_steps.end(), p.lod_steps.begin(), p.lod_steps.end());
-        glm::dvec3 rgb = p.area > 0.0 ? p.area_color / p.area : glm::dvec3(204.0);
-        scene.addObject(mesh, glm::mat4(1.0f), packColor(float(rgb.r / 255.0), float(rgb.g / 255.0), float(rgb.b / 255.0)));
+        scene.addObject(mesh, glm::mat4(1.0f), p.color);
         scene.objects.back().world_bounds = h.nodes[n].bounds;
         h.nodes[n].proxy = ++h.block_proxies;
         triangles += p.indices.size() / 3;

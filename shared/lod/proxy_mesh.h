@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <vector>
 
 #include "scene/scene.h"
@@ -24,13 +25,20 @@ struct ProxyMesh {
     std::vector<LodStep> lod_steps;  // errors in world units, from the subtree at full detail
     uint32_t min_vertex_count = 0;
     float parts_error = 0.0f;  // the largest error of the parts' LODs, in every step's error
-    glm::dvec3 area_color{0.0};  // the parts' RGB (0-255) weighted by their triangles' area
-    double area = 0.0;
+    // Merging: each triangle's colour (RGBA8, as Object::color). Built: the colour the parts
+    // show from above (topDownColor), the one colour the proxy is drawn in.
+    std::vector<uint32_t> triangle_colors;
+    uint32_t color = 0;
 };
 
+// The mean colour of what a view from straight above sees of `triangles` (the highest
+// triangle in each cell of a grid over their extent): a proxy's one colour, which the tops of
+// a plant's pads, tanks and racks dominate as its views do, rather than faces no one sees.
+uint32_t topDownColor(std::span<const Vertex> vertices, std::span<const uint32_t> indices, std::span<const uint32_t> triangle_colors);
+
 // Appends the parts below hierarchy node `node` (block-relative, copy 0) at their LOD within
-// `detail` world units (0: full detail) to `out`'s vertices and indices, and their largest
-// error, colours and area to out.parts_error, area_color and area. `proxy_of(n)` gives the
+// `detail` world units (0: full detail) to `out`'s vertices, indices and triangle colours, and
+// their largest error to out.parts_error. `proxy_of(n)` gives the
 // built proxy of a node below, or nullptr: where it gives one, that proxy stands for its
 // subtree; if not given, only objects are merged.
 void mergeParts(const SceneView& scene, uint32_t node, float detail, const std::function<const ProxyMesh*(uint32_t)>& proxy_of,
