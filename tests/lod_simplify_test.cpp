@@ -12,7 +12,9 @@
 #include <gtest/gtest.h>
 
 #include "loaders/scene_source.h"
+#include "lod/cluster_mesh.h"
 #include "lod/hausdorff.h"
+#include "lod/proxy_mesh.h"
 #include "lod/lod_prefix.h"
 #include "lod/prepare_lod.h"
 #include "lod/simplify_mesh.h"
@@ -513,6 +515,151 @@ TEST_F(ValidateLod, RejectsErrorsThatGrowWithVerticesOrAreNotNumbers)
     SetUp();
     scene.lod_steps[torus_first() + n - 1].error = -1.0f;
     expectRejected("negative error");
+}
+
+// ---- clustering (lod/cluster_mesh.h) ---------------------------------------------------------
+
+Lod cluster(TestMesh mesh, float cell)
+{
+    Lod lod{std::move(mesh), {}, {}, 0};
+    lod.collapse.resize(lod.mesh.vertices.size());
+    lod.steps.resize(lod.mesh.vertices.size());
+    lod.min = clusterMesh(lod.mesh.vertices, lod.mesh.indices, lod.collapse, lod.steps, cell);
+    return lod;
+}
+
+// `count` x `count` separate unit boxes (12 triangles each, flat normals: 24 vertices), a gap
+// of `gap` between neighbours: what a far subtree of small parts looks like once merged.
+TestMesh boxField(uint32_t count, float gap)
+{
+    TestMesh out;
+    for (uint32_t i = 0; i < count; ++i)
+        for (uint32_t j = 0; j < count; ++j) {
+            glm::vec3 at(float(i) * (1.0f + gap), 0.0f, float(j) * (1.0f + gap));
+            for (int axis = 0; axis < 3; ++axis)
+                for (int side = 0; side < 2; ++side) {
+                    glm::vec3 normal(0.0f);
+                    normal[axis] = side ? 1.0f : -1.0f;
+                    int u = (axis + 1) % 3, v = (axis + 2) % 3;
+                    uint32_t base = uint32_t(out.vertices.size());
+                    for (int corner = 0; corner < 4; ++corner) {
+                        glm::vec3 p(0.0f);
+                        p[axis] = float(side);
+                        p[u] = float(corner & 1);
+                        p[v] = float(corner >> 1);
+                        out.vertices.push_back({at + p, normal});
+                    }
+                    uint32_t quad[6] = {0, 1, 3, 0, 3, 2};
+                    if (!side) std::swap(quad[1], quad[2]), std::swap(quad[4], quad[5]);
+                    for (uint32_t q : quad) out.indices.push_back(base + q);
+                }
+        }
+    return out;
+}
+
+TEST(ClusterMesh, EveryLodIsAValidPrefix)
+{
+    for (uint64_t seed = 1; seed <= 4; ++seed) {
+        std::vector<TestMesh> meshes = randomMeshes(seed);
+        meshes.push_back(test::randomSoup(30, 60, seed));
+        meshes.push_back(boxField(4, 0.5f));
+        for (size_t i = 0; i < meshes.size(); ++i)
+            for (float cell : {0.01f, 0.2f, 1.0f}) {
+                Lod lod = cluster(meshes[i], cell);
+                expectValidPrefixes(lod, fmt::format("seed {} mesh {} cell {}", seed, i, cell));
+                if (::testing::Test::HasFatalFailure()) return;
+            }
+    }
+}
+
+TEST(ClusterMesh, SeparatePartsFuseBelowWhatCollapsingEachCanReach)
+{
+    // 64 boxes: half-edge collapse keeps each closed box at 4 triangles at least (256 in all).
+    TestMesh field = boxField(8, 0.25f);
+    Lod clustered = cluster(field, 0.5f);
+    Lod collapsed = simplify(field);
+    EXPECT_GE(collapsed.steps[collapsed.min - 1].triangles, 64u * 4u);
+    // Some LOD of the clustered field draws fewer triangles than there are boxes, within an
+    // error of a few boxes (the field is 10 wide).
+    bool fewer = false;
+    for (uint32_t vnum = clustered.min; vnum <= clustered.mesh.vertices.size(); ++vnum)
+        if (clustered.steps[vnum - 1].triangles < 64u && clustered.steps[vnum - 1].error < 8.0f) fewer = true;
+    EXPECT_TRUE(fewer);
+}
+
+TEST(ClusterMesh, RecordedErrorBoundsHowFarEveryVertexMoves)
+{
+    // The clustering bound: at every vNum each input vertex has become one no farther away
+    // than the step's error, so every point of every triangle has too.
+    uint64_t checked = 0;
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+        std::vector<TestMesh> meshes = randomMeshes(seed);
+        meshes.push_back(boxField(5, 0.5f));
+        meshes.push_back(test::randomSoup(40, 80, seed));
+        for (size_t i = 0; i < meshes.size(); ++i)
+            for (float cell : {0.05f, 0.3f}) {
+                Lod lod = cluster(meshes[i], cell);
+                const uint32_t n = uint32_t(lod.mesh.vertices.size());
+                ASSERT_EQ(lod.steps[n - 1].error, 0.0f);
+                for (uint32_t vnum = lod.min; vnum <= n; ++vnum) {
+                    const double error = double(lod.steps[vnum - 1].error);
+                    for (uint32_t v = 0; v < n; ++v) {
+                        const glm::vec3& from = lod.mesh.vertices[v].position;
+                        const glm::vec3& to = lod.mesh.vertices[collapsedIndex(lod.collapse, v, vnum)].position;
+                        ASSERT_LE(glm::distance(glm::dvec3(from), glm::dvec3(to)), error)
+                            << "seed " << seed << " mesh " << i << " cell " << cell << " vNum " << vnum << " vertex " << v;
+                    }
+                    ++checked;
+                }
+            }
+    }
+    EXPECT_GT(checked, 500u);
+}
+
+// ---- far-field proxies (lod/proxy_mesh.h) -------------------------------------------------------
+
+TEST(ProxyMesh, IsAValidPrefixAndItsErrorBoundsItsDistanceFromTheSubtree)
+{
+    Scene scene = loadScene("plant:300K:3");
+    prepareLod(scene, 2);
+    scene.buildHierarchy();
+    SceneView view = scene.view();
+    // Nodes a few levels down, each with a few dozen objects and more.
+    std::vector<uint32_t> nodes, next{0};
+    for (int depth = 0; depth < 6; ++depth) {
+        std::vector<uint32_t> level;
+        for (uint32_t n : next)
+            if (!view.hierarchy.nodes[n].leaf()) level.insert(level.end(), {view.hierarchy.nodes[n].first, view.hierarchy.nodes[n].first + 1});
+        next = level;
+        if (depth >= 3) nodes.insert(nodes.end(), next.begin(), next.begin() + std::min<size_t>(next.size(), 3));
+    }
+    ASSERT_GE(nodes.size(), 6u);
+    uint64_t checked = 0, fused = 0;
+    for (uint32_t node : nodes) {
+        const float detail = view.hierarchy.nodes[node].bounds.diagonal() / 32.0f;
+        ProxyMesh proxy = buildProxy(view, node, detail);
+        const std::string what = fmt::format("node {}", node);
+        expectValidPrefixes(proxy.indices, proxy.collapse_to, proxy.lod_steps, proxy.min_vertex_count, what);
+        if (::testing::Test::HasFatalFailure()) return;
+        ProxyMesh full;
+        mergeParts(view, node, 0.0f, {}, full);
+        const uint32_t n = uint32_t(proxy.vertices.size());
+        const double rounding = 1e-5 * double(view.hierarchy.nodes[node].bounds.diagonal());
+        for (uint32_t i = 0; i <= 6; ++i) {
+            uint32_t vnum = n - uint32_t(uint64_t(n - proxy.min_vertex_count) * i / 6);
+            std::vector<uint32_t> lod = lodAt(proxy.indices, proxy.collapse_to, proxy.lod_steps, vnum);
+            if (lod.empty()) continue;
+            // Every point drawn lies within the error of the subtree at full detail (the parts'
+            // errors are sampled measures: hence the margin).
+            double distance = oneSidedHausdorff({proxy.vertices, lod}, {full.vertices, full.indices}, 5000);
+            ASSERT_LE(distance, 1.5 * double(proxy.lod_steps[vnum - 1].error) + rounding) << what << " vNum " << vnum;
+            ++checked;
+        }
+        // Coarse proxies come far below the parts' own coarsest LODs.
+        fused += proxy.lod_steps[proxy.min_vertex_count - 1].triangles * 4 < full.indices.size() / 3 ? 1 : 0;
+    }
+    EXPECT_GT(checked, 20u);
+    EXPECT_GT(fused, nodes.size() / 2);
 }
 
 }  // namespace
