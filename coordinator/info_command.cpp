@@ -49,6 +49,11 @@ static void printInfo(const SceneOptions& options)
         fmt::print("hierarchy   {} nodes over {} objects, {} cop{} ({})\n", h.nodes.size(), h.block_objects,
                    h.copy_offsets.size(), h.copy_offsets.size() == 1 ? "y" : "ies", mebibytes(bytes));
     }
+    if (s.proxies == 0) {
+        fmt::print("far field   none\n");
+    } else {
+        fmt::print("far field   {} proxies ({} a copy), {} triangles at their finest\n", s.proxies, h.block_proxies, s.proxy_triangles);
+    }
     fmt::print("cache       {}\n", describeOrigin(prepared));
 }
 

@@ -29,6 +29,7 @@ struct RunSummary {
     double sort_last_bytes_per_frame = 0.0;
     // Level of detail and out-of-core, per frame.
     double selected_triangles = 0.0;  // the whole screen's selection (worker 0's, the same everywhere)
+    double drawn_proxies = 0.0;       // far-field proxies in it, a frame
     double lod_ms = 0.0;              // the slowest worker's LOD selection
     double balance_ms = 0.0;          // the slowest worker's balancing (regionOf)
     double render_ms = 0.0;           // the slowest worker's drawing of its region

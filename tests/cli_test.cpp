@@ -56,6 +56,14 @@ TEST(Cli, InfoOfReplicatedSceneMultipliesObjects)
     EXPECT_EQ(ha[2], hb[2]);
     EXPECT_EQ(std::stoull(ha[3]), 1u);
     EXPECT_EQ(std::stoull(hb[3]), 6u);
+    // And one block's far-field proxies, copied with it.
+    std::smatch pa, pb;
+    std::regex proxies(R"(far field   (\d+) proxies \((\d+) a copy\))");
+    ASSERT_TRUE(std::regex_search(one.out, pa, proxies)) << one.out;
+    ASSERT_TRUE(std::regex_search(six.out, pb, proxies)) << six.out;
+    EXPECT_GT(std::stoull(pa[1]), 0u);
+    EXPECT_EQ(std::stoull(pb[1]), 6 * std::stoull(pa[1]));
+    EXPECT_EQ(pa[2], pb[2]);
 }
 
 // launch/demo passes its own options and then the caller's: the caller's must win.

@@ -21,7 +21,7 @@ constexpr uint32_t kWidth = 960, kHeight = 540;
 const Scene& farFieldPlant()
 {
     static const Scene scene = [] {
-        Scene s = generatePlant({300'000, 5});
+        Scene s = generatePlant({1'000'000, 5});
         prepareLod(s, 2);
         s.buildHierarchy();
         addFarField(s, 2);
@@ -129,23 +129,86 @@ TEST(FarField, FullDetailDrawsNoProxy)
     }
 }
 
-TEST(FarField, ProxiesLowerTheLargestErrorUnderASmallBudget)
+// The largest subtree on screen, away from the eye, of which something is in view (drawn at
+// full detail) but nothing is drawn, neither an object below it nor a proxy at or above it:
+// mass that vanished. `lod` may come from the scene without proxies (its arrays end early).
+double largestVanished(const SceneView& view, const Camera& camera, const LodSelection& lod, const LodSelection& full)
 {
-    // The same plant without proxies drops whole far clusters where this one draws them.
-    const Scene& with = farFieldPlant();
-    Scene without = with;
+    const HierarchyView& h = view.hierarchy;
+    const ErrorProjection projection(camera, kWidth, kHeight);
+    double largest = 0.0;
+    for (uint32_t copy = 0; copy < h.copies(); ++copy) {
+        const glm::vec3 offset = h.copy_offsets[copy];
+        auto object_drawn = [&](const LodSelection& in, uint32_t slot) { return in.vertices[copy * h.block_objects + h.slots[slot]] != 0; };
+        auto proxy_drawn = [&](const HierarchyNode& node) {
+            uint32_t p = node.proxy != 0 ? h.proxyObject(copy, node) : UINT32_MAX;
+            return p < lod.vertices.size() && lod.vertices[p] != 0;
+        };
+        // Bottom-up: per node, whether anything below is in view and whether anything is drawn.
+        std::vector<std::pair<bool, bool>> state(h.nodes.size());
+        for (size_t n = h.nodes.size(); n-- > 0;) {
+            const HierarchyNode& node = h.nodes[n];
+            bool seen = false, drawn = proxy_drawn(node);
+            if (node.leaf()) {
+                for (uint32_t s = node.first; s < node.first + node.count; ++s) {
+                    seen |= object_drawn(full, s);
+                    drawn |= object_drawn(lod, s);
+                }
+            } else {
+                for (uint32_t c = node.first; c < node.first + 2; ++c) {
+                    seen |= state[c].first;
+                    drawn |= state[c].second;
+                }
+            }
+            state[n] = {seen, drawn};
+        }
+        // Top-down: the first node on each path that vanished whole, unless a proxy above drew it.
+        std::vector<uint32_t> stack{0};
+        while (!stack.empty()) {
+            const uint32_t n = stack.back();
+            stack.pop_back();
+            const HierarchyNode& node = h.nodes[n];
+            if (proxy_drawn(node)) continue;
+            const Aabb box{node.bounds.min + offset, node.bounds.max + offset};
+            // The far field: a subtree around the eye is large on screen however small its objects.
+            const double depth = projection.nearestDepth(box);
+            if (state[n].first && !state[n].second && depth > 100.0 * projection.nearPlane()) {
+                largest = std::max(largest, double(box.diagonal()) * projection.scaleAt(depth));
+                continue;
+            }
+            if (!node.leaf()) stack.insert(stack.end(), {node.first, node.first + 1});
+        }
+    }
+    return largest;
+}
+
+TEST(FarField, OnAReplicatedPlantProxiesLowerTheLargestErrorAndLessMassVanishes)
+{
+    // Without proxies a far cluster of objects, each too small to draw, vanishes whole; with
+    // them it is drawn as its proxy, whose few triangles leave more of the budget to the rest.
+    Scene with = farFieldPlant();
+    replicateScene(with, 3, 3);
+    Scene without = farFieldPlant();
     without.buildHierarchy();  // drops the proxies
+    replicateScene(without, 3, 3);
     ASSERT_EQ(without.view().hierarchy.block_proxies, 0u);
     ThreadPool pool(2);
-    LodSelection a, b;
-    double with_error = 0.0, without_error = 0.0;
+    LodSelection a, b, full;
+    double with_vanished = 0.0, without_vanished = 0.0, with_error = 0.0, without_error = 0.0;
+    uint64_t proxies = 0;
     for (const Camera& camera : pathCameras(with.view(), 8)) {
-        selectLod(with.view(), camera, kWidth, kHeight, 20'000, pool, a);
-        selectLod(without.view(), camera, kWidth, kHeight, 20'000, pool, b);
+        selectLod(with.view(), camera, kWidth, kHeight, kFullDetail, pool, full);
+        selectLod(with.view(), camera, kWidth, kHeight, 100'000, pool, a);
+        selectLod(without.view(), camera, kWidth, kHeight, 100'000, pool, b);
+        with_vanished += largestVanished(with.view(), camera, a, full);
+        without_vanished += largestVanished(with.view(), camera, b, full);  // b's objects index the same
         with_error += a.max_error_pixels;
         without_error += b.max_error_pixels;
+        proxies += a.drawn_proxies;
     }
+    EXPECT_GT(proxies, 0u);
     EXPECT_LT(with_error, without_error);
+    EXPECT_LT(with_vanished, without_vanished);
 }
 
 TEST(FarField, ReplicationCopiesTheProxiesAndTheSelectionStaysACut)

@@ -144,6 +144,8 @@ TEST(Wall, CompositeEqualsTheSingleWorkerRenderWithLodUnderADeviceMemoryBudgetBe
     for (const auto& row : rows) {
         EXPECT_LE(row.at("device_bytes"), double(budget));
         EXPECT_LE(row.at("selected_triangles"), 100'000.0);
+        // The cut goes through far-field proxies, so the composite above was checked with them.
+        EXPECT_GT(row.at("proxies"), 0.0);
         EXPECT_GT(row.at("resident_bytes"), 0.0);
         EXPECT_LE(row.at("resident_bytes"), row.at("device_bytes"));
     }

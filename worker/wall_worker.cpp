@@ -301,6 +301,7 @@ private:
         stats.lod_budget = lod_.budget;
         stats.selection_hash = selectionHash(lod_);
         stats.selected_triangles = lod_.selected_triangles;
+        stats.drawn_proxies = lod_.drawn_proxies;
         stats.max_error_pixels = lod_.max_error_pixels;
         stats.mean_error_pixels = lod_.mean_error_pixels;
 

@@ -38,9 +38,9 @@ uint32_t topDownColor(std::span<const Vertex> vertices, std::span<const uint32_t
 
 // Appends the parts below hierarchy node `node` (block-relative, copy 0) at their LOD within
 // `detail` world units (0: full detail) to `out`'s vertices, indices and triangle colours, and
-// their largest error to out.parts_error. `proxy_of(n)` gives the
-// built proxy of a node below, or nullptr: where it gives one, that proxy stands for its
-// subtree; if not given, only objects are merged.
+// their largest error to out.parts_error. `proxy_of(n)` gives the built proxy of a node
+// below, or nullptr: where it gives one whose finest LOD is within `detail`, that proxy
+// stands for its subtree; if not given, only objects are merged.
 void mergeParts(const SceneView& scene, uint32_t node, float detail, const std::function<const ProxyMesh*(uint32_t)>& proxy_of,
                 ProxyMesh& out);
 

@@ -20,6 +20,7 @@ struct WorkerFrameStats {
     uint64_t balancer_triangles = 0;  // the balancer's own estimate for the region
     uint64_t lod_budget = 0;          // N the frame was selected with (lower than asked when degraded)
     uint64_t selected_triangles = 0;  // the whole screen's selection under it
+    uint64_t drawn_proxies = 0;       // far-field proxies in that selection (lod/far_field.h)
     double max_error_pixels = 0.0;    // its largest projected error on screen (lod/lod_selection.h)
     double mean_error_pixels = 0.0;   // and the mean over the visible objects
     uint64_t resident_bytes = 0;      // geometry held in device memory after the frame
