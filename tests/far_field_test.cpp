@@ -32,10 +32,7 @@ const Scene& farFieldPlant()
 
 std::vector<Camera> pathCameras(const SceneView& view, uint32_t count)
 {
-    CameraPath path = walkthroughPath(view, float(kWidth) / float(kHeight));
-    std::vector<Camera> cameras;
-    for (uint32_t i = 0; i < count; ++i) cameras.push_back(path.at(uint64_t(i) * path.frames.size() / count));
-    return cameras;
+    return sampledWalkthrough(view, float(kWidth) / float(kHeight), count).frames;
 }
 
 // The drawn proxies and objects form a cut: nothing drawn lies below a drawn proxy. Returns
@@ -57,8 +54,9 @@ uint64_t expectACut(const SceneView& view, const LodSelection& lod)
                 ++drawn_proxies;
             }
             if (node.leaf()) {
-                for (uint32_t s = node.first; s < node.first + node.count; ++s)
-                    if (covered) EXPECT_EQ(lod.vertices[copy * h.block_objects + h.slots[s]], 0u) << "object under a drawn proxy";
+                for (uint32_t s = node.first; s < node.first + node.count && covered; ++s) {
+                    EXPECT_EQ(lod.vertices[copy * h.block_objects + h.slots[s]], 0u) << "object under a drawn proxy";
+                }
                 continue;
             }
             stack.push_back({node.first, covered});
@@ -89,6 +87,35 @@ TEST(FarField, EveryLargeNodeHasAProxyWithinItsBoxAndValidLod)
         coarsest += view.lod_steps[m.first_vertex + m.min_vertex_count - 1].triangles;
     }
     EXPECT_LT(uint64_t(view.lod_steps[proxy.first_vertex + proxy.min_vertex_count - 1].triangles) * 100, coarsest);
+}
+
+TEST(FarField, DamagedProxyReferencesAreRejected)
+{
+    const Scene& scene = farFieldPlant();
+    auto rejected = [&](auto damage, const char* what) {
+        ObjectHierarchy h = scene.hierarchy;
+        std::vector<Object> objects = scene.objects;
+        damage(h, objects);
+        EXPECT_THROW(validateHierarchy(h.view(), objects, "damaged"), InputError) << what;
+    };
+    auto proxied = [](ObjectHierarchy& h, int which) -> HierarchyNode& {
+        for (HierarchyNode& node : h.nodes)
+            if (node.proxy != 0 && which-- == 0) return node;
+        throw std::logic_error("too few proxies");
+    };
+    rejected([&](ObjectHierarchy& h, std::vector<Object>&) { std::swap(proxied(h, 0).proxy, proxied(h, 1).proxy); }, "out of order");
+    rejected([&](ObjectHierarchy& h, std::vector<Object>&) { proxied(h, 1).proxy = 0; }, "one missing");
+    rejected([&](ObjectHierarchy& h, std::vector<Object>&) {
+        for (HierarchyNode& node : h.nodes)
+            if (node.leaf()) {
+                node.proxy = h.block_proxies + 1;
+                break;
+            }
+    }, "a leaf naming one");
+    rejected([&](ObjectHierarchy& h, std::vector<Object>&) { ++h.block_proxies; }, "a count that does not fit the objects");
+    rejected([&](ObjectHierarchy& h, std::vector<Object>& objects) {
+        objects[h.view().proxyObject(0, proxied(h, 2))].world_bounds.max.y += 1e3f;
+    }, "a proxy outside its node");
 }
 
 TEST(FarField, SelectionIsACutThatFitsTheBudgetForManyCamerasAndBudgets)

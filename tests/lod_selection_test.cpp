@@ -43,10 +43,7 @@ const Scene& simplifiedPlant()
 
 std::vector<Camera> someCameras(const SceneView& view, uint32_t count)
 {
-    CameraPath path = walkthroughPath(view, float(kWidth) / float(kHeight));
-    std::vector<Camera> cameras;
-    for (uint32_t i = 0; i < count; ++i) cameras.push_back(path.at(uint64_t(i) * path.frames.size() / count));
-    return cameras;
+    return sampledWalkthrough(view, float(kWidth) / float(kHeight), count).frames;
 }
 
 // Everything an object's entry must satisfy, whatever the budget.

@@ -61,7 +61,7 @@ struct HierarchyView {
     // The objects the leaves list, of every copy: the scene's objects before the proxies.
     uint64_t placedObjects() const { return uint64_t(block_objects) * copies(); }
     // Whether the hierarchy describes a scene of `objects` objects.
-    bool covers(uint64_t objects) const { return !empty() && uint64_t(block_objects + uint64_t(block_proxies)) * copies() == objects; }
+    bool covers(uint64_t objects) const { return !empty() && (uint64_t(block_objects) + block_proxies) * copies() == objects; }
     // The scene index of the proxy of `node` (node.proxy != 0) in copy `copy`.
     uint32_t proxyObject(uint32_t copy, const HierarchyNode& node) const
     {
