@@ -81,13 +81,9 @@ uint32_t clusterMesh(std::span<Vertex> vertices, std::span<uint32_t> indices, st
 
     // A triangle vanishes at the largest vNum at which two of its corners are one vertex;
     // that only grows more true as vNum falls, so it is found by bisection.
-    auto representativeAt = [&](uint32_t i, uint32_t vnum) {
-        while (i >= vnum) i = collapse_to[i];
-        return i;
-    };
     auto degenerateAt = [&](size_t t, uint32_t vnum) {
-        uint32_t a = representativeAt(indices[3 * t], vnum), b = representativeAt(indices[3 * t + 1], vnum),
-                 c = representativeAt(indices[3 * t + 2], vnum);
+        uint32_t a = collapsedIndex(collapse_to, indices[3 * t], vnum), b = collapsedIndex(collapse_to, indices[3 * t + 1], vnum),
+                 c = collapsedIndex(collapse_to, indices[3 * t + 2], vnum);
         return a == b || b == c || a == c;
     };
     const size_t triangles = indices.size() / 3;
@@ -127,11 +123,6 @@ uint32_t clusterMesh(std::span<Vertex> vertices, std::span<uint32_t> indices, st
         lod_steps[vnum - 1] = LodStep{uint32_t(drawn), referenced, 0.0f};
         if (drawn > 0) min_vertex_count = std::min(min_vertex_count, vnum);
     }
-    // Below the coarsest LOD nothing collapses further, and the steps repeat it.
-    for (uint32_t v = 0; v < min_vertex_count; ++v) {
-        collapse_to[v] = v;
-        lod_steps[v] = lod_steps[min_vertex_count - 1];
-    }
     // Every vertex of the LOD with vNum vertices has moved to a vertex of its own cell at the
     // coarsest level merged so far, the level of vertex vNum (levels fall with the index): no
     // point of a triangle moves farther than that cell's diagonal, nor does any LOD point lie
@@ -141,7 +132,11 @@ uint32_t clusterMesh(std::span<Vertex> vertices, std::span<uint32_t> indices, st
         const double cell = double(cell_size) * std::exp2(double(deaths.level[order[vnum]]));
         lod_steps[vnum - 1].error = float(cell * std::sqrt(3.0) * (1.0 + 1e-6));
     }
-    for (uint32_t v = 1; v < min_vertex_count; ++v) lod_steps[v - 1].error = lod_steps[min_vertex_count - 1].error;
+    // Below the coarsest LOD nothing collapses further, and the steps repeat it.
+    for (uint32_t v = 0; v < min_vertex_count; ++v) {
+        collapse_to[v] = v;
+        lod_steps[v] = lod_steps[min_vertex_count - 1];
+    }
     return min_vertex_count;
 }
 

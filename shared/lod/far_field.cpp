@@ -49,7 +49,6 @@ void addFarField(Scene& scene, uint32_t threads)
     const SceneView view = scene.view();
     auto proxy_of = [&](uint32_t n) -> const ProxyMesh* { return proxies[n].lod_steps.empty() ? nullptr : &proxies[n]; };
     ThreadPool pool(threads);
-    size_t done = 0;
     auto last_log = start;
     for (size_t level = 0; level < proxied.size();) {
         size_t end = level;
@@ -61,10 +60,9 @@ void addFarField(Scene& scene, uint32_t threads)
                 if (proxies[n].lod_steps.empty() || proxies[n].lod_steps.back().triangles == 0) proxies[n] = ProxyMesh{};
             }
         });
-        done = end;
         level = end;
         if (secondsSince(last_log) > 2.0) {
-            spdlog::info("far field: {} of {} nodes", done, proxied.size());
+            spdlog::info("far field: {} of {} nodes", level, proxied.size());
             last_log = std::chrono::steady_clock::now();
         }
     }
