@@ -99,9 +99,9 @@ void benchLod(const BenchLodOptions& options)
         uint64_t budget;
         BalanceMode mode;
     };
-    const Variant variants[] = {{"LOD and balancing", kDefaultTriangleBudget, BalanceMode::Strips},
+    const Variant variants[] = {{"LOD and balancing", kDefaultTriangleBudget, BalanceSettings{}.mode},
                                 {"LOD only (even split)", kDefaultTriangleBudget, BalanceMode::Even},
-                                {"balancing only (full detail)", kFullDetail, BalanceMode::Strips}};
+                                {"balancing only (full detail)", kFullDetail, BalanceSettings{}.mode}};
     std::vector<WallRunOptions> compare_runs;
     for (const Variant& v : variants) {
         if (!options.compare) break;

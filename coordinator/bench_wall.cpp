@@ -23,7 +23,7 @@ namespace {
 struct BenchWallOptions {
     SceneOptions scene;
     std::vector<uint32_t> gpus{2, 4};
-    std::vector<std::string> modes{"even", "bisect", "time", "strips"};
+    std::vector<std::string> modes{"even", "bisect", "time", "strips", "lookahead"};
     std::string screen = "960x540";
     uint64_t frames = kWalkthroughFrames;
     uint32_t strips = 2048;
@@ -88,7 +88,7 @@ void addBenchWallCommand(CLI::App& bench)
     wall->add_option("--balance", options->modes, "Balance modes")->delimiter(',')->capture_default_str();
     wall->add_option("--screen", options->screen, "WxH of the whole wall, shared among the tiles")->capture_default_str();
     wall->add_option("--frames", options->frames, "Frames of the walkthrough per run")->capture_default_str();
-    wall->add_option("--strips", options->strips, "Strips per split for the strips mode")->capture_default_str();
+    wall->add_option("--strips", options->strips, "Strips per split for the strips and lookahead modes")->capture_default_str();
     wall->callback([options] { benchWall(*options); });
 }
 

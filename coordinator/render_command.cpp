@@ -34,7 +34,7 @@ struct RenderOptions {
     std::string path = "walkthrough";
     std::string save_path;
     std::string camera;
-    std::string balance = "strips";
+    std::string balance = "lookahead";
     uint32_t strips = 2048;
     double damping = 0.5;
     uint32_t balance_threads = 0;  // 0: the cores shared among the workers
@@ -178,8 +178,8 @@ void addRenderCommand(CLI::App& app)
         ->capture_default_str();
     command->add_option("--save-path", options->save_path, "Write the camera path used to this JSON file");
     command->add_option("--camera", options->camera, "EX,EY,EZ,TX,TY,TZ[,FOV]: one fixed camera instead of a path");
-    command->add_option("--balance", options->balance, "Screen partitioning: even, bisect, time or strips")->capture_default_str();
-    command->add_option("--strips", options->strips, "Strips per split for --balance strips")->check(CLI::Range(2u, 1u << 20))
+    command->add_option("--balance", options->balance, "Screen partitioning: even, bisect, time, strips (S/E) or lookahead (S/E knowing what the levels below draw twice)")->capture_default_str();
+    command->add_option("--strips", options->strips, "Strips per split for --balance strips and lookahead")->check(CLI::Range(2u, 1u << 20))
         ->capture_default_str();
     command->add_option("--damping", options->damping, "How far --balance time moves a split toward its target each frame (0-1]")
         ->check(CLI::Range(0.01, 1.0))->capture_default_str();

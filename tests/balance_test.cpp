@@ -762,14 +762,14 @@ TEST(StripSplit, MatchesBruteForceOnRandomSets)
 
 TEST(BalanceMode, ParsesAndNames)
 {
-    for (BalanceMode mode : {BalanceMode::Even, BalanceMode::Bisect, BalanceMode::Time, BalanceMode::Strips})
-        EXPECT_EQ(parseBalanceMode(balanceModeName(mode)), mode);
+    for (BalanceMode mode : kBalanceModes) EXPECT_EQ(parseBalanceMode(balanceModeName(mode)), mode);
     EXPECT_EQ(parseBalanceMode("strips"), BalanceMode::Strips);
+    EXPECT_EQ(parseBalanceMode("lookahead"), BalanceMode::Lookahead);
     try {
         parseBalanceMode("Strips");
         ADD_FAILURE() << "no InputError";
     } catch (const InputError& e) {
-        EXPECT_STREQ(e.what(), "--balance: expected even, bisect, time or strips, got 'Strips'");
+        EXPECT_STREQ(e.what(), "--balance: expected even, bisect, time, strips or lookahead, got 'Strips'");
     }
     EXPECT_THROW(parseBalanceMode(""), InputError);
 }
@@ -804,9 +804,10 @@ TEST(Balancer, RegionsTileTheScreenAndWorkersAgree)
 {
     ThreadPool pool(2);
     std::mt19937 rng(11);
-    for (BalanceMode mode : {BalanceMode::Even, BalanceMode::Bisect, BalanceMode::Time, BalanceMode::Strips}) {
+    for (BalanceMode mode : kBalanceModes) {
         for (const WallLayout& wall : allLayouts(24, 16)) {
-            BalanceSettings settings{mode, mode == BalanceMode::Strips ? uint32_t(1u << uniformInt(rng, 1, 11)) : 2048u, 0.5};
+            bool strips = mode == BalanceMode::Strips || mode == BalanceMode::Lookahead;
+            BalanceSettings settings{mode, strips ? uint32_t(1u << uniformInt(rng, 1, 11)) : 2048u, 0.5};
             uint32_t k = wall.workers();
             Balancer whole = balancerFor(wall, settings, pool);
             std::vector<Balancer> own;
@@ -840,7 +841,7 @@ TEST(Balancer, SameRegionsWithOneAndFourThreads)
     auto corner = sceneFootprints(rng, wall.screenWidth(), wall.screenHeight(), 20000, true);
     fp.insert(fp.end(), corner.begin(), corner.end());
     std::vector<double> times{5, 1, 2, 2, 1, 9};
-    for (BalanceMode mode : {BalanceMode::Even, BalanceMode::Bisect, BalanceMode::Time, BalanceMode::Strips}) {
+    for (BalanceMode mode : kBalanceModes) {
         Balancer a = balancerFor(wall, {mode, 2048, 0.5}, one), b = balancerFor(wall, {mode, 2048, 0.5}, four),
                  c = balancerFor(wall, {mode, 2048, 0.5}, four);
         for (int frame = 0; frame < 2; ++frame) {
@@ -862,7 +863,7 @@ TEST(Balancer, StripsAndBisectBalanceALopsidedScene)
                             WallLayout{2, 4, 960, 540}, WallLayout{4, 4, 960, 540}, WallLayout{1, 5, 960, 540}}) {
         auto fp = sceneFootprints(rng, wall.screenWidth(), wall.screenHeight(), 3000, true);
         std::vector<double> result;
-        for (BalanceMode mode : {BalanceMode::Even, BalanceMode::Strips, BalanceMode::Bisect}) {
+        for (BalanceMode mode : {BalanceMode::Even, BalanceMode::Strips, BalanceMode::Bisect, BalanceMode::Lookahead}) {
             Balancer balancer = balancerFor(wall, {mode, 2048, 0.5}, pool);
             auto regions = balancer.allRegions(fp, {});
             result.push_back(imbalance(fp, regions));
@@ -874,12 +875,52 @@ TEST(Balancer, StripsAndBisectBalanceALopsidedScene)
                       }())
                 << name(wall);
         }
-        double even = result[0], strips = result[1], bisect = result[2];
+        double even = result[0], strips = result[1], bisect = result[2], lookahead = result[3];
         // All objects in one tile's corner: even partitioning gives them all to worker 0.
         EXPECT_GT(even, 0.9 * double(wall.workers())) << name(wall);
         EXPECT_LT(strips, 1.2) << name(wall);
         EXPECT_LT(bisect, 1.2) << name(wall);
+        EXPECT_LT(lookahead, 1.2) << name(wall);
     }
+}
+
+// A tree whose root has two leaves has no level below to look at: lookahead is plain S/E.
+TEST(Balancer, LookaheadIsStripsWhereNothingLiesBelow)
+{
+    ThreadPool pool(2);
+    std::mt19937 rng(14);
+    for (WallLayout wall : {WallLayout{1, 2, 300, 200}, WallLayout{2, 1, 300, 200}, WallLayout{1, 1, 300, 200}}) {
+        for (int scene = 0; scene < 20; ++scene) {
+            auto fp = sceneFootprints(rng, wall.screenWidth(), wall.screenHeight(), uniformInt(rng, 0, 2000), scene % 2 == 1);
+            Balancer strips = balancerFor(wall, {BalanceMode::Strips, 2048, 0.5}, pool);
+            Balancer lookahead = balancerFor(wall, {BalanceMode::Lookahead, 2048, 0.5}, pool);
+            EXPECT_EQ(strips.allRegions(fp, {}), lookahead.allRegions(fp, {})) << name(wall) << " scene " << scene;
+        }
+    }
+}
+
+// A 2x2 wall over a uniform field of one-triangle objects, with a row of heavy objects across
+// the middle of the right half. Plain S/E balances the two halves as if each object were drawn
+// once, but the right half's row line cuts through the row and both of its workers draw it.
+// Lookahead gives the right half less screen for that.
+TEST(Balancer, LookaheadCountsWhatTheRowsBelowDrawTwice)
+{
+    ThreadPool pool(2);
+    WallLayout wall{2, 2, 200, 100};  // a 400x200 screen
+    std::vector<ObjectFootprint> fp;
+    uint32_t id = 0;
+    for (uint32_t y = 0; y < 200; y += 2)
+        for (uint32_t x = 0; x < 400; x += 2) fp.push_back({float(x), float(y), float(x) + 1.0f, float(y) + 1.0f, 4, id++});
+    for (uint32_t x = 300; x < 400; x += 10) fp.push_back({float(x), 80.0f, float(x) + 9.0f, 120.0f, 2000, id++});
+    Balancer strips = balancerFor(wall, {BalanceMode::Strips, 2048, 0.5}, pool);
+    Balancer lookahead = balancerFor(wall, {BalanceMode::Lookahead, 2048, 0.5}, pool);
+    auto plain = strips.allRegions(fp, {});
+    auto ahead = lookahead.allRegions(fp, {});
+    expectTiling(ahead, wall, "lookahead");
+    EXPECT_GT(ahead[2].x, plain[2].x);  // the column line moved right: the right half is narrower
+    EXPECT_GT(imbalance(fp, plain), 1.08);
+    EXPECT_LT(imbalance(fp, ahead), 1.02);
+    EXPECT_LT(imbalance(fp, ahead), imbalance(fp, plain));
 }
 
 // Time mode, one vertical line: the left 480 columns cost 4 per column, the rest 1. Balance

@@ -191,7 +191,7 @@ TEST(Wall, AOneByFiveWallOfFourKTilesEqualsTheSingleWorkerRender)
 
 TEST(Wall, RegionsTileTheScreenInEveryFrameAndEveryMode)
 {
-    for (const char* mode : {"even", "bisect", "time", "strips"}) {
+    for (const char* mode : {"even", "bisect", "time", "strips", "lookahead"}) {
         SCOPED_TRACE(mode);
         ScopedTempDir dir(std::string("wall-modes-") + mode);
         ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:300K", "--gpus", "4", "--tile",

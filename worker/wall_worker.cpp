@@ -68,6 +68,7 @@ RunDescription checkedDescription(const SharedSegment& segment, uint32_t rank, u
         run.bezel_x > 65536 || run.bezel_y > 65536)
         fail(fmt::format("tiles of {}x{} with bezels of {}x{}", run.tile_width, run.tile_height, run.bezel_x, run.bezel_y));
     if (run.display_mode > uint32_t(DisplayMode::X11)) fail(fmt::format("display mode {}", run.display_mode));
+    if (run.balance_mode > uint32_t(BalanceMode::Lookahead)) fail(fmt::format("balance mode {}", run.balance_mode));
     if (run.timeout_ms <= 0) fail("a timeout of 0");
     if (!(run.max_error_pixels >= 0.0 && std::isfinite(run.max_error_pixels))) fail(fmt::format("an error limit of {}", run.max_error_pixels));
     for (uint32_t t = 0; t < run.workers; ++t) nameIn(run.windows[t].display, "display");

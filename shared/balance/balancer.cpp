@@ -15,9 +15,9 @@ static constexpr size_t kMinChunk = 4096;
 
 BalanceMode parseBalanceMode(std::string_view text)
 {
-    for (BalanceMode mode : {BalanceMode::Even, BalanceMode::Bisect, BalanceMode::Time, BalanceMode::Strips})
+    for (BalanceMode mode : kBalanceModes)
         if (text == balanceModeName(mode)) return mode;
-    failInput("--balance: expected even, bisect, time or strips, got '{}'", text);
+    failInput("--balance: expected even, bisect, time, strips or lookahead, got '{}'", text);
 }
 
 std::string_view balanceModeName(BalanceMode mode)
@@ -27,6 +27,7 @@ std::string_view balanceModeName(BalanceMode mode)
     case BalanceMode::Bisect: return "bisect";
     case BalanceMode::Time: return "time";
     case BalanceMode::Strips: return "strips";
+    case BalanceMode::Lookahead: return "lookahead";
     }
     return "?";
 }
@@ -48,11 +49,13 @@ Balancer::Balancer(const TreeShape& shape, uint32_t screen_width, uint32_t scree
     uint32_t depth = 0;
     for (uint32_t w = 0; w < shape.leaves(); ++w) depth = std::max(depth, tree_.depth(w));
     level_footprints_.resize(depth);
+    lookahead_footprints_.resize(depth);
 }
 
 bool Balancer::filtersFootprints() const
 {
-    return settings_.mode == BalanceMode::Strips || settings_.mode == BalanceMode::Bisect;
+    return settings_.mode == BalanceMode::Strips || settings_.mode == BalanceMode::Lookahead ||
+           settings_.mode == BalanceMode::Bisect;
 }
 
 // The T of the footprints overlapping `region`, object-parallel.
@@ -77,7 +80,7 @@ PixelRect Balancer::regionOf(uint32_t worker, std::span<const ObjectFootprint> f
     std::vector<PathStep> path = tree_.pathTo(worker);
     for (size_t d = 0; d < path.size(); ++d) {
         const GpuNode& node = tree_.nodes()[path[d].node];
-        uint32_t line = split(path[d].node, region, current, last_render_ms);
+        uint32_t line = split(path[d].node, uint32_t(d), region, current, last_render_ms);
         region = path[d].side == TreeSide::First ? firstSide(region, node.axis, line) : secondSide(region, node.axis, line);
         if (filtersFootprints()) {
             footprintsIn(current, region, pool_, level_footprints_[d]);
@@ -112,7 +115,7 @@ void Balancer::walk(const TreeChild& at, uint32_t depth, const PixelRect& region
         return;
     }
     const GpuNode& node = tree_.nodes()[at.index];
-    uint32_t line = split(at.index, region, footprints, last_render_ms);
+    uint32_t line = split(at.index, depth, region, footprints, last_render_ms);
     for (TreeSide side : {TreeSide::First, TreeSide::Second}) {
         PixelRect child = side == TreeSide::First ? firstSide(region, node.axis, line) : secondSide(region, node.axis, line);
         if (filtersFootprints()) {
@@ -125,7 +128,7 @@ void Balancer::walk(const TreeChild& at, uint32_t depth, const PixelRect& region
     }
 }
 
-uint32_t Balancer::split(uint32_t index, const PixelRect& region, std::span<const ObjectFootprint> footprints,
+uint32_t Balancer::split(uint32_t index, uint32_t depth, const PixelRect& region, std::span<const ObjectFootprint> footprints,
                          std::span<const double> last_render_ms)
 {
     const GpuNode& node = tree_.nodes()[index];
@@ -134,10 +137,43 @@ uint32_t Balancer::split(uint32_t index, const PixelRect& region, std::span<cons
     case BalanceMode::Even: return evenSplit(start, extent, node.ncl, node.ncr);
     case BalanceMode::Strips:
         return stripSplit(footprints, region, node.axis, node.ncl, node.ncr, settings_.strip_count, pool_);
+    case BalanceMode::Lookahead: return lookaheadSplit(node, depth, region, footprints);
     case BalanceMode::Bisect: return bisectSplit(node, region, footprints);
     case BalanceMode::Time: return timeSplit(index, region, last_render_ms);
     }
     return evenSplit(start, extent, node.ncl, node.ncr);
+}
+
+// Triangles that the splits below `child` will make two workers draw: the straddlers of its
+// own strip split, and of its children's, down to the leaves. Each level filters the
+// footprints to its region first, so a subtree costs about one pass per level, not per node.
+uint64_t Balancer::drawnTwiceBelow(const TreeChild& child, uint32_t depth, const PixelRect& region,
+                                   std::span<const ObjectFootprint> footprints)
+{
+    if (child.leaf) return 0;
+    const GpuNode& node = tree_.nodes()[child.index];
+    std::vector<ObjectFootprint>& inside = lookahead_footprints_[depth];
+    footprintsIn(footprints, region, pool_, inside);
+    StripCounts counts = computeStripCounts(inside, region, node.axis, settings_.strip_count, pool_);
+    StripChoice choice = chooseStrip(counts, node.ncl, node.ncr);
+    uint64_t twice = choice.straddling();
+    // The first child's subtree is done with the next level's buffer before the second refills it.
+    twice += drawnTwiceBelow(node.first, depth + 1, firstSide(region, node.axis, choice.line), inside);
+    twice += drawnTwiceBelow(node.second, depth + 1, secondSide(region, node.axis, choice.line), inside);
+    return twice;
+}
+
+uint32_t Balancer::lookaheadSplit(const GpuNode& node, uint32_t depth, const PixelRect& region,
+                                  std::span<const ObjectFootprint> footprints)
+{
+    StripCounts counts = computeStripCounts(footprints, region, node.axis, settings_.strip_count, pool_);
+    StripChoice choice = chooseStrip(counts, node.ncl, node.ncr);
+    if (node.first.leaf && node.second.leaf) return choice.line;  // nothing below draws twice
+    // Once: the levels below are judged at the plain S/E line. A second round moved the
+    // demo's balance from 1.013 to 1.011 for two more passes (docs/RESULTS.md).
+    uint64_t twice_first = drawnTwiceBelow(node.first, depth, firstSide(region, node.axis, choice.line), footprints);
+    uint64_t twice_second = drawnTwiceBelow(node.second, depth, secondSide(region, node.axis, choice.line), footprints);
+    return chooseStrip(counts, node.ncl, node.ncr, twice_first, twice_second).line;
 }
 
 uint32_t Balancer::bisectSplit(const GpuNode& node, const PixelRect& region, std::span<const ObjectFootprint> footprints)

@@ -10,6 +10,13 @@
 //           are then exactly the monitor tiles.
 //   strips  the dissertation's S/E strip algorithm (strip_split.h), on the footprints left
 //           by the previous level.
+//   lookahead [design] strips, with each line placed knowing what the levels below it will
+//           draw twice. An object straddling a lower line is drawn by both workers there, so
+//           a side whose own lines will cut through a row of heavy objects carries more than
+//           its S/E count says. The node first takes the plain S/E line, then judges each
+//           side's subtree at it (plain S/E lines down to the leaves, summing what straddles
+//           each), adds those triangles to every L_i and R_i of that side, and chooses again.
+//           A node whose children are both leaves is plain S/E. The default.
 //   bisect  the dissertation's binary-search baseline (fig. 4.12): binary search on the line
 //           for where (triangles of footprints reaching left of it) : (reaching right of it)
 //           crosses balRatio, an object straddling the line counting on both sides;
@@ -35,15 +42,17 @@
 
 namespace tessera {
 
-enum class BalanceMode { Even, Bisect, Time, Strips };
+enum class BalanceMode { Even, Bisect, Time, Strips, Lookahead };
+inline constexpr BalanceMode kBalanceModes[] = {BalanceMode::Even, BalanceMode::Bisect, BalanceMode::Time,
+                                                BalanceMode::Strips, BalanceMode::Lookahead};
 
-// "even", "bisect", "time", "strips"; anything else throws InputError
-// "--balance: expected even, bisect, time or strips, got 'x'".
+// "even", "bisect", "time", "strips", "lookahead"; anything else throws InputError
+// "--balance: expected even, bisect, time, strips or lookahead, got 'x'".
 BalanceMode parseBalanceMode(std::string_view text);
 std::string_view balanceModeName(BalanceMode mode);
 
 struct BalanceSettings {
-    BalanceMode mode = BalanceMode::Strips;
+    BalanceMode mode = BalanceMode::Lookahead;
     uint32_t strip_count = 2048;  // stripNum, >= 2; clamped to each region's pixels
     double time_damping = 0.5;    // time mode: share of the way to the target moved per frame, (0, 1]
 };
@@ -81,8 +90,12 @@ public:
     const BalanceSettings& settings() const { return settings_; }
 
 private:
-    uint32_t split(uint32_t node, const PixelRect& region, std::span<const ObjectFootprint> footprints,
+    uint32_t split(uint32_t node, uint32_t depth, const PixelRect& region, std::span<const ObjectFootprint> footprints,
                    std::span<const double> last_render_ms);
+    uint32_t lookaheadSplit(const GpuNode& node, uint32_t depth, const PixelRect& region,
+                            std::span<const ObjectFootprint> footprints);
+    uint64_t drawnTwiceBelow(const TreeChild& child, uint32_t depth, const PixelRect& region,
+                             std::span<const ObjectFootprint> footprints);
     uint32_t bisectSplit(const GpuNode& node, const PixelRect& region, std::span<const ObjectFootprint> footprints);
     uint32_t timeSplit(uint32_t node, const PixelRect& region, std::span<const double> last_render_ms);
     double timeUnder(const TreeChild& child, std::span<const double> last_render_ms) const;
@@ -105,6 +118,7 @@ private:
     // Kept from call to call so that steady frames allocate (and page-fault) nothing:
     // level_footprints_[d] holds T' below depth d.
     std::vector<std::vector<ObjectFootprint>> level_footprints_;
+    std::vector<std::vector<ObjectFootprint>> lookahead_footprints_;  // lookahead: the same, for the subtree judged
     std::vector<Extent> extents_;
 };
 

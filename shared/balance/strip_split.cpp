@@ -69,7 +69,7 @@ StripCounts computeStripCounts(std::span<const ObjectFootprint> footprints, cons
     return counts;
 }
 
-std::vector<double> stripDiffs(const StripCounts& counts, double bal_ratio)
+std::vector<double> stripDiffs(const StripCounts& counts, double bal_ratio, uint64_t extra_first, uint64_t extra_second)
 {
     uint32_t s = counts.strips();
     std::vector<double> diffs(s);
@@ -79,7 +79,7 @@ std::vector<double> stripDiffs(const StripCounts& counts, double bal_ratio)
         left += counts.start[i];
         right -= counts.end[i];  // now E[i+1] + ... + E[last]
         diffs[i] = right == 0 ? std::numeric_limits<double>::infinity()
-                              : std::abs(double(left) / double(right) - bal_ratio);
+                              : std::abs(double(left + extra_first) / double(right + extra_second) - bal_ratio);
     }
     return diffs;
 }
@@ -96,16 +96,32 @@ uint32_t evenSplit(uint32_t start, uint32_t extent, uint32_t ncl, uint32_t ncr)
     return clampSplit(start + offset, start, extent, ncl, ncr);
 }
 
-uint32_t chooseStripSplit(const StripCounts& counts, uint32_t ncl, uint32_t ncr)
+uint64_t StripChoice::straddling() const { return first + second - total; }
+
+StripChoice chooseStrip(const StripCounts& counts, uint32_t ncl, uint32_t ncr, uint64_t extra_first, uint64_t extra_second)
 {
     uint32_t start = counts.bounds.front(), extent = counts.bounds.back() - start;
-    uint64_t total = 0;
-    for (uint64_t t : counts.start) total += t;
-    if (total == 0) return evenSplit(start, extent, ncl, ncr);
-    std::vector<double> diffs = stripDiffs(counts, double(ncl) / double(ncr));
+    StripChoice choice;
+    for (uint64_t t : counts.start) choice.total += t;
+    if (choice.total == 0) {
+        choice.line = evenSplit(start, extent, ncl, ncr);
+        return choice;
+    }
+    std::vector<double> diffs = stripDiffs(counts, double(ncl) / double(ncr), extra_first, extra_second);
     // First minimum; all +inf (everything ends in strip 0) picks strip 0.
     uint32_t best = uint32_t(std::min_element(diffs.begin(), diffs.end()) - diffs.begin());
-    return clampSplit(counts.bounds[best + 1], start, extent, ncl, ncr);
+    choice.line = clampSplit(counts.bounds[best + 1], start, extent, ncl, ncr);
+    // The sides of the clamped line: strips wholly before it start left of it.
+    for (uint32_t i = 0; i < counts.strips(); ++i) {
+        if (counts.bounds[i + 1] <= choice.line) choice.first += counts.start[i];
+        if (counts.bounds[i] >= choice.line) choice.second += counts.end[i];
+    }
+    return choice;
+}
+
+uint32_t chooseStripSplit(const StripCounts& counts, uint32_t ncl, uint32_t ncr)
+{
+    return chooseStrip(counts, ncl, ncr).line;
 }
 
 uint32_t stripSplit(std::span<const ObjectFootprint> footprints, const PixelRect& region, SplitAxis axis, uint32_t ncl,

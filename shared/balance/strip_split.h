@@ -43,13 +43,28 @@ uint32_t clampStripCount(uint32_t strip_count, uint32_t extent);
 StripCounts computeStripCounts(std::span<const ObjectFootprint> footprints, const PixelRect& region, SplitAxis axis,
                                uint32_t strip_count, ThreadPool& pool);
 
-// Diff_i for every strip (the last is always +inf: nothing ends right of it).
-std::vector<double> stripDiffs(const StripCounts& counts, double bal_ratio);
+// Diff_i for every strip (the last is always +inf: nothing ends right of it), with
+// extra_first added to every L_i and extra_second to every R_i.
+std::vector<double> stripDiffs(const StripCounts& counts, double bal_ratio, uint64_t extra_first = 0,
+                               uint64_t extra_second = 0);
 
 // Where the line goes, as an absolute pixel coordinate: after the first strip with the
 // smallest Diff; at the even position start + floor(Q * ncl / (ncl + ncr)) when the counts
 // hold no triangle. Then clamped by clampSplit.
 uint32_t chooseStripSplit(const StripCounts& counts, uint32_t ncl, uint32_t ncr);
+
+// The line chosen on counts and what each side of it holds: L_i and R_i at the chosen strip
+// (0 and 0 when the counts hold no triangle).
+struct StripChoice {
+    uint32_t line = 0;
+    uint64_t first = 0, second = 0;
+    uint64_t straddling() const;  // triangles counted on both sides: L + R - total
+    uint64_t total = 0;
+};
+// As chooseStripSplit, with `extra_first` and `extra_second` triangles added to L_i and R_i
+// for every strip: what the levels below will draw twice on each side.
+StripChoice chooseStrip(const StripCounts& counts, uint32_t ncl, uint32_t ncr, uint64_t extra_first = 0,
+                        uint64_t extra_second = 0);
 
 // Keeps at least ncl pixels on the first side and ncr on the second, so that the workers
 // below each child always have a pixel each. Requires extent >= ncl + ncr.
