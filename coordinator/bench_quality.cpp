@@ -31,6 +31,7 @@ struct BenchQualityOptions {
     std::string screen = "1920x1080";
     uint32_t frames = 12;
     double max_error = 0.0;
+    uint32_t supersample = 1;  // samples a pixel along each axis; 1: the raw, aliased render
     std::string pictures;  // directory for the worst frames side by side; empty: none
 };
 
@@ -56,6 +57,31 @@ struct BudgetRow {
     ImageRgba8 worst_full, worst_lod;
 };
 
+// The selection, made for the screen, with its footprints on a canvas `factor` times larger
+// along each axis and a pixel wider on every side, so that rounding never culls an object
+// from a block it covers (a block it does not cover draws nothing of it).
+LodSelection onLargerCanvas(const LodSelection& lod, uint32_t factor, uint32_t w, uint32_t h)
+{
+    LodSelection larger = lod;
+    float fw = float(w * factor), fh = float(h * factor), k = float(factor);
+    for (ObjectFootprint& f : larger.footprints) {
+        f.x0 = std::max(0.0f, f.x0 * k - 1.0f);
+        f.y0 = std::max(0.0f, f.y0 * k - 1.0f);
+        f.x1 = std::min(fw, f.x1 * k + 1.0f);
+        f.y1 = std::min(fh, f.y1 * k + 1.0f);
+    }
+    return larger;
+}
+
+// The frame as the screen shows it: rendered at `factor` x `factor` samples a pixel and box-
+// filtered when factor > 1.
+ImageRgba8 renderAtScreen(Renderer& renderer, const Camera& camera, uint32_t w, uint32_t h, const LodSelection& lod,
+                          uint32_t factor)
+{
+    if (factor == 1) return renderInTiles(renderer, camera, w, h, lod);
+    return boxDownsample(renderInTiles(renderer, camera, w * factor, h * factor, onLargerCanvas(lod, factor, w, h)), factor);
+}
+
 ImageRgba8 sideBySide(const ImageRgba8& left, const ImageRgba8& right)
 {
     ImageRgba8 out(left.width + right.width, std::max(left.height, right.height));
@@ -70,6 +96,10 @@ void benchQuality(const BenchQualityOptions& options)
     if (w < 16 || h < 16 || w > 16384 || h > 16384) failInput("--screen {}x{}: 16 to 16384 pixels a side", w, h);
     if (options.frames == 0 || options.frames > 10000) failInput("--frames {}: 1 to 10000", options.frames);
     if (!(options.max_error >= 0.0 && options.max_error <= 1e6)) failInput("--max-error {}: 0 to 1000000 pixels", options.max_error);
+    if (options.supersample == 0 || options.supersample > 4) failInput("--supersample {}: 1 to 4", options.supersample);
+    if (uint64_t(w) * options.supersample > 16384 || uint64_t(h) * options.supersample > 16384)
+        failInput("--supersample {}: a {}x{} screen rendered at {}x{} is over 16384 pixels a side", options.supersample, w, h,
+                  uint64_t(w) * options.supersample, uint64_t(h) * options.supersample);
     for (const std::string& b : options.budgets) budgetOf(b, 100);  // checked before the scene loads
     if (!options.pictures.empty()) {
         std::error_code ec;
@@ -95,12 +125,12 @@ void benchQuality(const BenchQualityOptions& options)
         selectLod(view, camera, w, h, kFullDetail, pool, lod);
         spdlog::info("frame {} ({}/{}): full detail, {:.1f} M triangles", frame, q + 1, options.frames,
                      double(lod.selected_triangles) / 1e6);
-        ImageRgba8 reference = renderInTiles(renderer, camera, w, h, lod);
+        ImageRgba8 reference = renderAtScreen(renderer, camera, w, h, lod, options.supersample);
         for (BudgetRow& row : rows) {
             auto start = std::chrono::steady_clock::now();
             selectLod(view, camera, w, h, row.budget, pool, lod, options.max_error);
             row.select_ms += msSince(start) / options.frames;
-            ImageRgba8 image = renderInTiles(renderer, camera, w, h, lod);
+            ImageRgba8 image = renderAtScreen(renderer, camera, w, h, lod, options.supersample);
             double p = std::min(psnr(image, reference), 99.0);  // identical images: 99 dB, not infinity
             double s = ssim(image, reference);
             row.triangles += double(lod.selected_triangles) / options.frames;
@@ -119,9 +149,12 @@ void benchQuality(const BenchQualityOptions& options)
         }
     }
 
-    fmt::print("{}: {} triangles; {}x{} screen, {} frames evenly spread over the {}-frame walkthrough{}\n\n", scene.name,
+    fmt::print("{}: {} triangles; {}x{} screen, {} frames evenly spread over the {}-frame walkthrough{}{}\n\n", scene.name,
                stats.triangles, w, h, options.frames, path.frames.size(),
-               options.max_error > 0.0 ? fmt::format(", --max-error {}", options.max_error) : std::string());
+               options.max_error > 0.0 ? fmt::format(", --max-error {}", options.max_error) : std::string(),
+               options.supersample > 1 ? fmt::format(", both images rendered at {0}x{0} samples a pixel and box-filtered",
+                                                     options.supersample)
+                                       : std::string());
     fmt::print("| N | M triangles drawn | PSNR dB mean | PSNR dB worst (frame) | SSIM mean | SSIM worst | largest projected error px (mean) | selection ms |\n");
     fmt::print("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const BudgetRow& row : rows) {
@@ -151,6 +184,9 @@ void addBenchQualityCommand(CLI::App& bench)
     quality->add_option("--screen", options->screen, "WxH of the screen")->capture_default_str();
     quality->add_option("--frames", options->frames, "Frames compared, evenly spread over the walkthrough")->capture_default_str();
     quality->add_option("--max-error", options->max_error, "Projected error limit in pixels for the selection (0: off)")
+        ->capture_default_str();
+    quality->add_option("--supersample", options->supersample,
+                        "Render both images at KxK samples a pixel and box-filter them to the screen before comparing (1-4; 1: aliased)")
         ->capture_default_str();
     quality->add_option("--pictures", options->pictures, "Write each budget's worst frame, full detail beside it, into this directory");
     quality->callback([options] { benchQuality(*options); });

@@ -175,6 +175,36 @@ TEST(Cli, BadRunOptionsOfEveryCommandAreOneLineErrors)
                        "--tile");
 }
 
+// bench quality on a small plant: the whole budget draws the reference itself (99 dB, the
+// cap for identical images), a fifth of it does not, both with and without supersampling.
+TEST(Cli, BenchQualityComparesBudgetsWithFullDetail)
+{
+    for (const char* samples : {"1", "2"}) {
+        SCOPED_TRACE(samples);
+        ProcessResult run = runTessera({"--log-level", "off", "bench", "quality", "--scene", "plant:40K", "--no-cache", "--budgets",
+                                        "100%,20%", "--screen", "64x48", "--frames", "2", "--supersample", samples});
+        ASSERT_EQ(run.exit_code, 0) << run.err;
+        std::smatch m;
+        ASSERT_TRUE(std::regex_search(run.out, m, std::regex(R"(\| 0\.04M \| [0-9.]+ \| ([0-9.]+) \| ([0-9.]+) \()"))) << run.out;
+        EXPECT_EQ(m[1].str(), "99.00");
+        EXPECT_EQ(m[2].str(), "99.00");
+        ASSERT_TRUE(std::regex_search(run.out, m, std::regex(R"(\| 0\.01M \| [0-9.]+ \| ([0-9.]+) \|)"))) << run.out;
+        EXPECT_LT(std::stod(m[1].str()), 99.0);
+        EXPECT_EQ(run.out.find("2x2 samples a pixel") != std::string::npos, std::string(samples) == "2") << run.out;
+    }
+    auto quality = [](std::vector<std::string> extra) {
+        std::vector<std::string> args{"--log-level", "off", "bench", "quality", "--scene", "plant:10K"};
+        args.insert(args.end(), extra.begin(), extra.end());
+        return runTessera(args);
+    };
+    expectOneLineError(quality({"--supersample", "0"}), "--supersample");
+    expectOneLineError(quality({"--supersample", "5"}), "--supersample");
+    expectOneLineError(quality({"--screen", "8000x100", "--supersample", "3"}), "--supersample");
+    expectOneLineError(quality({"--screen", "8x8"}), "--screen");
+    expectOneLineError(quality({"--frames", "0"}), "--frames");
+    expectOneLineError(quality({"--budgets", "0%"}), "--budgets");
+}
+
 // What once ended with an exception text: a deep --out path of a thousand characters works.
 TEST(Cli, AnOutPathOfAThousandCharactersWorks)
 {

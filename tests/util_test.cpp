@@ -2,6 +2,7 @@
 #include <random>
 
 #include <algorithm>
+#include <cmath>
 
 #include <gtest/gtest.h>
 
@@ -42,6 +43,34 @@ TEST(Text, GroupedNumbersAndNamesThatDoNotFit)
     EXPECT_THROW(copyName(field, "12345678", "name"), InputError);
     copyName(field, "1234567", "name");
     EXPECT_STREQ(field, "1234567");
+}
+
+TEST(Image, BoxDownsampleAveragesEachBlock)
+{
+    std::mt19937 rng(5);
+    ImageRgba8 image(12, 6);
+    for (uint8_t& v : image.pixels) v = uint8_t(rng());
+    EXPECT_EQ(boxDownsample(image, 1).pixels, image.pixels);
+    for (uint32_t factor : {2u, 3u, 6u}) {
+        ImageRgba8 small = boxDownsample(image, factor);
+        ASSERT_EQ(small.width, 12 / factor);
+        ASSERT_EQ(small.height, 6 / factor);
+        for (uint32_t y = 0; y < small.height; ++y)
+            for (uint32_t x = 0; x < small.width; ++x)
+                for (uint32_t c = 0; c < 4; ++c) {
+                    uint32_t sum = 0;
+                    for (uint32_t sy = 0; sy < factor; ++sy)
+                        for (uint32_t sx = 0; sx < factor; ++sx) sum += image.row(y * factor + sy)[(x * factor + sx) * 4 + c];
+                    double mean = double(sum) / double(factor * factor);
+                    EXPECT_LE(std::abs(double(small.row(y)[x * 4 + c]) - mean), 0.5) << factor << " " << x << "," << y;
+                }
+    }
+    // A one-pixel checkerboard of 0 and 255 seen at half the resolution: flat 128.
+    ImageRgba8 checker(4, 4);
+    for (uint32_t y = 0; y < 4; ++y)
+        for (uint32_t x = 0; x < 4; ++x)
+            for (uint32_t c = 0; c < 4; ++c) checker.row(y)[x * 4 + c] = (x + y) % 2 ? 255 : 0;
+    for (uint8_t v : boxDownsample(checker, 2).pixels) EXPECT_EQ(v, 128);
 }
 
 TEST(Image, SsimIsOneForIdenticalImagesAndFallsWithNoise)

@@ -47,6 +47,25 @@ void paste(ImageRgba8& image, const ImageRgba8& piece, uint32_t x, uint32_t y)
         std::memcpy(image.row(y + r) + size_t(x) * 4, piece.row(r), size_t(piece.width) * 4);
 }
 
+ImageRgba8 boxDownsample(const ImageRgba8& image, uint32_t factor)
+{
+    assert(factor >= 1 && image.width % factor == 0 && image.height % factor == 0);
+    ImageRgba8 out(image.width / factor, image.height / factor);
+    const uint32_t samples = factor * factor;
+    std::vector<uint32_t> sums(size_t(out.width) * 4);
+    for (uint32_t y = 0; y < out.height; ++y) {
+        std::fill(sums.begin(), sums.end(), 0u);
+        for (uint32_t sy = 0; sy < factor; ++sy) {
+            const uint8_t* in = image.row(y * factor + sy);
+            for (uint32_t x = 0; x < image.width; ++x)
+                for (uint32_t c = 0; c < 4; ++c) sums[size_t(x / factor) * 4 + c] += in[size_t(x) * 4 + c];
+        }
+        uint8_t* row = out.row(y);
+        for (size_t i = 0; i < sums.size(); ++i) row[i] = uint8_t((sums[i] + samples / 2) / samples);
+    }
+    return out;
+}
+
 ImageDifference compareImages(const ImageRgba8& a, const ImageRgba8& b, uint32_t threshold)
 {
     assert(a.width == b.width && a.height == b.height);

@@ -27,6 +27,10 @@ ImageRgba8 readPng(const std::filesystem::path& path);
 ImageRgba8 crop(const ImageRgba8& image, uint32_t x, uint32_t y, uint32_t w, uint32_t h);
 // Copies `piece` into `image` at (x, y); the piece must fit.
 void paste(ImageRgba8& image, const ImageRgba8& piece, uint32_t x, uint32_t y);
+// Each factor x factor block of `image` averaged into one pixel (a box filter on the stored
+// values, every channel, rounded to nearest): a supersampled render seen at the screen's
+// resolution. Both sides must be multiples of factor >= 1.
+ImageRgba8 boxDownsample(const ImageRgba8& image, uint32_t factor);
 
 struct ImageDifference {
     uint64_t differing_pixels = 0;   // pixels with any channel differing by more than the threshold
