@@ -69,6 +69,7 @@ add_library(tessera_shared STATIC
   lod/simplify_mesh.cpp
   lod/prepare_lod.cpp
   lod/hausdorff.cpp
+  lod/triangle_tree.cpp
 )
 target_include_directories(tessera_shared PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tessera_shared

@@ -49,8 +49,9 @@ inline constexpr const char* kSceneCacheExtension = ".tcache";
 // new simplifier invalidates the caches of the old one. Bump with any change to prepareLod's
 // or simplifyMesh's output. 2: simplify_mesh's lazy re-costing (5511e46). 3: each step's
 // geometric error (lod/lod_error.h); 4: measured from sample points, not vertex motion; 5:
-// far-field proxies (lod/far_field.h).
-inline constexpr uint32_t kLodPreprocessVersion = 5;
+// far-field proxies (lod/far_field.h); 6: errors measured against the whole of full detail
+// and over a vertex's whole fan.
+inline constexpr uint32_t kLodPreprocessVersion = 6;
 
 enum class SceneCacheSectionKind : uint32_t {
     name = 1,         // char: Scene::name

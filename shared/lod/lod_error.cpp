@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "lod/hausdorff.h"
+#include "lod/triangle_tree.h"
 
 namespace tessera {
 
@@ -15,9 +16,13 @@ namespace {
 
 constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
 
-// At most this many triangles are searched for a moved point (and points for a changed
-// triangle): keeps the replay linear where a collapse leaves a vertex of very high degree.
-constexpr size_t kCandidates = 32;
+// At most this many triangles are searched for a moved point: keeps the replay's cost bounded
+// where a collapse leaves a vertex of very high degree. With 32, the centre of a vessel's cap
+// (a fan of 120 triangles) collapsing into its rim measured 3.5 units of error on a 7-unit
+// cap that had not changed shape: most of the new fan was never looked at.
+constexpr size_t kCandidates = 1024;
+// Full-detail triangles tried for a changed triangle's point before the tree is asked.
+constexpr size_t kNearbyOrigins = 8;
 
 struct SamplePoint {
     glm::vec3 position;
@@ -29,15 +34,10 @@ struct SamplePoint {
 class ErrorReplay {
 public:
     ErrorReplay(std::span<const Vertex> vertices, std::span<const uint32_t> indices, uint32_t triangles)
-        : vertices_(vertices), original_(indices.first(3 * size_t(triangles))), corners_(triangles), alive_(triangles, 1), incident_(vertices.size()),
-          members_(triangles), orphans_(vertices.size()), reverse_(triangles, 0.0f)
+        : vertices_(vertices), original_(indices.first(3 * size_t(triangles))), full_detail_({vertices, original_}),
+          corners_(triangles), alive_(triangles, 1), incident_(vertices.size()), members_(triangles),
+          orphans_(vertices.size()), reverse_(triangles, 0.0f)
     {
-        original_first_.assign(vertices.size() + 1, 0);
-        for (uint32_t i = 0; i < 3 * triangles; ++i) ++original_first_[indices[i] + 1];
-        for (size_t v = 0; v < vertices.size(); ++v) original_first_[v + 1] += original_first_[v];
-        original_ring_.resize(3 * size_t(triangles));
-        std::vector<uint32_t> cursor(original_first_.begin(), original_first_.end() - 1);
-        for (uint32_t i = 0; i < 3 * triangles; ++i) original_ring_[cursor[indices[i]]++] = i / 3;
         std::vector<uint8_t> sampled(vertices.size(), 0);
         for (uint32_t t = 0; t < triangles; ++t) {
             for (int k = 0; k < 3; ++k) corners_[t][k] = indices[3 * t + k];
@@ -104,8 +104,17 @@ public:
                 point.triangle = successor;
                 continue;
             }
-            float best = successor != kNone ? bound * bound : std::numeric_limits<float>::infinity();
+            float best = successor != kNone ? std::min(bound * bound, distance2(point.position, successor))
+                                            : std::numeric_limits<float>::infinity();
             uint32_t best_triangle = successor;
+            // Measured on its successor, it may still lie within the error so far: no need to
+            // find the nearest of all the candidates.
+            if (successor != kNone && double(best) <= largest * largest) {
+                members_[successor].push_back(p);
+                point.distance = std::sqrt(best);
+                point.triangle = successor;
+                continue;
+            }
             for (uint32_t t : candidates) {
                 float d = distance2(point.position, t);
                 if (d < best) best = d, best_triangle = t;
@@ -122,9 +131,10 @@ public:
             point.triangle = best_triangle;
             largest = std::max(largest, double(best));
         }
-        // The other way: a changed triangle's centre and edge midpoints against the full-detail
-        // triangles it stands for (some of its points') and those around its corners. They
-        // moved by at most half the step.
+        // The other way: a changed triangle's centre and edge midpoints against full detail.
+        // They moved by at most half the step. A point within the error so far of the
+        // triangle's own full-detail self, or of a few of those its points came from, cannot
+        // raise it; only the others ask the tree over all of full detail.
         for (uint32_t t : changed_) {
             float bound = reverse_[t] + 0.5f * step;
             if (double(bound) <= largest) {
@@ -133,14 +143,17 @@ public:
             }
             const glm::vec3 &a = position(t, 0), &b = position(t, 1), &c = position(t, 2);
             std::span<const uint32_t> members(members_[t]);
-            members = members.first(std::min<size_t>(members.size(), kCandidates));
+            members = members.first(std::min<size_t>(members.size(), kNearbyOrigins));
+            const float within2 = float(largest * largest);
             float worst = 0.0f;
             for (const glm::vec3& at : {(a + b + c) / 3.0f, (a + b) * 0.5f, (b + c) * 0.5f, (c + a) * 0.5f}) {
-                float best = std::numeric_limits<float>::infinity();
-                for (uint32_t p : members) best = std::min(best, originDistance2(at, points_[p].origin));
-                for (uint32_t corner : corners_[t])
-                    for (uint32_t i = original_first_[corner]; i < original_first_[corner + 1]; ++i)
-                        best = std::min(best, originDistance2(at, original_ring_[i]));
+                uint32_t hint = t;
+                float best = originDistance2(at, t);
+                for (uint32_t p : members) {
+                    float d = originDistance2(at, points_[p].origin);
+                    if (d < best) best = d, hint = points_[p].origin;
+                }
+                if (best > within2) best = full_detail_.nearest2(at, hint);
                 worst = std::max(worst, std::sqrt(best));
             }
             reverse_[t] = worst;
@@ -188,6 +201,7 @@ private:
 
     std::span<const Vertex> vertices_;
     std::span<const uint32_t> original_;  // full detail's triangles
+    TriangleTree full_detail_;            // over them
     std::vector<std::array<uint32_t, 3>> corners_;  // current corners of full detail's triangles
     std::vector<uint8_t> alive_;
     std::vector<std::vector<uint32_t>> incident_;   // per vertex: triangles with it as a corner (some dead)
@@ -196,7 +210,6 @@ private:
     std::vector<std::vector<uint32_t>> orphans_;    // per vertex: points of parts shrunk into it
     std::vector<uint32_t> moved_, changed_;
     std::vector<float> reverse_;  // per triangle: its sample points' distance to full detail, or a bound of it
-    std::vector<uint32_t> original_first_, original_ring_;  // per vertex: full detail's triangles around it
 };
 
 }  // namespace

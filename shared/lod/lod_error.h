@@ -8,8 +8,8 @@
 // collapse changes only the triangles around the vertex that goes; their points are placed
 // again on the nearest triangle around the vertex it goes into, so each point's distance is an
 // upper bound of its true distance to the LOD. The other way round, each changed triangle's
-// centre and edge midpoints are measured against the full-detail triangles of the points it
-// holds and of its corners' original neighbourhoods. A step's error is the
+// centre and edge midpoints are measured against the whole of full detail, through a tree
+// over its triangles (triangle_tree.h). A step's error is the
 // largest distance so far: the stored errors never increase with vNum, so a coarser LOD never
 // claims less error than a finer one (the selection's bisection relies on it), and full
 // detail has error 0.
