@@ -296,6 +296,37 @@ TEST(LodSelection, ReportedErrorBoundsTheScreenSpaceDeviation)
     EXPECT_GT(largest_seen, 0.2);  // the LODs do move the surface: the test can fail
 }
 
+// What is drawn keeps its shape: no drawn object's LOD lies farther from full detail than a
+// share of its own size on screen, however large the threshold. And the rule does bind:
+// thresholds above that share of some drawn object's size occur.
+TEST(LodSelection, NoDrawnObjectStraysFartherThanAShareOfItsSize)
+{
+    SceneView view = simplifiedPlant().view();
+    ThreadPool pool(2);
+    LodSelection lod;
+    uint64_t checked = 0, bound = 0;
+    for (const Camera& camera : someCameras(view, 10)) {
+        const ErrorProjection projection(camera, kWidth, kHeight);
+        for (uint64_t budget : {uint64_t(5'000), uint64_t(20'000), uint64_t(120'000)}) {
+            selectLod(view, camera, kWidth, kHeight, budget, pool, lod);
+            for (const ObjectFootprint& f : lod.footprints) {
+                const Object& object = view.objects[f.object];
+                const Mesh& mesh = view.meshes[object.mesh];
+                if (!mesh.hasLod()) continue;
+                double per_unit = projection.scaleAt(projection.nearestDepth(object));
+                double size = double(object.world_bounds.diagonal()) * per_unit;
+                double error = double(lodStepOf(view, mesh, lod.vertices[f.object]).error) * largestScale(object) * per_unit;
+                ASSERT_LE(error, kShapeErrorShare * size * (1.0 + 1e-5)) << "object " << f.object << " N " << budget;
+                ASSERT_LE(error, lod.threshold_pixels * (1.0 + 1e-9)) << "object " << f.object << " N " << budget;
+                bound += lod.threshold_pixels > kShapeErrorShare * size ? 1 : 0;
+                ++checked;
+            }
+        }
+    }
+    EXPECT_GT(checked, 3'000u);
+    EXPECT_GT(bound, 1'000u);  // most of those drawn (4,626 of 5,709)
+}
+
 TEST(LodSelection, AnErrorLimitStopsBelowTheBudget)
 {
     SceneView view = simplifiedPlant().view();

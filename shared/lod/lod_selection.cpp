@@ -32,6 +32,14 @@ uint32_t pastSeams(const SceneView& scene, const Mesh& mesh, uint32_t vnum)
     return vnum;
 }
 
+// How far on screen a drawn candidate of `size_pixels` may lie from full detail at threshold
+// tau: tau, but never more than a share of its own size, so that what is drawn keeps its
+// shape (a vessel 40 pixels wide under tau = 21 px could otherwise become a shard).
+double errorAllowed(double tau, float size_pixels)
+{
+    return std::min(tau, kShapeErrorShare * double(size_pixels));
+}
+
 // The triangles `mesh` draws at vNum `raw` (before the seam rule; any vNum without LOD data).
 uint32_t lodTriangles(const SceneView& scene, const Mesh& mesh, uint32_t raw)
 {
@@ -73,7 +81,8 @@ uint32_t vertexCountAt(const Candidates& k, size_t i, double tau)
     const Mesh& mesh = k.meshOf(i);
     if (!mesh.hasLod()) return mesh.vertex_count;
     return vertexCountWithin(k.scene.lod_steps.data() + mesh.first_vertex, std::max(c.coarse[i], mesh.min_vertex_count),
-                             c.fine[i] != 0 ? c.fine[i] : mesh.vertex_count, tau / c.pixels_per_unit[i]);
+                             c.fine[i] != 0 ? c.fine[i] : mesh.vertex_count,
+                             errorAllowed(tau, c.size_pixels[i]) / c.pixels_per_unit[i]);
 }
 
 // The vNum at threshold `tau` of every candidate in `which` into c.middle (searched within its
@@ -234,7 +243,8 @@ uint64_t walkAt(const Frame& f, double tau, ThreadPool& pool, LodScratch& c)
         if (double(seen.enter_pixels) > tau) return;  // a proxy not fine enough: its subtree is drawn instead
         const Mesh& mesh = f.scene.meshes[f.scene.objects[footprint.object].mesh];
         uint32_t raw = mesh.hasLod() ? vertexCountWithin(f.scene.lod_steps.data() + mesh.first_vertex, mesh.min_vertex_count,
-                                                         mesh.vertex_count, tau / seen.pixels_per_unit)
+                                                         mesh.vertex_count,
+                                                         errorAllowed(tau, seen.size_pixels) / seen.pixels_per_unit)
                                      : mesh.vertex_count;
         sums[thread] += lodTriangles(f.scene, mesh, raw);
     });

@@ -9,7 +9,9 @@
 // e * F * c / z pixels (ErrorProjection). Not drawing an object at all is off by its whole
 // size on screen. For a threshold tau in pixels every object takes the cheapest choice within
 // tau: nothing when it is no larger than tau, else its coarsest LOD whose projected error is
-// at most tau. The selection is the smallest tau whose triangles fit N (bisection over tau's
+// at most tau, and [design] at most kShapeErrorShare of its own size on screen. Without that
+// share an object a few times larger than tau may be drawn anywhere within tau of its surface:
+// a vessel 40 pixels wide under tau = 21 px came out as shards. The selection is the smallest tau whose triangles fit N (bisection over tau's
 // float bits, so at most 31 passes): it minimises the largest error on screen under the
 // budget, dropping the smallest objects exactly when that frees triangles for larger errors
 // elsewhere. `max_error_pixels` optionally stops earlier: tau is never below it.
@@ -38,6 +40,9 @@ namespace tessera {
 
 inline constexpr uint64_t kFullDetail = std::numeric_limits<uint64_t>::max();  // N = everything
 inline constexpr uint64_t kDefaultTriangleBudget = 2'000'000;  // about 4 fps of lavapipe, all cores
+// The most a drawn object's LOD may lie from full detail, as a share of its size on screen
+// (docs/RESULTS.md: 1/8 to 1/128 measured).
+inline constexpr double kShapeErrorShare = 1.0 / 64.0;
 
 // An object a walk of the hierarchy found in view and large enough, as it measured it.
 // A far-field proxy is found like an object, with the threshold from which it may stand in.
