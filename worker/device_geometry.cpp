@@ -192,7 +192,8 @@ void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneVi
     if (device.max_allocation_bytes) pool_bytes = std::min(pool_bytes, device.max_allocation_bytes);
     if (device.max_buffer_bytes) pool_bytes = std::min(pool_bytes, device.max_buffer_bytes);
     uint32_t pool_pages = uint32_t(pool_bytes / kPageBytes);
-    if (pool_pages < kMinPoolPages)
+    // A scene whose every page fits in fewer pages needs no more than that.
+    if (pool_pages < std::min<uint64_t>(kMinPoolPages, full_pages))
         failInput("device memory budget: {:.1f} MiB left for geometry is too small for a useful page pool",
                   double(budget_bytes) / double(1 << 20));
 
