@@ -24,6 +24,16 @@ std::filesystem::path tempFile(const std::string& name, const std::string& conte
     return path;
 }
 
+// Runs tessera with `base` followed by each call's own arguments.
+auto commandWith(std::vector<std::string> base)
+{
+    return [base](const std::vector<std::string>& extra) {
+        std::vector<std::string> args = base;
+        args.insert(args.end(), extra.begin(), extra.end());
+        return runTessera(args);
+    };
+}
+
 TEST(Cli, InfoPrintsTheTriangleCountAsAPlainNumber)
 {
     ProcessResult run = runTessera({"--log-level", "off", "info", "plant:300K"});
@@ -100,11 +110,7 @@ TEST(Cli, MissingFileAndBadSpecsAreOneLineErrors)
 
 TEST(Cli, BadRenderOptionsAreOneLineErrors)
 {
-    auto render = [](std::vector<std::string> extra) {
-        std::vector<std::string> args{"--log-level", "off", "render", "--scene", "plant:10K", "--tile", "64x48"};
-        args.insert(args.end(), extra.begin(), extra.end());
-        return runTessera(args);
-    };
+    auto render = commandWith({"--log-level", "off", "render", "--scene", "plant:10K", "--tile", "64x48"});
     expectOneLineError(render({"--camera", "1,2,3"}), "--camera");
     expectOneLineError(render({"--out", "/proc/no-such-dir/out"}), "--out");
     expectOneLineError(render({"--gpus", "3", "--wall", "2x2"}), "--wall");
@@ -148,11 +154,7 @@ TEST(Cli, RenderWritesTheWallAndItsTiles)
 // before any process starts.
 TEST(Cli, BadRunOptionsOfEveryCommandAreOneLineErrors)
 {
-    auto render = [](std::vector<std::string> extra) {
-        std::vector<std::string> args{"--log-level", "off", "render", "--scene", "plant:10K", "--tile", "64x48"};
-        args.insert(args.end(), extra.begin(), extra.end());
-        return runTessera(args);
-    };
+    auto render = commandWith({"--log-level", "off", "render", "--scene", "plant:10K", "--tile", "64x48"});
     expectOneLineError(runTessera({"--log-level", "off", "bench", "wall", "--scene", "plant:10K", "--frames", "0"}), "--frames");
     expectOneLineError(runTessera({"--log-level", "off", "bench", "wall", "--scene", "plant:10K", "--screen", "20x20"}), "--screen");
     expectOneLineError(runTessera({"--log-level", "off", "bench", "lod", "--scene", "plant:10K", "--frames", "0"}), "--frames");
@@ -192,11 +194,7 @@ TEST(Cli, BenchQualityComparesBudgetsWithFullDetail)
         EXPECT_LT(std::stod(m[1].str()), 99.0);
         EXPECT_EQ(run.out.find("2x2 samples a pixel") != std::string::npos, std::string(samples) == "2") << run.out;
     }
-    auto quality = [](std::vector<std::string> extra) {
-        std::vector<std::string> args{"--log-level", "off", "bench", "quality", "--scene", "plant:10K"};
-        args.insert(args.end(), extra.begin(), extra.end());
-        return runTessera(args);
-    };
+    auto quality = commandWith({"--log-level", "off", "bench", "quality", "--scene", "plant:10K"});
     expectOneLineError(quality({"--supersample", "0"}), "--supersample");
     expectOneLineError(quality({"--supersample", "5"}), "--supersample");
     expectOneLineError(quality({"--screen", "8000x100", "--supersample", "3"}), "--supersample");
