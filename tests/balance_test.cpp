@@ -739,6 +739,42 @@ TEST(StripSplit, MatchesBruteForceOnRandomSets)
         ASSERT_EQ(stripSplit(fp, region, axis, ncl, ncr, strip_count, one), expected) << what;
         ASSERT_EQ(stripSplit(fp, region, axis, ncl, ncr, strip_count, four), expected) << what;
 
+        // What each side of the chosen line holds, counted by strips; exactly L and R where the
+        // line lies on a strip boundary, and never less than the total.
+        StripChoice choice = chooseStrip(c1, ncl, ncr);
+        ASSERT_EQ(choice.line, expected) << what;
+        ASSERT_EQ(choice.total, total) << what;
+        uint64_t first = 0, second = 0, left_of = 0, right_of = 0;
+        for (const Seen& o : seen) {
+            first += bounds[strip_of(o.first)] < expected ? o.t : 0;
+            second += bounds[strip_of(o.last) + 1] > expected ? o.t : 0;
+            left_of += o.first < expected ? o.t : 0;
+            right_of += o.last >= expected ? o.t : 0;
+        }
+        ASSERT_EQ(choice.first, first) << what;
+        ASSERT_EQ(choice.second, second) << what;
+        ASSERT_GE(choice.first + choice.second, choice.total) << what;
+        if (std::find(bounds.begin(), bounds.end(), expected) != bounds.end()) {
+            ASSERT_EQ(choice.first, left_of) << what;
+            ASSERT_EQ(choice.second, right_of) << what;
+        }
+        // Extra triangles on either side move the line to the strip that balances them too.
+        uint64_t extra_first = uniformInt(rng, 0, 3) * total / 2, extra_second = uniformInt(rng, 0, 3) * total / 2;
+        size_t shifted_best = 0;
+        double shifted_diff = std::numeric_limits<double>::infinity();
+        for (uint32_t i = 0; i < s; ++i) {
+            uint64_t left = 0, right = 0;
+            for (const Seen& o : seen) {
+                left += o.first < bounds[i + 1] ? o.t : 0;
+                right += o.last >= bounds[i + 1] ? o.t : 0;
+            }
+            double diff = right == 0 ? std::numeric_limits<double>::infinity()
+                                     : std::abs(double(left + extra_first) / double(right + extra_second) - ratio);
+            if (diff < shifted_diff) shifted_diff = diff, shifted_best = i;
+        }
+        uint32_t shifted_line = total == 0 ? expected : std::clamp(bounds[shifted_best + 1], start + ncl, start + q - ncr);
+        ASSERT_EQ(chooseStrip(c1, ncl, ncr, extra_first, extra_second).line, shifted_line) << what;
+
         // T' of the next level: exactly the footprints with a pixel in the child region.
         PixelRect child = firstSide(region, axis, expected);
         std::vector<ObjectFootprint> in = footprintsIn(fp, child, one);

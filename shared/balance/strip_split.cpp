@@ -96,8 +96,6 @@ uint32_t evenSplit(uint32_t start, uint32_t extent, uint32_t ncl, uint32_t ncr)
     return clampSplit(start + offset, start, extent, ncl, ncr);
 }
 
-uint64_t StripChoice::straddling() const { return first + second - total; }
-
 StripChoice chooseStrip(const StripCounts& counts, uint32_t ncl, uint32_t ncr, uint64_t extra_first, uint64_t extra_second)
 {
     uint32_t start = counts.bounds.front(), extent = counts.bounds.back() - start;
@@ -111,10 +109,11 @@ StripChoice chooseStrip(const StripCounts& counts, uint32_t ncl, uint32_t ncr, u
     // First minimum; all +inf (everything ends in strip 0) picks strip 0.
     uint32_t best = uint32_t(std::min_element(diffs.begin(), diffs.end()) - diffs.begin());
     choice.line = clampSplit(counts.bounds[best + 1], start, extent, ncl, ncr);
-    // The sides of the clamped line: strips wholly before it start left of it.
+    // The sides of the line, which clamping may have put inside a strip: that strip's objects
+    // count on both sides, so first + second >= total whatever the line.
     for (uint32_t i = 0; i < counts.strips(); ++i) {
-        if (counts.bounds[i + 1] <= choice.line) choice.first += counts.start[i];
-        if (counts.bounds[i] >= choice.line) choice.second += counts.end[i];
+        if (counts.bounds[i] < choice.line) choice.first += counts.start[i];
+        if (counts.bounds[i + 1] > choice.line) choice.second += counts.end[i];
     }
     return choice;
 }

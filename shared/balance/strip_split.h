@@ -53,13 +53,14 @@ std::vector<double> stripDiffs(const StripCounts& counts, double bal_ratio, uint
 // hold no triangle. Then clamped by clampSplit.
 uint32_t chooseStripSplit(const StripCounts& counts, uint32_t ncl, uint32_t ncr);
 
-// The line chosen on counts and what each side of it holds: L_i and R_i at the chosen strip
-// (0 and 0 when the counts hold no triangle).
+// The line chosen on counts and what each side of it holds: the triangles of the objects
+// whose first strip begins left of the line, of those whose last strip ends right of it, and
+// of all. On a strip boundary (as unclamped lines are) first and second are L_i and R_i; a
+// line clamped into a strip counts that strip's objects on both sides.
 struct StripChoice {
     uint32_t line = 0;
-    uint64_t first = 0, second = 0;
-    uint64_t straddling() const;  // triangles counted on both sides: L + R - total
-    uint64_t total = 0;
+    uint64_t first = 0, second = 0, total = 0;
+    uint64_t straddling() const { return first + second - total; }  // counted on both sides
 };
 // As chooseStripSplit, with `extra_first` and `extra_second` triangles added to L_i and R_i
 // for every strip: what the levels below will draw twice on each side.
