@@ -9,9 +9,10 @@
 // e * F * c / z pixels (ErrorProjection). Not drawing an object at all is off by its whole
 // size on screen. For a threshold tau in pixels every object takes the cheapest choice within
 // tau: nothing when it is no larger than tau, else its coarsest LOD whose projected error is
-// at most tau, and [design] at most kShapeErrorShare of its own size on screen. Without that
-// share an object a few times larger than tau may be drawn anywhere within tau of its surface:
-// a vessel 40 pixels wide under tau = 21 px came out as shards. The selection is the smallest tau whose triangles fit N (bisection over tau's
+// at most tau, and [design] at most kShapeErrorShare of its own size on screen (a far-field
+// proxy whose finest LOD is coarser than that draws its finest). Without that share an object
+// a few times larger than tau may be drawn anywhere within tau of its surface: a vessel 40
+// pixels wide under tau = 21 px came out as shards. The selection is the smallest tau whose triangles fit N (bisection over tau's
 // float bits, so at most 31 passes): it minimises the largest error on screen under the
 // budget, dropping the smallest objects exactly when that frees triangles for larger errors
 // elsewhere. `max_error_pixels` optionally stops earlier: tau is never below it.
