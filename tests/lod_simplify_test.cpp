@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <random>
 #include <set>
 #include <unordered_map>
 
@@ -19,6 +20,7 @@
 #include "lod/prepare_lod.h"
 #include "lod/simplify_mesh.h"
 #include "lod_meshes.h"
+#include "plant/part_meshes.h"
 #include "util/error.h"
 
 namespace tessera {
@@ -243,11 +245,80 @@ TEST(SimplifyMesh, ClosedMeshesReachATetrahedronAndGridsAFewTriangles)
 {
     Lod torus = simplify(test::randomTorus(12, 8, 4));
     EXPECT_LE(torus.steps[torus.min - 1].triangles, 40u);  // genus one: no tetrahedron
-    Lod sphere = simplify(test::seamedCube(3, 4));
-    // Locked corners (three normals) stay: 8 corners, and the seams between them.
-    EXPECT_LE(sphere.min, 8u * 3u + 12u * 2u);
+    Lod cube = simplify(test::seamedCube(3, 4));
+    // Its corners (three normals) collapse too: at most a box's 12 triangles are left (of 108).
+    EXPECT_LE(cube.steps[cube.min - 1].triangles, 12u);
     Lod grid = simplify(test::randomGrid(10, 10, 4));
     EXPECT_LE(grid.steps[grid.min - 1].triangles, 8u);
+}
+
+TestMesh testMeshOf(PartMesh part)
+{
+    return TestMesh{std::move(part.vertices), std::move(part.indices)};
+}
+
+// The plant's flat-shaded parts: every point of a box is a corner (three normals), every point
+// of a bar open at its ends one on a boundary (two normals), and a beam's ends are corners.
+std::vector<TestMesh> flatShadedParts()
+{
+    return {testMeshOf(makeGrating(1.0f, 3.0f)), testMeshOf(makeIBeam(0.3f, 0.15f, 6.0f)),
+            testMeshOf(makeBox({0.0f, 0.0f, 0.0f}, {40.0f, 0.3f, 40.0f}))};
+}
+
+// A gently curved grid shaded flat, every quad with its own four vertices and its own normal,
+// as exported CAD surfaces often are: each inner point is a corner of four normals a few
+// degrees apart.
+TestMesh facetedGrid(uint32_t w, uint32_t h, uint64_t seed)
+{
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<float> lift(-0.02f, 0.02f);
+    std::vector<float> height(size_t(w + 1) * (h + 1));
+    for (float& y : height) y = lift(rng);
+    TestMesh mesh;
+    for (uint32_t y = 0; y < h; ++y)
+        for (uint32_t x = 0; x < w; ++x) {
+            uint32_t base = uint32_t(mesh.vertices.size());
+            glm::vec3 corner[4];
+            for (uint32_t k = 0; k < 4; ++k) {
+                uint32_t cx = x + (k == 1 || k == 2), cy = y + (k >= 2);
+                corner[k] = {float(cx), height[cy * (w + 1) + cx], float(cy)};
+            }
+            glm::vec3 normal = glm::normalize(glm::cross(corner[3] - corner[0], corner[1] - corner[0]));
+            for (const glm::vec3& c : corner) mesh.vertices.push_back({c, normal});
+            mesh.indices.insert(mesh.indices.end(), {base, base + 3, base + 2, base, base + 2, base + 1});
+        }
+    return mesh;
+}
+
+// Whether every drawn triangle of the LOD at vnum has three like normals (within 30 degrees).
+bool normalsAlike(const Lod& lod, uint32_t vnum)
+{
+    std::vector<uint32_t> drawn = lodAt(lod.mesh.indices, lod.collapse, lod.steps, vnum);
+    for (size_t t = 0; t < drawn.size(); t += 3)
+        for (int k = 0; k < 3; ++k)
+            if (glm::dot(lod.mesh.vertices[drawn[t + k]].normal, lod.mesh.vertices[drawn[t + (k + 1) % 3]].normal) < 0.86f)
+                return false;
+    return true;
+}
+
+TEST(SimplifyMesh, CornersMoveOnlyOntoLikeNormals)
+{
+    // A pad's top corner that slid down its side would take the bottom's normal, and the top
+    // would be shaded as seen from below: no LOD of a flat-shaded part mixes its faces' normals.
+    std::vector<TestMesh> parts = flatShadedParts();
+    for (size_t i = 0; i < parts.size(); ++i) {
+        Lod lod = simplify(parts[i]);
+        expectValidPrefixes(lod, fmt::format("part {}", i));
+        for (uint32_t vnum = lod.min; vnum <= lod.mesh.vertices.size(); ++vnum)
+            ASSERT_TRUE(normalsAlike(lod, vnum)) << "part " << i << " vNum " << vnum;
+    }
+    // Corners of four normals a few degrees apart move like the points of a smooth grid.
+    for (uint64_t seed = 1; seed <= 4; ++seed) {
+        Lod faceted = simplify(facetedGrid(12, 9, seed));
+        expectValidPrefixes(faceted, fmt::format("faceted grid {}", seed));
+        uint32_t full = uint32_t(faceted.mesh.indices.size() / 3), coarsest = faceted.steps[faceted.min - 1].triangles;
+        EXPECT_LE(coarsest, full / 8) << "seed " << seed << ": " << coarsest << " of " << full;
+    }
 }
 
 TEST(SimplifyMesh, ManifoldInputStaysManifoldAtEverySampledLod)
@@ -298,6 +369,8 @@ TEST(SimplifyMesh, RecordedErrorBoundsTheDistanceToFullDetail)
         std::vector<TestMesh> meshes = randomMeshes(seed);
         meshes.push_back(test::randomTorus(40, 24, seed));
         meshes.push_back(test::randomSoup(30, 60, seed));
+        if (seed == 1)
+            for (TestMesh& part : flatShadedParts()) meshes.push_back(std::move(part));
         for (size_t i = 0; i < meshes.size(); ++i) {
             Lod lod = simplify(meshes[i]);
             uint32_t n = uint32_t(lod.mesh.vertices.size());

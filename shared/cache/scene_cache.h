@@ -50,8 +50,9 @@ inline constexpr const char* kSceneCacheExtension = ".tcache";
 // or simplifyMesh's output. 2: simplify_mesh's lazy re-costing (5511e46). 3: each step's
 // geometric error (lod/lod_error.h); 4: measured from sample points, not vertex motion; 5:
 // far-field proxies (lod/far_field.h); 6: errors measured against the whole of full detail
-// and over a vertex's whole fan.
-inline constexpr uint32_t kLodPreprocessVersion = 6;
+// and over a vertex's whole fan; 7: corners collapse (flat-shaded boxes and bars simplify),
+// distances to triangles in double, more sample points on slivers.
+inline constexpr uint32_t kLodPreprocessVersion = 7;
 
 enum class SceneCacheSectionKind : uint32_t {
     name = 1,         // char: Scene::name

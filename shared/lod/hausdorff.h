@@ -48,6 +48,16 @@ Vec closestOnTriangle(const Vec& p, const Vec& a, const Vec& b, const Vec& c)
     return a + ab * v + ac * w;
 }
 
+// Squared distance from p to triangle abc. Computed in double, relative to a: in float the
+// barycentric terms cancel on slivers, and the face of a 1 m x 5 mm bar put its own centre
+// 0.2 mm off itself (a mesh 2.6 mm from itself by sampled Hausdorff distance).
+inline float distanceToTriangle2(const glm::vec3& p, const glm::vec3& a, const glm::vec3& b, const glm::vec3& c)
+{
+    const glm::dvec3 origin(a), q(glm::dvec3(p) - origin);
+    glm::dvec3 d = q - closestOnTriangle(q, glm::dvec3(0.0), glm::dvec3(b) - origin, glm::dvec3(c) - origin);
+    return float(glm::dot(d, d));
+}
+
 struct TriangleMesh {
     std::span<const Vertex> vertices;
     std::span<const uint32_t> indices;  // 3 per triangle, each < vertices.size()

@@ -21,6 +21,8 @@ constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
 // (a fan of 120 triangles) collapsing into its rim measured 3.5 units of error on a 7-unit
 // cap that had not changed shape: most of the new fan was never looked at.
 constexpr size_t kCandidates = 1024;
+// A triangle whose longest edge is this many times the height onto it is a sliver (addSliverPoints).
+constexpr float kSliverAspect = 4.0f;
 // Full-detail triangles tried for a changed triangle's point before the tree is asked.
 constexpr size_t kNearbyOrigins = 8;
 
@@ -36,7 +38,7 @@ public:
     ErrorReplay(std::span<const Vertex> vertices, std::span<const uint32_t> indices, uint32_t triangles)
         : vertices_(vertices), original_(indices.first(3 * size_t(triangles))), full_detail_({vertices, original_}),
           corners_(triangles), alive_(triangles, 1), incident_(vertices.size()), members_(triangles),
-          orphans_(vertices.size()), reverse_(triangles, 0.0f)
+          orphans_(vertices.size()), reverse_(triangles, 0.0f), same_position_(samePositionRings(vertices))
     {
         std::vector<uint8_t> sampled(vertices.size(), 0);
         for (uint32_t t = 0; t < triangles; ++t) {
@@ -53,6 +55,7 @@ public:
             addPoint({centre / 3.0f, t, t}, t);
             for (int k = 0; k < 3; ++k)
                 addPoint({(vertices[corners_[t][k]].position + vertices[corners_[t][(k + 1) % 3]].position) * 0.5f, t, t}, t);
+            addSliverPoints(t);
         }
     }
 
@@ -83,13 +86,15 @@ public:
         std::vector<uint32_t>().swap(orphans_[v]);
         if (moved_.empty() && changed_.empty()) return so_far;
 
-        // Where the moved points go: the triangles that replaced v's, else what is left around u.
-        std::span<const uint32_t> candidates = changed_;
-        if (candidates.empty()) {
-            std::vector<uint32_t>& fan = incident_[u];
-            fan.erase(std::remove_if(fan.begin(), fan.end(), [&](uint32_t t) { return !alive_[t]; }), fan.end());
-            candidates = fan;
-        }
+        // Where the moved points go: the triangles that replaced v's, else what is left around u's
+        // position; that too for a point the first ones leave farther than the error so far.
+        fan_of_u_.clear();
+        bool fan_gathered = false;
+        auto gatherFan = [&] {
+            if (!fan_gathered) fanAtPosition(u, fan_of_u_), fan_gathered = true;
+            return std::span<const uint32_t>(fan_of_u_).first(std::min<size_t>(fan_of_u_.size(), kCandidates));
+        };
+        std::span<const uint32_t> candidates = changed_.empty() ? gatherFan() : std::span<const uint32_t>(changed_);
         candidates = candidates.first(std::min<size_t>(candidates.size(), kCandidates));
         const float step = glm::length(vertices_[v].position - vertices_[u].position);
         double largest = so_far;
@@ -97,6 +102,8 @@ public:
             SamplePoint& point = points_[p];
             // No point of a triangle moved further than its corner did.
             uint32_t successor = point.triangle == kNone ? kNone : successorOf(point.triangle, u, candidates);
+            if (successor == kNone && point.triangle != kNone && !alive_[point.triangle])
+                successor = successorOf(point.triangle, u, gatherFan());
             float bound = point.distance + step;
             if (successor != kNone && double(bound) <= largest) {
                 members_[successor].push_back(p);
@@ -115,10 +122,9 @@ public:
                 point.triangle = successor;
                 continue;
             }
-            for (uint32_t t : candidates) {
-                float d = distance2(point.position, t);
-                if (d < best) best = d, best_triangle = t;
-            }
+            nearestAmong(point.position, candidates, best, best_triangle);
+            if (double(best) > largest * largest && candidates.data() != fan_of_u_.data())
+                nearestAmong(point.position, gatherFan(), best, best_triangle);
             best = std::sqrt(best);
             if (best_triangle == kNone) {
                 // Its part of the mesh has shrunk to a point or an edge: measured to u and kept there.
@@ -164,19 +170,83 @@ public:
 
 private:
     // The triangle that now holds what `t` held: t itself if it survived the collapse, else
-    // (it shrank to an edge) a candidate with that edge; kNone if there is none.
+    // (it shrank to an edge) a live candidate with that edge's positions; kNone if there is none.
     uint32_t successorOf(uint32_t t, uint32_t u, std::span<const uint32_t> candidates) const
     {
         if (alive_[t]) return t;
         const auto& k = corners_[t];
         uint32_t w = k[0] != u ? k[0] : (k[1] != u ? k[1] : k[2]);
         if (w == u) return kNone;  // shrank to a point
-        for (uint32_t c : candidates) {
-            const auto& ck = corners_[c];
-            bool has_u = ck[0] == u || ck[1] == u || ck[2] == u, has_w = ck[0] == w || ck[1] == w || ck[2] == w;
-            if (has_u && has_w) return c;
-        }
+        const glm::vec3 &at_u = vertices_[u].position, &at_w = vertices_[w].position;
+        auto has = [&](const std::array<uint32_t, 3>& ck, const glm::vec3& at) {
+            return vertices_[ck[0]].position == at || vertices_[ck[1]].position == at || vertices_[ck[2]].position == at;
+        };
+        for (uint32_t c : candidates)
+            if (alive_[c] && has(corners_[c], at_u) && has(corners_[c], at_w)) return c;
         return kNone;
+    }
+
+    // The live triangles at u's position, whichever of its vertices (normals) they use: a box
+    // corner's faces each have their own, and a point that leaves one face may lie on another.
+    void fanAtPosition(uint32_t u, std::vector<uint32_t>& out)
+    {
+        uint32_t x = u;
+        do {
+            std::vector<uint32_t>& fan = incident_[x];
+            fan.erase(std::remove_if(fan.begin(), fan.end(), [&](uint32_t t) { return !alive_[t]; }), fan.end());
+            out.insert(out.end(), fan.begin(), fan.end());
+            x = same_position_[x];
+        } while (x != u);
+        std::sort(out.begin(), out.end());
+        out.erase(std::unique(out.begin(), out.end()), out.end());
+    }
+
+    // Per vertex: the next vertex at the same position, round a ring.
+    static std::vector<uint32_t> samePositionRings(std::span<const Vertex> vertices)
+    {
+        std::vector<uint32_t> order(vertices.size()), next(vertices.size());
+        for (uint32_t v = 0; v < order.size(); ++v) order[v] = v;
+        auto key = [&](uint32_t v) {
+            const glm::vec3& p = vertices[v].position;
+            return std::array<float, 3>{p.x, p.y, p.z};
+        };
+        std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key(a) != key(b) ? key(a) < key(b) : a < b; });
+        for (size_t i = 0; i < order.size();) {
+            size_t j = i;
+            while (j + 1 < order.size() && key(order[j + 1]) == key(order[i])) ++j;
+            for (size_t k = i; k <= j; ++k) next[order[k]] = order[k == j ? i : k + 1];
+            i = j + 1;
+        }
+        return next;
+    }
+
+    // A sliver (a box's long side, a pipe's segment) gets points at the quarters of its edges
+    // besides its centre and midpoints: with those few alone, a thin box folding flat moved
+    // twice as far as they showed.
+    void addSliverPoints(uint32_t t)
+    {
+        const glm::vec3* corner[3] = {&vertices_[corners_[t][0]].position, &vertices_[corners_[t][1]].position,
+                                      &vertices_[corners_[t][2]].position};
+        const glm::vec3 &a = *corner[0], &b = *corner[1], &c = *corner[2];
+        float longest2 = std::max({glm::dot(b - a, b - a), glm::dot(c - b, c - b), glm::dot(a - c, a - c)});
+        float twice_area = glm::length(glm::cross(b - a, c - a));
+        if (!(longest2 > kSliverAspect * twice_area)) return;  // the longest edge against the height onto it
+        for (int k = 0; k < 3; ++k)
+            for (float at : {0.25f, 0.75f}) addPoint({glm::mix(*corner[k], *corner[(k + 1) % 3], at), t, t}, t);
+    }
+
+    // Lowers `best` (a squared distance) to p's nearest of `triangles`, skipping those whose
+    // box lies farther: most of a large fan.
+    void nearestAmong(const glm::vec3& p, std::span<const uint32_t> triangles, float& best, uint32_t& best_triangle) const
+    {
+        for (uint32_t t : triangles) {
+            const glm::vec3 &a = position(t, 0), &b = position(t, 1), &c = position(t, 2);
+            glm::vec3 lo = glm::min(glm::min(a, b), c), hi = glm::max(glm::max(a, b), c);
+            glm::vec3 out = glm::max(glm::max(lo - p, p - hi), glm::vec3(0.0f));
+            if (glm::dot(out, out) >= best) continue;
+            float d = distanceToTriangle2(p, a, b, c);
+            if (d < best) best = d, best_triangle = t;
+        }
     }
 
     void addPoint(const SamplePoint& point, uint32_t triangle)
@@ -187,16 +257,14 @@ private:
     const glm::vec3& position(uint32_t t, int k) const { return vertices_[corners_[t][k]].position; }
     float distance2(const glm::vec3& p, uint32_t t) const
     {
-        glm::vec3 d = p - closestOnTriangle(p, position(t, 0), position(t, 1), position(t, 2));
-        return glm::dot(d, d);
+        return distanceToTriangle2(p, position(t, 0), position(t, 1), position(t, 2));
     }
     float originDistance2(const glm::vec3& p, uint32_t t) const
     {
         const glm::vec3& a = vertices_[original_[3 * t]].position;
         const glm::vec3& b = vertices_[original_[3 * t + 1]].position;
         const glm::vec3& c = vertices_[original_[3 * t + 2]].position;
-        glm::vec3 d = p - closestOnTriangle(p, a, b, c);
-        return glm::dot(d, d);
+        return distanceToTriangle2(p, a, b, c);
     }
 
     std::span<const Vertex> vertices_;
@@ -208,8 +276,9 @@ private:
     std::vector<SamplePoint> points_;
     std::vector<std::vector<uint32_t>> members_;    // per triangle: the points attached to it
     std::vector<std::vector<uint32_t>> orphans_;    // per vertex: points of parts shrunk into it
-    std::vector<uint32_t> moved_, changed_;
+    std::vector<uint32_t> moved_, changed_, fan_of_u_;
     std::vector<float> reverse_;  // per triangle: its sample points' distance to full detail, or a bound of it
+    std::vector<uint32_t> same_position_;
 };
 
 }  // namespace

@@ -4,10 +4,11 @@
 //
 // Measured by replaying the collapse sequence from full detail down (the Metro idea of
 // sampling, Cignoni et al. 1998, made incremental): full detail's vertices, triangle centres
-// and edge midpoints are sample points, each attached to the current triangle nearest it. A
-// collapse changes only the triangles around the vertex that goes; their points are placed
-// again on the nearest triangle around the vertex it goes into, so each point's distance is an
-// upper bound of its true distance to the LOD. The other way round, each changed triangle's
+// and edge midpoints, and the quarters of a sliver's edges, are sample points, each attached
+// to the current triangle nearest it. A collapse changes only the triangles around the vertex
+// that goes; their points are placed again on the nearest triangle around the position it
+// goes into (any of the vertices there: a box corner's faces each have their own), so each
+// point's distance is an upper bound of its true distance to the LOD. The other way round, each changed triangle's
 // centre and edge midpoints are measured against the whole of full detail, through a tree
 // over its triangles (triangle_tree.h). A step's error is the
 // largest distance so far: the stored errors never increase with vNum, so a coarser LOD never

@@ -21,8 +21,8 @@ namespace {
 
 constexpr size_t kMinChunk = 4096;
 
-// The two vertices of a seam point collapse one after the other (lod/simplify_mesh.h):
-// stopping between them would move one side of the seam and open a crack, so the LOD goes on
+// The vertices of a seam point or a corner collapse one after the other (lod/simplify_mesh.h):
+// stopping between them would move some sides of the point and open a crack, so the LOD goes on
 // to the next vertex (finer, so its error stays within the threshold).
 uint32_t pastSeams(const SceneView& scene, const Mesh& mesh, uint32_t vnum)
 {

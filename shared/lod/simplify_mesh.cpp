@@ -9,13 +9,20 @@
 // Ours where those are silent: one global priority queue with lazy invalidation instead of
 // meshoptimizer's passes (we record one sequence, not one target); border and seam points may
 // also collapse into locked points along their line; the seam's two vertices move in one
-// collapse, their targets read off the two triangles of the seam edge.
+// collapse, their targets read off the two triangles of the seam edge. Corners (meshoptimizer
+// locks them) collapse too where their faces allow: a corner's vertices on the edge's
+// triangles go where those triangles say, and each other vertex into the target's vertex with
+// the nearest normal, which must lie within 30 degrees, so faceted surfaces simplify but a
+// box's faces never take each other's normals. A closed part down to a tetrahedron folds flat
+// and vanishes, and a boundary loop of three edges closes.
 
 #include "lod/simplify_mesh.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cassert>
+#include <cmath>
 #include <cstring>
 #include <vector>
 
@@ -29,8 +36,15 @@ constexpr uint32_t kNone = ~0u;
 // Boundary and seam planes weigh this much against the surface's own planes (both scale
 // with length squared): enough to keep outlines, not so much that nothing else moves first.
 constexpr double kBoundaryWeight = 10.0;
+// A corner has at most this many vertices (normals) at its point: a box corner has three.
+constexpr uint32_t kMaxWedges = 4;
+// A corner's vertex may move onto one whose normal is this close (cos 30 degrees).
+constexpr float kLikeNormal = 0.866f;
 
-enum class Kind : uint8_t { Manifold, Border, Seam, Locked };
+// Corner: two or more normals, not a clean seam, on one boundary loop or none. Whether it is on
+// a boundary is asked afresh (a loop of three edges may have closed); on one it collapses
+// along the boundary, else along edges with two triangles.
+enum class Kind : uint8_t { Manifold, Border, Seam, Corner, Locked };
 
 struct Quadric {
     double a00 = 0, a01 = 0, a02 = 0, a11 = 0, a12 = 0, a22 = 0, b0 = 0, b1 = 0, b2 = 0, c = 0;
@@ -104,7 +118,7 @@ struct Candidate {
     uint32_t target;
     uint32_t edge_triangles;  // triangles on the edge to target
     uint32_t opposite[2];     // their third points
-    uint32_t from[2], to[2];  // wedge map: vertex of this point -> vertex of the target
+    uint32_t from[kMaxWedges], to[kMaxWedges];  // wedge map: vertex of this point -> vertex of the target
     uint32_t mapped;
     bool consistent;
     double cost;
@@ -137,11 +151,16 @@ private:
     uint32_t point(uint32_t corner) const { return tp_[corner]; }
     void classify();
     void gatherCorners(uint32_t p, std::vector<uint32_t>& out);
+    static void gatherWedges(std::span<const uint32_t> corners, std::span<const uint32_t> tw, std::vector<uint32_t>& out);
+    void mapRemainingWedges(uint32_t p, Candidate& c);
     bool best(uint32_t p, bool validate, Candidate& result);
     bool flips(uint32_t p, const Candidate& c) const;
     bool linkBroken(uint32_t p, const Candidate& c);
+    bool closesTriangularHole(const Candidate& c, uint32_t y) const;
+    bool foldsAway(uint32_t p, const Candidate& c);
+    bool facesFindLikeNormals(uint32_t p, const Candidate& c);
     void evaluate(uint32_t p);
-    void collapse(uint32_t p, const Candidate& c);
+    void collapse(uint32_t p, Candidate c);
 
     std::span<const Vertex> vertices_;
     uint32_t n_ = 0, m_ = 0;
@@ -161,7 +180,7 @@ private:
     std::vector<float> queued_cost_;     // per point: at what cost
     std::vector<uint32_t> mark_, slot_;  // per point: scratch for neighbour sets
     uint32_t stamp_ = 0;
-    std::vector<uint32_t> corners_, other_corners_, ring_, neighbours_;
+    std::vector<uint32_t> corners_, other_corners_, ring_, neighbours_, wedge_list_, target_wedges_;
     std::vector<Candidate> candidates_;
     std::vector<QueueEntry> queue_;
 };
@@ -310,8 +329,10 @@ void Simplifier::classify()
         } else if (wedges_[v] == 1) {
             if (bnd_in[v] == 0 && bnd_out[v] == 0) kind = Kind::Manifold;
             else if (bnd_in[v] == 1 && bnd_out[v] == 1) kind = Kind::Border;
-        } else if (wedges_[v] == 2 && bnd_in[v] == 0 && bnd_out[v] == 0) {
-            if (clean_seam[v]) kind = Kind::Seam;
+        } else if (wedges_[v] == 2 && bnd_in[v] == 0 && bnd_out[v] == 0 && clean_seam[v]) {
+            kind = Kind::Seam;
+        } else if (wedges_[v] <= kMaxWedges && bnd_in[v] == bnd_out[v] && bnd_in[v] <= 1) {
+            kind = Kind::Corner;
         }
         kind_[v] = kind;
     }
@@ -355,7 +376,7 @@ bool Simplifier::best(uint32_t p, bool validate, Candidate& result)
                 c.consistent &= c.to[i] == to;
                 return;
             }
-        if (c.mapped == 2) c.consistent = false;
+        if (c.mapped == kMaxWedges) c.consistent = false;
         else c.from[c.mapped] = from, c.to[c.mapped] = to, ++c.mapped;
     };
     for (uint32_t corner : corners_) {
@@ -365,10 +386,21 @@ bool Simplifier::best(uint32_t p, bool validate, Candidate& result)
         edgeTriangle(point(c2), point(c1), tw_[corner], tw_[c2]);
     }
 
+    // A corner's vertices are those of its live triangles (collapses may have emptied some); the
+    // edge's triangles need not reach them all (mapRemainingWedges).
+    bool corner = kind_[p] == Kind::Corner, along_border = kind_[p] == Kind::Border;
+    if (corner) {
+        gatherWedges(corners_, tw_, wedge_list_);
+        if (wedge_list_.size() > kMaxWedges) return false;
+        size_t boundary_edges = 0;
+        for (const Candidate& c : candidates_) boundary_edges += c.edge_triangles == 1;
+        if (boundary_edges != 0 && boundary_edges != 2) return false;  // not one boundary loop (or not yet)
+        along_border = boundary_edges == 2;
+    }
     size_t valid = 0;
     for (Candidate& c : candidates_) {
-        bool ok = c.consistent && c.mapped == wedges_[p] && c.edge_triangles <= 2;
-        ok &= kind_[p] == Kind::Border ? c.edge_triangles == 1 : c.edge_triangles == 2;
+        bool ok = c.consistent && c.edge_triangles <= 2 && (corner ? c.mapped >= 1 : c.mapped == wedges_[p]);
+        ok &= along_border ? c.edge_triangles == 1 : c.edge_triangles == 2;
         if (!ok) continue;
         const glm::dvec3& q = position_[c.target];
         c.cost = quadric_[p].error(q) + self_error_[c.target];
@@ -386,7 +418,7 @@ bool Simplifier::best(uint32_t p, bool validate, Candidate& result)
         return a.cost != b.cost ? a.cost < b.cost : a.target < b.target;
     });
     for (const Candidate& c : candidates_)
-        if (!flips(p, c) && !linkBroken(p, c)) {
+        if (!flips(p, c) && !linkBroken(p, c) && facesFindLikeNormals(p, c)) {
             result = c;
             return true;
         }
@@ -409,9 +441,11 @@ bool Simplifier::flips(uint32_t p, const Candidate& c) const
 
 // The link condition (Dey et al.): p and the target may share no neighbour but the third
 // points of the edge's triangles, or the collapse pinches the surface. Also refuses to fold a
-// tetrahedron flat (p's triangle through both third points would land on the target's).
+// surface flat where p's triangle through both third points would land on the target's,
+// unless nothing else is left of the part.
 bool Simplifier::linkBroken(uint32_t p, const Candidate& c)
 {
+    if (foldsAway(p, c)) return false;
     if (c.edge_triangles == 2)
         for (uint32_t corner : corners_) {
             uint32_t t = corner / 3;
@@ -426,10 +460,63 @@ bool Simplifier::linkBroken(uint32_t p, const Candidate& c)
         for (uint32_t i = 0; i < 3; ++i) {
             uint32_t y = point(3 * t + i);
             if (y == c.target || y == p || mark_[y] != stamp_) continue;
-            if (y != c.opposite[0] && y != c.opposite[1]) return true;
+            if (y != c.opposite[0] && y != c.opposite[1] && !closesTriangularHole(c, y)) return true;
         }
     }
     return false;
+}
+
+// Whether the collapse folds what is left of a closed part flat: a tetrahedron into the two
+// sides of a triangle, those into nothing. That is how a small closed part leaves, at an error
+// the replay measures.
+bool Simplifier::foldsAway(uint32_t p, const Candidate& c)
+{
+    auto withinEdgeTriangles = [&](std::span<const uint32_t> corners) {
+        for (uint32_t corner : corners)
+            for (uint32_t i = 0; i < 3; ++i) {
+                uint32_t y = point(3 * (corner / 3) + i);
+                if (y != p && y != c.target && y != c.opposite[0] && y != c.opposite[1]) return false;
+            }
+        return true;
+    };
+    if (c.edge_triangles != 2 || !withinEdgeTriangles(corners_)) return false;
+    gatherCorners(c.target, other_corners_);
+    return withinEdgeTriangles(other_corners_);
+}
+
+// Whether every vertex of corner p that the edge's triangles do not map finds one at the
+// target whose normal lies within kLikeNormal of its own. Else the faces of that vertex would
+// be shaded with a normal from another face: a pad's top corner sliding down its side took
+// the bottom's normal, and the whole top was shaded as if seen from below.
+bool Simplifier::facesFindLikeNormals(uint32_t p, const Candidate& c)
+{
+    if (kind_[p] != Kind::Corner || foldsAway(p, c)) return true;
+    gatherCorners(c.target, other_corners_);
+    gatherWedges(other_corners_, tw_, target_wedges_);
+    for (uint32_t v : wedge_list_) {
+        if (std::find(c.from, c.from + c.mapped, v) != c.from + c.mapped) continue;
+        bool found = false;
+        for (uint32_t w : target_wedges_) found |= glm::dot(vertices_[v].normal, vertices_[w].normal) >= kLikeNormal;
+        if (!found) return false;
+    }
+    return true;
+}
+
+// Whether p, the target and y are a boundary loop of three edges, which a collapse along one
+// of them closes (two triangles then meet at the target-y edge): a tube's open end once its
+// ring is down to three points. corners_ and other_corners_ hold p's and the target's corners.
+bool Simplifier::closesTriangularHole(const Candidate& c, uint32_t y) const
+{
+    if (c.edge_triangles != 1) return false;
+    auto trianglesWith = [&](std::span<const uint32_t> corners) {
+        uint32_t count = 0;
+        for (uint32_t corner : corners) {
+            uint32_t t = corner / 3;
+            count += point(3 * t) == y || point(3 * t + 1) == y || point(3 * t + 2) == y;
+        }
+        return count;
+    };
+    return trianglesWith(corners_) == 1 && trianglesWith(other_corners_) == 1;
 }
 
 void Simplifier::evaluate(uint32_t p)
@@ -445,15 +532,53 @@ void Simplifier::evaluate(uint32_t p)
     std::push_heap(queue_.begin(), queue_.end());
 }
 
-void Simplifier::collapse(uint32_t p, const Candidate& c)
+// The distinct vertices of `corners`, in ascending order.
+void Simplifier::gatherWedges(std::span<const uint32_t> corners, std::span<const uint32_t> tw, std::vector<uint32_t>& out)
 {
-    uint32_t first = c.mapped == 2 && c.from[1] < c.from[0] ? 1 : 0;
-    for (uint32_t i = 0; i < c.mapped; ++i) {
-        uint32_t j = (first + i) % c.mapped;
-        into[c.from[j]] = c.to[j];
-        order.push_back(c.from[j]);
+    out.clear();
+    for (uint32_t corner : corners) out.push_back(tw[corner]);
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+}
+
+// Gives each vertex of corner p that the edge's triangles did not map the target's vertex
+// whose normal lies nearest to its own; the lowest-numbered of equals.
+void Simplifier::mapRemainingWedges(uint32_t p, Candidate& c)
+{
+    gatherCorners(p, corners_);
+    gatherWedges(corners_, tw_, wedge_list_);
+    gatherCorners(c.target, other_corners_);
+    gatherWedges(other_corners_, tw_, target_wedges_);
+    for (uint32_t v : wedge_list_) {
+        if (std::find(c.from, c.from + c.mapped, v) != c.from + c.mapped) continue;
+        assert(c.mapped < kMaxWedges);
+        uint32_t nearest = target_wedges_.front();
+        float nearness = -2.0f;
+        for (uint32_t w : target_wedges_) {
+            float d = glm::dot(vertices_[v].normal, vertices_[w].normal);
+            if (d > nearness) nearest = w, nearness = d;
+        }
+        c.from[c.mapped] = v, c.to[c.mapped] = nearest, ++c.mapped;
     }
-    auto mapped = [&](uint32_t v) { return c.from[0] == v ? c.to[0] : c.to[1]; };
+}
+
+void Simplifier::collapse(uint32_t p, Candidate c)
+{
+    if (kind_[p] == Kind::Corner) mapRemainingWedges(p, c);
+    // The point's vertices leave in ascending order, so the sequence depends on the numbering only.
+    std::array<uint32_t, kMaxWedges> rank{};
+    for (uint32_t i = 0; i < c.mapped; ++i) rank[i] = i;
+    std::sort(rank.begin(), rank.begin() + c.mapped, [&](uint32_t a, uint32_t b) { return c.from[a] < c.from[b]; });
+    for (uint32_t i = 0; i < c.mapped; ++i) {
+        into[c.from[rank[i]]] = c.to[rank[i]];
+        order.push_back(c.from[rank[i]]);
+    }
+    auto mapped = [&](uint32_t v) {
+        for (uint32_t i = 0; i < c.mapped; ++i)
+            if (c.from[i] == v) return c.to[i];
+        assert(false && "a vertex of the point left unmapped");
+        return v;
+    };
     ++stamp_;
     neighbours_.clear();
     auto touched = [&](uint32_t y) {

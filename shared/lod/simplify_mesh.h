@@ -6,12 +6,18 @@
 //
 // Topology is that of positions: vertices with equal positions are one point of the surface.
 // A point with one normal is manifold (interior), border (on one boundary loop) or locked; a
-// point with two normals on one seam line is a seam; anything else (three or more normals,
-// a seam meeting a boundary, non-manifold edges) is locked. Border points move only along
-// their boundary, seam points only along their seam, and both vertices of a seam point move
-// in the same collapse onto the two vertices of the target point, side by side, so the seam
-// never opens (but see below). Collapses that flip a triangle or break the link condition
-// (would make the surface non-manifold) are rejected.
+// point with two normals on one seam line is a seam; one with up to four normals otherwise is
+// a corner (a faceted surface's points, a box's corners, a seam meeting a boundary), on a
+// boundary loop or not; anything else (more normals, non-manifold edges, several boundary
+// loops) is locked. Border points and corners on a boundary move only along it, seam points
+// only along their seam, and all vertices of a seam point or a corner move in the same
+// collapse onto vertices of the target point: a seam's side by side, so the seam never opens
+// (but see below); a corner's on the edge's triangles likewise, the others onto the target's
+// vertex with the nearest normal, which must lie within 30 degrees of theirs (so a box's top
+// never takes its side's or bottom's normal, and its corners stay). Collapses that flip a
+// triangle or break the link condition (would make the surface non-manifold) are rejected,
+// except that a closed part down to a tetrahedron folds flat and vanishes, and a boundary
+// loop of three edges closes.
 
 #include <cstdint>
 #include <span>
@@ -41,9 +47,9 @@ namespace tessera {
 // lod_steps[vNum - 1].triangles triangles, each index remapped by collapsedIndex(), hold no
 // index >= vNum and no triangle with two equal indices.
 //
-// Caveat: the two vertices of a seam point take adjacent indices; at the one vNum between them
-// the seam point has moved on one side only, which leaves a sliver-sized crack for that vNum;
-// LOD selection (lod_selection.cpp) never stops there.
+// Caveat: the vertices of a seam point or a corner take adjacent indices; at a vNum between
+// them the point has moved on some sides only, which leaves a crack for that vNum; LOD
+// selection (lod_selection.cpp) never stops there.
 uint32_t simplifyMesh(std::span<Vertex> vertices, std::span<uint32_t> indices, std::span<uint32_t> collapse_to,
                       std::span<LodStep> lod_steps);
 

@@ -53,8 +53,7 @@ float TriangleTree::nearest2(const glm::vec3& p, uint32_t& hint) const
 
 float TriangleTree::distance2(const glm::vec3& p, uint32_t t) const
 {
-    glm::vec3 d = p - closestOnTriangle(p, corner(t, 0), corner(t, 1), corner(t, 2));
-    return glm::dot(d, d);
+    return distanceToTriangle2(p, corner(t, 0), corner(t, 1), corner(t, 2));
 }
 
 void TriangleTree::build(uint32_t begin, uint32_t end)
