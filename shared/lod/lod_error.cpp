@@ -23,6 +23,9 @@ constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
 constexpr size_t kCandidates = 1024;
 // A triangle whose longest edge is this many times the height onto it is a sliver (addSliverPoints).
 constexpr float kSliverAspect = 4.0f;
+// A distance below this share of the mesh's diagonal is not searched below (float rounding):
+// a point that lies within it of its triangle keeps that triangle.
+constexpr double kNegligible = 1e-5;
 // Full-detail triangles tried for a changed triangle's point before the tree is asked.
 constexpr size_t kNearbyOrigins = 8;
 
@@ -40,6 +43,9 @@ public:
           corners_(triangles), alive_(triangles, 1), incident_(vertices.size()), members_(triangles),
           orphans_(vertices.size()), reverse_(triangles, 0.0f), same_position_(samePositionRings(vertices))
     {
+        Aabb box;
+        for (const Vertex& v : vertices) box.extend(v.position);
+        negligible_ = kNegligible * double(glm::length(box.size()));
         std::vector<uint8_t> sampled(vertices.size(), 0);
         for (uint32_t t = 0; t < triangles; ++t) {
             for (int k = 0; k < 3; ++k) corners_[t][k] = indices[3 * t + k];
@@ -98,6 +104,9 @@ public:
         candidates = candidates.first(std::min<size_t>(candidates.size(), kCandidates));
         const float step = glm::length(vertices_[v].position - vertices_[u].position);
         double largest = so_far;
+        // What a point may lie off without being looked at again: the error so far, but never
+        // below negligible_, else every coplanar move (measured at 1e-14, not 0) searched them all.
+        auto within = [&] { return std::max(largest, negligible_); };
         for (uint32_t p : moved_) {
             SamplePoint& point = points_[p];
             // No point of a triangle moved further than its corner did.
@@ -105,7 +114,7 @@ public:
             if (successor == kNone && point.triangle != kNone && !alive_[point.triangle])
                 successor = successorOf(point.triangle, u, gatherFan());
             float bound = point.distance + step;
-            if (successor != kNone && double(bound) <= largest) {
+            if (successor != kNone && double(bound) <= within()) {
                 members_[successor].push_back(p);
                 point.distance = bound;
                 point.triangle = successor;
@@ -116,14 +125,14 @@ public:
             uint32_t best_triangle = successor;
             // Measured on its successor, it may still lie within the error so far: no need to
             // find the nearest of all the candidates.
-            if (successor != kNone && double(best) <= largest * largest) {
+            if (successor != kNone && double(best) <= within() * within()) {
                 members_[successor].push_back(p);
                 point.distance = std::sqrt(best);
                 point.triangle = successor;
                 continue;
             }
             nearestAmong(point.position, candidates, best, best_triangle);
-            if (double(best) > largest * largest && candidates.data() != fan_of_u_.data())
+            if (double(best) > within() * within() && candidates.data() != fan_of_u_.data())
                 nearestAmong(point.position, gatherFan(), best, best_triangle);
             best = std::sqrt(best);
             if (best_triangle == kNone) {
@@ -143,14 +152,14 @@ public:
         // raise it; only the others ask the tree over all of full detail.
         for (uint32_t t : changed_) {
             float bound = reverse_[t] + 0.5f * step;
-            if (double(bound) <= largest) {
+            if (double(bound) <= within()) {
                 reverse_[t] = bound;
                 continue;
             }
             const glm::vec3 &a = position(t, 0), &b = position(t, 1), &c = position(t, 2);
             std::span<const uint32_t> members(members_[t]);
             members = members.first(std::min<size_t>(members.size(), kNearbyOrigins));
-            const float within2 = float(largest * largest);
+            const float within2 = float(within() * within());
             float worst = 0.0f;
             for (const glm::vec3& at : {(a + b + c) / 3.0f, (a + b) * 0.5f, (b + c) * 0.5f, (c + a) * 0.5f}) {
                 uint32_t hint = t;
@@ -279,6 +288,7 @@ private:
     std::vector<uint32_t> moved_, changed_, fan_of_u_;
     std::vector<float> reverse_;  // per triangle: its sample points' distance to full detail, or a bound of it
     std::vector<uint32_t> same_position_;
+    double negligible_ = 0.0;  // kNegligible of the mesh's diagonal
 };
 
 }  // namespace
