@@ -19,7 +19,6 @@
 #include "lod/simplify_mesh.h"
 
 #include <algorithm>
-#include <array>
 #include <bit>
 #include <cassert>
 #include <cmath>
@@ -565,13 +564,16 @@ void Simplifier::mapRemainingWedges(uint32_t p, Candidate& c)
 void Simplifier::collapse(uint32_t p, Candidate c)
 {
     if (kind_[p] == Kind::Corner) mapRemainingWedges(p, c);
-    // The point's vertices leave in ascending order, so the sequence depends on the numbering only.
-    std::array<uint32_t, kMaxWedges> rank{};
-    for (uint32_t i = 0; i < c.mapped; ++i) rank[i] = i;
-    std::sort(rank.begin(), rank.begin() + c.mapped, [&](uint32_t a, uint32_t b) { return c.from[a] < c.from[b]; });
+    // The point's vertices leave in ascending order, so the sequence depends on the numbering
+    // only (insertion sort: at most kMaxWedges of them).
+    for (uint32_t i = 1; i < c.mapped; ++i)
+        for (uint32_t j = i; j > 0 && c.from[j] < c.from[j - 1]; --j) {
+            std::swap(c.from[j], c.from[j - 1]);
+            std::swap(c.to[j], c.to[j - 1]);
+        }
     for (uint32_t i = 0; i < c.mapped; ++i) {
-        into[c.from[rank[i]]] = c.to[rank[i]];
-        order.push_back(c.from[rank[i]]);
+        into[c.from[i]] = c.to[i];
+        order.push_back(c.from[i]);
     }
     auto mapped = [&](uint32_t v) {
         for (uint32_t i = 0; i < c.mapped; ++i)
