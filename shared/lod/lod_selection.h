@@ -12,10 +12,11 @@
 // at most tau, and [design] at most kShapeErrorShare of its own size on screen (a far-field
 // proxy whose finest LOD is coarser than that draws its finest). Without that share an object
 // a few times larger than tau may be drawn anywhere within tau of its surface: a vessel 40
-// pixels wide under tau = 21 px came out as shards. The selection is the smallest tau whose triangles fit N (bisection over tau's
-// float bits, so at most 31 passes): it minimises the largest error on screen under the
-// budget, dropping the smallest objects exactly when that frees triangles for larger errors
-// elsewhere. `max_error_pixels` optionally stops earlier: tau is never below it.
+// pixels wide under tau = 21 px came out as shards. The selection is the smallest tau whose
+// triangles fit N (bisection over tau's float bits, so at most 31 passes): it minimises the
+// largest error on screen under the budget, dropping the smallest objects exactly when that
+// frees triangles for larger errors elsewhere. `max_error_pixels` optionally stops earlier:
+// tau is never below it.
 //
 // The threshold picks a cut through the object hierarchy where it has far-field proxies
 // (lod/far_field.h): a node no larger than tau is dropped; a node whose proxy's finest error
