@@ -100,8 +100,9 @@ public:
             if (!fan_gathered) fanAtPosition(u, fan_of_u_), fan_gathered = true;
             return std::span<const uint32_t>(fan_of_u_).first(std::min<size_t>(fan_of_u_.size(), kCandidates));
         };
-        std::span<const uint32_t> candidates = changed_.empty() ? gatherFan() : std::span<const uint32_t>(changed_);
-        candidates = candidates.first(std::min<size_t>(candidates.size(), kCandidates));
+        const bool candidates_are_fan = changed_.empty();
+        std::span<const uint32_t> candidates =
+            candidates_are_fan ? gatherFan() : std::span<const uint32_t>(changed_).first(std::min<size_t>(changed_.size(), kCandidates));
         const float step = glm::length(vertices_[v].position - vertices_[u].position);
         double largest = so_far;
         // What a point may lie off without being looked at again: the error so far, but never
@@ -132,7 +133,7 @@ public:
                 continue;
             }
             nearestAmong(point.position, candidates, best, best_triangle);
-            if (double(best) > within() * within() && candidates.data() != fan_of_u_.data())
+            if (double(best) > within() * within() && !candidates_are_fan)
                 nearestAmong(point.position, gatherFan(), best, best_triangle);
             best = std::sqrt(best);
             if (best_triangle == kNone) {
@@ -244,16 +245,11 @@ private:
             for (float at : {0.25f, 0.75f}) addPoint({glm::mix(*corner[k], *corner[(k + 1) % 3], at), t, t}, t);
     }
 
-    // Lowers `best` (a squared distance) to p's nearest of `triangles`, skipping those whose
-    // box lies farther: most of a large fan.
+    // Lowers `best` (a squared distance) to p's nearest of `triangles`.
     void nearestAmong(const glm::vec3& p, std::span<const uint32_t> triangles, float& best, uint32_t& best_triangle) const
     {
         for (uint32_t t : triangles) {
-            const glm::vec3 &a = position(t, 0), &b = position(t, 1), &c = position(t, 2);
-            glm::vec3 lo = glm::min(glm::min(a, b), c), hi = glm::max(glm::max(a, b), c);
-            glm::vec3 out = glm::max(glm::max(lo - p, p - hi), glm::vec3(0.0f));
-            if (glm::dot(out, out) >= best) continue;
-            float d = distanceToTriangle2(p, a, b, c);
+            float d = distance2(p, t);
             if (d < best) best = d, best_triangle = t;
         }
     }

@@ -154,9 +154,9 @@ private:
     void mapRemainingWedges(uint32_t p, Candidate& c);
     bool best(uint32_t p, bool validate, Candidate& result);
     bool flips(uint32_t p, const Candidate& c) const;
-    bool linkBroken(uint32_t p, const Candidate& c);
+    bool linkBroken(uint32_t p, const Candidate& c) const;
     bool closesTriangularHole(const Candidate& c, uint32_t y) const;
-    bool foldsAway(uint32_t p, const Candidate& c);
+    bool foldsAway(uint32_t p, const Candidate& c) const;
     bool facesFindLikeNormals(uint32_t p, const Candidate& c);
     void evaluate(uint32_t p);
     void collapse(uint32_t p, Candidate c);
@@ -353,8 +353,9 @@ void Simplifier::gatherCorners(uint32_t p, std::vector<uint32_t>& out)
     }
 }
 
-// The cheapest collapse of point p, if any; with `validate`, the cheapest that neither flips a
-// triangle nor breaks the link condition (dearer: it walks the target's triangles too).
+// The cheapest collapse of point p, if any; with `validate`, the cheapest that flips no
+// triangle and either folds a closed part away or keeps the link condition and gives every
+// corner vertex a like normal (dearer: it walks the target's triangles too).
 bool Simplifier::best(uint32_t p, bool validate, Candidate& result)
 {
     if (!alive_[p] || kind_[p] == Kind::Locked) return false;
@@ -416,11 +417,14 @@ bool Simplifier::best(uint32_t p, bool validate, Candidate& result)
     std::sort(candidates_.begin(), candidates_.end(), [](const Candidate& a, const Candidate& b) {
         return a.cost != b.cost ? a.cost < b.cost : a.target < b.target;
     });
-    for (const Candidate& c : candidates_)
-        if (!flips(p, c) && !linkBroken(p, c) && facesFindLikeNormals(p, c)) {
+    for (const Candidate& c : candidates_) {
+        if (flips(p, c)) continue;
+        gatherCorners(c.target, other_corners_);  // for the three checks below
+        if (foldsAway(p, c) || (!linkBroken(p, c) && facesFindLikeNormals(p, c))) {
             result = c;
             return true;
         }
+    }
     return false;
 }
 
@@ -440,11 +444,11 @@ bool Simplifier::flips(uint32_t p, const Candidate& c) const
 
 // The link condition (Dey et al.): p and the target may share no neighbour but the third
 // points of the edge's triangles, or the collapse pinches the surface. Also refuses to fold a
-// surface flat where p's triangle through both third points would land on the target's,
-// unless nothing else is left of the part.
-bool Simplifier::linkBroken(uint32_t p, const Candidate& c)
+// surface flat where p's triangle through both third points would land on the target's
+// (foldsAway allows that where nothing else is left of the part). other_corners_ holds the
+// target's corners.
+bool Simplifier::linkBroken(uint32_t p, const Candidate& c) const
 {
-    if (foldsAway(p, c)) return false;
     if (c.edge_triangles == 2)
         for (uint32_t corner : corners_) {
             uint32_t t = corner / 3;
@@ -453,7 +457,6 @@ bool Simplifier::linkBroken(uint32_t p, const Candidate& c)
             bool has1 = a == c.opposite[1] || b == c.opposite[1] || d == c.opposite[1];
             if (has0 && has1) return true;
         }
-    gatherCorners(c.target, other_corners_);
     for (uint32_t corner : other_corners_) {
         uint32_t t = corner / 3;
         for (uint32_t i = 0; i < 3; ++i) {
@@ -467,8 +470,8 @@ bool Simplifier::linkBroken(uint32_t p, const Candidate& c)
 
 // Whether the collapse folds what is left of a closed part flat: a tetrahedron into the two
 // sides of a triangle, those into nothing. That is how a small closed part leaves, at an error
-// the replay measures.
-bool Simplifier::foldsAway(uint32_t p, const Candidate& c)
+// the replay measures. other_corners_ holds the target's corners.
+bool Simplifier::foldsAway(uint32_t p, const Candidate& c) const
 {
     auto withinEdgeTriangles = [&](std::span<const uint32_t> corners) {
         for (uint32_t corner : corners)
@@ -478,19 +481,17 @@ bool Simplifier::foldsAway(uint32_t p, const Candidate& c)
             }
         return true;
     };
-    if (c.edge_triangles != 2 || !withinEdgeTriangles(corners_)) return false;
-    gatherCorners(c.target, other_corners_);
-    return withinEdgeTriangles(other_corners_);
+    return c.edge_triangles == 2 && withinEdgeTriangles(corners_) && withinEdgeTriangles(other_corners_);
 }
 
 // Whether every vertex of corner p that the edge's triangles do not map finds one at the
 // target whose normal lies within kLikeNormal of its own. Else the faces of that vertex would
 // be shaded with a normal from another face: a pad's top corner sliding down its side took
-// the bottom's normal, and the whole top was shaded as if seen from below.
+// the bottom's normal, and the whole top was shaded as if seen from below. wedge_list_ holds
+// p's vertices (best), other_corners_ the target's corners.
 bool Simplifier::facesFindLikeNormals(uint32_t p, const Candidate& c)
 {
-    if (kind_[p] != Kind::Corner || foldsAway(p, c)) return true;
-    gatherCorners(c.target, other_corners_);
+    if (kind_[p] != Kind::Corner) return true;
     gatherWedges(other_corners_, tw_, target_wedges_);
     for (uint32_t v : wedge_list_) {
         if (std::find(c.from, c.from + c.mapped, v) != c.from + c.mapped) continue;
