@@ -123,7 +123,7 @@ void benchLod(const BenchLodOptions& options)
         spdlog::info("N = {}: {} workers, {} frames", budgetName(run.triangle_budget), options.gpus, run.frames);
         RunSummary s = summarize(runWall(run, view, scene.name, path), run.layout);
         rows.push_back(fmt::format("| {} | {:.2f} | {:.2f} | {:.1f} | {:.2f} | {:.2f} | {:.3f} | {:.1f} | {:.1f} | {} |",
-                                   budgetName(run.triangle_budget), s.selected_triangles / 1e6, s.frames_per_second, s.lod_ms,
+                                   budgetName(run.triangle_budget), s.selected_triangles / 1e6, s.frames_per_second, s.coordinator_lod_ms,
                                    s.uploaded_bytes / 1e6, s.selection_bytes / 1e6, s.coherence_ratio,
                                    s.resident_bytes_max / double(1 << 20), s.device_bytes_max / double(1 << 20),
                                    s.degraded_frames));

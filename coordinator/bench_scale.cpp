@@ -55,10 +55,10 @@ ScaleRun parseRun(const std::string& text, const BenchScaleOptions& options)
     return run;
 }
 
-// The selection's own cost: the same frames selected in this process with every core, as a
-// worker with the machine to itself would (in the wall, four workers share two cores with
-// each other's drawing). The first frame, which touches the per-object arrays for the first
-// time, is not counted.
+// The selection's own cost: the same frames selected in this process with every core and
+// nothing else running (in the wall the coordinator selects while the workers draw, on the
+// same cores). The first frame, which touches the per-object arrays for the first time, is
+// not counted.
 double selectionAlone(const SceneView& view, const CameraPath& path, const WallRunOptions& wall)
 {
     ThreadPool pool(std::max(1u, std::thread::hardware_concurrency()));
@@ -97,17 +97,20 @@ void benchScale(const BenchScaleOptions& options)
                      wall.layout.columns);
         RunSummary s = summarize(runWall(wall, view, scene.name, path), wall.layout);
         double alone_ms = selectionAlone(view, path, wall);
-        rows.push_back(fmt::format("| {} | {} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.1f} | {:.2f} | {:.3f} | {} |", run.label,
-                                   stats.objects, double(stats.triangles) / 1e6, s.lod_ms, alone_ms, s.balance_ms, s.render_ms,
-                                   s.frames_per_second, s.balance_mean, s.degraded_frames));
+        rows.push_back(fmt::format("| {} | {} | {:.1f} | {:.1f} | {:.1f} | {:.2f} | {:.2f} | {:.2f} | {:.1f} | {:.2f} | {:.3f} | {} |",
+                                   run.label, stats.objects, double(stats.triangles) / 1e6, s.coordinator_lod_ms, alone_ms, s.lod_ms,
+                                   s.balance_ms, s.lod_ms + s.balance_ms, s.render_ms, s.frames_per_second, s.balance_mean,
+                                   s.degraded_frames));
     }
-    fmt::print("{}x{} wall of {}x{} tiles, N = {}, {} frames evenly spaced along the walkthrough; times are the slowest "
-               "worker's, mean over the frames; 'alone': one process with every core, the first frame left out\n\n",
+    fmt::print("{}x{} wall of {}x{} tiles, N = {}, {} frames evenly spaced along the walkthrough; mean over the frames. "
+               "'selection': the coordinator's, once a frame for the wall, during the workers' previous frame; 'alone': the "
+               "same in one process with every core and nothing else running, the first frame left out; the worker's "
+               "columns are the slowest worker's: reading the selection, balancing, both, drawing\n\n",
                wall.layout.rows, wall.layout.columns, wall.layout.tile_width, wall.layout.tile_height, options.budget,
                options.frames);
-    fmt::print("| scene | objects | M triangles | selection ms | selection ms, alone | balance ms | draw ms | frames/s | "
-               "triangles max/mean | degraded frames |\n");
-    fmt::print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    fmt::print("| scene | objects | M triangles | selection ms | selection ms, alone | worker: read ms | balance ms | "
+               "read + balance ms | draw ms | frames/s | triangles max/mean | degraded frames |\n");
+    fmt::print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const std::string& row : rows) fmt::print("{}\n", row);
 }
 

@@ -44,7 +44,7 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
             most = std::max(most, w.triangles_submitted);
             total += w.triangles_submitted;
             bytes += double(w.bytes_sent);
-            slowest_balancer = std::max(slowest_balancer, w.lod_ms + w.balance_ms);
+            slowest_balancer = std::max(slowest_balancer, w.balance_ms);
         }
         s.frames_short_handed += workers.size() < layout.workers() ? 1 : 0;
         double mean = workers.empty() ? 0.0 : double(total) / double(workers.size());
@@ -61,6 +61,7 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
         s.render_ms += slowest_render;
         s.degraded_frames += degraded ? 1 : 0;
         frame_ms += f < result.frame_ms.size() ? result.frame_ms[f] : 0.0;
+        s.coordinator_lod_ms += f < result.selection_ms.size() ? result.selection_ms[f] : 0.0;
     }
     double n = double(s.frames);
     s.mean_frame_ms = frame_ms / n;
@@ -73,6 +74,7 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
     s.selected_triangles /= n;
     s.drawn_proxies /= n;
     s.lod_ms /= n;
+    s.coordinator_lod_ms /= n;
     s.balance_ms /= n;
     s.render_ms /= n;
     s.max_error_pixels /= n;
@@ -98,18 +100,19 @@ void writeStatsCsv(const std::filesystem::path& file, const WallRunResult& resul
     out << "frame,worker,epoch,live_workers,tiles_shown,region_x,region_y,region_width,region_height,objects,triangles,"
            "balancer_triangles,lod_budget,selected_triangles,proxies,max_error_px,mean_error_px,selection_hash,degraded,resident_bytes,uploaded_bytes,"
            "selection_bytes,device_bytes,bytes_sent,bytes_received,camera_sync_ms,lod_ms,balance_ms,render_ms,upload_ms,"
-           "reform_ms,gpu_ms,render_sync_ms,exchange_ms,display_ms,display_sync_ms,frame_ms\n";
+           "reform_ms,gpu_ms,render_sync_ms,exchange_ms,display_ms,display_sync_ms,frame_ms,coordinator_lod_ms\n";
     for (uint64_t f = 0; f < result.frames.size(); ++f) {
         double frame_ms = f < result.frame_ms.size() ? result.frame_ms[f] : 0.0;
+        double selection_ms = f < result.selection_ms.size() ? result.selection_ms[f] : 0.0;
         for (const WorkerFrameStats& s : result.frames[f]) {
             out << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3f},{:.3f},{},{},{},{},{},{},{},{},", f, s.worker,
                                s.epoch, s.live_workers, s.tiles_shown, s.region.x, s.region.y, s.region.width,
                                s.region.height, s.objects_submitted, s.triangles_submitted, s.balancer_triangles,
                                s.lod_budget, s.selected_triangles, s.drawn_proxies, s.max_error_pixels, s.mean_error_pixels, s.selection_hash, s.degraded, s.resident_bytes, s.uploaded_bytes,
                                s.selection_bytes, s.device_bytes, s.bytes_sent, s.bytes_received);
-            out << fmt::format("{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n",
+            out << fmt::format("{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n",
                                s.camera_sync_ms, s.lod_ms, s.balance_ms, s.render_ms, s.upload_ms, s.reform_ms, s.gpu_ms,
-                               s.render_sync_ms, s.exchange_ms, s.display_ms, s.display_sync_ms, frame_ms);
+                               s.render_sync_ms, s.exchange_ms, s.display_ms, s.display_sync_ms, frame_ms, selection_ms);
         }
     }
     out.flush();
@@ -155,13 +158,14 @@ std::string formatSummary(const RunSummary& s)
         "triangles per worker: {:.2f} M a frame; balance max/mean {:.3f} on average, {:.3f} at worst (frame {})\n"
         "load balancing: {:.2f} ms a frame ({:.1f}% of the frame)\n"
         "exchange: {:.2f} MB a frame (a direct-send sort-last composite would move {:.2f} MB)\n"
-        "LOD: {:.2f} M triangles selected a frame ({:.0f} far-field proxies), selection {:.2f} ms{}; projected error {:.2f} px at most on average, "
+        "LOD: {:.2f} M triangles selected a frame ({:.0f} far-field proxies), selected in {:.2f} ms by the coordinator (during the "
+        "previous frame), read in {:.2f} ms by a worker{}; projected error {:.2f} px at most on average, "
         "{:.2f} px at worst (frame {}), {:.3f} px mean\n"
         "streaming: {:.2f} MB uploaded a frame against {:.2f} MB to re-upload the selections (ratio {:.3f}); "
         "at most {:.1f} MiB resident, {:.1f} MiB of device memory per worker\n",
         s.frames, s.frames_per_second, s.mean_frame_ms, s.mean_triangles_per_worker / 1e6, s.balance_mean,
         s.balance_worst, s.balance_worst_frame, s.balancer_ms, s.balancer_share * 100.0, s.exchange_bytes_per_frame / 1e6,
-        s.sort_last_bytes_per_frame / 1e6, s.selected_triangles / 1e6, s.drawn_proxies, s.lod_ms,
+        s.sort_last_bytes_per_frame / 1e6, s.selected_triangles / 1e6, s.drawn_proxies, s.coordinator_lod_ms, s.lod_ms,
         s.degraded_frames ? fmt::format(" ({} frame(s) lowered to fit device memory)", s.degraded_frames) : std::string(),
         s.max_error_pixels, s.worst_error_pixels, s.worst_error_frame, s.mean_error_pixels,
         s.uploaded_bytes / 1e6, s.selection_bytes / 1e6, s.coherence_ratio, s.resident_bytes_max / double(1 << 20),

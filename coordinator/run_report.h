@@ -20,7 +20,7 @@ struct RunSummary {
     double balance_mean = 1.0;
     double balance_worst = 1.0;
     uint64_t balance_worst_frame = 0;
-    // Load balancing per frame: the slowest worker's footprint projection plus tree walk.
+    // Load balancing per frame: the slowest worker's tree walk (the footprints come with the selection).
     double balancer_ms = 0.0;
     double balancer_share = 0.0;  // of the mean frame time
     double exchange_bytes_per_frame = 0.0;
@@ -30,7 +30,8 @@ struct RunSummary {
     // Level of detail and out-of-core, per frame.
     double selected_triangles = 0.0;  // the whole screen's selection (worker 0's, the same everywhere)
     double drawn_proxies = 0.0;       // far-field proxies in it, a frame
-    double lod_ms = 0.0;              // the slowest worker's LOD selection
+    double coordinator_lod_ms = 0.0;  // the coordinator's LOD selection, once a frame for the wall
+    double lod_ms = 0.0;              // the slowest worker's reading of it (and lowering N to fit its memory)
     double balance_ms = 0.0;          // the slowest worker's balancing (regionOf)
     double render_ms = 0.0;           // the slowest worker's drawing of its region
     double uploaded_bytes = 0.0;      // streamed into device memory, all workers

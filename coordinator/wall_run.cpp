@@ -23,7 +23,9 @@
 #include "util/image.h"
 #include "util/text.h"
 #include "util/time.h"
+#include "util/thread_pool.h"
 #include "wall/display_surface.h"
+#include "wall/published_selection.h"
 #include "wall/scene_segment.h"
 #include "wall/tile_owners.h"
 #include "worker_processes.h"
@@ -71,18 +73,25 @@ private:
     struct sigaction old_child_ {};
 };
 
-// Saved images are encoded and written on a thread of their own, off the frame loop. The
-// thread blocks the signals the frame loop handles, so that they reach the main thread.
+// Runs `start` with the signals the frame loop handles blocked: the threads it starts inherit
+// the mask, so that those signals reach the main thread and wake its waits.
+template <typename Start>
+void withLoopSignalsBlocked(Start&& start)
+{
+    sigset_t blocked, previous;
+    sigemptyset(&blocked);
+    for (int s : {SIGINT, SIGTERM, SIGCHLD}) sigaddset(&blocked, s);
+    pthread_sigmask(SIG_BLOCK, &blocked, &previous);
+    start();
+    pthread_sigmask(SIG_SETMASK, &previous, nullptr);
+}
+
+// Saved images are encoded and written on a thread of their own, off the frame loop.
 class ImageWriter {
 public:
     ImageWriter()
     {
-        sigset_t blocked, previous;
-        sigemptyset(&blocked);
-        for (int s : {SIGINT, SIGTERM, SIGCHLD}) sigaddset(&blocked, s);
-        pthread_sigmask(SIG_BLOCK, &blocked, &previous);
-        thread_ = std::thread([this] { loop(); });
-        pthread_sigmask(SIG_SETMASK, &previous, nullptr);
+        withLoopSignalsBlocked([this] { thread_ = std::thread([this] { loop(); }); });
     }
     ~ImageWriter() { finish(); }
 
@@ -185,6 +194,7 @@ public:
         if (size_t removed = removeStaleSegments(); removed > 0)
             spdlog::info("cleaned up {} stale shared-memory segment(s) of an earlier run", removed);
         createSceneSegment(scene, scene_name);
+        createSelectionSegment();
         createExchangeSegment();
         createDisplaySegment();
         createControlSegment();
@@ -271,6 +281,34 @@ private:
         spdlog::info("scene in shared memory: {:.1f} MiB ({})", double(bytes) / (1 << 20), name);
     }
 
+    // The frames' LOD selections, made here once a frame for every worker.
+    void createSelectionSegment()
+    {
+        scene_view_ = viewSceneSegment(scene_->data(), scene_->size()).view;
+        const uint64_t objects = scene_view_.objects.size();
+        const uint64_t capacity = PublishedSelection::capacityFor(objects, options_.triangle_budget);
+        size_t bytes = PublishedSelection::bytesFor(capacity);
+        std::string name = uniqueSegmentName("selection");
+        selection_segment_.emplace(owner_segments_.create(name, bytes));
+        PublishedSelection::initialize(selection_segment_->data(), selection_segment_->size(), objects, capacity);
+        selection_.emplace(selection_segment_->data(), selection_segment_->size(), objects);
+        withLoopSignalsBlocked([this] { selection_pool_.emplace(std::max(1u, std::thread::hardware_concurrency())); });
+        spdlog::debug("selection block: {} objects a slot, {:.1f} MiB ({})", capacity, double(bytes) / (1 << 20), name);
+    }
+
+    // Selects frame f's LOD into its slot, once (a frame run again after a fault keeps it).
+    void selectFrame(uint64_t f)
+    {
+        if (slot_frame_[f % 2] == f) return;
+        auto start = SteadyClock::now();
+        selectLod(scene_view_, path_.at(f), options_.layout.screenWidth(), options_.layout.screenHeight(), options_.triangle_budget,
+                  *selection_pool_, selection_lod_, options_.max_error_pixels);
+        selection_->publish(f, selection_lod_);
+        slot_frame_[f % 2] = f;
+        result_.selection_ms.resize(f + 1, 0.0);
+        result_.selection_ms[f] = msSince(start);
+    }
+
     void createExchangeSegment()
     {
         uint64_t ring = ringBytesFor(workers_, options_.layout);
@@ -317,6 +355,7 @@ private:
         copyName(d.scene_segment, scene_->name(), "segment");
         copyName(d.exchange_segment, exchange_->name(), "segment");
         copyName(d.display_segment, display_segment_->name(), "segment");
+        copyName(d.selection_segment, selection_segment_->name(), "segment");
         d.timeout_ms = options_.timeout.count();
     }
 
@@ -458,10 +497,14 @@ private:
                 waitForAnyWorker();
                 continue;
             }
+            selectFrame(f);
             publish(f, false);
             auto attempt = SteadyClock::now();
             try {
                 transport_->barrier(SyncPoint::Camera, f);
+                // The next frame's selection while the workers draw this one: every live worker
+                // is past this frame's camera barrier, so done with the slot it overwrites.
+                if (options_.loop || f + 1 < options_.frames) selectFrame(f + 1);
                 transport_->barrier(SyncPoint::Display, f);
                 // What the hang limit scales with: frames as the workers draw them, not the
                 // waits for a failed worker or for its restart.
@@ -707,6 +750,12 @@ private:
     uint64_t current_frame_ = 0;
     SegmentOwner owner_segments_;  // removes the segments on every exit path, after they are unmapped
     std::optional<SharedSegment> scene_;
+    SceneView scene_view_;  // of the scene segment
+    std::optional<SharedSegment> selection_segment_;
+    std::optional<PublishedSelection> selection_;
+    std::optional<ThreadPool> selection_pool_;
+    LodSelection selection_lod_;
+    uint64_t slot_frame_[2] = {UINT64_MAX, UINT64_MAX};  // the frame each selection slot holds
     std::optional<SharedSegment> exchange_;
     std::optional<SharedSegment> display_segment_;
     std::optional<SharedSegment> control_;

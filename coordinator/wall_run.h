@@ -78,6 +78,7 @@ struct FaultRecord {
 struct WallRunResult {
     std::vector<std::vector<WorkerFrameStats>> frames;  // [frame][the workers that completed it]
     std::vector<double> frame_ms;                       // coordinator's wall time per frame
+    std::vector<double> selection_ms;                   // coordinator's LOD selection per frame
     double total_ms = 0.0;
     std::vector<std::string> device_names;              // per worker
     std::vector<std::string> written;                   // wall image files, in order

@@ -60,6 +60,7 @@ add_library(tessera_shared STATIC
   wall/scene_segment.cpp
   wall/run_control.cpp
   wall/display_surface.cpp
+  wall/published_selection.cpp
   wall/tile_owners.cpp
   wall/wall_file.cpp
   wall/region_outlines.cpp

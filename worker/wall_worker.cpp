@@ -31,6 +31,7 @@
 #include "util/thread_pool.h"
 #include "util/time.h"
 #include "wall/display_surface.h"
+#include "wall/published_selection.h"
 #include "wall/region_outlines.h"
 #include "wall/run_control.h"
 #include "wall/scene_segment.h"
@@ -103,6 +104,8 @@ public:
           canvas_(canvasFor(layout_.screenWidth(), layout_.screenHeight())),
           scene_segment_(SharedSegment::open(nameIn(run_.scene_segment, "scene segment"), SharedSegment::Access::ReadOnly)),
           scene_(readSceneSegment(scene_segment_.data(), scene_segment_.size())),
+          selection_segment_(SharedSegment::open(nameIn(run_.selection_segment, "selection segment"), SharedSegment::Access::ReadOnly)),
+          selection_(selection_segment_.data(), selection_segment_.size(), scene_.view.objects.size()),
           exchange_segment_(SharedSegment::open(nameIn(run_.exchange_segment, "exchange segment"), SharedSegment::Access::ReadWrite)),
           transport_(exchange_segment_.data(), exchange_segment_.size(), rank, incarnation, &control_->published.epoch,
                      [this] { checkCoordinator(); }),
@@ -280,7 +283,7 @@ private:
         stats.camera_sync_ms = msSince(step);
 
         step = Clock::now();
-        selectLod(scene_.view, state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_, run_.max_error_pixels, beat_);
+        selection_.read(f, scene_.view, canvas_.width, canvas_.height, lod_);
         stats.lod_ms = msSince(step);
         transport_.beat();
         step = Clock::now();
@@ -476,6 +479,8 @@ private:
     Canvas canvas_;
     SharedSegment scene_segment_;
     MappedScene scene_;
+    SharedSegment selection_segment_;
+    PublishedSelection selection_;  // the coordinator's LOD selection of each frame
     SharedSegment exchange_segment_;
     ShmTransport transport_;
     SharedSegment display_segment_;

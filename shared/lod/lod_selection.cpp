@@ -465,11 +465,12 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
         if (c.coarse[i] == 0 && !k.reachedAt(i, tau)) continue;  // stood in for, or standing in for nothing
         ++out.visible_objects;
         double error = double(c.size_pixels[i]);  // dropped: its whole size
-        if (c.coarse[i] != 0) {
+        const uint32_t vnum = c.coarse[i] == 0 ? 0 : mesh.hasLod() ? pastSeams(scene, mesh, c.coarse[i]) : mesh.vertex_count;
+        const uint32_t tnum = vnum == 0 ? 0 : k.trianglesAt(i, vnum);
+        if (tnum != 0) {  // a coarsest LOD without a triangle draws nothing: dropped
             out.drawn_proxies += k.isProxy(i) ? 1 : 0;
-            uint32_t vnum = mesh.hasLod() ? pastSeams(scene, mesh, c.coarse[i]) : mesh.vertex_count;
             out.vertices[object] = vnum;
-            out.triangles[object] = k.trianglesAt(i, vnum);
+            out.triangles[object] = tnum;
             c.written.push_back(object);
             error = mesh.hasLod() ? double(scene.lod_steps[mesh.first_vertex + vnum - 1].error) * c.pixels_per_unit[i] : 0.0;
         } else {

@@ -25,8 +25,8 @@
 // too small to draw, keeps its mass in a few triangles.
 //
 // The result depends only on the scene, the camera, the screen, N and the error limit: never
-// on the screen partition or the number of threads (all sums are exact integer sums), so
-// every worker computes the same selection.
+// on the screen partition or the number of threads (all sums are exact integer sums), so a
+// wall computes it once a frame, in the coordinator, for every worker (wall/published_selection.h).
 
 #include <cstdint>
 #include <functional>
@@ -69,7 +69,7 @@ struct LodScratch {
     // two ends of the threshold interval, and the one at its middle.
     std::vector<uint32_t> coarse, fine, middle;
     std::vector<uint32_t> active;  // the candidates whose answer the bisection has not settled
-    std::vector<uint32_t> written;  // the objects given a vNum, ascending: all that is not 0
+    std::vector<uint32_t> written;  // the objects drawn (tNum > 0), ascending: all that is not 0
     std::vector<std::vector<FoundObject>> found;  // per thread: what the last walk drew
     std::vector<FoundObject> sorted;              // all of it, in object order
     double left_out_pixels = 0.0;  // the largest size on screen the last walk left out (a bound)

@@ -33,7 +33,7 @@ struct WorkerFrameStats {
     uint64_t bytes_received = 0;      // pixel bytes received from them
     // Milliseconds per step, in frame order.
     double camera_sync_ms = 0.0;      // waiting at the camera barrier
-    double lod_ms = 0.0;              // LOD selection: frustum culling, footprints, budget sharing
+    double lod_ms = 0.0;              // reading the coordinator's LOD selection; lowering N to fit device memory
     double balance_ms = 0.0;          // the tree walk (strip splits) down to this worker's leaf
     double render_ms = 0.0;           // culling, streaming, reformation, drawing, readback
     double upload_ms = 0.0;           // of which streaming geometry and writing draw records

@@ -38,8 +38,8 @@ inline constexpr int kWorkerExitBadInput = 2;   // the run's input was wrong: th
 inline constexpr int kWorkerExitAborted = 3;    // the run was aborted by someone else
 inline constexpr int kWorkerExitFatal = 4;      // the run cannot go on (e.g. validation messages): it ends
 inline constexpr int kWorkerExitFenced = 5;     // it found itself declared dead and stepped aside
-inline constexpr uint64_t kRunControlMagic = 0x344c5254'53455454ull;  // "TTESTRL4"
-inline constexpr uint32_t kRunControlVersion = 4;
+inline constexpr uint64_t kRunControlMagic = 0x354c5254'53455454ull;  // "TTESTRL5"
+inline constexpr uint32_t kRunControlVersion = 5;
 inline constexpr uint64_t kWorkerReportMagic = 0x31545052'53455454ull;  // "TTESPRT1"
 
 enum class DisplayMode : uint32_t { Headless = 0, X11 = 1 };
@@ -73,6 +73,7 @@ struct RunDescription {
     char scene_segment[128];
     char exchange_segment[128];
     char display_segment[128];  // the tiles' display buffers (wall/display_surface.h)
+    char selection_segment[128];  // each frame's LOD selection (wall/published_selection.h)
     int64_t timeout_ms;         // for every wait on another process
 };
 

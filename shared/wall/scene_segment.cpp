@@ -107,7 +107,7 @@ void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const
     copy(l.copy_offsets, scene.hierarchy.copy_offsets.data(), scene.hierarchy.copy_offsets.size_bytes());
 }
 
-MappedScene readSceneSegment(const void* memory, size_t bytes)
+MappedScene viewSceneSegment(const void* memory, size_t bytes)
 {
     if (bytes < sizeof(SceneHeader)) throw std::runtime_error("scene segment: block smaller than its header");
     const auto* base = static_cast<const std::byte*>(memory);
@@ -134,6 +134,12 @@ MappedScene readSceneSegment(const void* memory, size_t bytes)
         throw std::runtime_error("scene segment: the hierarchy's block is too large");
     out.view.hierarchy.block_objects = uint32_t(header.block_objects);
     out.view.hierarchy.block_proxies = uint32_t(header.block_proxies);
+    return out;
+}
+
+MappedScene readSceneSegment(const void* memory, size_t bytes)
+{
+    MappedScene out = viewSceneSegment(memory, bytes);
     bool has_lod = !out.view.collapse_to.empty();
     if ((has_lod && out.view.collapse_to.size() != out.view.vertices.size()) ||
         out.view.lod_steps.size() != out.view.collapse_to.size())

@@ -24,6 +24,10 @@ struct MappedScene {
     std::string name;
 };
 
+// The arrays of a block this process wrote with writeSceneSegment: the header's spans, checked
+// to lie inside the block, and nothing else checked (the writer knows its scene).
+MappedScene viewSceneSegment(const void* memory, size_t bytes);
+
 // Reads a block written by writeSceneSegment; throws std::runtime_error when the block is
 // not one (wrong magic or version), a count or offset does not fit inside it, or the scene
 // breaks an invariant (validateScene, validateLod: indices below their vertex counts,
