@@ -43,6 +43,23 @@ struct Block {
     SharedMapping memory;
 };
 
+// A coordinator's and a worker's side of one block.
+struct BothSides {
+    SceneView view = lodPlant().view();
+    Block block{view};
+    PublishedSelection coordinator{block.memory.data(), block.memory.size(), view.objects.size()};
+    PublishedSelection worker{block.memory.data(), block.memory.size(), view.objects.size()};
+    ThreadPool pool{2};
+};
+
+// The selection at the walkthrough's first camera.
+LodSelection firstFrame(const SceneView& view, ThreadPool& pool)
+{
+    LodSelection selected;
+    selectLod(view, sampledWalkthrough(view, float(kWidth) / float(kHeight), 1).frames[0], kWidth, kHeight, kBudget, pool, selected);
+    return selected;
+}
+
 void expectSameSelection(const LodSelection& read, const LodSelection& selected)
 {
     ASSERT_EQ(read.vertices, selected.vertices);
@@ -72,24 +89,21 @@ SelectedObject* recordsOf(Block& block, uint64_t frame)
 
 TEST(PublishedSelection, ReadsWhatWasSelectedFrameAfterFrameAlongTheWalkthrough)
 {
-    const SceneView view = lodPlant().view();
-    Block block(view);
-    PublishedSelection coordinator(block.memory.data(), block.memory.size(), view.objects.size());
-    PublishedSelection worker(block.memory.data(), block.memory.size(), view.objects.size());
-    ThreadPool pool(2);
+    BothSides sides;
+    const SceneView& view = sides.view;
     LodSelection selected, read;
     CameraPath path = sampledWalkthrough(view, float(kWidth) / float(kHeight), 24);
     for (uint64_t f = 0; f < path.frames.size(); ++f) {
-        selectLod(view, path.frames[f], kWidth, kHeight, kBudget, pool, selected);
+        selectLod(view, path.frames[f], kWidth, kHeight, kBudget, sides.pool, selected);
         ASSERT_GT(selected.footprints.size(), 0u) << "frame " << f;
-        coordinator.publish(f, selected);
+        sides.coordinator.publish(f, selected);
         // The worker's arrays from the frame before are reset where they held something.
-        worker.read(f, view, kWidth, kHeight, read);
+        sides.worker.read(f, view, kWidth, kHeight, read);
         expectSameSelection(read, selected);
         // Not published yet, and two frames back (its slot holds this frame now): refused.
-        EXPECT_THROW(worker.read(f + 1, view, kWidth, kHeight, read), TransportError);
+        EXPECT_THROW(sides.worker.read(f + 1, view, kWidth, kHeight, read), TransportError);
         if (f >= 2) {
-            EXPECT_THROW(worker.read(f - 2, view, kWidth, kHeight, read), MembershipChanged);
+            EXPECT_THROW(sides.worker.read(f - 2, view, kWidth, kHeight, read), MembershipChanged);
         }
         expectSameSelection(read, selected);
     }
@@ -97,17 +111,15 @@ TEST(PublishedSelection, ReadsWhatWasSelectedFrameAfterFrameAlongTheWalkthrough)
 
 TEST(PublishedSelection, AnotherProcessReadsTheSameSelection)
 {
-    const SceneView view = lodPlant().view();
-    Block block(view);
-    PublishedSelection coordinator(block.memory.data(), block.memory.size(), view.objects.size());
-    ThreadPool pool(2);
+    BothSides sides;
+    const SceneView& view = sides.view;
     LodSelection selected;
     CameraPath path = sampledWalkthrough(view, float(kWidth) / float(kHeight), 5);
-    selectLod(view, path.frames[3], kWidth, kHeight, kBudget, pool, selected);
-    coordinator.publish(7, selected);
+    selectLod(view, path.frames[3], kWidth, kHeight, kBudget, sides.pool, selected);
+    sides.coordinator.publish(7, selected);
     const uint64_t hash = selectionHash(selected);
     Child child([&] {
-        PublishedSelection worker(block.memory.data(), block.memory.size(), view.objects.size());
+        PublishedSelection worker(sides.block.memory.data(), sides.block.memory.size(), view.objects.size());
         LodSelection read;
         worker.read(7, view, kWidth, kHeight, read);
         if (selectionHash(read) != hash || read.footprints != selected.footprints) return childFailure(1, "a different selection");
@@ -120,8 +132,7 @@ TEST(PublishedSelection, RefusesDamagedRecordsBeforeTheSelectionChanges)
 {
     const SceneView view = lodPlant().view();
     ThreadPool pool(2);
-    LodSelection selected;
-    selectLod(view, sampledWalkthrough(view, float(kWidth) / float(kHeight), 1).frames[0], kWidth, kHeight, kBudget, pool, selected);
+    const LodSelection selected = firstFrame(view, pool);
     ASSERT_GT(selected.footprints.size(), 2u);
     std::mt19937 random(5);
     struct Damage {
@@ -159,21 +170,18 @@ TEST(PublishedSelection, RefusesDamagedRecordsBeforeTheSelectionChanges)
 
 TEST(PublishedSelection, ASlotBeingRewrittenIsAChangedMembershipNotAFault)
 {
-    const SceneView view = lodPlant().view();
-    Block block(view);
-    PublishedSelection coordinator(block.memory.data(), block.memory.size(), view.objects.size());
-    PublishedSelection worker(block.memory.data(), block.memory.size(), view.objects.size());
-    ThreadPool pool(2);
-    LodSelection selected, read;
-    selectLod(view, sampledWalkthrough(view, float(kWidth) / float(kHeight), 1).frames[0], kWidth, kHeight, kBudget, pool, selected);
-    EXPECT_THROW(worker.read(0, view, kWidth, kHeight, read), TransportError);  // nothing published yet
-    coordinator.publish(0, selected);
-    coordinator.publish(2, selected);  // the same slot, two frames on: frame 0 is gone
-    EXPECT_THROW(worker.read(0, view, kWidth, kHeight, read), MembershipChanged);
+    BothSides sides;
+    const SceneView& view = sides.view;
+    const LodSelection selected = firstFrame(view, sides.pool);
+    LodSelection read;
+    EXPECT_THROW(sides.worker.read(0, view, kWidth, kHeight, read), TransportError);  // nothing published yet
+    sides.coordinator.publish(0, selected);
+    sides.coordinator.publish(2, selected);  // the same slot, two frames on: frame 0 is gone
+    EXPECT_THROW(sides.worker.read(0, view, kWidth, kHeight, read), MembershipChanged);
     // A write in progress: odd sequence.
-    auto* sequence = reinterpret_cast<uint64_t*>(static_cast<std::byte*>(block.memory.data()) + 64);
+    auto* sequence = reinterpret_cast<uint64_t*>(static_cast<std::byte*>(sides.block.memory.data()) + 64);
     *sequence |= 1;
-    EXPECT_THROW(worker.read(2, view, kWidth, kHeight, read), MembershipChanged);
+    EXPECT_THROW(sides.worker.read(2, view, kWidth, kHeight, read), MembershipChanged);
 }
 
 TEST(PublishedSelection, AttachingChecksTheBlockAndPublishingChecksTheCapacity)
@@ -186,8 +194,7 @@ TEST(PublishedSelection, AttachingChecksTheBlockAndPublishingChecksTheCapacity)
     EXPECT_EQ(PublishedSelection::capacityFor(100, 40), 40u);
 
     ThreadPool pool(2);
-    LodSelection selected;
-    selectLod(view, sampledWalkthrough(view, float(kWidth) / float(kHeight), 1).frames[0], kWidth, kHeight, kBudget, pool, selected);
+    const LodSelection selected = firstFrame(view, pool);
     const uint64_t small = selected.footprints.size() - 1;
     SharedMapping memory(PublishedSelection::bytesFor(small));
     PublishedSelection::initialize(memory.data(), memory.size(), view.objects.size(), small);
