@@ -67,6 +67,38 @@ uint64_t expectACut(const SceneView& view, const LodSelection& lod)
     return drawn_proxies;
 }
 
+// A drawn proxy's node is no larger on screen than 1/kProxySizeShare thresholds, or holds no
+// object larger than the threshold (sizes as the selection measures them: a box's diagonal at
+// its nearest depth).
+void expectProxiesSmallOnScreen(const SceneView& view, const Camera& camera, const LodSelection& lod)
+{
+    const ErrorProjection projection(camera, kWidth, kHeight);
+    auto size = [&](const Aabb& box) { return double(box.diagonal()) * projection.scaleAt(projection.nearestDepth(box)); };
+    const HierarchyView& h = view.hierarchy;
+    const double tau = lod.threshold_pixels * (1.0 + 1e-4);
+    for (uint32_t copy = 0; copy < h.copies(); ++copy)
+        for (uint32_t n = 0; n < h.nodes.size(); ++n) {
+            const HierarchyNode& node = h.nodes[n];
+            if (node.proxy == 0 || lod.vertices[h.proxyObject(copy, node)] == 0) continue;
+            const Object& proxy = view.objects[h.proxyObject(copy, node)];
+            if (size(proxy.world_bounds) * kProxySizeShare <= tau) continue;
+            // Large: then nothing below it would be drawn at this threshold.
+            std::vector<uint32_t> stack{n};
+            while (!stack.empty()) {
+                const HierarchyNode& below = h.nodes[stack.back()];
+                stack.pop_back();
+                if (!below.leaf()) {
+                    stack.insert(stack.end(), {below.first, below.first + 1});
+                    continue;
+                }
+                for (uint32_t s = below.first; s < below.first + below.count; ++s) {
+                    const Object& object = view.objects[copy * h.block_objects + h.slots[s]];
+                    EXPECT_LE(size(object.world_bounds), tau) << "a large proxy of node " << n << " replaces a drawable object";
+                }
+            }
+        }
+}
+
 TEST(FarField, EveryLargeNodeHasAProxyWithinItsBoxAndValidLod)
 {
     const Scene& scene = farFieldPlant();
@@ -138,6 +170,7 @@ TEST(FarField, SelectionIsACutThatFitsTheBudgetForManyCamerasAndBudgets)
             for (size_t o = 0; o < view.objects.size(); ++o) sum += a.triangles[o];
             ASSERT_EQ(sum, a.selected_triangles);
             proxies += expectACut(view, a);
+            expectProxiesSmallOnScreen(view, camera, a);
             if (::testing::Test::HasFailure()) return;
         }
     }
@@ -209,10 +242,12 @@ double largestVanished(const SceneView& view, const Camera& camera, const LodSel
     return largest;
 }
 
-TEST(FarField, OnAReplicatedPlantProxiesLowerTheLargestErrorAndLessMassVanishes)
+TEST(FarField, OnAReplicatedPlantLessMassVanishesWithProxies)
 {
     // Without proxies a far cluster of objects, each too small to draw, vanishes whole; with
-    // them it is drawn as its proxy, whose few triangles leave more of the budget to the rest.
+    // them it is drawn as its proxy. (They do not lower the largest error: a proxy replaces
+    // objects that would be drawn only where its node is small on screen, kProxySizeShare, so
+    // it frees little of the budget for the rest.) At a budget that drops most of the far site.
     Scene with = farFieldPlant();
     replicateScene(with, 3, 3);
     Scene without = farFieldPlant();
@@ -221,20 +256,17 @@ TEST(FarField, OnAReplicatedPlantProxiesLowerTheLargestErrorAndLessMassVanishes)
     ASSERT_EQ(without.view().hierarchy.block_proxies, 0u);
     ThreadPool pool(2);
     LodSelection a, b, full;
-    double with_vanished = 0.0, without_vanished = 0.0, with_error = 0.0, without_error = 0.0;
+    double with_vanished = 0.0, without_vanished = 0.0;
     uint64_t proxies = 0;
     for (const Camera& camera : pathCameras(with.view(), 8)) {
         selectLod(with.view(), camera, kWidth, kHeight, kFullDetail, pool, full);
-        selectLod(with.view(), camera, kWidth, kHeight, 100'000, pool, a);
-        selectLod(without.view(), camera, kWidth, kHeight, 100'000, pool, b);
+        selectLod(with.view(), camera, kWidth, kHeight, 30'000, pool, a);
+        selectLod(without.view(), camera, kWidth, kHeight, 30'000, pool, b);
         with_vanished += largestVanished(with.view(), camera, a, full);
         without_vanished += largestVanished(with.view(), camera, b, full);  // b's objects index the same
-        with_error += a.max_error_pixels;
-        without_error += b.max_error_pixels;
         proxies += a.drawn_proxies;
     }
     EXPECT_GT(proxies, 0u);
-    EXPECT_LT(with_error, without_error);
     EXPECT_LT(with_vanished, without_vanished);
 }
 

@@ -200,8 +200,13 @@ double forEachLargerThan(const Frame& f, double tau, ThreadPool& pool, Visit&& v
                 const Mesh& mesh = scene.meshes[proxy.mesh];
                 double per_world_unit = f.projection.scaleAt(f.projection.nearestDepth(proxy.world_bounds));
                 double pixels_per_unit = pixelsPerUnit(proxy, per_world_unit);
-                float finest = float(double(fullDetailOf(scene, mesh).error) * pixels_per_unit);
                 float size = sizeAt(proxy.world_bounds, per_world_unit);
+                // It may stand in from the threshold at which it is fine enough and either its
+                // node is small enough on screen (kProxySizeShare) or nothing below would be
+                // drawn: where it replaces drawn objects it must not look unlike them, where
+                // they would all vanish it keeps their mass.
+                const double standing = std::min(kProxySizeShare * double(size), largestOnScreen(f.projection, at.node, at.box));
+                float finest = std::max(float(double(fullDetailOf(scene, mesh).error) * pixels_per_unit), float(standing));
                 if (!(double(size) > tau)) {
                     leave_out(double(size));
                     return false;

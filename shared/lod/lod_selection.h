@@ -20,8 +20,9 @@
 //
 // The threshold picks a cut through the object hierarchy where it has far-field proxies
 // (lod/far_field.h): a node no larger than tau is dropped; a node whose proxy's finest error
-// is within tau is drawn as its proxy, at the proxy's coarsest LOD within tau, and nothing
-// below it is; otherwise the cut goes on to its children. So a distant cluster of objects, each
+// is within tau, and which is either no larger on screen than tau / kProxySizeShare or holds
+// nothing larger than tau, is drawn as its proxy, at the proxy's coarsest LOD within tau, and
+// nothing below it is; otherwise the cut goes on to its children. So a distant cluster of objects, each
 // too small to draw, keeps its mass in a few triangles.
 //
 // The result depends only on the scene, the camera, the screen, N and the error limit: never
@@ -45,6 +46,12 @@ inline constexpr uint64_t kDefaultTriangleBudget = 2'000'000;  // about 4 fps of
 // The most a drawn object's LOD may lie from full detail, as a share of its size on screen
 // (docs/RESULTS.md: 1/8 to 1/128 measured).
 inline constexpr double kShapeErrorShare = 1.0 / 64.0;
+// [design] A proxy stands in for objects that would be drawn only once its node is at most
+// 1/kProxySizeShare thresholds across on screen: a proxy may lie within tau of the geometry it
+// replaces yet not look like it (a rack's gratings and rails clustered into a few shards,
+// docs/RESULTS.md), so it replaces drawn objects only where a shard cannot be told from a rack.
+// Where everything below would be dropped it stands in whatever its size: mass, not nothing.
+inline constexpr double kProxySizeShare = 1.0 / 4.0;
 
 // An object a walk of the hierarchy found in view and large enough, as it measured it.
 // A far-field proxy is found like an object, with the threshold from which it may stand in.
@@ -53,7 +60,7 @@ struct FoundObject {
     double pixels_per_unit;  // projected error of one mesh unit of deviation
     float size_pixels;       // how large it is on screen
     // It is drawn at a threshold tau with enter_pixels <= tau < min(size_pixels, cover_pixels).
-    float enter_pixels;  // a proxy: its finest error on screen; an object: -infinity
+    float enter_pixels;  // a proxy: the threshold from which it may stand in (above); an object: -infinity
     float cover_pixels;  // the smallest enter_pixels of the proxies above it (+infinity: none)
 };
 
