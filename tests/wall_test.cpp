@@ -122,16 +122,16 @@ TEST(Wall, CompositeEqualsTheSingleWorkerRenderOnTheDefaultScene)
     expectCompositeEqualsSingleWorker("plant", "plant");
 }
 
-// LOD with a small budget N, and workers whose device memory is below the scene's geometry:
-// every worker selects the same LODs, streams what its region lacks, and the composite is
-// still the single worker's render.
+// LOD with a small budget N on a replicated scene, far-field proxies in view, and workers whose
+// device memory is below the scene's geometry: every worker reads the same LODs, streams what
+// its region lacks, and the composite is still the single worker's render.
 TEST(Wall, CompositeEqualsTheSingleWorkerRenderWithLodUnderADeviceMemoryBudgetBelowTheScene)
 {
     const std::string scene = "plant:2M";
     const uint64_t budget = 6ull << 20;
     Scene plain = loadScene(scene);
     ASSERT_LT(budget, plain.vertices.size() * sizeof(Vertex) + plain.indices.size() * sizeof(uint32_t));
-    std::vector<std::string> extra{"--budget", "100K", "--device-memory", std::to_string(budget)};
+    std::vector<std::string> extra{"--replicate", "2x2", "--budget", "50K", "--device-memory", std::to_string(budget)};
     expectCompositeEqualsSingleWorker(scene, "lod-budget", extra, {{1, 2}, {2, 2}, {2, 3}});
 
     ScopedTempDir dir("wall-lod-memory");
@@ -143,7 +143,7 @@ TEST(Wall, CompositeEqualsTheSingleWorkerRenderWithLodUnderADeviceMemoryBudgetBe
     for (const auto& row : rows) EXPECT_EQ(row.at("selection_hash"), rows[size_t(row.at("frame")) * 4].at("selection_hash"));
     for (const auto& row : rows) {
         EXPECT_LE(row.at("device_bytes"), double(budget));
-        EXPECT_LE(row.at("selected_triangles"), 100'000.0);
+        EXPECT_LE(row.at("selected_triangles"), 50'000.0);
         // The cut goes through far-field proxies, so the composite above was checked with them.
         EXPECT_GT(row.at("proxies"), 0.0);
         EXPECT_GT(row.at("resident_bytes"), 0.0);
