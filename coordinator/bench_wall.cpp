@@ -63,7 +63,7 @@ void benchWall(const BenchWallOptions& options)
         RunSummary s = summarize(runWall(run, view, scene.name, path), run.layout);
         rows.push_back(fmt::format("| {} ({}x{}) | {} | {:.3f} | {:.3f} (frame {}) | {:.2f} | {:.1f}% | {:.2f} | {:.2f} | {:.2f} | {:.2f} |",
                                    k, run.layout.rows, run.layout.columns, balanceModeName(mode), s.balance_mean,
-                                   s.balance_worst, s.balance_worst_frame, s.balancer_ms, s.balancer_share * 100.0,
+                                   s.balance_worst, s.balance_worst_frame, s.balance_ms, s.balancer_share * 100.0,
                                    s.exchange_bytes_per_frame / 1e6, s.sort_last_bytes_per_frame / 1e6,
                                    s.frames_per_second, s.mean_triangles_per_worker / 1e6));
     }

@@ -15,12 +15,12 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
     s.frames = result.frames.size();
     if (s.frames == 0) return s;
     s.frames_per_second = result.total_ms > 0.0 ? double(s.frames) / (result.total_ms / 1e3) : 0.0;
-    double frame_ms = 0.0, balance_sum = 0.0, balancer_ms = 0.0, bytes = 0.0, triangles = 0.0;
+    double frame_ms = 0.0, balance_sum = 0.0, bytes = 0.0, triangles = 0.0;
     s.balance_worst = 0.0;
     for (uint64_t f = 0; f < s.frames; ++f) {
         const auto& workers = result.frames[f];
         uint64_t most = 0, total = 0;
-        double slowest_balancer = 0.0, slowest_lod = 0.0, slowest_balance = 0.0, slowest_render = 0.0;
+        double slowest_lod = 0.0, slowest_balance = 0.0, slowest_render = 0.0;
         bool degraded = false;
         if (!workers.empty()) {
             s.selected_triangles += double(workers[0].selected_triangles);
@@ -44,7 +44,6 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
             most = std::max(most, w.triangles_submitted);
             total += w.triangles_submitted;
             bytes += double(w.bytes_sent);
-            slowest_balancer = std::max(slowest_balancer, w.balance_ms);
         }
         s.frames_short_handed += workers.size() < layout.workers() ? 1 : 0;
         double mean = workers.empty() ? 0.0 : double(total) / double(workers.size());
@@ -55,7 +54,6 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
             s.balance_worst_frame = f;
         }
         triangles += mean;
-        balancer_ms += slowest_balancer;
         s.lod_ms += slowest_lod;
         s.balance_ms += slowest_balance;
         s.render_ms += slowest_render;
@@ -67,15 +65,14 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
     s.mean_frame_ms = frame_ms / n;
     s.mean_triangles_per_worker = triangles / n;
     s.balance_mean = balance_sum / n;
-    s.balancer_ms = balancer_ms / n;
-    s.balancer_share = s.mean_frame_ms > 0.0 ? s.balancer_ms / s.mean_frame_ms : 0.0;
+    s.balance_ms /= n;
+    s.balancer_share = s.mean_frame_ms > 0.0 ? s.balance_ms / s.mean_frame_ms : 0.0;
     s.exchange_bytes_per_frame = bytes / n;
     s.coherence_ratio = s.selection_bytes > 0.0 ? s.uploaded_bytes / s.selection_bytes : 0.0;
     s.selected_triangles /= n;
     s.drawn_proxies /= n;
     s.lod_ms /= n;
     s.coordinator_lod_ms /= n;
-    s.balance_ms /= n;
     s.render_ms /= n;
     s.max_error_pixels /= n;
     s.mean_error_pixels /= n;
@@ -164,7 +161,7 @@ std::string formatSummary(const RunSummary& s)
         "streaming: {:.2f} MB uploaded a frame against {:.2f} MB to re-upload the selections (ratio {:.3f}); "
         "at most {:.1f} MiB resident, {:.1f} MiB of device memory per worker\n",
         s.frames, s.frames_per_second, s.mean_frame_ms, s.mean_triangles_per_worker / 1e6, s.balance_mean,
-        s.balance_worst, s.balance_worst_frame, s.balancer_ms, s.balancer_share * 100.0, s.exchange_bytes_per_frame / 1e6,
+        s.balance_worst, s.balance_worst_frame, s.balance_ms, s.balancer_share * 100.0, s.exchange_bytes_per_frame / 1e6,
         s.sort_last_bytes_per_frame / 1e6, s.selected_triangles / 1e6, s.drawn_proxies, s.coordinator_lod_ms, s.lod_ms,
         s.degraded_frames ? fmt::format(" ({} frame(s) lowered to fit device memory)", s.degraded_frames) : std::string(),
         s.max_error_pixels, s.worst_error_pixels, s.worst_error_frame, s.mean_error_pixels,

@@ -20,9 +20,7 @@ struct RunSummary {
     double balance_mean = 1.0;
     double balance_worst = 1.0;
     uint64_t balance_worst_frame = 0;
-    // Load balancing per frame: the slowest worker's tree walk (the footprints come with the selection).
-    double balancer_ms = 0.0;
-    double balancer_share = 0.0;  // of the mean frame time
+    double balancer_share = 0.0;  // balance_ms (below) as a share of the mean frame time
     double exchange_bytes_per_frame = 0.0;
     // What a direct-send sort-last composite would move per frame: every worker sends colour
     // and depth (8 bytes a pixel) of every other worker's tile.
@@ -32,7 +30,7 @@ struct RunSummary {
     double drawn_proxies = 0.0;       // far-field proxies in it, a frame
     double coordinator_lod_ms = 0.0;  // the coordinator's LOD selection, once a frame for the wall
     double lod_ms = 0.0;              // the slowest worker's reading of it (and lowering N to fit its memory)
-    double balance_ms = 0.0;          // the slowest worker's balancing (regionOf)
+    double balance_ms = 0.0;          // the slowest worker's balancing (regionOf; the footprints come with the selection)
     double render_ms = 0.0;           // the slowest worker's drawing of its region
     double uploaded_bytes = 0.0;      // streamed into device memory, all workers
     double selection_bytes = 0.0;     // what re-uploading every worker's selection would stream
