@@ -405,6 +405,20 @@ double largestScale(const Object& object)
     return std::max({glm::length(glm::dvec3(m[0])), glm::length(glm::dvec3(m[1])), glm::length(glm::dvec3(m[2]))});
 }
 
+void clearDrawn(LodSelection& lod, size_t objects)
+{
+    // The per-object arrays are as long as the scene, but only the last selection's drawn
+    // objects hold anything: clearing just those keeps the cost with what is seen.
+    if (lod.vertices.size() == objects && lod.triangles.size() == objects) {
+        for (uint32_t o : lod.scratch.written) lod.vertices[o] = lod.triangles[o] = 0;
+    } else {
+        lod.vertices.assign(objects, 0);
+        lod.triangles.assign(objects, 0);
+    }
+    lod.scratch.written.clear();
+    lod.footprints.clear();
+}
+
 void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_width, uint32_t screen_height,
                uint64_t budget, ThreadPool& pool, LodSelection& out, double max_error_pixels,
                const std::function<void()>& progress)
@@ -412,18 +426,8 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
     auto passed = [&] {
         if (progress) progress();
     };
-    const size_t count = scene.objects.size();
     LodScratch& c = out.scratch;
-    // The per-object arrays are as long as the scene, but only the last selection's drawn
-    // objects hold anything: clearing just those keeps the cost with what is seen.
-    if (out.vertices.size() == count && out.triangles.size() == count) {
-        for (uint32_t o : c.written) out.vertices[o] = out.triangles[o] = 0;
-    } else {
-        out.vertices.assign(count, 0);
-        out.triangles.assign(count, 0);
-    }
-    c.written.clear();
-    out.footprints.clear();
+    clearDrawn(out, scene.objects.size());
     out.budget = budget;
     out.error_limit = max_error_pixels;
     out.selected_triangles = out.visible_objects = out.dropped_objects = out.drawn_proxies = 0;

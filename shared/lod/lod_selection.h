@@ -143,6 +143,10 @@ void selectLod(const SceneView& scene, const Camera& camera, uint32_t screen_wid
                uint64_t budget, ThreadPool& pool, LodSelection& out, double max_error_pixels = 0.0,
                const std::function<void()>& progress = {});
 
+// Draws nothing in `lod`, for a scene of `objects` objects: zeroes the per-object entries its
+// last selection wrote (or sizes the arrays afresh) and empties its drawn list and footprints.
+void clearDrawn(LodSelection& lod, size_t objects);
+
 // A hash of the selection's vNum of every object: equal in every worker of a frame.
 uint64_t selectionHash(const LodSelection& lod);
 

@@ -1,5 +1,6 @@
 #include "wall/published_selection.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -104,7 +105,7 @@ void PublishedSelection::publish(uint64_t frame, const LodSelection& lod)
     sequence.store(sequence.load(std::memory_order_relaxed) | 1, std::memory_order_relaxed);
     // release fence: a reader that sees any word below also sees the odd sequence above.
     std::atomic_thread_fence(std::memory_order_release);
-    uint64_t words[kRecordWords > kHeaderWords ? kRecordWords : kHeaderWords];
+    uint64_t words[std::max(kRecordWords, kHeaderWords)];
     std::memcpy(words, &header, sizeof header);
     for (uint64_t w = 0; w < kHeaderWords; ++w) wordAt(s, 1 + w).store(words[w], std::memory_order_relaxed);
     for (size_t i = 0; i < drawn.size(); ++i) {
@@ -127,13 +128,17 @@ void PublishedSelection::read(uint64_t frame, const SceneView& scene, uint32_t s
         if (before % 2 == 1 || before > sequenceFor(frame)) throw MembershipChanged(fmt::format("frame {}'s selection was replaced", frame));
         fail(frame, fmt::format("its slot holds sequence {}", before));
     }
-    staging_.resize(kHeaderWords);
-    for (uint64_t w = 0; w < kHeaderWords; ++w) staging_[w] = wordAt(s, 1 + w).load(std::memory_order_relaxed);
+    uint64_t words[std::max(kRecordWords, kHeaderWords)];
+    for (uint64_t w = 0; w < kHeaderWords; ++w) words[w] = wordAt(s, 1 + w).load(std::memory_order_relaxed);
     SelectionSlotHeader header;
-    std::memcpy(&header, staging_.data(), sizeof header);
+    std::memcpy(&header, words, sizeof header);
     const uint64_t drawn = std::min(header.drawn, capacity_);  // checked below, once the words are known to be whole
-    staging_.resize(kHeaderWords + drawn * kRecordWords);
-    for (uint64_t w = kHeaderWords; w < staging_.size(); ++w) staging_[w] = wordAt(s, 1 + w).load(std::memory_order_relaxed);
+    records_.resize(drawn);
+    for (uint64_t i = 0; i < drawn; ++i) {
+        for (uint64_t w = 0; w < kRecordWords; ++w)
+            words[w] = wordAt(s, 1 + kHeaderWords + i * kRecordWords + w).load(std::memory_order_relaxed);
+        std::memcpy(&records_[i], words, sizeof(SelectedObject));
+    }
     // acquire fence: the sequence below is read after the words, and has moved if any of them
     // came from a write in progress.
     std::atomic_thread_fence(std::memory_order_acquire);
@@ -143,14 +148,13 @@ void PublishedSelection::read(uint64_t frame, const SceneView& scene, uint32_t s
     // Checked whole before `out` changes.
     if (header.frame != frame) fail(frame, fmt::format("its slot holds frame {}", header.frame));
     if (header.drawn > capacity_) fail(frame, fmt::format("{} records in a slot of {}", header.drawn, capacity_));
-    const auto* records = reinterpret_cast<const SelectedObject*>(staging_.data() + kHeaderWords);
     const size_t objects = scene.objects.size();
     const float w = float(screen_width), h = float(screen_height);
     uint64_t triangles = 0;
     for (uint64_t i = 0; i < drawn; ++i) {
-        const SelectedObject& r = records[i];
-        if (r.object >= objects || (i > 0 && r.object <= records[i - 1].object))
-            fail(frame, fmt::format("record {} names object {} (of {}, after {})", i, r.object, objects, i > 0 ? records[i - 1].object : 0));
+        const SelectedObject& r = records_[i];
+        if (r.object >= objects || (i > 0 && r.object <= records_[i - 1].object))
+            fail(frame, fmt::format("record {} names object {} (of {}, after {})", i, r.object, objects, i > 0 ? records_[i - 1].object : 0));
         const Mesh& mesh = scene.meshes[scene.objects[r.object].mesh];
         uint32_t expected = 0;
         if (mesh.hasLod() && r.vertices >= mesh.min_vertex_count && r.vertices <= mesh.vertex_count)
@@ -166,16 +170,8 @@ void PublishedSelection::read(uint64_t frame, const SceneView& scene, uint32_t s
     if (triangles != header.selected_triangles)
         fail(frame, fmt::format("{} triangles in its records, {} in its header", triangles, header.selected_triangles));
 
-    if (out.vertices.size() == objects && out.triangles.size() == objects) {
-        for (uint32_t o : out.scratch.written) out.vertices[o] = out.triangles[o] = 0;
-    } else {
-        out.vertices.assign(objects, 0);
-        out.triangles.assign(objects, 0);
-    }
-    out.scratch.written.clear();
-    out.footprints.clear();
-    for (uint64_t i = 0; i < drawn; ++i) {
-        const SelectedObject& r = records[i];
+    clearDrawn(out, objects);
+    for (const SelectedObject& r : records_) {
         out.vertices[r.object] = r.vertices;
         out.triangles[r.object] = r.triangles;
         out.scratch.written.push_back(r.object);

@@ -76,7 +76,7 @@ private:
     std::byte* base_;
     uint64_t capacity_;
     uint64_t slot_bytes_;
-    std::vector<uint64_t> staging_;  // a worker's copy of a slot's words, checked before use
+    std::vector<SelectedObject> records_;  // a worker's copy of a slot's records, checked before use
 };
 
 }  // namespace tessera
