@@ -7,6 +7,7 @@
 #include <limits>
 #include <vector>
 
+#include "lod/equal_keys.h"
 #include "lod/hausdorff.h"
 #include "lod/triangle_tree.h"
 
@@ -209,25 +210,6 @@ private:
         } while (x != u);
         std::sort(out.begin(), out.end());
         out.erase(std::unique(out.begin(), out.end()), out.end());
-    }
-
-    // Per vertex: the next vertex at the same position, round a ring.
-    static std::vector<uint32_t> samePositionRings(std::span<const Vertex> vertices)
-    {
-        std::vector<uint32_t> order(vertices.size()), next(vertices.size());
-        for (uint32_t v = 0; v < order.size(); ++v) order[v] = v;
-        auto key = [&](uint32_t v) {
-            const glm::vec3& p = vertices[v].position;
-            return std::array<float, 3>{p.x, p.y, p.z};
-        };
-        std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key(a) != key(b) ? key(a) < key(b) : a < b; });
-        for (size_t i = 0; i < order.size();) {
-            size_t j = i;
-            while (j + 1 < order.size() && key(order[j + 1]) == key(order[i])) ++j;
-            for (size_t k = i; k <= j; ++k) next[order[k]] = order[k == j ? i : k + 1];
-            i = j + 1;
-        }
-        return next;
     }
 
     // A sliver (a box's long side, a pipe's segment) gets points at the quarters of its edges

@@ -19,12 +19,11 @@
 #include "lod/simplify_mesh.h"
 
 #include <algorithm>
-#include <bit>
 #include <cassert>
 #include <cmath>
-#include <cstring>
 #include <vector>
 
+#include "lod/equal_keys.h"
 #include "lod/lod_error.h"
 
 namespace tessera {
@@ -66,52 +65,6 @@ struct Quadric {
         return e > 0 ? e : 0;
     }
 };
-
-uint32_t floatKey(float f)
-{
-    return f == 0.0f ? 0u : std::bit_cast<uint32_t>(f);  // -0 and +0 are one position
-}
-
-uint32_t mixHash(const uint32_t* words, int count)
-{
-    uint32_t h = 0x9e3779b9u;
-    for (int i = 0; i < count; ++i) {
-        uint32_t k = words[i] * 0xcc9e2d51u;
-        k = (k << 15 | k >> 17) * 0x1b873593u;
-        h = (h ^ k) * 5u + 0xe6546b64u;
-    }
-    h ^= h >> 16, h *= 0x85ebca6bu, h ^= h >> 13;
-    return h;
-}
-
-size_t tableSize(size_t count)
-{
-    return std::bit_ceil(std::max<size_t>(16, count * 2));
-}
-
-// first[v] = the smallest u with key(u) == key(v); `words` of WORDS bits per vertex.
-template <int WORDS, typename Key>
-std::vector<uint32_t> firstOfEqual(uint32_t n, Key key)
-{
-    std::vector<uint32_t> first(n), table(tableSize(n), kNone);
-    size_t mask = table.size() - 1;
-    for (uint32_t v = 0; v < n; ++v) {
-        uint32_t words[WORDS], other[WORDS];
-        key(v, words);
-        for (size_t slot = mixHash(words, WORDS) & mask;; slot = (slot + 1) & mask) {
-            if (table[slot] == kNone) {
-                table[slot] = first[v] = v;
-                break;
-            }
-            key(table[slot], other);
-            if (std::memcmp(words, other, sizeof(words)) == 0) {
-                first[v] = table[slot];
-                break;
-            }
-        }
-    }
-    return first;
-}
 
 struct Candidate {
     uint32_t target;
@@ -187,9 +140,7 @@ private:
 Simplifier::Simplifier(std::span<const Vertex> vertices, std::span<const uint32_t> indices)
     : vertices_(vertices), n_(uint32_t(vertices.size())), m_(uint32_t(indices.size() / 3))
 {
-    pos_of_ = firstOfEqual<3>(n_, [&](uint32_t v, uint32_t* w) {
-        for (int i = 0; i < 3; ++i) w[i] = floatKey(vertices[v].position[i]);
-    });
+    pos_of_ = firstOfEqualPosition(vertices);
     canonical = firstOfEqual<6>(n_, [&](uint32_t v, uint32_t* w) {
         for (int i = 0; i < 3; ++i) w[i] = floatKey(vertices[v].position[i]), w[3 + i] = floatKey(vertices[v].normal[i]);
     });
