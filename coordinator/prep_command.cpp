@@ -12,6 +12,7 @@
 #include "cache/scene_cache.h"
 #include "loaders/scene_source.h"
 #include "util/error.h"
+#include "util/process_memory.h"
 #include "util/time.h"
 
 namespace tessera {
@@ -54,6 +55,8 @@ void runPrep(const PrepOptions& options)
         scene = loadScene(options.spec);
     }
     double load_s = secondsSince(start);
+    spdlog::info("loaded in {:.2f} s: {} objects, {} meshes; {}", load_s, scene.objects.size(), scene.meshes.size(),
+                 describeMemory(processMemory()));
     auto lod_start = std::chrono::steady_clock::now();
     uint32_t threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
     preprocessScene(scene, threads);
@@ -76,6 +79,7 @@ void runPrep(const PrepOptions& options)
                scene.lod_steps.size(), coarsest, s.stored_vertices);
     fmt::print("bytes       {} ({:.1f} MiB)\n", bytes, double(bytes) / (1 << 20));
     fmt::print("seconds     {:.2f} (load {:.2f}, lod {:.2f}, write {:.2f})\n", secondsSince(start), load_s, lod_s, write_s);
+    fmt::print("memory      {:.2f} GiB resident at the peak\n", double(processMemory().peak_resident_bytes) / double(1 << 30));
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 # tessera_util: errors, parsing, files, images, logging, threads.
 add_library(tessera_util STATIC
   util/file.cpp
+  util/mapped_file.cpp
+  util/process_memory.cpp
   util/image.cpp
   util/logging.cpp
   util/parse.cpp

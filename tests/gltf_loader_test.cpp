@@ -783,6 +783,24 @@ TEST_F(GltfLoaderTest, GlbBufferNamedLikeTheBinChunkIsStillAFile)
     }
 }
 
+TEST_F(GltfLoaderTest, GlbMixesBinChunkAndExternalBuffersInAnyOrder)
+{
+    // An external file first, the BIN chunk second; the external copy lies 16 bytes further
+    // in, so a view that read the other buffer would read the wrong bytes.
+    TestModel m = testModel();
+    fs::path path = nextPath(".glb");
+    std::vector<unsigned char> shifted(16, 0xAB);
+    shifted.insert(shifted.end(), m.bin.bytes.begin(), m.bin.bytes.end());
+    writeBytes(path.parent_path() / "first.bin", shifted.data(), shifted.size());
+    m.json["buffers"] = Json::array({{{"byteLength", shifted.size()}, {"uri", "first.bin"}}, {{"byteLength", 144}}});
+    m.json["bufferViews"][0]["buffer"] = 1;
+    for (size_t v = 1; v < m.json["bufferViews"].size(); ++v)
+        m.json["bufferViews"][v]["byteOffset"] = m.json["bufferViews"][v].value("byteOffset", 0) + 16;
+    std::vector<unsigned char> bytes = glbBytes(m.json, m.bin.bytes);
+    writeBytes(path, bytes.data(), bytes.size());
+    expectHierarchyScene(loadGltf(path), path);
+}
+
 TEST_F(GltfLoaderTest, BadBinChunksAreInputErrors)
 {
     TestModel m = testModel();
@@ -893,6 +911,58 @@ TEST_F(GltfLoaderTest, LargeGlbLoadsLikeItsGltf)
     fs::path path = writeGlb(json, bin);
     fs::resize_file(path, fs::file_size(path) - 4096);
     expectInputError(path, "truncated");
+}
+
+TEST_F(GltfLoaderTest, GeometryReadAfterItsMappedPagesAreLetGoIsTheSame)
+{
+    // Six meshes over the same 8 MiB of vertices, each with an accessor of its own on one
+    // index bufferView: the loader lets the file's mapped pages go after every 64 MiB it
+    // decodes, so the last meshes read pages that were dropped (and the vertex accessor's
+    // cached place in the mapping) again.
+    constexpr uint32_t kSide = 600, kMeshes = 6;
+    Bin bin;
+    std::vector<float> vertices;
+    for (uint32_t y = 0; y < kSide; ++y)
+        for (uint32_t x = 0; x < kSide; ++x)
+            vertices.insert(vertices.end(), {float(x), std::sin(0.07f * float(x + y)), float(y), 0.0f, 1.0f, 0.0f});
+    std::vector<uint32_t> indices;
+    for (uint32_t y = 0; y + 1 < kSide; ++y)
+        for (uint32_t x = 0; x + 1 < kSide; ++x) {
+            uint32_t v = y * kSide + x;
+            indices.insert(indices.end(), {v, v + kSide, v + 1, v + 1, v + kSide, v + kSide + 1});
+        }
+    size_t index_offset = vertices.size() * sizeof(float);
+    bin.bytes.resize(index_offset + indices.size() * sizeof(uint32_t));
+    std::memcpy(bin.bytes.data(), vertices.data(), index_offset);
+    std::memcpy(bin.bytes.data() + index_offset, indices.data(), indices.size() * sizeof(uint32_t));
+    Json json = Json::parse(fmt::format(R"({{
+      "asset": {{"version": "2.0"}},
+      "accessors": [
+        {{"bufferView": 0, "componentType": 5126, "count": {0}, "type": "VEC3"}},
+        {{"bufferView": 0, "byteOffset": 12, "componentType": 5126, "count": {0}, "type": "VEC3"}}
+      ],
+      "bufferViews": [
+        {{"buffer": 0, "byteLength": {1}, "byteStride": 24}},
+        {{"buffer": 0, "byteOffset": {1}, "byteLength": {2}}}
+      ],
+      "buffers": [{{"byteLength": {3}}}]
+    }})", uint64_t{kSide} * kSide, index_offset, indices.size() * sizeof(uint32_t), bin.bytes.size()));
+    for (uint32_t m = 0; m < kMeshes; ++m) {
+        json["accessors"].push_back({{"bufferView", 1}, {"componentType", 5125}, {"count", indices.size()}, {"type", "SCALAR"}});
+        json["meshes"].push_back({{"primitives", Json::array({{{"attributes", {{"POSITION", 0}, {"NORMAL", 1}}}, {"indices", 2 + m}}})}});
+        json["nodes"].push_back({{"mesh", m}});
+    }
+    Scene scene = loadGltf(writeGlb(json, bin));
+    ASSERT_EQ(scene.meshes.size(), kMeshes);
+    for (const Mesh& mesh : scene.meshes) {
+        ASSERT_EQ(mesh.vertex_count, uint64_t{kSide} * kSide);
+        ASSERT_EQ(mesh.index_count, indices.size());
+        EXPECT_TRUE(std::equal(indices.begin(), indices.end(), scene.indices.begin() + std::ptrdiff_t(mesh.first_index)));
+        for (uint32_t v = 0; v < mesh.vertex_count; ++v) {
+            const Vertex& got = scene.vertices[mesh.first_vertex + v];
+            ASSERT_EQ(got.position, glm::vec3(vertices[6 * v], vertices[6 * v + 1], vertices[6 * v + 2])) << v;
+        }
+    }
 }
 
 // ---- sample models ---------------------------------------------------------------------------

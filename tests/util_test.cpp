@@ -3,12 +3,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <fstream>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "util/image.h"
 #include "util/error.h"
 #include "util/frame_list.h"
+#include "util/mapped_file.h"
+#include "util/process_memory.h"
+#include "util/temp_directory.h"
 #include "util/text.h"
 
 namespace tessera {
@@ -91,6 +97,57 @@ TEST(Image, SsimIsOneForIdenticalImagesAndFallsWithNoise)
         previous = s;
     }
     EXPECT_LT(previous, 0.9);
+}
+
+TEST(MappedFile, ShowsTheFileAndKeepsItAfterItsPagesAreLetGo)
+{
+    TempDirectory dir("mapped-file");
+    std::vector<unsigned char> bytes(3 * 4096 + 123);
+    std::mt19937 random(5);
+    for (unsigned char& b : bytes) b = static_cast<unsigned char>(random());
+    std::filesystem::path path = dir.path() / "data.bin";
+    std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    std::string error;
+    std::optional<MappedFile> file = MappedFile::open(path, error);
+    ASSERT_TRUE(file) << error;
+    ASSERT_EQ(file->size(), bytes.size());
+    EXPECT_EQ(std::memcmp(file->bytes().data(), bytes.data(), bytes.size()), 0);
+    // Ranges that start and end inside pages, past the end, and the whole: nothing is lost.
+    file->release(100, 5000);
+    file->release(bytes.size() - 10, 1000);
+    file->release(bytes.size() + 10, 10);
+    EXPECT_EQ(std::memcmp(file->bytes().data(), bytes.data(), bytes.size()), 0);
+    file->release();
+    EXPECT_EQ(std::memcmp(file->bytes().data(), bytes.data(), bytes.size()), 0);
+    // Moved, the mapping stays where it was.
+    const unsigned char* at = file->bytes().data();
+    MappedFile moved = std::move(*file);
+    EXPECT_EQ(moved.bytes().data(), at);
+    EXPECT_EQ(file->size(), 0u);
+
+    std::ofstream(dir.path() / "empty.bin");
+    std::optional<MappedFile> empty = MappedFile::open(dir.path() / "empty.bin", error);
+    ASSERT_TRUE(empty) << error;
+    EXPECT_TRUE(empty->bytes().empty());
+    EXPECT_FALSE(MappedFile::open(dir.path() / "none.bin", error));
+    EXPECT_FALSE(error.empty());
+    EXPECT_FALSE(MappedFile::open(dir.path(), error));
+    EXPECT_EQ(error, "is a directory");
+}
+
+TEST(ProcessMemory, CountsMemoryTouched)
+{
+    ProcessMemory before = processMemory();
+    ASSERT_GT(before.resident_bytes, 0u);
+    EXPECT_GE(before.peak_resident_bytes, before.resident_bytes);
+    constexpr size_t kBytes = size_t{64} << 20;
+    std::vector<unsigned char> block(kBytes, 1);  // every page written
+    ProcessMemory after = processMemory();
+    EXPECT_GE(after.resident_bytes + (4u << 20), before.resident_bytes + kBytes);
+    EXPECT_GE(after.peak_resident_bytes, after.resident_bytes);
+    EXPECT_GE(after.anonymous_bytes + (4u << 20), kBytes);
+    EXPECT_EQ(block[kBytes - 1], 1);
+    EXPECT_NE(describeMemory(after).find("GiB (peak "), std::string::npos);
 }
 
 }  // namespace

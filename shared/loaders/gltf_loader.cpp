@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <map>
 #include <new>
@@ -32,6 +33,7 @@
 #include "util/error.h"
 #include "util/time.h"
 #include "util/file.h"
+#include "util/mapped_file.h"
 
 #if defined(__linux__)
 #include <sys/mman.h>
@@ -60,6 +62,10 @@ constexpr uint64_t kBudgetPerDataByte = 16;
 constexpr uint64_t kBudgetBase = uint64_t{256} << 20;
 constexpr uint64_t kMaxJsonInteger = uint64_t{1} << 53;
 constexpr uint32_t kDefaultColor = packColor(0.8f, 0.8f, 0.8f);
+// The scene's arrays are reserved 1/kAppendRoom larger than the file's geometry (reserveScene).
+constexpr uint64_t kAppendRoom = 32;
+// Mapped input pages are let go each time this much geometry has been decoded from them.
+constexpr uint64_t kReleaseInputEvery = uint64_t{64} << 20;
 
 // Joins the lines of a multi-line message with "; " and blanks other control characters.
 std::string oneLine(std::string_view text)
@@ -146,10 +152,9 @@ uint32_t readLe32(const unsigned char* p)
 // ---- reading the file -----------------------------------------------------------------------
 
 // A glTF file as read so far: its JSON, and where a GLB keeps its BIN chunk. The BIN chunk is
-// not read here but beside the JSON checks, into the buffer that tinygltf then keeps (see
-// BinChunkReader and BinChunkBuffers).
+// not read but mapped (see MappedBuffers).
 struct GltfFile {
-    std::ifstream in;  // kept open for the BIN chunk
+    std::ifstream in;
     uint64_t size = 0;
     bool binary = false;
     std::string json;  // the whole text of a .gltf, the JSON chunk of a GLB
@@ -249,69 +254,16 @@ std::string urlDecode(std::string_view uri)
     return out;
 }
 
-// Reads a GLB's BIN chunk on another thread while the JSON is parsed and checked: reading
-// hundreds of MiB into fresh memory takes as long as that.
-class BinChunkReader {
-public:
-    BinChunkReader() = default;
-    BinChunkReader(const BinChunkReader&) = delete;
-    BinChunkReader& operator=(const BinChunkReader&) = delete;
-    ~BinChunkReader() { stop(); }
-
-    // Without a thread, or if the read fails, the chunk is read again where it is needed.
-    void start(GltfFile& file)
-    {
-        try {
-            thread_ = std::thread([this, &file] {
-                try {
-                    resizeLarge(data_, static_cast<size_t>(file.bin_length));
-                } catch (const std::bad_alloc&) {
-                    return;
-                }
-                constexpr size_t kPiece = size_t{64} << 20;  // between looks at cancel_
-                for (size_t done = 0; done < data_.size(); done += kPiece) {
-                    if (cancel_ || !readAt(file.in, file.bin_offset + done, data_.data() + done, std::min(kPiece, data_.size() - done)))
-                        return;
-                }
-                ok_ = true;
-            });
-        } catch (const std::system_error&) {
-        }
-    }
-
-    // Waits for the read and hands over the chunk's bytes, if they were read whole.
-    std::optional<std::vector<unsigned char>> take()
-    {
-        if (!thread_.joinable()) return std::nullopt;
-        thread_.join();
-        if (!ok_) return std::nullopt;
-        return std::move(data_);
-    }
-
-    // Stops the read (when the chunk is not needed after all, or loading failed).
-    void stop()
-    {
-        cancel_ = true;
-        if (thread_.joinable()) thread_.join();
-        data_ = {};
-    }
-
-private:
-    std::thread thread_;
-    std::atomic<bool> cancel_{false};
-    bool ok_ = false;
-    std::vector<unsigned char> data_;
-};
-
-// The buffers of a GLB stored in its BIN chunk (those without a uri). tinygltf is handed the
-// JSON with a uri made up for each, which the file callbacks below answer from the BIN chunk:
-// LoadBinaryFromMemory would need the whole file in memory and then copy the chunk again.
-struct BinChunkBuffers {
-    GltfFile* file = nullptr;
-    BinChunkReader* reader = nullptr;  // what has read the chunk, for the first buffer that takes it
+// Where the loader finds each buffer's bytes. Buffers in a GLB's BIN chunk or in files of
+// their own are mapped (util/mapped_file.h), never copied, so that a file of several GiB is
+// not held in memory while it is read: tinygltf is handed each such buffer under a made-up
+// uri with a byteLength of 1, which the file callbacks answer with one byte. Buffers in data:
+// URIs (part of the JSON, so small) are what tinygltf decoded.
+struct MappedBuffers {
     std::string name;  // the made-up uri is name + buffer index; no URI in the file contains name
-    std::vector<std::optional<uint64_t>> lengths;  // byteLength by buffer index, for BIN chunk buffers
-    std::string error;
+    std::vector<std::optional<std::span<const unsigned char>>> mapped;  // by buffer index
+    std::vector<MappedFile> files;  // what the mapped buffers lie in
+    std::optional<size_t> glb;      // the GLB itself among `files`, once a buffer of its BIN chunk is mapped
 
     // The buffer whose made-up uri is the last component of `path`, or -1.
     int bufferOf(const std::string& path) const
@@ -323,7 +275,24 @@ struct BinChunkBuffers {
         if (digits.empty() || digits.size() > 9 || !std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
             return -1;
         size_t index = std::stoul(std::string(digits));
-        return index < lengths.size() && lengths[index] ? static_cast<int>(index) : -1;
+        return index < mapped.size() && mapped[index] ? static_cast<int>(index) : -1;
+    }
+
+    // Every buffer's bytes, by index: mapped, or as tinygltf loaded them.
+    std::vector<std::span<const unsigned char>> bytes(const tinygltf::Model& model, const std::string& source) const
+    {
+        if (model.buffers.size() != mapped.size() && !mapped.empty())
+            fail(source, fmt::format("tinygltf read {} buffers where the JSON has {}", model.buffers.size(), mapped.size()));
+        std::vector<std::span<const unsigned char>> out;
+        for (size_t b = 0; b < model.buffers.size(); ++b)
+            out.push_back(b < mapped.size() && mapped[b] ? *mapped[b] : std::span<const unsigned char>(model.buffers[b].data));
+        return out;
+    }
+
+    // Drops the pages read so far (they are read again if needed): see MappedFile::release.
+    void release() const
+    {
+        for (const MappedFile& file : files) file.release();
     }
 };
 
@@ -336,7 +305,7 @@ bool skipImage(tinygltf::Image*, const int, std::string*, std::string*, int, int
 
 bool fileExists(const std::string& path, void* user)
 {
-    if (static_cast<const BinChunkBuffers*>(user)->bufferOf(path) >= 0) return true;
+    if (static_cast<const MappedBuffers*>(user)->bufferOf(path) >= 0) return true;
     std::error_code ec;
     return std::filesystem::is_regular_file(path, ec);
 }
@@ -358,21 +327,10 @@ bool isImagePath(const std::string& path)
 
 bool readWholeFile(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user)
 {
-    auto& bin = *static_cast<BinChunkBuffers*>(user);
-    if (int buffer = bin.bufferOf(path); buffer >= 0) {
-        auto length = static_cast<size_t>(*bin.lengths[static_cast<size_t>(buffer)]);
-        std::optional<std::vector<unsigned char>> chunk = bin.reader->take();
-        if (chunk) {
-            chunk->resize(length);  // no longer than the chunk: checked
-            out->swap(*chunk);
-            return true;
-        }
-        // Another buffer took the chunk (or the read failed): read it again.
-        resizeLarge(*out, length);
-        if (readAt(bin.file->in, bin.file->bin_offset, out->data(), length)) return true;
-        bin.error = "cannot read file: read error in the BIN chunk";
-        if (err) *err = bin.error;
-        return false;
+    // A mapped buffer: the loader reads it from its mapping, tinygltf gets the one byte it was told of.
+    if (static_cast<const MappedBuffers*>(user)->bufferOf(path) >= 0) {
+        out->assign(1, 0);
+        return true;
     }
     // Images are never decoded: hand back nothing, which tinygltf treats as a missing texture.
     if (isImagePath(path)) {
@@ -847,13 +805,16 @@ void reserveLarge(std::vector<T>& v, size_t size)
 
 class GltfLoader {
 public:
-    // Loads into `scene`, which is empty (its arrays perhaps reserved).
-    GltfLoader(const tinygltf::Model& model, std::string source, Scene& scene)
-        : model_(model), source_(std::move(source)), scene_(scene), float_accessors_(model.accessors.size()),
-          index_accessors_(model.accessors.size())
+    // Loads into `scene`, which is empty (its arrays perhaps reserved), from `buffers` (each
+    // buffer's bytes, by index); calls `release_input` now and then to let the pages read so
+    // far go.
+    GltfLoader(const tinygltf::Model& model, std::vector<std::span<const unsigned char>> buffers,
+               std::function<void()> release_input, std::string source, Scene& scene)
+        : model_(model), buffers_(std::move(buffers)), release_input_(std::move(release_input)), source_(std::move(source)),
+          scene_(scene), float_accessors_(model.accessors.size()), index_accessors_(model.accessors.size())
     {
         uint64_t data_bytes = 0;
-        for (const tinygltf::Buffer& buffer : model.buffers) data_bytes += buffer.data.size();
+        for (std::span<const unsigned char> buffer : buffers_) data_bytes += buffer.size();
         budget_ = kBudgetPerDataByte * data_bytes + kBudgetBase;
     }
 
@@ -872,6 +833,9 @@ private:
     };
 
     const tinygltf::Model& model_;
+    std::vector<std::span<const unsigned char>> buffers_;
+    std::function<void()> release_input_;
+    uint64_t next_release_ = kReleaseInputEvery;  // bytes of geometry decoded
     std::string source_;
     Scene& scene_;
     // Primitives with the same accessors are the same geometry, whichever glTF mesh holds them
@@ -1047,7 +1011,14 @@ private:
         const tinygltf::Primitive& primitive = model_.meshes[mesh].primitives[primitive_index];
         GeometryKey key = geometryKey(primitive);
         auto it = meshes_.find(key);
-        if (it == meshes_.end()) it = meshes_.emplace(key, buildMesh(mesh, primitive_index)).first;
+        if (it == meshes_.end()) {
+            it = meshes_.emplace(key, buildMesh(mesh, primitive_index)).first;
+            uint64_t decoded = scene_.vertices.size() * sizeof(Vertex) + scene_.indices.size() * sizeof(uint32_t);
+            if (decoded >= next_release_) {
+                release_input_();
+                next_release_ = decoded + kReleaseInputEvery;
+            }
+        }
         return it->second;
     }
 
@@ -1212,15 +1183,15 @@ private:
 
     // ---- accessors ----
 
-    // The bytes of a bufferView, checked against the data tinygltf actually loaded.
+    // The bytes of a bufferView, checked against the buffer's real size.
     std::span<const unsigned char> viewBytes(int view_index, const std::string& what) const
     {
         if (view_index < 0 || static_cast<size_t>(view_index) >= model_.bufferViews.size())
             fail(fmt::format("{} uses bufferView {}, which does not exist", what, view_index));
         const tinygltf::BufferView& view = model_.bufferViews[view_index];
-        if (view.buffer < 0 || static_cast<size_t>(view.buffer) >= model_.buffers.size())
+        if (view.buffer < 0 || static_cast<size_t>(view.buffer) >= buffers_.size())
             fail(fmt::format("bufferView {} uses buffer {}, which does not exist", view_index, view.buffer));
-        const std::vector<unsigned char>& data = model_.buffers[view.buffer].data;
+        std::span<const unsigned char> data = buffers_[view.buffer];
         if (view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset)
             fail(fmt::format("bufferView {} runs past the end of buffer {} ({} bytes)", view_index, view.buffer, data.size()));
         return std::span<const unsigned char>(data.data() + view.byteOffset, view.byteLength);
@@ -1480,8 +1451,10 @@ void reserveScene(const Json& root, const GltfFile& file, const std::filesystem:
         int64_t mesh = member(node, "mesh");
         if (mesh >= 0 && static_cast<uint64_t>(mesh) < meshes.size()) objects += meshes[static_cast<size_t>(mesh)]["primitives"].size();
     }
-    reserveLarge(scene.vertices, static_cast<size_t>(vertices));
-    reserveLarge(scene.indices, static_cast<size_t>(indices));
+    // With room for what preprocessing appends (the far field's proxies: about 0.5% of the
+    // geometry), so that arrays of GiBs are not copied to grow; room never touched costs nothing.
+    reserveLarge(scene.vertices, static_cast<size_t>(vertices + vertices / kAppendRoom));
+    reserveLarge(scene.indices, static_cast<size_t>(indices + indices / kAppendRoom));
     reserveLarge(scene.meshes, keys.size());
     if (objects * sizeof(Object) <= budget) reserveLarge(scene.objects, static_cast<size_t>(objects));
     // Decoded geometry is about as large as the data; shared accessors may make the estimate far more.
@@ -1630,19 +1603,51 @@ private:
     }
 };
 
-// The JSON to hand tinygltf for a GLB: every buffer stored in the BIN chunk (tinygltf takes
-// each without a uri to be) gets a made-up uri that the file callbacks answer from the chunk,
-// added to the file's own text (which tinygltf then reads exactly as the file has it). Checks
-// those buffers as LoadBinaryFromMemory would. Empty when no buffer is in the chunk.
-std::string glbJsonForTinygltf(const Json& root, const GltfFile& file, BinChunkBuffers& bin, const std::string& source)
+// Maps what buffer `b` holds: a part of the GLB's BIN chunk (no uri) or a file of its own,
+// checked as tinygltf would check it.
+std::span<const unsigned char> mapBuffer(const Json& buffer, size_t b, const GltfFile& file, const std::filesystem::path& path,
+                                         MappedBuffers& mapped, const std::string& source)
+{
+    auto length = buffer["byteLength"].get<uint64_t>();
+    auto uri = buffer.find("uri");
+    std::string error;
+    if (uri == buffer.end() || uri->get_ref<const std::string&>().empty()) {
+        if (!file.binary) fail(source, fmt::format("buffers[{}] has no uri (only a GLB's BIN chunk holds buffers without one)", b));
+        if (!file.has_bin) fail(source, fmt::format("buffers[{}] has no uri but the file has no BIN chunk", b));
+        if (length == 0) fail(source, fmt::format("buffers[{}] in the BIN chunk has byteLength 0", b));
+        if (length > file.bin_length)
+            fail(source, fmt::format("buffers[{}].byteLength {} is more than the BIN chunk holds ({} bytes)", b, length, file.bin_length));
+        if (!mapped.glb) {
+            std::optional<MappedFile> self = MappedFile::open(path, error);
+            if (!self || self->size() != file.size) fail(source, "cannot read file: " + (self ? std::string("it changed while read") : error));
+            mapped.glb = mapped.files.size();
+            mapped.files.push_back(std::move(*self));
+        }
+        return mapped.files[*mapped.glb].bytes().subspan(size_t(file.bin_offset), size_t(length));
+    }
+    std::filesystem::path external = path.parent_path() / urlDecode(uri->get_ref<const std::string&>());
+    std::optional<MappedFile> data = MappedFile::open(external, error);
+    if (!data) fail(source, fmt::format("buffers[{}]: cannot read {}: {}", b, external.string(), error));
+    if (data->size() != length)
+        fail(source, fmt::format("buffers[{}]: {} has size {} bytes, not the byteLength {}", b, external.string(), data->size(), length));
+    mapped.files.push_back(std::move(*data));
+    return mapped.files.back().bytes();
+}
+
+// The JSON to hand tinygltf: every buffer in the BIN chunk or a file of its own is mapped
+// (see MappedBuffers) and appears to tinygltf under a made-up uri with byteLength 1, added
+// to the file's own text (which tinygltf then reads exactly as the file has it). Empty when
+// no buffer is mapped (the text is then handed over as it is).
+std::string jsonForTinygltf(const Json& root, const GltfFile& file, const std::filesystem::path& path, MappedBuffers& mapped,
+                            const std::string& source)
 {
     auto buffers = root.find("buffers");
     if (buffers == root.end()) return {};
-    auto inBinChunk = [](const Json& buffer) {
+    auto isMapped = [](const Json& buffer) {
         auto uri = buffer.find("uri");
-        return uri == buffer.end() || uri->get_ref<const std::string&>().empty();
+        return uri == buffer.end() || !uri->get_ref<const std::string&>().starts_with("data:");
     };
-    if (std::none_of(buffers->begin(), buffers->end(), inBinChunk)) return {};
+    if (std::none_of(buffers->begin(), buffers->end(), isMapped)) return {};
     // A name that no URI in the file resolves to, nor any path that tinygltf joins from one.
     std::vector<std::string> uris;
     size_t longest = 0;
@@ -1656,28 +1661,23 @@ std::string glbJsonForTinygltf(const Json& root, const GltfFile& file, BinChunkB
             longest = std::max(longest, uris.back().size());
         }
     }
-    bin.name = "tessera-glb-bin-chunk-buffer-";
-    if (std::any_of(uris.begin(), uris.end(), [&](const std::string& uri) { return uri.find(bin.name) != std::string::npos; }))
-        bin.name.append(longest + 1 - std::min(longest, bin.name.size()), 'x');
+    mapped.name = "tessera-mapped-buffer-";
+    if (std::any_of(uris.begin(), uris.end(), [&](const std::string& uri) { return uri.find(mapped.name) != std::string::npos; }))
+        mapped.name.append(longest + 1 - std::min(longest, mapped.name.size()), 'x');
     std::optional<std::vector<BufferScanner::Element>> elements = BufferScanner(file.json).buffers();
     if (!elements || elements->size() != buffers->size()) fail(source, "cannot find the buffers in the JSON");
     std::string text;
-    text.reserve(file.json.size() + buffers->size() * (bin.name.size() + 20));
+    text.reserve(file.json.size() + buffers->size() * (mapped.name.size() + 40));
     size_t copied = 0;
-    bin.lengths.assign(buffers->size(), std::nullopt);
+    mapped.mapped.assign(buffers->size(), std::nullopt);
     for (size_t b = 0; b < buffers->size(); ++b) {
         const Json& buffer = (*buffers)[b];
-        if (!inBinChunk(buffer)) continue;
-        if (!file.has_bin) fail(source, fmt::format("buffers[{}] has no uri but the file has no BIN chunk", b));
-        auto length = buffer["byteLength"].get<uint64_t>();
-        if (length == 0) fail(source, fmt::format("buffers[{}] in the BIN chunk has byteLength 0", b));
-        if (length > file.bin_length)
-            fail(source, fmt::format("buffers[{}].byteLength {} is more than the BIN chunk holds ({} bytes)", b, length, file.bin_length));
-        bin.lengths[b] = length;
-        // Last in the object, so that it wins over an empty "uri".
+        if (!isMapped(buffer)) continue;
+        mapped.mapped[b] = mapBuffer(buffer, b, file, path, mapped, source);
+        // Last in the object, so that they win over the file's own members.
         const BufferScanner::Element& element = (*elements)[b];
         text.append(file.json, copied, element.close - copied);
-        text += fmt::format("{}\"uri\":\"{}{}\"", element.empty ? "" : ",", bin.name, b);
+        text += fmt::format("{}\"uri\":\"{}{}\",\"byteLength\":1", element.empty ? "" : ",", mapped.name, b);
         copied = element.close;
     }
     text.append(file.json, copied);
@@ -1685,11 +1685,11 @@ std::string glbJsonForTinygltf(const Json& root, const GltfFile& file, BinChunkB
     return text;
 }
 
-tinygltf::Model parseModel(std::string_view json, BinChunkBuffers& bin, const std::filesystem::path& path, const std::string& source)
+tinygltf::Model parseModel(std::string_view json, MappedBuffers& mapped, const std::filesystem::path& path, const std::string& source)
 {
     tinygltf::TinyGLTF gltf;
     gltf.SetImageLoader(skipImage, nullptr);
-    gltf.SetFsCallbacks(tinygltf::FsCallbacks{fileExists, expandFilePath, readWholeFile, writeWholeFile, &bin});
+    gltf.SetFsCallbacks(tinygltf::FsCallbacks{fileExists, expandFilePath, readWholeFile, writeWholeFile, &mapped});
     std::string base_dir = path.parent_path().string();
     if (base_dir.empty()) base_dir = ".";
     tinygltf::Model model;
@@ -1697,43 +1697,35 @@ tinygltf::Model parseModel(std::string_view json, BinChunkBuffers& bin, const st
     std::string warn;
     bool ok = false;
     try {
-        // A GLB too: its container was checked, and its BIN chunk is read through the callbacks.
+        // A GLB too: its container was checked, and its BIN chunk is mapped.
         ok = gltf.LoadASCIIFromString(&model, &err, &warn, json.data(), static_cast<unsigned int>(json.size()), base_dir);
     } catch (const std::exception& e) {
         fail(source, std::string("tinygltf failed: ") + e.what());
     }
     if (!warn.empty()) spdlog::debug("{}: tinygltf: {}", source, oneLine(warn));
-    if (!bin.error.empty()) fail(source, bin.error);
     if (!ok) fail(source, err.empty() ? std::string("tinygltf could not load the file") : err);
     return model;
 }
 
-// Checks the JSON ourselves (reserving the scene's arrays from it), then lets tinygltf parse it
-// and load the buffers, while the BIN chunk is read and the arrays are faulted in beside.
-tinygltf::Model loadModel(const std::filesystem::path& path, const std::string& source, Scene& scene, Prefault& prefault)
+// Checks the JSON ourselves (reserving the scene's arrays from it) and maps the buffers, then
+// lets tinygltf parse it while the arrays are faulted in beside.
+tinygltf::Model loadModel(const std::filesystem::path& path, const std::string& source, Scene& scene, Prefault& prefault,
+                          MappedBuffers& mapped)
 {
     GltfFile file = readGltfFile(path, source);
-    BinChunkReader reader;
-    if (file.has_bin) reader.start(file);
-    BinChunkBuffers bin;
-    bin.file = &file;
-    bin.reader = &reader;
-    std::string glb_json;
+    std::string json;
     {
         Json root = parseJson(file.json, source);
         checkVersion(root, source);
         SchemaChecker(source).check(root);
         checkExtensions(root, source);
         checkBufferViewRanges(root, source);
+        if (file.binary && !file.bin_problem.empty()) fail(source, "invalid glTF binary: " + file.bin_problem);
+        json = jsonForTinygltf(root, file, path, mapped, source);
         reserveScene(root, file, path, scene, prefault);
-        if (file.binary) {
-            if (!file.bin_problem.empty()) fail(source, "invalid glTF binary: " + file.bin_problem);
-            glb_json = glbJsonForTinygltf(root, file, bin, source);
-            if (glb_json.empty()) reader.stop();  // no buffer is in the chunk
-        }
     }
-    if (!glb_json.empty()) std::string().swap(file.json);
-    return parseModel(glb_json.empty() ? std::string_view(file.json) : std::string_view(glb_json), bin, path, source);
+    if (!json.empty()) std::string().swap(file.json);
+    return parseModel(json.empty() ? std::string_view(file.json) : std::string_view(json), mapped, path, source);
 }
 
 }  // namespace
@@ -1743,12 +1735,13 @@ Scene loadGltf(const std::filesystem::path& path)
     std::string source = path.string();
     Scene scene;
     Prefault prefault;  // of the scene's arrays, stopped before they could be freed
+    MappedBuffers mapped;
     auto start = SteadyClock::now();
-    tinygltf::Model model = loadModel(path, source, scene, prefault);  // the file's bytes are freed by now
+    tinygltf::Model model = loadModel(path, source, scene, prefault, mapped);
     if (secondsSince(start) >= 2.0)
         spdlog::info("{}: parsed {} nodes and {} accessors in {:.1f} s", source, model.nodes.size(), model.accessors.size(),
                      secondsSince(start));
-    GltfLoader(model, source, scene).load();
+    GltfLoader(model, mapped.bytes(model, source), [&mapped] { mapped.release(); }, source, scene).load();
     prefault.stop();
     validateScene(scene, source);
     return scene;

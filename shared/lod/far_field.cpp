@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "lod/proxy_mesh.h"
+#include "util/process_memory.h"
 #include "util/thread_pool.h"
 #include "util/time.h"
 
@@ -66,6 +67,20 @@ void addFarField(Scene& scene, uint32_t threads)
             last_log = std::chrono::steady_clock::now();
         }
     }
+    // Room for all of them at once: grown proxy by proxy, arrays of GiBs would be copied to
+    // twice their size, the peak of a large scene's preprocessing.
+    size_t added_meshes = 0, added_vertices = 0, added_indices = 0;
+    for (const ProxyMesh& p : proxies) {
+        added_meshes += !p.lod_steps.empty();
+        added_vertices += p.vertices.size();
+        added_indices += p.indices.size();
+    }
+    scene.vertices.reserve(scene.vertices.size() + added_vertices);
+    scene.collapse_to.reserve(scene.collapse_to.size() + added_vertices);
+    scene.lod_steps.reserve(scene.lod_steps.size() + added_vertices);
+    scene.indices.reserve(scene.indices.size() + added_indices);
+    scene.meshes.reserve(scene.meshes.size() + added_meshes);
+    scene.objects.reserve(scene.objects.size() + added_meshes);
     // Meshes and objects in node order, so that node.proxy counts up.
     uint64_t triangles = 0, vertices = 0;
     for (uint32_t n = 0; n < h.nodes.size(); ++n) {
@@ -84,8 +99,8 @@ void addFarField(Scene& scene, uint32_t threads)
         vertices += p.vertices.size();
         p = ProxyMesh{};
     }
-    spdlog::info("far field: {} proxies for {} nodes, {} triangles, {} vertices, in {:.1f} s", h.block_proxies,
-                 proxied.size(), triangles, vertices, secondsSince(start));
+    spdlog::info("far field: {} proxies for {} nodes, {} triangles, {} vertices, in {:.1f} s; {}", h.block_proxies,
+                 proxied.size(), triangles, vertices, secondsSince(start), describeMemory(processMemory()));
 }
 
 }  // namespace tessera

@@ -14,6 +14,7 @@
 
 #include "lod/simplify_mesh.h"
 #include "util/error.h"
+#include "util/process_memory.h"
 #include "util/thread_pool.h"
 #include "util/time.h"
 
@@ -51,6 +52,9 @@ void prepareLod(Scene& scene, uint32_t threads)
 {
     checkDisjoint(scene);
     auto start = Clock::now();
+    // As much room as the vertices have: what the far field appends to all three then fits.
+    scene.collapse_to.reserve(scene.vertices.capacity());
+    scene.lod_steps.reserve(scene.vertices.capacity());
     scene.collapse_to.assign(scene.vertices.size(), 0);
     scene.lod_steps.assign(scene.vertices.size(), LodStep{});
 
@@ -87,8 +91,8 @@ void prepareLod(Scene& scene, uint32_t threads)
         }
     });
     double seconds = secondsSince(start);
-    spdlog::info("lod: {} meshes, {} triangles in {:.2f} s ({:.2f} M triangles/s)", scene.meshes.size(),
-                 total_triangles, seconds, double(total_triangles) / std::max(seconds, 1e-9) * 1e-6);
+    spdlog::info("lod: {} meshes, {} triangles in {:.2f} s ({:.2f} M triangles/s); {}", scene.meshes.size(), total_triangles,
+                 seconds, double(total_triangles) / std::max(seconds, 1e-9) * 1e-6, describeMemory(processMemory()));
 }
 
 void validateLod(const SceneView& scene, const std::string& source)

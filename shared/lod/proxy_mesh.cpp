@@ -81,6 +81,11 @@ void keepUpTo(ProxyMesh& p, uint32_t vnum)
         for (; counted < size_t(step.triangles) * 3; ++counted) referenced = std::max(referenced, p.indices[counted] + 1);
         step.referenced = referenced;
     }
+    // A proxy is kept until every proxy is built: without this, each kept the room of all it merged.
+    p.indices.shrink_to_fit();
+    p.vertices.shrink_to_fit();
+    p.collapse_to.shrink_to_fit();
+    p.lod_steps.shrink_to_fit();
 }
 
 // Each vertex's normal: the mean of the faces of everything that collapses into it, each face
