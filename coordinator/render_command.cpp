@@ -123,19 +123,21 @@ void runRender(const RenderOptions& options)
     WallRunOptions run = runFromOptions(options);
     const uint32_t workers = run.layout.workers();
 
-    Scene scene = loadSceneFromOptions(options.scene);
+    SceneOptions scene_options = options.scene;
+    scene_options.map_geometry = true;  // copied into shared memory, and needed here no more
+    PreparedScene scene = prepareSceneFromOptions(scene_options);
     SceneView view = scene.view();
     float aspect = float(run.layout.screenWidth()) / float(run.layout.screenHeight());
     CameraPath path = pathFromOptions(options, view, aspect);
     if (!options.save_path.empty()) saveCameraPath(path, options.save_path);
-    checkSharedMemory(run.layout, sceneSegmentBytes(view, scene.name));
+    checkSharedMemory(run.layout, sceneSegmentBytes(view, scene.scene.name));
 
     spdlog::info("{} worker(s): {}x{} wall of {}x{} tiles ({}x{} screen), balance {}, {}", workers, run.layout.rows,
                  run.layout.columns, run.layout.tile_width, run.layout.tile_height, run.layout.screenWidth(),
                  run.layout.screenHeight(), balanceModeName(run.balance.mode),
                  run.loop ? std::string("looping until Ctrl-C") : fmt::format("{} frame(s)", run.frames));
     SceneStats size = computeStats(view);
-    const std::string scene_name = scene.name;
+    const std::string scene_name = scene.scene.name;
     WallRunResult result = runWall(run, std::move(scene), path);
     if (!options.stats.empty()) writeStatsCsv(options.stats, result);
 

@@ -6,6 +6,7 @@
 
 #include "scene/replicate.h"
 #include "util/parse.h"
+#include "util/process_memory.h"
 
 namespace tessera {
 
@@ -30,14 +31,21 @@ PreparedScene prepareSceneFromOptions(const SceneOptions& options)
     policy.enabled = !options.no_cache && options.preprocess;
     policy.preprocess = options.preprocess;
     policy.dir = options.cache_dir;
+    policy.map_geometry = options.map_geometry;  // replication copies objects, never geometry
     PreparedScene prepared = prepareScene(options.spec, policy);
     if (prepared.scene.hierarchy.nodes.empty()) prepared.scene.buildHierarchy();  // not preprocessed, or no objects
     replicateScene(prepared.scene, rows, cols);
     double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    spdlog::info("scene ready in {:.2f} s: {} objects, {} meshes", seconds, prepared.scene.objects.size(), prepared.scene.meshes.size());
+    spdlog::info("scene ready in {:.2f} s: {} objects, {} meshes; {}", seconds, prepared.scene.objects.size(),
+                 prepared.scene.meshes.size(), describeMemory(processMemory()));
     return prepared;
 }
 
-Scene loadSceneFromOptions(const SceneOptions& options) { return std::move(prepareSceneFromOptions(options).scene); }
+Scene loadSceneFromOptions(const SceneOptions& options)
+{
+    SceneOptions read = options;
+    read.map_geometry = false;  // the Scene returned holds all of it
+    return std::move(prepareSceneFromOptions(read).scene);
+}
 
 }  // namespace tessera

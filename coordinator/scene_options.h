@@ -18,6 +18,9 @@ struct SceneOptions {
     std::string cache_dir;  // --cache DIR; empty: defaultSceneCacheDir()
     bool no_cache = false;  // --no-cache
     bool preprocess = true; // false: the scene as loaded, no LOD and no cache (export)
+    // A cache's geometry mapped rather than read, for a command that copies it into shared
+    // memory once and needs no copy of its own (render).
+    bool map_geometry = false;
 };
 
 // Adds --replicate to `command` (the scene itself is a positional or --scene, per command).

@@ -21,6 +21,7 @@
 #include "transport/shm_transport.h"
 #include "util/error.h"
 #include "util/image.h"
+#include "util/process_memory.h"
 #include "util/text.h"
 #include "util/time.h"
 #include "util/thread_pool.h"
@@ -188,12 +189,13 @@ std::chrono::milliseconds backoff(uint32_t level)
 
 class WallRun {
 public:
-    WallRun(const WallRunOptions& options, const SceneView& scene, const std::string& scene_name, const CameraPath& path)
+    WallRun(const WallRunOptions& options, const SceneView& scene, const std::string& scene_name, const CameraPath& path,
+            const CopiedPiece& copied = {})
         : options_(options), path_(path), workers_(options.layout.workers()), ranks_(workers_)
     {
         if (size_t removed = removeStaleSegments(); removed > 0)
             spdlog::info("cleaned up {} stale shared-memory segment(s) of an earlier run", removed);
-        createSceneSegment(scene, scene_name);
+        createSceneSegment(scene, scene_name, copied);
         createSelectionSegment();
         createExchangeSegment();
         createDisplaySegment();
@@ -272,13 +274,16 @@ private:
         return std::string(report.device_name, strnlen(report.device_name, sizeof report.device_name));
     }
 
-    void createSceneSegment(const SceneView& scene, const std::string& scene_name)
+    void createSceneSegment(const SceneView& scene, const std::string& scene_name, const CopiedPiece& copied)
     {
+        auto start = SteadyClock::now();
         size_t bytes = sceneSegmentBytes(scene, scene_name);
         std::string name = uniqueSegmentName("scene");
         scene_.emplace(owner_segments_.create(name, bytes));
-        writeSceneSegment(scene_->data(), scene_->size(), scene, scene_name);
-        spdlog::info("scene in shared memory: {:.1f} MiB ({})", double(bytes) / (1 << 20), name);
+        double reserve_s = secondsSince(start);
+        writeSceneSegment(scene_->data(), scene_->size(), scene, scene_name, copied);
+        spdlog::info("scene in shared memory: {:.1f} MiB ({}) in {:.2f} s (reserved in {:.2f} s); {}", double(bytes) / (1 << 20), name,
+                     secondsSince(start), reserve_s, describeMemory(processMemory()));
     }
 
     // The frames' LOD selections, made here once a frame for every worker.
@@ -796,13 +801,19 @@ WallRunResult runWall(const WallRunOptions& options, const SceneView& scene, con
     return runToEnd(run);
 }
 
-WallRunResult runWall(const WallRunOptions& options, Scene&& scene, const CameraPath& path)
+WallRunResult runWall(const WallRunOptions& options, PreparedScene&& scene, const CameraPath& path)
 {
     SignalGuard signals;
     std::optional<WallRun> run;
     {
-        Scene owned = std::move(scene);
-        run.emplace(options, owned.view(), owned.name, path);
+        PreparedScene owned = std::move(scene);
+        auto copied = [&owned](std::span<const std::byte> piece) {
+            if (!owned.mapped) return;
+            const MappedFile& file = owned.mapped->file;
+            const auto* begin = reinterpret_cast<const std::byte*>(file.bytes().data());
+            if (piece.data() >= begin && piece.data() < begin + file.size()) file.release(uint64_t(piece.data() - begin), piece.size());
+        };
+        run.emplace(options, owned.view(), owned.scene.name, path, copied);
     }  // the workers read the scene segment: the coordinator's own copy is freed here
     return runToEnd(*run);
 }

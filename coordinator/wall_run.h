@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "balance/balancer.h"
+#include "cache/cached_scene.h"
 #include "lod/lod_selection.h"
 #include "scene/camera_path.h"
 #include "scene/scene.h"
@@ -92,7 +93,8 @@ struct WallRunResult {
 WallRunResult runWall(const WallRunOptions& options, const SceneView& scene, const std::string& scene_name,
                       const CameraPath& path);
 // The same, taking the scene: once it is in shared memory the coordinator frees its own copy,
-// so that a scene of gigabytes is held once and not twice.
-WallRunResult runWall(const WallRunOptions& options, Scene&& scene, const CameraPath& path);
+// so that a scene of gigabytes is held once and not twice. A scene whose arrays are mapped
+// from its cache lets their pages go as they are copied.
+WallRunResult runWall(const WallRunOptions& options, PreparedScene&& scene, const CameraPath& path);
 
 }  // namespace tessera

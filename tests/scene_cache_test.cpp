@@ -240,6 +240,46 @@ TEST(SceneCacheFormat, AFailedWriteIsOneLineAndLeavesTheOldCacheAlone)
     EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), std::filesystem::directory_iterator()), 1);
 }
 
+TEST(SceneCacheFormat, AMappedCacheShowsTheSceneItWouldRead)
+{
+    ScopedTempDir dir("cache-mapped");
+    Scene scene = test::randomScene(60, 9);
+    addSyntheticLod(scene);
+    scene.buildHierarchy();
+    writeSceneCache(dir / "m.tcache", scene, "random:60", 7);
+    SceneCacheRead read = readSceneCache(dir / "m.tcache", 7);
+    SceneCacheRead mapped = mapSceneCache(dir / "m.tcache", 7);
+    ASSERT_TRUE(read.ok()) << read.error;
+    ASSERT_TRUE(mapped.ok()) << mapped.error;
+    ASSERT_TRUE(mapped.mapped.has_value());
+    // The geometry is not copied: the Scene holds the rest, the views the arrays.
+    EXPECT_TRUE(mapped.scene.vertices.empty() && mapped.scene.indices.empty() && mapped.scene.lod_steps.empty());
+    SceneView a = read.view(), b = mapped.view();
+    auto same = [](auto x, auto y, const char* what) {
+        ASSERT_EQ(x.size(), y.size()) << what;
+        if (!x.empty()) {  // memcmp takes no null pointer, even for no bytes
+            EXPECT_EQ(std::memcmp(x.data(), y.data(), x.size_bytes()), 0) << what;
+        }
+    };
+    same(a.vertices, b.vertices, "vertices");
+    same(a.indices, b.indices, "indices");
+    same(a.meshes, b.meshes, "meshes");
+    same(a.objects, b.objects, "objects");
+    same(a.collapse_to, b.collapse_to, "collapse_to");
+    same(a.lod_steps, b.lod_steps, "lod_steps");
+    same(a.hierarchy.nodes, b.hierarchy.nodes, "hierarchy nodes");
+    same(a.hierarchy.slots, b.hierarchy.slots, "hierarchy slots");
+    same(a.hierarchy.copy_offsets, b.hierarchy.copy_offsets, "copy offsets");
+    EXPECT_EQ(a.hierarchy.block_objects, b.hierarchy.block_objects);
+    EXPECT_EQ(mapped.scene.name, read.scene.name);
+    // Moved, it still shows the same pages.
+    SceneCacheRead moved = std::move(mapped);
+    EXPECT_EQ(moved.view().vertices.data(), b.vertices.data());
+    EXPECT_EQ(mapSceneCache(dir / "m.tcache", 8).status, SceneCacheStatus::stale);
+    EXPECT_EQ(mapSceneCache(dir / "none.tcache").status, SceneCacheStatus::missing);
+    EXPECT_EQ(mapSceneCache(dir.path()).status, SceneCacheStatus::unreadable);
+}
+
 TEST(SceneCacheFormat, SectionsArePageAlignedAndTheHeaderDescribesTheFile)
 {
     CacheBytes c = encodeTiny(true);
@@ -524,6 +564,37 @@ TEST(SceneCacheCorruption, SealedSceneLiesAreCaughtByTheSceneChecks)
         m.min_vertex_count = 5;
         d.setElement(K::meshes, 0, m);
         expectRejected(d.decode(), "min_vertex_count 5 outside");
+    }
+}
+
+TEST(SceneCacheCorruption, AMappedCacheIsRefusedAsAReadOneIs)
+{
+    // The same file, damaged anywhere, truncated anywhere: mapping it refuses it with the
+    // reader's own line, and hands out nothing.
+    ScopedTempDir dir("cache-mapped-damage");
+    const CacheBytes c = encodeTiny(true);
+    auto path = dir / "x.tcache";
+    auto expectSame = [&](std::span<const std::byte> bytes, const std::string& what) {
+        writeBytes(path, bytes);
+        SceneCacheRead read = readSceneCache(path), mapped = mapSceneCache(path);
+        EXPECT_FALSE(read.ok()) << what;
+        EXPECT_EQ(mapped.status, read.status) << what;
+        EXPECT_EQ(mapped.error, read.error) << what;
+        EXPECT_FALSE(mapped.mapped.has_value()) << what;
+        EXPECT_TRUE(mapped.scene.objects.empty()) << what;
+    };
+    for (size_t i = 0; i < kSceneCacheSectionCount; ++i) {
+        SceneCacheSection s = c.entry(i);
+        for (uint64_t at = s.offset; at < s.offset + s.bytes; at += 7) {
+            CacheBytes damaged = c;
+            damaged.bytes[at] ^= std::byte{0x04};
+            expectSame(damaged.bytes, fmt::format("byte {} of section {}", at, s.kind));
+            if (::testing::Test::HasFailure()) return;
+        }
+    }
+    for (size_t length = 0; length < c.bytes.size(); length += 509) {
+        expectSame(std::span(c.bytes).first(length), fmt::format("cut at {}", length));
+        if (::testing::Test::HasFailure()) return;
     }
 }
 

@@ -67,11 +67,14 @@ PreparedScene prepareScene(const std::string& spec, const SceneCachePolicy& poli
     SceneSpec what = parseSceneSpec(spec);
     auto start = std::chrono::steady_clock::now();
     if (what.format == SceneFormat::cache) {
-        SceneCacheInfo info;
-        out.scene = loadSceneCache(what.file, &info);
+        SceneCacheRead read = policy.map_geometry ? mapSceneCache(what.file) : readSceneCache(what.file);
+        if (!read.ok()) throw InputError(read.error);
+        out.scene = std::move(read.scene);
+        out.mapped = std::move(read.mapped);
         out.origin = SceneOrigin::cache_named;
         out.cache = what.file;
-        out.note = info.source;
+        out.note = read.info.source;
+        const SceneCacheInfo& info = read.info;
         spdlog::info("using cache {} (built from {}) in {:.2f} s", what.file.string(), info.source, secondsSince(start));
         return out;
     }
@@ -90,9 +93,10 @@ PreparedScene prepareScene(const std::string& spec, const SceneCachePolicy& poli
 
     uint64_t hash = sceneInputHash(spec);
     std::filesystem::path path = sceneCachePath(dir, hash);
-    SceneCacheRead read = readSceneCache(path, hash);
+    SceneCacheRead read = policy.map_geometry ? mapSceneCache(path, hash) : readSceneCache(path, hash);
     if (read.ok()) {
         out.scene = std::move(read.scene);
+        out.mapped = std::move(read.mapped);
         out.scene.name = spec;  // the cache may have been built from a copy elsewhere
         out.origin = SceneOrigin::cache_used;
         out.cache = path;

@@ -14,8 +14,10 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 
+#include "cache/scene_cache.h"
 #include "scene/scene.h"
 
 namespace tessera {
@@ -25,6 +27,7 @@ struct SceneCachePolicy {
     bool preprocess = true;         // false (with enabled false): the scene as loaded
     std::filesystem::path dir;      // empty: defaultSceneCacheDir()
     uint32_t threads = 0;           // for preprocessing; 0: every core
+    bool map_geometry = false;      // a cache found or named: map its geometry (mapSceneCache), not read it
 };
 
 enum class SceneOrigin {
@@ -36,11 +39,14 @@ enum class SceneOrigin {
 };
 
 struct PreparedScene {
-    Scene scene;
+    Scene scene;                    // less its geometry and LOD arrays when `mapped` holds them
+    std::optional<MappedGeometry> mapped;
     SceneOrigin origin = SceneOrigin::preprocessed;
     std::filesystem::path cache;  // the cache read or written; empty if none
     std::string note;             // why no cache was written, why one was rebuilt, or what a
                                   // cache named as the scene was built from
+
+    SceneView view() const { return mapped ? mapped->view(scene) : scene.view(); }
 };
 
 // $TESSERA_CACHE_DIR, else $XDG_CACHE_HOME/tessera (when absolute), else $HOME/.cache/tessera;

@@ -255,8 +255,10 @@ int openRegular(const std::filesystem::path& path, uint64_t& size, std::string& 
 
 class Reader {
 public:
-    Reader(ByteSource& source, const std::string& label, std::optional<uint64_t> expected)
-        : source_(source), label_(label), expected_(expected)
+    // With `mapping` (whose bytes `source` reads), the geometry and LOD arrays are checked
+    // where they lie in it instead of being read (mapSceneCache).
+    Reader(ByteSource& source, const std::string& label, std::optional<uint64_t> expected, const MappedFile* mapping = nullptr)
+        : source_(source), label_(label), expected_(expected), mapping_(mapping)
     {
     }
 
@@ -267,7 +269,9 @@ public:
             result_.status = SceneCacheStatus::ok;
         } catch (const Problem&) {
             result_.scene = Scene();
+            result_.mapped.reset();
         }
+        if (mapping_) mapping_->release();  // what checking read; the caller reads again what it needs
         return std::move(result_);
     }
 
@@ -455,6 +459,18 @@ private:
         return loadSection(slot, out.data());
     }
 
+    // A section checked where it lies in the mapping; the pages read for it are let go.
+    template <typename T>
+    SectionProblem viewArray(size_t slot, std::span<const T>& out) const
+    {
+        const SceneCacheSection& s = sections_[slot];
+        const auto* at = reinterpret_cast<const std::byte*>(mapping_->bytes().data()) + s.offset;  // inside: checkSections
+        out = std::span<const T>(reinterpret_cast<const T*>(at), size_t(s.count));  // 4096-aligned in a page-aligned mapping
+        bool intact = checksumOf(at, size_t(s.bytes)) == s.checksum;
+        mapping_->release(s.offset, s.bytes);
+        return intact ? SectionProblem::none : SectionProblem::checksum;
+    }
+
     void check(size_t slot, SectionProblem problem)
     {
         if (problem == SectionProblem::read_error)
@@ -469,10 +485,17 @@ private:
         // The vertices, usually the largest section, are read on a second thread beside the
         // rest: most of a large load is the kernel clearing fresh pages, which then runs on
         // two cores.
+        if (mapping_) {
+            MappedGeometry& g = result_.mapped.emplace();
+            check(kVertices, viewArray(kVertices, g.vertices));
+            check(kIndices, viewArray(kIndices, g.indices));
+            check(kCollapseTo, viewArray(kCollapseTo, g.collapse_to));
+            check(kLodSteps, viewArray(kLodSteps, g.lod_steps));
+        }
         SectionProblem vertex_problem = SectionProblem::none;
         std::exception_ptr vertex_error;
         std::thread helper;
-        if (sections_[kVertices].bytes >= kParallelBytes) {
+        if (!mapping_ && sections_[kVertices].bytes >= kParallelBytes) {
             try {
                 helper = std::thread([&] {
                     try {
@@ -497,10 +520,12 @@ private:
         check(kName, loadSection(kName, scene.name.data()));
         check(kMeshes, loadArray(kMeshes, scene.meshes));
         check(kObjects, loadArray(kObjects, scene.objects));
-        if (!vertices_apart) check(kVertices, loadArray(kVertices, scene.vertices));
-        check(kIndices, loadArray(kIndices, scene.indices));
-        check(kCollapseTo, loadArray(kCollapseTo, scene.collapse_to));
-        check(kLodSteps, loadArray(kLodSteps, scene.lod_steps));
+        if (!mapping_) {
+            if (!vertices_apart) check(kVertices, loadArray(kVertices, scene.vertices));
+            check(kIndices, loadArray(kIndices, scene.indices));
+            check(kCollapseTo, loadArray(kCollapseTo, scene.collapse_to));
+            check(kLodSteps, loadArray(kLodSteps, scene.lod_steps));
+        }
         check(kHierarchyNodes, loadArray(kHierarchyNodes, scene.hierarchy.nodes));
         check(kHierarchySlots, loadArray(kHierarchySlots, scene.hierarchy.slots));
         // The proxies are the objects after the block, one per node that names one.
@@ -528,7 +553,7 @@ private:
     // numbers; then the scene's and the LOD's own invariants (LOD chains that would not end).
     void checkScene()
     {
-        const Scene& scene = result_.scene;
+        const SceneView scene = result_.view();
         for (size_t m = 0; m < scene.meshes.size(); ++m) {
             const Mesh& mesh = scene.meshes[m];
             if (mesh.first_vertex > scene.vertices.size() || mesh.vertex_count > scene.vertices.size() - mesh.first_vertex ||
@@ -546,8 +571,8 @@ private:
         // Both report "SOURCE: problem"; with an empty source the problem is what is left.
         try {
             validateScene(scene, "");
-            validateLod(scene.view(), "");
-            validateHierarchy(scene.hierarchy.view(), scene.objects, "");
+            validateLod(scene, "");
+            validateHierarchy(scene.hierarchy, scene.objects, "");
         } catch (const InputError& e) {
             std::string what = e.what();
             if (what.starts_with(": ")) what.erase(0, 2);
@@ -558,6 +583,7 @@ private:
     ByteSource& source_;
     const std::string& label_;
     std::optional<uint64_t> expected_;
+    const MappedFile* mapping_;
     SceneCacheRead result_;
     SceneCacheHeader header_{};
     uint64_t metadata_end_ = 0;
@@ -724,6 +750,28 @@ uint64_t writeSceneCache(const std::filesystem::path& path, const Scene& scene, 
     return e.header.total_bytes;
 }
 
+namespace {
+
+SceneCacheRead cannotRead(const std::string& label, const std::string& error, bool missing)
+{
+    SceneCacheRead out;
+    out.status = missing ? SceneCacheStatus::missing : SceneCacheStatus::unreadable;
+    out.error = fmt::format("tessera-cache {}: cannot read: {}", label, error);
+    return out;
+}
+
+}  // namespace
+
+SceneView MappedGeometry::view(const Scene& scene) const
+{
+    SceneView v = scene.view();
+    v.vertices = vertices;
+    v.indices = indices;
+    v.collapse_to = collapse_to;
+    v.lod_steps = lod_steps;
+    return v;
+}
+
 SceneCacheRead readSceneCache(const std::filesystem::path& path, std::optional<uint64_t> expected_input_hash)
 {
     std::string label = path.string();
@@ -731,15 +779,27 @@ SceneCacheRead readSceneCache(const std::filesystem::path& path, std::optional<u
     std::string error;
     bool missing = false;
     int fd = openRegular(path, size, error, missing);
-    if (fd < 0) {
-        SceneCacheRead out;
-        out.status = missing ? SceneCacheStatus::missing : SceneCacheStatus::unreadable;
-        out.error = fmt::format("tessera-cache {}: cannot read: {}", label, error);
-        return out;
-    }
+    if (fd < 0) return cannotRead(label, error, missing);
     ::posix_fadvise(fd, 0, 0, POSIX_FADV_SEQUENTIAL);
     FileSource file(fd, size);
     return Reader(file, label, expected_input_hash).run();
+}
+
+SceneCacheRead mapSceneCache(const std::filesystem::path& path, std::optional<uint64_t> expected_input_hash)
+{
+    std::string label = path.string();
+    uint64_t size = 0;
+    std::string error;
+    bool missing = false;
+    int fd = openRegular(path, size, error, missing);
+    if (fd < 0) return cannotRead(label, error, missing);
+    ::close(fd);
+    std::optional<MappedFile> mapping = MappedFile::open(path, error);
+    if (!mapping) return cannotRead(label, error, false);
+    MemorySource bytes(std::as_bytes(mapping->bytes()));
+    SceneCacheRead out = Reader(bytes, label, expected_input_hash, &*mapping).run();
+    if (out.ok()) out.mapped->file = std::move(*mapping);  // the views stay: the mapping does not move
+    return out;
 }
 
 SceneCacheRead decodeSceneCache(std::span<const std::byte> bytes, const std::string& label, std::optional<uint64_t> expected_input_hash)

@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "scene/scene.h"
+#include "util/mapped_file.h"
 
 namespace tessera {
 
@@ -145,18 +146,38 @@ struct SceneCacheInfo {
     std::string source;  // the spec it was built from
 };
 
+// The geometry and LOD arrays of a cache that was mapped rather than read (mapSceneCache):
+// views into the file's pages, which the kernel reads as they are used and may drop again.
+struct MappedGeometry {
+    MappedFile file;
+    std::span<const Vertex> vertices;
+    std::span<const uint32_t> indices;
+    std::span<const uint32_t> collapse_to;
+    std::span<const LodStep> lod_steps;
+
+    // `scene` (which holds none of these arrays) with them.
+    SceneView view(const Scene& scene) const;
+};
+
 struct SceneCacheRead {
     SceneCacheStatus status = SceneCacheStatus::missing;
     std::string error;  // one line, "tessera-cache FILE: problem", unless ok
-    Scene scene;        // the whole scene when ok, else empty
+    Scene scene;        // the whole scene when ok (less the mapped arrays), else empty
+    std::optional<MappedGeometry> mapped;  // mapSceneCache: the arrays `scene` does not hold
     SceneCacheInfo info;
 
     bool ok() const { return status == SceneCacheStatus::ok; }
+    SceneView view() const { return mapped ? mapped->view(scene) : scene.view(); }
 };
 
 // Reads and validates the cache at `path`. With `expected_input_hash`, a cache of any other
 // input is `stale`. Never throws for anything the file contains (std::bad_alloc aside).
 SceneCacheRead readSceneCache(const std::filesystem::path& path, std::optional<uint64_t> expected_input_hash = std::nullopt);
+
+// The same, but the geometry and LOD arrays (most of a large cache) are mapped, not copied:
+// checked in place, they are in `mapped`, and the pages read to check them are let go again.
+// For copying a large cache into shared memory without holding it twice.
+SceneCacheRead mapSceneCache(const std::filesystem::path& path, std::optional<uint64_t> expected_input_hash = std::nullopt);
 
 // The same for a cache held in memory; `label` names it in errors.
 SceneCacheRead decodeSceneCache(std::span<const std::byte> bytes, const std::string& label,

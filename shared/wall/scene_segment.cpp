@@ -1,5 +1,6 @@
 #include "wall/scene_segment.h"
 
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 #include <type_traits>
@@ -81,7 +82,7 @@ std::span<const T> spanOf(const std::byte* base, size_t bytes, const Range& r, c
 
 size_t sceneSegmentBytes(const SceneView& scene, const std::string& name) { return layoutFor(scene, name).total; }
 
-void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const std::string& name)
+void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const std::string& name, const CopiedPiece& copied)
 {
     Layout l = layoutFor(scene, name);
     if (bytes < l.total) throw std::logic_error("writeSceneSegment: block too small");
@@ -93,7 +94,13 @@ void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const
     std::memcpy(base, &header, sizeof header);
     // memcpy from an empty vector's null data() is undefined even for 0 bytes.
     auto copy = [&](const Range& r, const void* data, size_t size) {
-        if (size > 0) std::memcpy(base + r.offset, data, size);
+        constexpr size_t kPiece = size_t{64} << 20;
+        const auto* from = static_cast<const std::byte*>(data);
+        for (size_t done = 0; done < size; done += kPiece) {
+            size_t n = std::min(kPiece, size - done);
+            std::memcpy(base + r.offset + done, from + done, n);
+            if (copied) copied(std::span<const std::byte>(from + done, n));
+        }
     };
     copy(l.name, name.data(), name.size());
     copy(l.vertices, scene.vertices.data(), scene.vertices.size_bytes());

@@ -6,6 +6,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <span>
 #include <string>
 
 #include "scene/scene.h"
@@ -16,8 +18,13 @@ namespace tessera {
 // hierarchy, each array 64-byte aligned).
 size_t sceneSegmentBytes(const SceneView& scene, const std::string& name);
 
+// Told of each piece of a scene's arrays once it is in the block, so that a source mapped
+// from a file can let its pages go (the block would otherwise be held twice).
+using CopiedPiece = std::function<void(std::span<const std::byte>)>;
+
 // Writes `scene` into `memory` (at least sceneSegmentBytes bytes, 64-byte aligned).
-void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const std::string& name);
+void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const std::string& name,
+                       const CopiedPiece& copied = {});
 
 struct MappedScene {
     SceneView view;     // spans into the block
