@@ -56,17 +56,16 @@ Scene tinyScene(bool lod)
 }
 
 template <typename T>
-void expectSameBytes(const std::vector<T>& a, const std::vector<T>& b, const char* what)
+void expectSameBytes(std::span<const T> a, std::span<const T> b, const char* what)
 {
     ASSERT_EQ(a.size(), b.size()) << what;
     if (!a.empty()) {  // memcmp takes no null pointer, even for no bytes
-        EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(T)), 0) << what;
+        EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size_bytes()), 0) << what;
     }
 }
 
-void expectBitExact(const Scene& a, const Scene& b)
+void expectBitExact(const SceneView& a, const SceneView& b)
 {
-    EXPECT_EQ(a.name, b.name);
     expectSameBytes(a.vertices, b.vertices, "vertices");
     expectSameBytes(a.indices, b.indices, "indices");
     expectSameBytes(a.meshes, b.meshes, "meshes");
@@ -75,9 +74,16 @@ void expectBitExact(const Scene& a, const Scene& b)
     expectSameBytes(a.lod_steps, b.lod_steps, "lod_steps");
     expectSameBytes(a.hierarchy.nodes, b.hierarchy.nodes, "hierarchy nodes");
     expectSameBytes(a.hierarchy.slots, b.hierarchy.slots, "hierarchy slots");
+    expectSameBytes(a.hierarchy.copy_offsets, b.hierarchy.copy_offsets, "copy offsets");
     if (!a.hierarchy.nodes.empty()) {
         EXPECT_EQ(a.hierarchy.block_objects, b.hierarchy.block_objects);
     }
+}
+
+void expectBitExact(const Scene& a, const Scene& b)
+{
+    EXPECT_EQ(a.name, b.name);
+    expectBitExact(a.view(), b.view());
 }
 
 // A cache in memory that tests take apart: header and table fields are patched through copies
@@ -254,23 +260,8 @@ TEST(SceneCacheFormat, AMappedCacheShowsTheSceneItWouldRead)
     ASSERT_TRUE(mapped.mapped.has_value());
     // The geometry is not copied: the Scene holds the rest, the views the arrays.
     EXPECT_TRUE(mapped.scene.vertices.empty() && mapped.scene.indices.empty() && mapped.scene.lod_steps.empty());
-    SceneView a = read.view(), b = mapped.view();
-    auto same = [](auto x, auto y, const char* what) {
-        ASSERT_EQ(x.size(), y.size()) << what;
-        if (!x.empty()) {  // memcmp takes no null pointer, even for no bytes
-            EXPECT_EQ(std::memcmp(x.data(), y.data(), x.size_bytes()), 0) << what;
-        }
-    };
-    same(a.vertices, b.vertices, "vertices");
-    same(a.indices, b.indices, "indices");
-    same(a.meshes, b.meshes, "meshes");
-    same(a.objects, b.objects, "objects");
-    same(a.collapse_to, b.collapse_to, "collapse_to");
-    same(a.lod_steps, b.lod_steps, "lod_steps");
-    same(a.hierarchy.nodes, b.hierarchy.nodes, "hierarchy nodes");
-    same(a.hierarchy.slots, b.hierarchy.slots, "hierarchy slots");
-    same(a.hierarchy.copy_offsets, b.hierarchy.copy_offsets, "copy offsets");
-    EXPECT_EQ(a.hierarchy.block_objects, b.hierarchy.block_objects);
+    SceneView b = mapped.view();
+    expectBitExact(read.view(), b);
     EXPECT_EQ(mapped.scene.name, read.scene.name);
     // Moved, it still shows the same pages.
     SceneCacheRead moved = std::move(mapped);

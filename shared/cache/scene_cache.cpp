@@ -772,7 +772,11 @@ SceneView MappedGeometry::view(const Scene& scene) const
     return v;
 }
 
-SceneCacheRead readSceneCache(const std::filesystem::path& path, std::optional<uint64_t> expected_input_hash)
+namespace {
+
+// Opens the cache at `path` as a regular file and hands `read` its descriptor, size and label.
+template <typename Read>
+SceneCacheRead readOpened(const std::filesystem::path& path, Read&& read)
 {
     std::string label = path.string();
     uint64_t size = 0;
@@ -780,26 +784,32 @@ SceneCacheRead readSceneCache(const std::filesystem::path& path, std::optional<u
     bool missing = false;
     int fd = openRegular(path, size, error, missing);
     if (fd < 0) return cannotRead(label, error, missing);
-    ::posix_fadvise(fd, 0, 0, POSIX_FADV_SEQUENTIAL);
-    FileSource file(fd, size);
-    return Reader(file, label, expected_input_hash).run();
+    return read(fd, size, label);
+}
+
+}  // namespace
+
+SceneCacheRead readSceneCache(const std::filesystem::path& path, std::optional<uint64_t> expected_input_hash)
+{
+    return readOpened(path, [&](int fd, uint64_t size, const std::string& label) {
+        ::posix_fadvise(fd, 0, 0, POSIX_FADV_SEQUENTIAL);
+        FileSource file(fd, size);  // closes fd
+        return Reader(file, label, expected_input_hash).run();
+    });
 }
 
 SceneCacheRead mapSceneCache(const std::filesystem::path& path, std::optional<uint64_t> expected_input_hash)
 {
-    std::string label = path.string();
-    uint64_t size = 0;
-    std::string error;
-    bool missing = false;
-    int fd = openRegular(path, size, error, missing);
-    if (fd < 0) return cannotRead(label, error, missing);
-    ::close(fd);
-    std::optional<MappedFile> mapping = MappedFile::open(path, error);
-    if (!mapping) return cannotRead(label, error, false);
-    MemorySource bytes(std::as_bytes(mapping->bytes()));
-    SceneCacheRead out = Reader(bytes, label, expected_input_hash, &*mapping).run();
-    if (out.ok()) out.mapped->file = std::move(*mapping);  // the views stay: the mapping does not move
-    return out;
+    return readOpened(path, [&](int fd, uint64_t size, const std::string& label) {
+        std::string error;
+        std::optional<MappedFile> mapping = MappedFile::map(fd, size, error);
+        ::close(fd);  // the mapping keeps the file
+        if (!mapping) return cannotRead(label, error, false);
+        MemorySource bytes(std::as_bytes(mapping->bytes()));
+        SceneCacheRead out = Reader(bytes, label, expected_input_hash, &*mapping).run();
+        if (out.ok()) out.mapped->file = std::move(*mapping);  // the views stay: the mapping does not move
+        return out;
+    });
 }
 
 SceneCacheRead decodeSceneCache(std::span<const std::byte> bytes, const std::string& label, std::optional<uint64_t> expected_input_hash)

@@ -19,21 +19,26 @@ std::optional<MappedFile> MappedFile::open(const std::filesystem::path& path, st
     std::ifstream checked;
     uint64_t size = 0;
     if (!openRegularFile(path, checked, size, error)) return std::nullopt;
-    if (size == 0) return MappedFile(nullptr, 0);
-    if (size > SIZE_MAX) {
-        error = "too large to map";
-        return std::nullopt;
-    }
     int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) {
         error = std::strerror(errno);
         return std::nullopt;
     }
-    void* data = ::mmap(nullptr, size_t(size), PROT_READ, MAP_PRIVATE, fd, 0);
-    int saved = errno;
+    std::optional<MappedFile> mapped = map(fd, size, error);
     ::close(fd);  // the mapping keeps the file
+    return mapped;
+}
+
+std::optional<MappedFile> MappedFile::map(int fd, uint64_t size, std::string& error)
+{
+    if (size == 0) return MappedFile(nullptr, 0);
+    if (size > SIZE_MAX) {
+        error = "too large to map";
+        return std::nullopt;
+    }
+    void* data = ::mmap(nullptr, size_t(size), PROT_READ, MAP_PRIVATE, fd, 0);
     if (data == MAP_FAILED) {
-        error = std::string("cannot map: ") + std::strerror(saved);
+        error = std::string("cannot map: ") + std::strerror(errno);
         return std::nullopt;
     }
     // Loaders read accessors roughly in file order.

@@ -20,6 +20,9 @@ public:
     // Maps the whole of `path`, a regular file (openRegularFile's rules). On failure returns
     // nothing with `error` saying why. An empty file maps to an empty span.
     static std::optional<MappedFile> open(const std::filesystem::path& path, std::string& error);
+    // Maps the first `size` bytes of `fd`, a regular file opened for reading (which the caller
+    // still closes; the mapping does not need it).
+    static std::optional<MappedFile> map(int fd, uint64_t size, std::string& error);
 
     MappedFile() = default;  // maps nothing
     MappedFile(MappedFile&& other) noexcept;
