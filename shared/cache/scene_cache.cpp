@@ -482,9 +482,6 @@ private:
     void readSections()
     {
         Scene& scene = result_.scene;
-        // The vertices, usually the largest section, are read on a second thread beside the
-        // rest: most of a large load is the kernel clearing fresh pages, which then runs on
-        // two cores.
         if (mapping_) {
             MappedGeometry& g = result_.mapped.emplace();
             check(kVertices, viewArray(kVertices, g.vertices));
@@ -492,6 +489,9 @@ private:
             check(kCollapseTo, viewArray(kCollapseTo, g.collapse_to));
             check(kLodSteps, viewArray(kLodSteps, g.lod_steps));
         }
+        // The vertices, usually the largest section, are read on a second thread beside the
+        // rest: most of a large load is the kernel clearing fresh pages, which then runs on
+        // two cores.
         SectionProblem vertex_problem = SectionProblem::none;
         std::exception_ptr vertex_error;
         std::thread helper;
@@ -750,18 +750,6 @@ uint64_t writeSceneCache(const std::filesystem::path& path, const Scene& scene, 
     return e.header.total_bytes;
 }
 
-namespace {
-
-SceneCacheRead cannotRead(const std::string& label, const std::string& error, bool missing)
-{
-    SceneCacheRead out;
-    out.status = missing ? SceneCacheStatus::missing : SceneCacheStatus::unreadable;
-    out.error = fmt::format("tessera-cache {}: cannot read: {}", label, error);
-    return out;
-}
-
-}  // namespace
-
 SceneView MappedGeometry::view(const Scene& scene) const
 {
     SceneView v = scene.view();
@@ -773,6 +761,14 @@ SceneView MappedGeometry::view(const Scene& scene) const
 }
 
 namespace {
+
+SceneCacheRead cannotRead(const std::string& label, const std::string& error, bool missing)
+{
+    SceneCacheRead out;
+    out.status = missing ? SceneCacheStatus::missing : SceneCacheStatus::unreadable;
+    out.error = fmt::format("tessera-cache {}: cannot read: {}", label, error);
+    return out;
+}
 
 // Opens the cache at `path` as a regular file and hands `read` its descriptor, size and label.
 template <typename Read>
