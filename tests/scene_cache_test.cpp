@@ -891,5 +891,30 @@ TEST(SceneCacheCli, RenderDrawsACacheNamedAsTheScene)
     EXPECT_NE(run.out.find("wrote 1 wall image"), std::string::npos) << run.out;
 }
 
+TEST(SceneCacheCli, ACacheRenderedFromItsMappingDrawsWhatTheSceneInMemoryDraws)
+{
+    // render maps a cache's geometry (mapSceneCache); --no-cache prepares the same scene in
+    // memory. Alone and replicated, on a wall of two workers, the pictures are the same bytes.
+    ScopedTempDir dir("cache-cli-mapped");
+    auto cache = dir / "p.tcache";
+    ASSERT_EQ(runTessera({"--log-level", "off", "prep", "plant:20K", "-o", cache.string()}).exit_code, 0);
+    for (const char* replicate : {"1x1", "2x1"}) {
+        SCOPED_TRACE(replicate);
+        auto render = [&](const std::string& scene, const std::string& out, bool no_cache) {
+            std::vector<std::string> args{"--log-level", "warn", "render", "--scene", scene,     "--replicate", replicate,
+                                          "--wall",      "1x2",  "--tile", "64x48",  "--frames", "3",
+                                          "--out",       (dir / out).string()};
+            if (no_cache) args.push_back("--no-cache");
+            ProcessResult run = runTessera(args);
+            EXPECT_EQ(run.exit_code, 0) << run.err;
+            return readBytes(dir / out / "wall-0002.png");
+        };
+        std::vector<std::byte> mapped = render(cache.string(), std::string("mapped-") + replicate, false);
+        std::vector<std::byte> in_memory = render("plant:20K", std::string("memory-") + replicate, true);
+        ASSERT_FALSE(mapped.empty());
+        EXPECT_EQ(mapped, in_memory);
+    }
+}
+
 }  // namespace
 }  // namespace tessera
