@@ -808,10 +808,7 @@ WallRunResult runWall(const WallRunOptions& options, PreparedScene&& scene, cons
     {
         PreparedScene owned = std::move(scene);
         auto copied = [&owned](std::span<const std::byte> piece) {
-            if (!owned.mapped) return;
-            const MappedFile& file = owned.mapped->file;
-            const auto* begin = reinterpret_cast<const std::byte*>(file.bytes().data());
-            if (piece.data() >= begin && piece.data() < begin + file.size()) file.release(uint64_t(piece.data() - begin), piece.size());
+            if (owned.mapped) owned.mapped->file.release(piece);
         };
         run.emplace(options, owned.view(), owned.scene.name, path, copied);
     }  // the workers read the scene segment: the coordinator's own copy is freed here

@@ -112,10 +112,12 @@ TEST(MappedFile, ShowsTheFileAndKeepsItAfterItsPagesAreLetGo)
     ASSERT_TRUE(file) << error;
     ASSERT_EQ(file->size(), bytes.size());
     EXPECT_EQ(std::memcmp(file->bytes().data(), bytes.data(), bytes.size()), 0);
-    // Ranges that start and end inside pages, past the end, and the whole: nothing is lost.
-    file->release(100, 5000);
-    file->release(bytes.size() - 10, 1000);
-    file->release(bytes.size() + 10, 10);
+    // Pieces that start and end inside pages, run past the end or lie elsewhere, and the
+    // whole: nothing is lost.
+    std::span<const std::byte> all = std::as_bytes(file->bytes());
+    file->release(all.subspan(100, 5000));
+    file->release(std::span<const std::byte>(all.data() + all.size() - 10, 1000));
+    file->release(std::as_bytes(std::span<const unsigned char>(bytes)));
     EXPECT_EQ(std::memcmp(file->bytes().data(), bytes.data(), bytes.size()), 0);
     file->release();
     EXPECT_EQ(std::memcmp(file->bytes().data(), bytes.data(), bytes.size()), 0);

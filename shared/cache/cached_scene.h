@@ -46,7 +46,7 @@ struct PreparedScene {
     std::string note;             // why no cache was written, why one was rebuilt, or what a
                                   // cache named as the scene was built from
 
-    SceneView view() const { return mapped ? mapped->view(scene) : scene.view(); }
+    SceneView view() const { return viewWith(scene, mapped); }
 };
 
 // $TESSERA_CACHE_DIR, else $XDG_CACHE_HOME/tessera (when absolute), else $HOME/.cache/tessera;

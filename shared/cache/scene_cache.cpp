@@ -271,7 +271,9 @@ public:
             result_.scene = Scene();
             result_.mapped.reset();
         }
-        if (mapping_) mapping_->release();  // what checking read; the caller reads again what it needs
+        // What the checks read (checkScene reads every page again, so letting sections go one
+        // by one would only read them twice); the caller reads again what it needs.
+        if (mapping_) mapping_->release();
         return std::move(result_);
     }
 
@@ -459,16 +461,14 @@ private:
         return loadSection(slot, out.data());
     }
 
-    // A section checked where it lies in the mapping; the pages read for it are let go.
+    // A section checked where it lies in the mapping.
     template <typename T>
     SectionProblem viewArray(size_t slot, std::span<const T>& out) const
     {
         const SceneCacheSection& s = sections_[slot];
         const auto* at = reinterpret_cast<const std::byte*>(mapping_->bytes().data()) + s.offset;  // inside: checkSections
         out = std::span<const T>(reinterpret_cast<const T*>(at), size_t(s.count));  // 4096-aligned in a page-aligned mapping
-        bool intact = checksumOf(at, size_t(s.bytes)) == s.checksum;
-        mapping_->release(s.offset, s.bytes);
-        return intact ? SectionProblem::none : SectionProblem::checksum;
+        return checksumOf(at, size_t(s.bytes)) == s.checksum ? SectionProblem::none : SectionProblem::checksum;
     }
 
     void check(size_t slot, SectionProblem problem)

@@ -159,6 +159,12 @@ struct MappedGeometry {
     SceneView view(const Scene& scene) const;
 };
 
+// The whole scene: `scene`, with `mapped`'s arrays where it holds them.
+inline SceneView viewWith(const Scene& scene, const std::optional<MappedGeometry>& mapped)
+{
+    return mapped ? mapped->view(scene) : scene.view();
+}
+
 struct SceneCacheRead {
     SceneCacheStatus status = SceneCacheStatus::missing;
     std::string error;  // one line, "tessera-cache FILE: problem", unless ok
@@ -167,7 +173,7 @@ struct SceneCacheRead {
     SceneCacheInfo info;
 
     bool ok() const { return status == SceneCacheStatus::ok; }
-    SceneView view() const { return mapped ? mapped->view(scene) : scene.view(); }
+    SceneView view() const { return viewWith(scene, mapped); }
 };
 
 // Reads and validates the cache at `path`. With `expected_input_hash`, a cache of any other

@@ -63,14 +63,17 @@ MappedFile::~MappedFile()
     if (data_) ::munmap(const_cast<unsigned char*>(data_), size_);
 }
 
-void MappedFile::release() const { release(0, size_); }
+void MappedFile::release() const { release(std::as_bytes(bytes())); }
 
-void MappedFile::release(uint64_t offset, uint64_t bytes) const
+void MappedFile::release(std::span<const std::byte> piece) const
 {
-    if (!data_ || offset >= size_) return;
+    // Compared as addresses: the piece may come from anywhere.
+    const auto first = reinterpret_cast<uintptr_t>(data_), at = reinterpret_cast<uintptr_t>(piece.data());
+    if (!data_ || at < first || at >= first + size_) return;
+    const uint64_t offset = at - first;
     const auto page = uint64_t(::sysconf(_SC_PAGESIZE));
     uint64_t begin = offset / page * page;
-    uint64_t end = std::min<uint64_t>(size_, offset + std::min<uint64_t>(bytes, size_ - offset));
+    uint64_t end = offset + std::min<uint64_t>(piece.size(), size_ - offset);
     // A private mapping never written to: dropping its pages loses nothing. The mapping
     // starts on a page; its last page may run past the file's end, which madvise allows.
     if (end > begin) static_cast<void>(::madvise(const_cast<unsigned char*>(data_) + begin, size_t(end - begin), MADV_DONTNEED));

@@ -37,9 +37,9 @@ public:
     // Drops the pages read so far from this process (they stay in the file and come back on
     // the next read): keeps a long sequential read from holding the whole file resident.
     void release() const;
-    // The same for the pages that hold bytes [offset, offset + bytes) (whole pages: nothing
-    // is lost by dropping a page that is only partly in the range).
-    void release(uint64_t offset, uint64_t bytes) const;
+    // The same for the pages that hold `piece`, as far as it lies in this mapping (whole
+    // pages: nothing is lost by dropping a page only partly in it; memory elsewhere is left be).
+    void release(std::span<const std::byte> piece) const;
 
 private:
     MappedFile(const unsigned char* data, size_t size) : data_(data), size_(size) {}
