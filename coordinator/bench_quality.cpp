@@ -33,6 +33,7 @@ struct BenchQualityOptions {
     double max_error = 0.0;
     uint32_t supersample = 1;  // samples a pixel along each axis; 1: the raw, aliased render
     std::string pictures;  // directory for the worst frames side by side; empty: none
+    bool shifted_reference = false;  // also score full detail sampled a quarter of a sample off
 };
 
 // "10%" of the scene's triangles, or a budget as --budget takes it.
@@ -82,6 +83,37 @@ ImageRgba8 renderAtScreen(Renderer& renderer, const Camera& camera, uint32_t w, 
     return boxDownsample(renderInTiles(renderer, camera, w * factor, h * factor, onLargerCanvas(lod, factor, w, h)), factor);
 }
 
+// Full detail as the screen shows it, every sample a quarter of a sample up and left of the
+// reference's: a displacement no viewer sees, which on geometry finer than a pixel moves the
+// aliasing as much as a change of the geometry would. What it scores is the floor of what the
+// measure can tell apart, for a picture that does not repeat the reference's samples exactly.
+ImageRgba8 shiftedByAQuarterSample(Renderer& renderer, const Camera& camera, uint32_t w, uint32_t h, const LodSelection& lod,
+                                   uint32_t factor)
+{
+    const uint32_t k = 2 * factor;
+    ImageRgba8 twice = firstSamples(renderInTiles(renderer, camera, w * k, h * k, onLargerCanvas(lod, k, w, h)), 2);
+    return factor == 1 ? twice : boxDownsample(twice, factor);
+}
+
+// Scores `image` against `reference` into `row`, keeping the worst frame's pictures if asked.
+void score(BudgetRow& row, const ImageRgba8& image, const ImageRgba8& reference, uint64_t frame, uint32_t frames,
+           bool keep_pictures)
+{
+    double p = std::min(psnr(image, reference), 99.0);  // identical images: 99 dB, not infinity
+    double s = ssim(image, reference);
+    row.psnr_mean += p / frames;
+    row.ssim_mean += s / frames;
+    row.ssim_worst = std::min(row.ssim_worst, s);
+    if (p < row.psnr_worst) {
+        row.psnr_worst = p;
+        row.worst_frame = frame;
+        if (keep_pictures) {
+            row.worst_full = reference;
+            row.worst_lod = image;
+        }
+    }
+}
+
 ImageRgba8 sideBySide(const ImageRgba8& left, const ImageRgba8& right)
 {
     ImageRgba8 out(left.width + right.width, std::max(left.height, right.height));
@@ -97,9 +129,10 @@ void benchQuality(const BenchQualityOptions& options)
     if (options.frames == 0 || options.frames > 10000) failInput("--frames {}: 1 to 10000", options.frames);
     if (!(options.max_error >= 0.0 && options.max_error <= 1e6)) failInput("--max-error {}: 0 to 1000000 pixels", options.max_error);
     if (options.supersample == 0 || options.supersample > 4) failInput("--supersample {}: 1 to 4", options.supersample);
-    if (uint64_t(w) * options.supersample > 16384 || uint64_t(h) * options.supersample > 16384)
-        failInput("--supersample {}: a {}x{} screen rendered at {}x{} is over 16384 pixels a side", options.supersample, w, h,
-                  uint64_t(w) * options.supersample, uint64_t(h) * options.supersample);
+    const uint64_t largest = uint64_t(options.supersample) * (options.shifted_reference ? 2 : 1);
+    if (uint64_t(w) * largest > 16384 || uint64_t(h) * largest > 16384)
+        failInput("--supersample {}{}: a {}x{} screen rendered at {}x{} is over 16384 pixels a side", options.supersample,
+                  options.shifted_reference ? " with --shifted-reference" : "", w, h, uint64_t(w) * largest, uint64_t(h) * largest);
     for (const std::string& b : options.budgets) budgetOf(b, 100);  // checked before the scene loads
     if (!options.pictures.empty()) {
         std::error_code ec;
@@ -113,6 +146,7 @@ void benchQuality(const BenchQualityOptions& options)
     SceneStats stats = computeStats(view);
     std::vector<BudgetRow> rows;
     for (const std::string& b : options.budgets) rows.push_back({budgetOf(b, stats.triangles)});
+    BudgetRow shifted;  // full detail a quarter of a sample off (--shifted-reference)
 
     CameraPath path = walkthroughPath(view, float(w) / float(h));
     Renderer renderer(RendererOptions{});
@@ -126,26 +160,19 @@ void benchQuality(const BenchQualityOptions& options)
         spdlog::info("frame {} ({}/{}): full detail, {:.1f} M triangles", frame, q + 1, options.frames,
                      double(lod.selected_triangles) / 1e6);
         ImageRgba8 reference = renderAtScreen(renderer, camera, w, h, lod, options.supersample);
+        if (options.shifted_reference) {
+            shifted.triangles += double(lod.selected_triangles) / options.frames;
+            score(shifted, shiftedByAQuarterSample(renderer, camera, w, h, lod, options.supersample), reference, frame,
+                  options.frames, !options.pictures.empty());
+        }
         for (BudgetRow& row : rows) {
             auto start = std::chrono::steady_clock::now();
             selectLod(view, camera, w, h, row.budget, pool, lod, options.max_error);
             row.select_ms += msSince(start) / options.frames;
             ImageRgba8 image = renderAtScreen(renderer, camera, w, h, lod, options.supersample);
-            double p = std::min(psnr(image, reference), 99.0);  // identical images: 99 dB, not infinity
-            double s = ssim(image, reference);
             row.triangles += double(lod.selected_triangles) / options.frames;
-            row.psnr_mean += p / options.frames;
-            row.ssim_mean += s / options.frames;
             row.error_max_mean += lod.max_error_pixels / options.frames;
-            row.ssim_worst = std::min(row.ssim_worst, s);
-            if (p < row.psnr_worst) {
-                row.psnr_worst = p;
-                row.worst_frame = frame;
-                if (!options.pictures.empty()) {
-                    row.worst_full = reference;
-                    row.worst_lod = image;
-                }
-            }
+            score(row, image, reference, frame, options.frames, !options.pictures.empty());
         }
     }
 
@@ -157,16 +184,23 @@ void benchQuality(const BenchQualityOptions& options)
                                        : std::string());
     fmt::print("| N | M triangles drawn | PSNR dB mean | PSNR dB worst (frame) | SSIM mean | SSIM worst | largest projected error px (mean) | selection ms |\n");
     fmt::print("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    auto write_worst = [&](const BudgetRow& row, const std::string& name, const std::string& what) {
+        if (options.pictures.empty()) return;
+        std::filesystem::path file = std::filesystem::path(options.pictures) / fmt::format("quality-{}-frame{}.png", name, row.worst_frame);
+        writePng(file, sideBySide(row.worst_full, row.worst_lod));
+        spdlog::info("wrote {} (full detail left, {} right)", file.string(), what);
+    };
     for (const BudgetRow& row : rows) {
         fmt::print("| {:.2f}M | {:.2f} | {:.2f} | {:.2f} ({}) | {:.4f} | {:.4f} | {:.2f} | {:.1f} |\n", double(row.budget) / 1e6,
                    row.triangles / 1e6, row.psnr_mean, row.psnr_worst, row.worst_frame, row.ssim_mean, row.ssim_worst,
                    row.error_max_mean, row.select_ms);
-        if (!options.pictures.empty()) {
-            std::filesystem::path file = std::filesystem::path(options.pictures) /
-                                         fmt::format("quality-{}-frame{}.png", row.budget, row.worst_frame);
-            writePng(file, sideBySide(row.worst_full, row.worst_lod));
-            spdlog::info("wrote {} (full detail left, N = {} right)", file.string(), row.budget);
-        }
+        write_worst(row, std::to_string(row.budget), fmt::format("N = {}", row.budget));
+    }
+    if (options.shifted_reference) {
+        fmt::print("| full detail, 1/4 sample off | {:.2f} | {:.2f} | {:.2f} ({}) | {:.4f} | {:.4f} | 0 | - |\n",
+                   shifted.triangles / 1e6, shifted.psnr_mean, shifted.psnr_worst, shifted.worst_frame, shifted.ssim_mean,
+                   shifted.ssim_worst);
+        write_worst(shifted, "shifted", "full detail a quarter of a sample off");
     }
 }
 
@@ -188,6 +222,8 @@ void addBenchQualityCommand(CLI::App& bench)
     quality->add_option("--supersample", options->supersample,
                         "Render both images at KxK samples a pixel and box-filter them to the screen before comparing (1-4; 1: aliased)")
         ->capture_default_str();
+    quality->add_flag("--shifted-reference", options->shifted_reference,
+                      "Also score full detail sampled a quarter of a sample off: what a displacement no one sees costs");
     quality->add_option("--pictures", options->pictures, "Write each budget's worst frame, full detail beside it, into this directory");
     quality->callback([options] { benchQuality(*options); });
 }

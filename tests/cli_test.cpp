@@ -194,10 +194,23 @@ TEST(Cli, BenchQualityComparesBudgetsWithFullDetail)
         EXPECT_LT(std::stod(m[1].str()), 99.0);
         EXPECT_EQ(run.out.find("2x2 samples a pixel") != std::string::npos, std::string(samples) == "2") << run.out;
     }
+    // Full detail a quarter of a sample off is not the reference, and draws what it draws.
+    ProcessResult shifted = runTessera({"--log-level", "off", "bench", "quality", "--scene", "plant:40K", "--no-cache", "--budgets",
+                                        "100%", "--screen", "64x48", "--frames", "2", "--shifted-reference"});
+    ASSERT_EQ(shifted.exit_code, 0) << shifted.err;
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(shifted.out, m, std::regex(R"(\| 0\.04M \| ([0-9.]+) \| ([0-9.]+) \|)"))) << shifted.out;
+    EXPECT_EQ(m[2].str(), "99.00");
+    const std::string drawn = m[1].str();
+    ASSERT_TRUE(std::regex_search(shifted.out, m, std::regex(R"(\| full detail, 1/4 sample off \| ([0-9.]+) \| ([0-9.]+) \|)")))
+        << shifted.out;
+    EXPECT_EQ(m[1].str(), drawn);
+    EXPECT_LT(std::stod(m[2].str()), 99.0);
     auto quality = commandWith({"--log-level", "off", "bench", "quality", "--scene", "plant:10K"});
     expectOneLineError(quality({"--supersample", "0"}), "--supersample");
     expectOneLineError(quality({"--supersample", "5"}), "--supersample");
     expectOneLineError(quality({"--screen", "8000x100", "--supersample", "3"}), "--supersample");
+    expectOneLineError(quality({"--screen", "3000x100", "--supersample", "3", "--shifted-reference"}), "--shifted-reference");
     expectOneLineError(quality({"--screen", "8x8"}), "--screen");
     expectOneLineError(quality({"--frames", "0"}), "--frames");
     expectOneLineError(quality({"--budgets", "0%"}), "--budgets");

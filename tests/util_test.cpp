@@ -79,6 +79,23 @@ TEST(Image, BoxDownsampleAveragesEachBlock)
     for (uint8_t v : boxDownsample(checker, 2).pixels) EXPECT_EQ(v, 128);
 }
 
+TEST(Image, FirstSamplesTakesEachBlocksTopLeftPixel)
+{
+    std::mt19937 rng(6);
+    ImageRgba8 image(12, 6);
+    for (uint8_t& v : image.pixels) v = uint8_t(rng());
+    EXPECT_EQ(firstSamples(image, 1).pixels, image.pixels);
+    for (uint32_t factor : {2u, 3u, 6u}) {
+        ImageRgba8 small = firstSamples(image, factor);
+        ASSERT_EQ(small.width, 12 / factor);
+        ASSERT_EQ(small.height, 6 / factor);
+        for (uint32_t y = 0; y < small.height; ++y)
+            for (uint32_t x = 0; x < small.width; ++x)
+                for (uint32_t c = 0; c < 4; ++c)
+                    ASSERT_EQ(small.row(y)[x * 4 + c], image.row(y * factor)[x * factor * 4 + c]) << factor << " " << x << "," << y;
+    }
+}
+
 TEST(Image, SsimIsOneForIdenticalImagesAndFallsWithNoise)
 {
     ImageRgba8 image(64, 48);

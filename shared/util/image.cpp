@@ -1,5 +1,6 @@
 #include "util/image.h"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <cstdlib>
@@ -45,6 +46,18 @@ void paste(ImageRgba8& image, const ImageRgba8& piece, uint32_t x, uint32_t y)
     assert(x + piece.width <= image.width && y + piece.height <= image.height);
     for (uint32_t r = 0; r < piece.height; ++r)
         std::memcpy(image.row(y + r) + size_t(x) * 4, piece.row(r), size_t(piece.width) * 4);
+}
+
+ImageRgba8 firstSamples(const ImageRgba8& image, uint32_t factor)
+{
+    assert(factor >= 1 && image.width % factor == 0 && image.height % factor == 0);
+    ImageRgba8 out(image.width / factor, image.height / factor);
+    for (uint32_t y = 0; y < out.height; ++y) {
+        const uint8_t* in = image.row(y * factor);
+        uint8_t* row = out.row(y);
+        for (uint32_t x = 0; x < out.width; ++x) std::copy_n(in + size_t(x) * factor * 4, 4, row + size_t(x) * 4);
+    }
+    return out;
 }
 
 ImageRgba8 boxDownsample(const ImageRgba8& image, uint32_t factor)

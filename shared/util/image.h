@@ -31,6 +31,9 @@ void paste(ImageRgba8& image, const ImageRgba8& piece, uint32_t x, uint32_t y);
 // values, every channel, rounded to nearest): a supersampled render seen at the screen's
 // resolution. Both sides must be multiples of factor >= 1.
 ImageRgba8 boxDownsample(const ImageRgba8& image, uint32_t factor);
+// The first sample of every `factor` x `factor` block: the picture `image` downsampled by
+// `factor` shows, sampled (factor - 1) / (2 factor) of a pixel up and left of its pixel centres.
+ImageRgba8 firstSamples(const ImageRgba8& image, uint32_t factor);
 
 struct ImageDifference {
     uint64_t differing_pixels = 0;   // pixels with any channel differing by more than the threshold
