@@ -327,6 +327,34 @@ TEST(LodSelection, NoDrawnObjectStraysFartherThanAShareOfItsSize)
     EXPECT_GT(bound, 1'000u);  // most of those drawn (4,626 of 5,709)
 }
 
+// A LOD that folds a thin part flat is drawn only where the fold is at most kFoldPixels wide on
+// screen. Both sides occur: folded parts drawn, and parts whose meshes fold drawn unfolded.
+TEST(LodSelection, DrawsAFoldOnlyWhereItIsATenthOfAPixelWide)
+{
+    SceneView view = simplifiedPlant().view();
+    ThreadPool pool(2);
+    LodSelection lod;
+    uint64_t folded = 0, held_back = 0;
+    for (const Camera& camera : someCameras(view, 10)) {
+        const ErrorProjection projection(camera, kWidth, kHeight);
+        for (uint64_t budget : {uint64_t(20'000), uint64_t(120'000), uint64_t(300'000)}) {
+            selectLod(view, camera, kWidth, kHeight, budget, pool, lod);
+            for (const ObjectFootprint& f : lod.footprints) {
+                const Object& object = view.objects[f.object];
+                const Mesh& mesh = view.meshes[object.mesh];
+                if (!mesh.hasLod()) continue;
+                double per_unit = projection.scaleAt(projection.nearestDepth(object)) * largestScale(object);
+                double fold = double(lodStepOf(view, mesh, lod.vertices[f.object]).fold) * per_unit;
+                ASSERT_LE(fold, kFoldPixels * (1.0 + 1e-9)) << "object " << f.object << " N " << budget;
+                folded += fold > 0.0;
+                held_back += fold == 0.0 && lodStepOf(view, mesh, mesh.min_vertex_count).fold > 0.0f;
+            }
+        }
+    }
+    EXPECT_GT(folded, 0u) << held_back;
+    EXPECT_GT(held_back, 0u) << folded;
+}
+
 TEST(LodSelection, AnErrorLimitStopsBelowTheBudget)
 {
     SceneView view = simplifiedPlant().view();

@@ -290,21 +290,23 @@ TestMesh facetedGrid(uint32_t w, uint32_t h, uint64_t seed)
     return mesh;
 }
 
-// Whether every drawn triangle of the LOD at vnum has three like normals (within 30 degrees).
+// Whether every drawn triangle of the LOD at vnum has three normals that shade alike: within
+// 30 degrees, or opposite (a fold, which the step's fold must then record).
 bool normalsAlike(const Lod& lod, uint32_t vnum)
 {
     std::vector<uint32_t> drawn = lodAt(lod.mesh.indices, lod.collapse, lod.steps, vnum);
     for (size_t t = 0; t < drawn.size(); t += 3)
-        for (int k = 0; k < 3; ++k)
-            if (glm::dot(lod.mesh.vertices[drawn[t + k]].normal, lod.mesh.vertices[drawn[t + (k + 1) % 3]].normal) < 0.86f)
-                return false;
+        for (int k = 0; k < 3; ++k) {
+            float d = glm::dot(lod.mesh.vertices[drawn[t + k]].normal, lod.mesh.vertices[drawn[t + (k + 1) % 3]].normal);
+            if (d < 0.86f && !(d <= -0.9998f && lod.steps[vnum - 1].fold > 0.0f)) return false;
+        }
     return true;
 }
 
 TEST(SimplifyMesh, CornersMoveOnlyOntoLikeNormals)
 {
-    // A pad's top corner that slid down its side would take the bottom's normal, and the top
-    // would be shaded as seen from below: no LOD of a flat-shaded part mixes its faces' normals.
+    // A pad's top corner that slid down onto its side's normal would shade the whole top as a
+    // wall: no LOD of a flat-shaded part mixes its faces' normals but by a recorded fold.
     std::vector<TestMesh> parts = flatShadedParts();
     for (size_t i = 0; i < parts.size(); ++i) {
         Lod lod = simplify(parts[i]);
@@ -318,6 +320,29 @@ TEST(SimplifyMesh, CornersMoveOnlyOntoLikeNormals)
         expectValidPrefixes(faceted, fmt::format("faceted grid {}", seed));
         uint32_t full = uint32_t(faceted.mesh.indices.size() / 3), coarsest = faceted.steps[faceted.min - 1].triangles;
         EXPECT_LE(coarsest, full / 8) << "seed " << seed << ": " << coarsest << " of " << full;
+    }
+}
+
+// A grating's bars fold flat, back face onto front, 5 mm: each step records the widest fold
+// so far, none at full detail, never less at a coarser step; a pad 0.3 m thick folds, if at
+// all, by at least its thickness.
+TEST(SimplifyMesh, ThinBarsFoldAndEachStepRecordsTheWidestFold)
+{
+    Lod grating = simplify(testMeshOf(makeGrating(1.0f, 3.0f)));
+    expectValidPrefixes(grating, "grating");
+    const uint32_t n = uint32_t(grating.mesh.vertices.size());
+    EXPECT_EQ(grating.steps[n - 1].fold, 0.0f);
+    for (uint32_t vnum = grating.min; vnum < n; ++vnum) ASSERT_GE(grating.steps[vnum - 1].fold, grating.steps[vnum].fold) << vnum;
+    const uint32_t full = uint32_t(grating.mesh.indices.size() / 3);
+    // The coarsest LOD whose folds are the bars' 5 mm draws at most a third of the grating.
+    uint32_t vnum = vertexCountWithin(grating.steps.data(), grating.min, n, 1e30, 0.0051);
+    EXPECT_NEAR(grating.steps[vnum - 1].fold, 0.005f, 1e-4f);
+    EXPECT_LE(grating.steps[vnum - 1].triangles, full / 3) << grating.steps[vnum - 1].triangles << " of " << full;
+
+    Lod pad = simplify(testMeshOf(makeBox({0.0f, 0.0f, 0.0f}, {40.0f, 0.3f, 40.0f})));
+    for (uint32_t v = pad.min; v <= pad.mesh.vertices.size(); ++v) {
+        float fold = pad.steps[v - 1].fold;
+        ASSERT_TRUE(fold == 0.0f || fold >= 0.3f - 1e-4f) << v << ": " << fold;
     }
 }
 
@@ -647,11 +672,13 @@ TEST(ClusterMesh, EveryLodIsAValidPrefix)
 
 TEST(ClusterMesh, SeparatePartsFuseBelowWhatCollapsingEachCanReach)
 {
-    // 64 boxes: half-edge collapse keeps each closed box at 4 triangles at least (256 in all).
+    // 64 boxes: half-edge collapse keeps each closed box at 4 triangles at least (256 in all),
+    // but where it folds them flat (drawn only a tenth of a pixel wide).
     TestMesh field = boxField(8, 0.25f);
     Lod clustered = cluster(field, 0.5f);
     Lod collapsed = simplify(field);
-    EXPECT_GE(collapsed.steps[collapsed.min - 1].triangles, 64u * 4u);
+    uint32_t unfolded = vertexCountWithin(collapsed.steps.data(), collapsed.min, uint32_t(collapsed.mesh.vertices.size()), 1e30, 0.0);
+    EXPECT_GE(collapsed.steps[unfolded - 1].triangles, 64u * 4u);
     // Some LOD of the clustered field draws fewer triangles than there are boxes, within an
     // error of a few boxes (the field is 10 wide).
     bool fewer = false;

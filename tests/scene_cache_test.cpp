@@ -551,6 +551,13 @@ TEST(SceneCacheCorruption, SealedSceneLiesAreCaughtByTheSceneChecks)
     }
     {
         CacheBytes d = c;
+        LodStep step = d.element<LodStep>(K::lod_steps, 1);
+        step.fold = std::numeric_limits<float>::quiet_NaN();
+        d.setElement(K::lod_steps, 1, step);
+        expectRejected(d.decode(), "has fold nan");
+    }
+    {
+        CacheBytes d = c;
         Mesh m = d.element<Mesh>(K::meshes, 0);
         m.min_vertex_count = 5;
         d.setElement(K::meshes, 0, m);

@@ -40,7 +40,7 @@
 namespace tessera {
 
 inline constexpr char kSceneCacheMagic[8] = {'T', 'E', 'S', 'S', 'C', 'A', 'C', 'H'};
-inline constexpr uint32_t kSceneCacheVersion = 4;  // bump with any change to the layout below
+inline constexpr uint32_t kSceneCacheVersion = 5;  // bump with any change to the layout below
 inline constexpr uint64_t kSceneCacheAlign = 4096;
 inline constexpr uint32_t kSceneCacheSectionCount = 9;
 inline constexpr uint32_t kSceneCacheMaxSourceBytes = 2048;  // longer specs are stored cut short
@@ -52,8 +52,9 @@ inline constexpr const char* kSceneCacheExtension = ".tcache";
 // geometric error (lod/lod_error.h); 4: measured from sample points, not vertex motion; 5:
 // far-field proxies (lod/far_field.h); 6: errors measured against the whole of full detail
 // and over a vertex's whole fan; 7: corners collapse (flat-shaded boxes and bars simplify),
-// distances to triangles in double, more sample points on slivers.
-inline constexpr uint32_t kLodPreprocessVersion = 7;
+// distances to triangles in double, more sample points on slivers; 8: thin parts fold flat
+// (a corner's vertex may take the opposite normal), each step's fold recorded.
+inline constexpr uint32_t kLodPreprocessVersion = 8;
 
 enum class SceneCacheSectionKind : uint32_t {
     name = 1,         // char: Scene::name
@@ -100,7 +101,7 @@ struct SceneCacheSection {
 static_assert(sizeof(SceneCacheSection) == 48);
 
 // The element types are stored as they lie in memory; a change of any is a format change.
-static_assert(sizeof(Vertex) == 24 && sizeof(Mesh) == 56 && sizeof(Object) == 96 && sizeof(LodStep) == 12,
+static_assert(sizeof(Vertex) == 24 && sizeof(Mesh) == 56 && sizeof(Object) == 96 && sizeof(LodStep) == 16,
               "scene layout changed: bump kSceneCacheVersion");
 
 // The checksum the format uses (XXH3-64), for tools and tests that patch a cache.

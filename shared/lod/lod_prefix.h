@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -20,14 +21,17 @@ inline uint32_t collapsedIndex(std::span<const uint32_t> collapse_to, uint32_t i
     return index;
 }
 
-// The smallest vNum in [coarse, fine] whose error, in the steps' units, is at most `limit`;
-// `steps` is a mesh's LodStep array (steps[v - 1] describes vNum = v). The caller guarantees
-// that `fine` qualifies or is the finest there is, and that nothing below `coarse` does.
-inline uint32_t vertexCountWithin(const LodStep* steps, uint32_t coarse, uint32_t fine, double limit)
+// The smallest vNum in [coarse, fine] whose error and fold, in the steps' units, are at most
+// `limit` and `fold_limit`; `steps` is a mesh's LodStep array (steps[v - 1] describes vNum = v).
+// The caller guarantees that `fine` qualifies or is the finest there is, and that nothing
+// below `coarse` does.
+inline uint32_t vertexCountWithin(const LodStep* steps, uint32_t coarse, uint32_t fine, double limit,
+                                  double fold_limit = std::numeric_limits<double>::infinity())
 {
     const LodStep* first = steps + coarse - 1;
     const LodStep* last = steps + fine;  // one past vNum = fine
-    const LodStep* found = std::partition_point(first, last, [&](const LodStep& s) { return double(s.error) > limit; });
+    const LodStep* found = std::partition_point(
+        first, last, [&](const LodStep& s) { return double(s.error) > limit || double(s.fold) > fold_limit; });
     return std::min(uint32_t(found - steps) + 1, fine);
 }
 

@@ -82,7 +82,7 @@ uint32_t vertexCountAt(const Candidates& k, size_t i, double tau)
     if (!mesh.hasLod()) return mesh.vertex_count;
     return vertexCountWithin(k.scene.lod_steps.data() + mesh.first_vertex, std::max(c.coarse[i], mesh.min_vertex_count),
                              c.fine[i] != 0 ? c.fine[i] : mesh.vertex_count,
-                             errorAllowed(tau, c.size_pixels[i]) / c.pixels_per_unit[i]);
+                             errorAllowed(tau, c.size_pixels[i]) / c.pixels_per_unit[i], kFoldPixels / c.pixels_per_unit[i]);
 }
 
 // The vNum at threshold `tau` of every candidate in `which` into c.middle (searched within its
@@ -249,7 +249,8 @@ uint64_t walkAt(const Frame& f, double tau, ThreadPool& pool, LodScratch& c)
         const Mesh& mesh = f.scene.meshes[f.scene.objects[footprint.object].mesh];
         uint32_t raw = mesh.hasLod() ? vertexCountWithin(f.scene.lod_steps.data() + mesh.first_vertex, mesh.min_vertex_count,
                                                          mesh.vertex_count,
-                                                         errorAllowed(tau, seen.size_pixels) / seen.pixels_per_unit)
+                                                         errorAllowed(tau, seen.size_pixels) / seen.pixels_per_unit,
+                                                         kFoldPixels / seen.pixels_per_unit)
                                      : mesh.vertex_count;
         sums[thread] += lodTriangles(f.scene, mesh, raw);
     });

@@ -9,8 +9,9 @@
 // e * F * c / z pixels (ErrorProjection). Not drawing an object at all is off by its whole
 // size on screen. For a threshold tau in pixels every object takes the cheapest choice within
 // tau: nothing when it is no larger than tau, else its coarsest LOD whose projected error is
-// at most tau, and [design] at most kShapeErrorShare of its own size on screen (a far-field
-// proxy whose finest LOD is coarser than that draws its finest). Without that share an object
+// at most tau, and [design] at most kShapeErrorShare of its own size on screen, folding nothing
+// wider than kFoldPixels (a far-field proxy whose finest LOD is coarser than that draws its
+// finest). Without that share an object
 // a few times larger than tau may be drawn anywhere within tau of its surface: a vessel 40
 // pixels wide under tau = 21 px came out as shards. The selection is the smallest tau whose
 // triangles fit N (bisection over tau's float bits, so at most 31 passes): it minimises the
@@ -46,6 +47,12 @@ inline constexpr uint64_t kDefaultTriangleBudget = 2'000'000;  // about 4 fps of
 // The most a drawn object's LOD may lie from full detail, as a share of its size on screen
 // (docs/RESULTS.md: 1/8 to 1/128 measured).
 inline constexpr double kShapeErrorShare = 1.0 / 64.0;
+// [design] A LOD that folds a thin part flat (LodStep::fold) is drawn only where the fold is
+// at most this wide on screen, whatever the threshold: a grating's bars folded onto their
+// sides keep their outline within millimetres, but lose the tops and bottoms that a grating
+// seen from below shows even where they are half a pixel wide (docs/RESULTS.md: 0.5 px cost
+// 3 dB in such frames, 0.1 px nothing).
+inline constexpr double kFoldPixels = 0.1;
 // [design] A proxy stands in for objects that would be drawn only once its node is at most
 // 1/kProxySizeShare thresholds across on screen: a proxy may lie within tau of the geometry it
 // replaces yet not look like it (a rack's gratings and rails clustered into a few shards,

@@ -124,7 +124,7 @@ void validateLod(const SceneView& scene, const std::string& source)
                 failInput("{}: mesh {} vertex {} collapses into {} (min_vertex_count {})", source, m, v, collapse[v],
                           min);
         }
-        LodStep previous{0, 0, std::numeric_limits<float>::infinity()};
+        LodStep previous{0, 0, std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity()};
         for (uint32_t vnum = min; vnum <= n; ++vnum) {
             LodStep s = steps[vnum - 1];
             if (s.triangles > mesh.triangleCount() || s.referenced > n)
@@ -135,6 +135,9 @@ void validateLod(const SceneView& scene, const std::string& source)
             if (!(s.error >= 0.0f && s.error <= previous.error) || !std::isfinite(s.error))
                 failInput("{}: mesh {} LOD {} has error {}, not finite, non-negative and at most the coarser LOD's",
                           source, m, vnum, s.error);
+            if (!(s.fold >= 0.0f && s.fold <= previous.fold) || !std::isfinite(s.fold))
+                failInput("{}: mesh {} LOD {} has fold {}, not finite, non-negative and at most the coarser LOD's", source,
+                          m, vnum, s.fold);
             previous = s;
         }
     }

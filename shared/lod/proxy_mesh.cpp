@@ -37,8 +37,9 @@ void mergeObject(const SceneView& scene, uint32_t o, float detail, std::vector<u
     const double scale = largestScale(object);
     std::vector<uint32_t> lod;
     if (mesh.hasLod() && scene.hasLod()) {
+        // Unfolded: a grating whose bars folded flat would show nothing to topDownColor.
         uint32_t vnum = detail > 0.0f ? vertexCountWithin(scene.lod_steps.data() + mesh.first_vertex, mesh.min_vertex_count,
-                                                          mesh.vertex_count, double(detail) / scale)
+                                                          mesh.vertex_count, double(detail) / scale, 0.0)
                                       : mesh.vertex_count;
         lod = lodIndices(scene, mesh, vnum);
         out.parts_error = std::max(out.parts_error, float(double(lodStepOf(scene, mesh, vnum).error) * scale));

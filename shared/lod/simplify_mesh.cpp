@@ -12,8 +12,9 @@
 // collapse, their targets read off the two triangles of the seam edge. Corners (meshoptimizer
 // locks them) collapse too where their faces allow: a corner's vertices on the edge's
 // triangles go where those triangles say, and each other vertex into the target's vertex with
-// the nearest normal, which must lie within 30 degrees, so faceted surfaces simplify but a
-// box's faces never take each other's normals. A closed part down to a tetrahedron folds flat
+// the nearest normal, which must lie within 30 degrees or be opposite (shading is of the
+// normal's line), so faceted surfaces simplify and a thin bar's back face folds onto its front,
+// but a box's top never takes its side's normal. A closed part down to a tetrahedron folds flat
 // and vanishes, and a boundary loop of three edges closes.
 
 #include "lod/simplify_mesh.h"
@@ -38,6 +39,30 @@ constexpr double kBoundaryWeight = 10.0;
 constexpr uint32_t kMaxWedges = 4;
 // A corner's vertex may move onto one whose normal is this close (cos 30 degrees).
 constexpr float kLikeNormal = 0.866f;
+// A corner's vertex may also move onto one whose normal is opposite to its own within this
+// (cos 1 degree): the renderer shades a normal's line, not its sign (shaders/mesh.frag.glsl),
+// so a thin bar's back face may fold onto its front. Opposite normals interpolate along one
+// line; nearly opposite ones would pass through every direction in between.
+constexpr float kOppositeNormal = 0.99985f;
+// A fold costs this many times the distance (its quadric this squared), so that a part's
+// ordinary collapses come first: the selection draws a fold only once it is a tenth of a
+// pixel wide (LodStep::fold), and a cheap fold early in the sequence would hold back every
+// coarser LOD of the mesh until then.
+constexpr double kFoldCostWeight = 8.0;
+
+// Whether a vertex of normal a that takes normal b folds its faces onto the ones opposite.
+bool isFold(const glm::vec3& a, const glm::vec3& b)
+{
+    return glm::dot(a, b) <= -kOppositeNormal;
+}
+
+// How alike two normals shade: |cos| of their angle where they shade alike (like, or
+// opposite: a fold), else below -1.
+float shadeLikeness(const glm::vec3& a, const glm::vec3& b)
+{
+    float d = glm::dot(a, b);
+    return d >= kLikeNormal || d <= -kOppositeNormal ? std::abs(d) : d - 2.0f;
+}
 
 // Corner: two or more normals, not a clean seam, on one boundary loop or none. Whether it is on
 // a boundary is asked afresh (a loop of three edges may have closed); on one it collapses
@@ -98,6 +123,7 @@ public:
     std::vector<uint8_t> input_degenerate;  // per triangle
     std::vector<uint8_t> wedge;           // per vertex: takes part in the simplification
     std::vector<uint32_t> canonical;      // per vertex: the first vertex with its position and normal
+    std::vector<float> fold;              // per vertex: how far it moved onto the opposite normal (0: it did not)
 
 private:
     uint32_t point(uint32_t corner) const { return tp_[corner]; }
@@ -110,7 +136,8 @@ private:
     bool linkBroken(uint32_t p, const Candidate& c) const;
     bool closesTriangularHole(const Candidate& c, uint32_t y) const;
     bool foldsAway(uint32_t p, const Candidate& c) const;
-    bool facesFindLikeNormals(uint32_t p, const Candidate& c);
+    bool facesFindLikeNormals(uint32_t p, const Candidate& c, bool& folds);
+    uint32_t nearestShade(uint32_t v) const;  // the target's vertex (target_wedges_) that shades most like v
     void evaluate(uint32_t p);
     void collapse(uint32_t p, Candidate c);
 
@@ -151,6 +178,7 @@ Simplifier::Simplifier(std::span<const Vertex> vertices, std::span<const uint32_
     death.assign(m_, kNone);
     wedge.assign(n_, 0);
     into.assign(n_, kNone);
+    fold.assign(n_, 0.0f);
     for (uint32_t t = 0; t < m_; ++t) {
         for (int k = 0; k < 3; ++k) {
             assert(indices[3 * t + k] < n_);
@@ -368,15 +396,24 @@ bool Simplifier::best(uint32_t p, bool validate, Candidate& result)
     std::sort(candidates_.begin(), candidates_.end(), [](const Candidate& a, const Candidate& b) {
         return a.cost != b.cost ? a.cost < b.cost : a.target < b.target;
     });
+    // A fold's cost is raised (kFoldCostWeight), so the cheapest valid one is searched for: the
+    // list is sorted by the costs before that, which only grow.
+    bool found = false;
     for (const Candidate& c : candidates_) {
+        if (found && c.cost >= result.cost) break;
         if (flips(p, c)) continue;
         gatherCorners(c.target, other_corners_);  // for the three checks below
-        if (foldsAway(p, c) || (!linkBroken(p, c) && facesFindLikeNormals(p, c))) {
-            result = c;
-            return true;
+        bool folds = false;
+        if (foldsAway(p, c) || (!linkBroken(p, c) && facesFindLikeNormals(p, c, folds))) {
+            double cost = folds ? c.cost * kFoldCostWeight * kFoldCostWeight : c.cost;
+            if (!found || cost < result.cost) {
+                result = c;
+                result.cost = cost;
+                found = true;
+            }
         }
     }
-    return false;
+    return found;
 }
 
 // Whether moving p onto the target turns one of p's remaining triangles over (or flat).
@@ -436,21 +473,33 @@ bool Simplifier::foldsAway(uint32_t p, const Candidate& c) const
 }
 
 // Whether every vertex of corner p that the edge's triangles do not map finds one at the
-// target whose normal lies within kLikeNormal of its own. Else the faces of that vertex would
-// be shaded with a normal from another face: a pad's top corner sliding down its side took
-// the bottom's normal, and the whole top was shaded as if seen from below. wedge_list_ holds
-// p's vertices (best), other_corners_ the target's corners.
-bool Simplifier::facesFindLikeNormals(uint32_t p, const Candidate& c)
+// target that shades alike (shadeLikeness), and into `folds` whether one of them takes the
+// opposite normal. Else the faces of that vertex would be shaded with a normal from another
+// face: a pad's top corner sliding down onto its side's normal would shade the whole top as
+// a wall. wedge_list_ holds p's vertices (best), other_corners_ the target's corners.
+bool Simplifier::facesFindLikeNormals(uint32_t p, const Candidate& c, bool& folds)
 {
+    folds = false;
     if (kind_[p] != Kind::Corner) return true;
     gatherWedges(other_corners_, tw_, target_wedges_);
     for (uint32_t v : wedge_list_) {
         if (std::find(c.from, c.from + c.mapped, v) != c.from + c.mapped) continue;
-        bool found = false;
-        for (uint32_t w : target_wedges_) found |= glm::dot(vertices_[v].normal, vertices_[w].normal) >= kLikeNormal;
-        if (!found) return false;
+        uint32_t w = nearestShade(v);
+        if (shadeLikeness(vertices_[v].normal, vertices_[w].normal) < 0.0f) return false;
+        folds |= isFold(vertices_[v].normal, vertices_[w].normal);
     }
     return true;
+}
+
+uint32_t Simplifier::nearestShade(uint32_t v) const
+{
+    uint32_t nearest = target_wedges_.front();
+    float nearness = -4.0f;
+    for (uint32_t w : target_wedges_) {
+        float d = shadeLikeness(vertices_[v].normal, vertices_[w].normal);
+        if (d > nearness) nearest = w, nearness = d;
+    }
+    return nearest;
 }
 
 // Whether p, the target and y are a boundary loop of three edges, which a collapse along one
@@ -493,7 +542,7 @@ void Simplifier::gatherWedges(std::span<const uint32_t> corners, std::span<const
 }
 
 // Gives each vertex of corner p that the edge's triangles did not map the target's vertex
-// whose normal lies nearest to its own; the lowest-numbered of equals.
+// that shades most like it (nearestShade); the lowest-numbered of equals.
 void Simplifier::mapRemainingWedges(uint32_t p, Candidate& c)
 {
     gatherCorners(p, corners_);
@@ -503,13 +552,7 @@ void Simplifier::mapRemainingWedges(uint32_t p, Candidate& c)
     for (uint32_t v : wedge_list_) {
         if (std::find(c.from, c.from + c.mapped, v) != c.from + c.mapped) continue;
         assert(c.mapped < kMaxWedges);
-        uint32_t nearest = target_wedges_.front();
-        float nearness = -2.0f;
-        for (uint32_t w : target_wedges_) {
-            float d = glm::dot(vertices_[v].normal, vertices_[w].normal);
-            if (d > nearness) nearest = w, nearness = d;
-        }
-        c.from[c.mapped] = v, c.to[c.mapped] = nearest, ++c.mapped;
+        c.from[c.mapped] = v, c.to[c.mapped] = nearestShade(v), ++c.mapped;
     }
 }
 
@@ -523,8 +566,12 @@ void Simplifier::collapse(uint32_t p, Candidate c)
             std::swap(c.from[j], c.from[j - 1]);
             std::swap(c.to[j], c.to[j - 1]);
         }
+    bool folds = false;
+    for (uint32_t i = 0; i < c.mapped; ++i) folds |= isFold(vertices_[c.from[i]].normal, vertices_[c.to[i]].normal);
+    const float moved = folds ? float(glm::length(position_[p] - position_[c.target])) : 0.0f;
     for (uint32_t i = 0; i < c.mapped; ++i) {
         into[c.from[i]] = c.to[i];
+        fold[c.from[i]] = moved;
         order.push_back(c.from[i]);
     }
     auto mapped = [&](uint32_t v) {
@@ -674,6 +721,14 @@ uint32_t simplifyMesh(std::span<Vertex> vertices, std::span<uint32_t> indices, s
         lod_steps[vnum - 1] = LodStep{count, referenced};
     }
     measureLodErrors(vertices, indices, collapse_to, lod_steps);
+    // Each step's fold: the largest move onto the opposite normal of a vertex it has collapsed.
+    std::vector<float> fold_at(n, 0.0f);
+    for (uint32_t v = 0; v < n; ++v) fold_at[new_index[v]] = s.fold[v];
+    float fold = 0.0f;
+    for (uint32_t v = n; v-- > 0;) {
+        lod_steps[v].fold = fold;  // vNum = v + 1: the vertices from v + 1 up have collapsed
+        fold = std::max(fold, fold_at[v]);
+    }
     return min_vertex_count;
 }
 

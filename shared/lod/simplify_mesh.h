@@ -13,8 +13,13 @@
 // only along their seam, and all vertices of a seam point or a corner move in the same
 // collapse onto vertices of the target point: a seam's side by side, so the seam never opens
 // (but see below); a corner's on the edge's triangles likewise, the others onto the target's
-// vertex with the nearest normal, which must lie within 30 degrees of theirs (so a box's top
-// never takes its side's or bottom's normal, and its corners stay). Collapses that flip a
+// vertex with the nearest normal, which must lie within 30 degrees of theirs or be opposite
+// (the renderer shades a normal's line, not its sign): a box's top never takes its side's
+// normal, but a thin bar's back face may fold onto its front. A fold loses the faces between
+// (a bar's top and bottom), which the distance it moves does not measure: each step records
+// the widest fold so far (LodStep::fold), and the selection draws a fold only once it is a
+// tenth of a pixel wide (kFoldPixels); folds are ordered after the collapses that cost as much
+// at 8 times their distance. Collapses that flip a
 // triangle or break the link condition (would make the surface non-manifold) are rejected,
 // except that a closed part down to a tetrahedron folds flat and vanishes, and a boundary
 // loop of three edges closes.

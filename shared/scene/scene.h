@@ -41,8 +41,11 @@ struct LodStep {
     uint32_t referenced;  // 1 + the largest index those triangles store before remapping: the
                           // collapse_to entries [vNum, referenced) are what remapping reads
     float error = 0.0f;   // how far the LOD may lie from full detail, mesh units (lod/lod_error.h)
+    // The largest move of a vertex onto the opposite normal so far (a thin part folded flat,
+    // lod/simplify_mesh.h), mesh units: the width of what the LOD no longer shows. 0: none.
+    float fold = 0.0f;
 };
-static_assert(sizeof(LodStep) == 12);
+static_assert(sizeof(LodStep) == 16);
 
 // Whether [first, first + count) lies inside an array of `size` elements, without overflow.
 constexpr bool rangeInside(uint64_t first, uint64_t count, uint64_t size)
