@@ -296,33 +296,46 @@ TEST(LodSelection, ReportedErrorBoundsTheScreenSpaceDeviation)
     EXPECT_GT(largest_seen, 0.2);  // the LODs do move the surface: the test can fail
 }
 
-// What is drawn keeps its shape: no drawn object's LOD lies farther from full detail than a
-// share of its own size on screen, however large the threshold. And the rule does bind:
-// thresholds above that share of some drawn object's size occur.
-TEST(LodSelection, NoDrawnObjectStraysFartherThanAShareOfItsSize)
+// Calls check(object, mesh, step, pixels per mesh unit, world size in pixels, lod, budget) for
+// every object with LOD drawn by the selections of the simplified plant over 10 cameras and
+// `budgets`.
+template <typename Check>
+void forEachDrawnLod(std::initializer_list<uint64_t> budgets, Check&& check)
 {
     SceneView view = simplifiedPlant().view();
     ThreadPool pool(2);
     LodSelection lod;
-    uint64_t checked = 0, bound = 0;
     for (const Camera& camera : someCameras(view, 10)) {
         const ErrorProjection projection(camera, kWidth, kHeight);
-        for (uint64_t budget : {uint64_t(5'000), uint64_t(20'000), uint64_t(120'000)}) {
+        for (uint64_t budget : budgets) {
             selectLod(view, camera, kWidth, kHeight, budget, pool, lod);
             for (const ObjectFootprint& f : lod.footprints) {
                 const Object& object = view.objects[f.object];
                 const Mesh& mesh = view.meshes[object.mesh];
                 if (!mesh.hasLod()) continue;
-                double per_unit = projection.scaleAt(projection.nearestDepth(object));
-                double size = double(object.world_bounds.diagonal()) * per_unit;
-                double error = double(lodStepOf(view, mesh, lod.vertices[f.object]).error) * largestScale(object) * per_unit;
-                ASSERT_LE(error, kShapeErrorShare * size * (1.0 + 1e-5)) << "object " << f.object << " N " << budget;
-                ASSERT_LE(error, lod.threshold_pixels * (1.0 + 1e-9)) << "object " << f.object << " N " << budget;
-                bound += lod.threshold_pixels > kShapeErrorShare * size ? 1 : 0;
-                ++checked;
+                double per_world_unit = projection.scaleAt(projection.nearestDepth(object));
+                check(f.object, mesh, lodStepOf(view, mesh, lod.vertices[f.object]), per_world_unit * largestScale(object),
+                      double(object.world_bounds.diagonal()) * per_world_unit, lod, budget);
+                if (::testing::Test::HasFatalFailure()) return;
             }
         }
     }
+}
+
+// What is drawn keeps its shape: no drawn object's LOD lies farther from full detail than a
+// share of its own size on screen, however large the threshold. And the rule does bind:
+// thresholds above that share of some drawn object's size occur.
+TEST(LodSelection, NoDrawnObjectStraysFartherThanAShareOfItsSize)
+{
+    uint64_t checked = 0, bound = 0;
+    forEachDrawnLod({5'000, 20'000, 120'000}, [&](uint32_t object, const Mesh&, const LodStep& step, double per_unit,
+                                                  double size, const LodSelection& lod, uint64_t budget) {
+        double error = double(step.error) * per_unit;
+        ASSERT_LE(error, kShapeErrorShare * size * (1.0 + 1e-5)) << "object " << object << " N " << budget;
+        ASSERT_LE(error, lod.threshold_pixels * (1.0 + 1e-9)) << "object " << object << " N " << budget;
+        bound += lod.threshold_pixels > kShapeErrorShare * size ? 1 : 0;
+        ++checked;
+    });
     EXPECT_GT(checked, 3'000u);
     EXPECT_GT(bound, 1'000u);  // most of those drawn (4,626 of 5,709)
 }
@@ -331,26 +344,15 @@ TEST(LodSelection, NoDrawnObjectStraysFartherThanAShareOfItsSize)
 // screen. Both sides occur: folded parts drawn, and parts whose meshes fold drawn unfolded.
 TEST(LodSelection, DrawsAFoldOnlyWhereItIsATenthOfAPixelWide)
 {
-    SceneView view = simplifiedPlant().view();
-    ThreadPool pool(2);
-    LodSelection lod;
+    const SceneView view = simplifiedPlant().view();
     uint64_t folded = 0, held_back = 0;
-    for (const Camera& camera : someCameras(view, 10)) {
-        const ErrorProjection projection(camera, kWidth, kHeight);
-        for (uint64_t budget : {uint64_t(20'000), uint64_t(120'000), uint64_t(300'000)}) {
-            selectLod(view, camera, kWidth, kHeight, budget, pool, lod);
-            for (const ObjectFootprint& f : lod.footprints) {
-                const Object& object = view.objects[f.object];
-                const Mesh& mesh = view.meshes[object.mesh];
-                if (!mesh.hasLod()) continue;
-                double per_unit = projection.scaleAt(projection.nearestDepth(object)) * largestScale(object);
-                double fold = double(lodStepOf(view, mesh, lod.vertices[f.object]).fold) * per_unit;
-                ASSERT_LE(fold, kFoldPixels * (1.0 + 1e-9)) << "object " << f.object << " N " << budget;
-                folded += fold > 0.0;
-                held_back += fold == 0.0 && lodStepOf(view, mesh, mesh.min_vertex_count).fold > 0.0f;
-            }
-        }
-    }
+    forEachDrawnLod({20'000, 120'000, 300'000}, [&](uint32_t object, const Mesh& mesh, const LodStep& step, double per_unit,
+                                                    double, const LodSelection&, uint64_t budget) {
+        double fold = double(step.fold) * per_unit;
+        ASSERT_LE(fold, kFoldPixels * (1.0 + 1e-9)) << "object " << object << " N " << budget;
+        folded += fold > 0.0;
+        held_back += fold == 0.0 && lodStepOf(view, mesh, mesh.min_vertex_count).fold > 0.0f;
+    });
     EXPECT_GT(folded, 0u) << held_back;
     EXPECT_GT(held_back, 0u) << folded;
 }

@@ -51,19 +51,24 @@ TEST(Text, GroupedNumbersAndNamesThatDoNotFit)
     EXPECT_STREQ(field, "1234567");
 }
 
-TEST(Image, BoxDownsampleAveragesEachBlock)
+// boxDownsample averages each block, firstSamples takes its top left pixel.
+TEST(Image, DownsamplingAveragesOrPicksEachBlock)
 {
     std::mt19937 rng(5);
     ImageRgba8 image(12, 6);
     for (uint8_t& v : image.pixels) v = uint8_t(rng());
     EXPECT_EQ(boxDownsample(image, 1).pixels, image.pixels);
+    EXPECT_EQ(firstSamples(image, 1).pixels, image.pixels);
     for (uint32_t factor : {2u, 3u, 6u}) {
-        ImageRgba8 small = boxDownsample(image, factor);
+        ImageRgba8 small = boxDownsample(image, factor), first = firstSamples(image, factor);
         ASSERT_EQ(small.width, 12 / factor);
         ASSERT_EQ(small.height, 6 / factor);
+        ASSERT_EQ(first.width, small.width);
+        ASSERT_EQ(first.height, small.height);
         for (uint32_t y = 0; y < small.height; ++y)
             for (uint32_t x = 0; x < small.width; ++x)
                 for (uint32_t c = 0; c < 4; ++c) {
+                    ASSERT_EQ(first.row(y)[x * 4 + c], image.row(y * factor)[x * factor * 4 + c]) << factor << " " << x << "," << y;
                     uint32_t sum = 0;
                     for (uint32_t sy = 0; sy < factor; ++sy)
                         for (uint32_t sx = 0; sx < factor; ++sx) sum += image.row(y * factor + sy)[(x * factor + sx) * 4 + c];
@@ -77,23 +82,6 @@ TEST(Image, BoxDownsampleAveragesEachBlock)
         for (uint32_t x = 0; x < 4; ++x)
             for (uint32_t c = 0; c < 4; ++c) checker.row(y)[x * 4 + c] = (x + y) % 2 ? 255 : 0;
     for (uint8_t v : boxDownsample(checker, 2).pixels) EXPECT_EQ(v, 128);
-}
-
-TEST(Image, FirstSamplesTakesEachBlocksTopLeftPixel)
-{
-    std::mt19937 rng(6);
-    ImageRgba8 image(12, 6);
-    for (uint8_t& v : image.pixels) v = uint8_t(rng());
-    EXPECT_EQ(firstSamples(image, 1).pixels, image.pixels);
-    for (uint32_t factor : {2u, 3u, 6u}) {
-        ImageRgba8 small = firstSamples(image, factor);
-        ASSERT_EQ(small.width, 12 / factor);
-        ASSERT_EQ(small.height, 6 / factor);
-        for (uint32_t y = 0; y < small.height; ++y)
-            for (uint32_t x = 0; x < small.width; ++x)
-                for (uint32_t c = 0; c < 4; ++c)
-                    ASSERT_EQ(small.row(y)[x * 4 + c], image.row(y * factor)[x * factor * 4 + c]) << factor << " " << x << "," << y;
-    }
 }
 
 TEST(Image, SsimIsOneForIdenticalImagesAndFallsWithNoise)
