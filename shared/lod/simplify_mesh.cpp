@@ -56,12 +56,16 @@ bool isFold(const glm::vec3& a, const glm::vec3& b)
     return glm::dot(a, b) <= -kOppositeNormal;
 }
 
-// How alike two normals shade: |cos| of their angle where they shade alike (like, or
-// opposite: a fold), else below -1.
+// How alike two normals shade, for choosing a vertex's target: like normals first (nearest
+// first), then opposite ones (a fold, which the selection holds back), both >= 0; anything
+// else below 0. A like normal wins a tie with an opposite one: a double-sided sheet's point has
+// both, and folding there would be for nothing.
 float shadeLikeness(const glm::vec3& a, const glm::vec3& b)
 {
     float d = glm::dot(a, b);
-    return d >= kLikeNormal || d <= -kOppositeNormal ? std::abs(d) : d - 2.0f;
+    if (d >= kLikeNormal) return 2.0f + d;
+    if (d <= -kOppositeNormal) return 1.0f - d;
+    return d - 2.0f;
 }
 
 // Corner: two or more normals, not a clean seam, on one boundary loop or none. Whether it is on
