@@ -40,6 +40,16 @@ double errorAllowed(double tau, float size_pixels)
     return std::min(tau, kShapeErrorShare * double(size_pixels));
 }
 
+// The coarsest vNum in [coarse, fine] of `mesh` (with LOD data) that a candidate seen at
+// `pixels_per_unit`, `size_pixels` across, may draw at threshold tau (before the seam rule):
+// its error within errorAllowed, no fold wider than kFoldPixels.
+uint32_t vertexCountWithinThreshold(const SceneView& scene, const Mesh& mesh, uint32_t coarse, uint32_t fine, double tau,
+                                    float size_pixels, double pixels_per_unit)
+{
+    return vertexCountWithin(scene.lod_steps.data() + mesh.first_vertex, coarse, fine,
+                             errorAllowed(tau, size_pixels) / pixels_per_unit, kFoldPixels / pixels_per_unit);
+}
+
 // The triangles `mesh` draws at vNum `raw` (before the seam rule; any vNum without LOD data).
 uint32_t lodTriangles(const SceneView& scene, const Mesh& mesh, uint32_t raw)
 {
@@ -80,9 +90,8 @@ uint32_t vertexCountAt(const Candidates& k, size_t i, double tau)
     if (!k.drawnAt(i, tau)) return 0;
     const Mesh& mesh = k.meshOf(i);
     if (!mesh.hasLod()) return mesh.vertex_count;
-    return vertexCountWithin(k.scene.lod_steps.data() + mesh.first_vertex, std::max(c.coarse[i], mesh.min_vertex_count),
-                             c.fine[i] != 0 ? c.fine[i] : mesh.vertex_count,
-                             errorAllowed(tau, c.size_pixels[i]) / c.pixels_per_unit[i], kFoldPixels / c.pixels_per_unit[i]);
+    return vertexCountWithinThreshold(k.scene, mesh, std::max(c.coarse[i], mesh.min_vertex_count),
+                                      c.fine[i] != 0 ? c.fine[i] : mesh.vertex_count, tau, c.size_pixels[i], c.pixels_per_unit[i]);
 }
 
 // The vNum at threshold `tau` of every candidate in `which` into c.middle (searched within its
@@ -247,10 +256,8 @@ uint64_t walkAt(const Frame& f, double tau, ThreadPool& pool, LodScratch& c)
         found[thread].push_back({footprint, seen.pixels_per_unit, seen.size_pixels, seen.enter_pixels, seen.cover_pixels});
         if (double(seen.enter_pixels) > tau) return;  // a proxy not fine enough: its subtree is drawn instead
         const Mesh& mesh = f.scene.meshes[f.scene.objects[footprint.object].mesh];
-        uint32_t raw = mesh.hasLod() ? vertexCountWithin(f.scene.lod_steps.data() + mesh.first_vertex, mesh.min_vertex_count,
-                                                         mesh.vertex_count,
-                                                         errorAllowed(tau, seen.size_pixels) / seen.pixels_per_unit,
-                                                         kFoldPixels / seen.pixels_per_unit)
+        uint32_t raw = mesh.hasLod() ? vertexCountWithinThreshold(f.scene, mesh, mesh.min_vertex_count, mesh.vertex_count, tau,
+                                                                  seen.size_pixels, seen.pixels_per_unit)
                                      : mesh.vertex_count;
         sums[thread] += lodTriangles(f.scene, mesh, raw);
     });
