@@ -12,6 +12,8 @@ add_executable(tessera
   wall_run.cpp
   worker_processes.cpp
   run_report.cpp
+  run_breakdown.cpp
+  chrome_trace.cpp
   bench_scale.cpp
   bench_wall.cpp
   bench_simplify.cpp

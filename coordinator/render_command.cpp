@@ -9,6 +9,7 @@
 #include <sys/statvfs.h>
 
 #include "run_options.h"
+#include "run_breakdown.h"
 #include "run_report.h"
 #include "scene_options.h"
 #include "util/error.h"
@@ -45,7 +46,10 @@ struct RenderOptions {
     std::string out = "tessera-out";
     std::string save_frames = "last";
     bool region_outlines = false;
+    bool overlay = false;
     std::string stats;
+    std::string trace;
+    std::string trace_frames;
     bool validation = false;
     double sync_timeout_s = 120.0;
     double hang_timeout_s = 2.0;
@@ -97,6 +101,12 @@ WallRunOptions runFromOptions(const RenderOptions& options)
     else if (options.display != "none") failInput("--display: expected x11 or none, got '{}'", options.display);
     run.save_frames = FrameList::parse(options.save_frames);
     run.region_outlines = options.region_outlines;
+    run.overlay = options.overlay;
+    run.trace = !options.trace.empty();
+    if (!options.trace_frames.empty()) {
+        if (!run.trace) failInput("--trace-frames: needs --trace FILE.json");
+        run.trace_frames = FrameList::parse(options.trace_frames, "--trace-frames");
+    }
     run.validation = options.validation;
     run.timeout = secondsOption(options.sync_timeout_s, "--sync-timeout", 0.01, 86400.0);
     run.hang_timeout = secondsOption(options.hang_timeout_s, "--hang-timeout", 0.1, 86400.0);
@@ -109,11 +119,15 @@ WallRunOptions runFromOptions(const RenderOptions& options)
     if (!std::filesystem::is_directory(options.out, ec))
         failInput("--out {}: cannot create the directory{}", options.out, ec ? ": " + ec.message() : "");
     run.out_dir = std::filesystem::absolute(options.out, ec).string();
-    if (!options.stats.empty()) {
-        std::filesystem::path stats(options.stats);
-        if (stats.has_parent_path() && !std::filesystem::is_directory(stats.parent_path(), ec))
-            failInput("--stats {}: directory {} does not exist", options.stats, stats.parent_path().string());
+    for (auto [option, file] : {std::pair{"--stats", &options.stats}, std::pair{"--trace", &options.trace}}) {
+        if (file->empty()) continue;
+        std::filesystem::path path(*file);
+        if (path.has_parent_path() && !std::filesystem::is_directory(path.parent_path(), ec))
+            failInput("{} {}: directory {} does not exist", option, *file, path.parent_path().string());
+        if (std::filesystem::is_directory(path, ec)) failInput("{} {}: is a directory", option, *file);
     }
+    if (run.trace && !run.loop && run.trace_frames.largestNamed() >= run.frames)
+        failInput("--trace-frames: frame {} is past the run's last frame {}", run.trace_frames.largestNamed(), run.frames - 1);
     validateWallRun(run);
     return run;
 }
@@ -140,13 +154,16 @@ void runRender(const RenderOptions& options)
     const std::string scene_name = scene.scene.name;
     WallRunResult result = runWall(run, std::move(scene), path);
     if (!options.stats.empty()) writeStatsCsv(options.stats, result);
+    if (run.trace) writeChromeTrace(options.trace, result.trace, result.faults);
 
     fmt::print("{}: {} triangles in {} objects\n", scene_name, groupedNumber(size.triangles), groupedNumber(size.objects));
     fmt::print("{} worker(s) on {}, {}x{} wall of {}x{} tiles, balance {}\n", workers,
                result.device_names.empty() ? "?" : result.device_names[0], run.layout.rows, run.layout.columns,
                run.layout.tile_width, run.layout.tile_height, balanceModeName(run.balance.mode));
     if (result.interrupted) fmt::print("the loop ended on a signal after {} frames\n", result.frames.size());
-    fmt::print("{}", formatSummary(summarize(result, run.layout)));
+    const RunSummary summary = summarize(result, run.layout);
+    fmt::print("{}", formatSummary(summary));
+    fmt::print("{}", formatBreakdown(breakdownByWorker(result), result, summary.frames_per_second, summary.balance_mean));
     fmt::print("{}", formatFaults(result));
     if (!result.written.empty())
         fmt::print("wrote {} wall image(s) and their tiles to {} (last: {})\n", result.written.size(), run.out_dir,
@@ -154,6 +171,8 @@ void runRender(const RenderOptions& options)
     if (!options.stats.empty())
         fmt::print("wrote {} and {}\n", std::filesystem::absolute(options.stats).string(),
                    std::filesystem::absolute(faultsCsvPath(options.stats)).string());
+    if (run.trace)
+        fmt::print("wrote the trace to {} (open it in ui.perfetto.dev or chrome://tracing)\n", std::filesystem::absolute(options.trace).string());
 }
 
 }  // namespace
@@ -200,7 +219,10 @@ void addRenderCommand(CLI::App& app)
     command->add_option("--save-frames", options->save_frames, "Frames to write: last, all, none or a list like 0,10,20-30")
         ->capture_default_str();
     command->add_flag("--region-outlines", options->region_outlines, "Draw each worker's region borders into the tiles");
+    command->add_flag("--overlay", options->overlay, "Draw statistics onto each tile: worker, device, triangles, a bar per step of its last frame");
     command->add_option("--stats", options->stats, "Write every worker's per-frame measurements to this CSV file (faults beside it)");
+    command->add_option("--trace", options->trace, "Write a timeline of every process's steps to this Chrome trace file (FILE.json)");
+    command->add_option("--trace-frames", options->trace_frames, "Frames --trace records: all (the default), last, none or a list like 0,10,20-30");
     command->add_flag("--validation", options->validation, "Enable the Khronos validation layer in every worker; any message fails the run");
     command->add_option("--sync-timeout", options->sync_timeout_s, "Seconds a worker waits for the coordinator before it gives up")
         ->capture_default_str();

@@ -90,26 +90,75 @@ std::filesystem::path faultsCsvPath(const std::filesystem::path& stats)
     return faults;
 }
 
+namespace {
+
+// The per-frame CSV's columns, in order: a name and the value's text.
+struct StatsColumn {
+    const char* name;
+    std::string (*value)(const WorkerFrameStats& s);
+};
+
+std::string ms(double v) { return fmt::format("{:.3f}", v); }
+
+constexpr StatsColumn kStatsColumns[] = {
+    {"worker", [](const WorkerFrameStats& s) { return std::to_string(s.worker); }},
+    {"epoch", [](const WorkerFrameStats& s) { return std::to_string(s.epoch); }},
+    {"live_workers", [](const WorkerFrameStats& s) { return std::to_string(s.live_workers); }},
+    {"tiles_shown", [](const WorkerFrameStats& s) { return std::to_string(s.tiles_shown); }},
+    {"region_x", [](const WorkerFrameStats& s) { return std::to_string(s.region.x); }},
+    {"region_y", [](const WorkerFrameStats& s) { return std::to_string(s.region.y); }},
+    {"region_width", [](const WorkerFrameStats& s) { return std::to_string(s.region.width); }},
+    {"region_height", [](const WorkerFrameStats& s) { return std::to_string(s.region.height); }},
+    {"objects", [](const WorkerFrameStats& s) { return std::to_string(s.objects_submitted); }},
+    {"triangles", [](const WorkerFrameStats& s) { return std::to_string(s.triangles_submitted); }},
+    {"balancer_triangles", [](const WorkerFrameStats& s) { return std::to_string(s.balancer_triangles); }},
+    {"lod_budget", [](const WorkerFrameStats& s) { return std::to_string(s.lod_budget); }},
+    {"selected_triangles", [](const WorkerFrameStats& s) { return std::to_string(s.selected_triangles); }},
+    {"proxies", [](const WorkerFrameStats& s) { return std::to_string(s.drawn_proxies); }},
+    {"max_error_px", [](const WorkerFrameStats& s) { return ms(s.max_error_pixels); }},
+    {"mean_error_px", [](const WorkerFrameStats& s) { return ms(s.mean_error_pixels); }},
+    {"selection_hash", [](const WorkerFrameStats& s) { return std::to_string(s.selection_hash); }},
+    {"degraded", [](const WorkerFrameStats& s) { return std::to_string(s.degraded); }},
+    {"resident_bytes", [](const WorkerFrameStats& s) { return std::to_string(s.resident_bytes); }},
+    {"uploaded_bytes", [](const WorkerFrameStats& s) { return std::to_string(s.uploaded_bytes); }},
+    {"selection_bytes", [](const WorkerFrameStats& s) { return std::to_string(s.selection_bytes); }},
+    {"device_bytes", [](const WorkerFrameStats& s) { return std::to_string(s.device_bytes); }},
+    {"bytes_sent", [](const WorkerFrameStats& s) { return std::to_string(s.bytes_sent); }},
+    {"bytes_received", [](const WorkerFrameStats& s) { return std::to_string(s.bytes_received); }},
+    {"cpu_user_ms", [](const WorkerFrameStats& s) { return ms(s.cpu_user_ms); }},
+    {"cpu_system_ms", [](const WorkerFrameStats& s) { return ms(s.cpu_system_ms); }},
+    {"rss_bytes", [](const WorkerFrameStats& s) { return std::to_string(s.rss_bytes); }},
+    {"peak_rss_bytes", [](const WorkerFrameStats& s) { return std::to_string(s.peak_rss_bytes); }},
+    {"camera_sync_ms", [](const WorkerFrameStats& s) { return ms(s.camera_sync_ms); }},
+    {"lod_ms", [](const WorkerFrameStats& s) { return ms(s.lod_ms); }},
+    {"balance_ms", [](const WorkerFrameStats& s) { return ms(s.balance_ms); }},
+    {"render_ms", [](const WorkerFrameStats& s) { return ms(s.render_ms); }},
+    {"cull_ms", [](const WorkerFrameStats& s) { return ms(s.cull_ms); }},
+    {"upload_ms", [](const WorkerFrameStats& s) { return ms(s.upload_ms); }},
+    {"reform_ms", [](const WorkerFrameStats& s) { return ms(s.reform_ms); }},
+    {"gpu_ms", [](const WorkerFrameStats& s) { return ms(s.gpu_ms); }},
+    {"render_sync_ms", [](const WorkerFrameStats& s) { return ms(s.render_sync_ms); }},
+    {"exchange_ms", [](const WorkerFrameStats& s) { return ms(s.exchange_ms); }},
+    {"display_ms", [](const WorkerFrameStats& s) { return ms(s.display_ms); }},
+    {"display_sync_ms", [](const WorkerFrameStats& s) { return ms(s.display_sync_ms); }},
+};
+
+}  // namespace
+
 void writeStatsCsv(const std::filesystem::path& file, const WallRunResult& result)
 {
     std::ofstream out(file);
     if (!out) failInput("--stats {}: cannot be written", file.string());
-    out << "frame,worker,epoch,live_workers,tiles_shown,region_x,region_y,region_width,region_height,objects,triangles,"
-           "balancer_triangles,lod_budget,selected_triangles,proxies,max_error_px,mean_error_px,selection_hash,degraded,resident_bytes,uploaded_bytes,"
-           "selection_bytes,device_bytes,bytes_sent,bytes_received,camera_sync_ms,lod_ms,balance_ms,render_ms,upload_ms,"
-           "reform_ms,gpu_ms,render_sync_ms,exchange_ms,display_ms,display_sync_ms,frame_ms,coordinator_lod_ms\n";
+    out << "frame";
+    for (const StatsColumn& c : kStatsColumns) out << ',' << c.name;
+    out << ",frame_ms,coordinator_lod_ms\n";
     for (uint64_t f = 0; f < result.frames.size(); ++f) {
         double frame_ms = f < result.frame_ms.size() ? result.frame_ms[f] : 0.0;
         double selection_ms = f < result.selection_ms.size() ? result.selection_ms[f] : 0.0;
         for (const WorkerFrameStats& s : result.frames[f]) {
-            out << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3f},{:.3f},{},{},{},{},{},{},{},{},", f, s.worker,
-                               s.epoch, s.live_workers, s.tiles_shown, s.region.x, s.region.y, s.region.width,
-                               s.region.height, s.objects_submitted, s.triangles_submitted, s.balancer_triangles,
-                               s.lod_budget, s.selected_triangles, s.drawn_proxies, s.max_error_pixels, s.mean_error_pixels, s.selection_hash, s.degraded, s.resident_bytes, s.uploaded_bytes,
-                               s.selection_bytes, s.device_bytes, s.bytes_sent, s.bytes_received);
-            out << fmt::format("{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n",
-                               s.camera_sync_ms, s.lod_ms, s.balance_ms, s.render_ms, s.upload_ms, s.reform_ms, s.gpu_ms,
-                               s.render_sync_ms, s.exchange_ms, s.display_ms, s.display_sync_ms, frame_ms, selection_ms);
+            out << f;
+            for (const StatsColumn& c : kStatsColumns) out << ',' << c.value(s);
+            out << ',' << ms(frame_ms) << ',' << ms(selection_ms) << '\n';
         }
     }
     out.flush();

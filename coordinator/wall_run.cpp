@@ -29,6 +29,7 @@
 #include "wall/published_selection.h"
 #include "wall/scene_segment.h"
 #include "wall/tile_owners.h"
+#include "wall/trace_segment.h"
 #include "worker_processes.h"
 
 namespace tessera {
@@ -199,6 +200,7 @@ public:
         createSelectionSegment();
         createExchangeSegment();
         createDisplaySegment();
+        if (options.trace) createTraceSegment();
         createControlSegment();
         transport_.emplace(exchange_->data(), exchange_->size(), workers_, 0, nullptr, [this] { watch(); });
         membership_.ranks = workers_;
@@ -216,6 +218,7 @@ public:
         result_.device_names.resize(workers_);
         for (uint32_t r = 0; r < workers_; ++r) result_.device_names[r] = deviceName(r);
         start = SteadyClock::now();
+        result_.trace.origin_ns = steadyNs();
         uint64_t f = 0;
         for (; options_.loop || f < options_.frames; ++f) {
             if (options_.loop && g_interrupted) break;
@@ -238,6 +241,7 @@ public:
         if (options_.linger_s > 0.0) linger();
         stopWorkers(f);
         writer_.finish();
+        if (traces_) collectTrace();
         return std::move(result_);
     }
 
@@ -301,17 +305,20 @@ private:
         spdlog::debug("selection block: {} objects a slot, {:.1f} MiB ({})", capacity, double(bytes) / (1 << 20), name);
     }
 
-    // Selects frame f's LOD into its slot, once (a frame run again after a fault keeps it).
-    void selectFrame(uint64_t f)
+    // Selects frame f's LOD into its slot, once (a frame run again after a fault keeps it),
+    // during frame `during` (f or the one before).
+    void selectFrame(uint64_t f, uint64_t during)
     {
         if (slot_frame_[f % 2] == f) return;
         auto start = SteadyClock::now();
+        const int64_t begin_ns = steadyNs();
         selectLod(scene_view_, path_.at(f), options_.layout.screenWidth(), options_.layout.screenHeight(), options_.triangle_budget,
                   *selection_pool_, selection_lod_, options_.max_error_pixels);
         selection_->publish(f, selection_lod_);
         slot_frame_[f % 2] = f;
         result_.selection_ms.resize(f + 1, 0.0);
         result_.selection_ms[f] = msSince(start);
+        if (traced(during)) traceCoordinator(TraceStep::CoordinatorSelect, f, begin_ns);
     }
 
     void createExchangeSegment()
@@ -332,6 +339,84 @@ private:
         display_segment_.emplace(owner_segments_.create(name, bytes));
         DisplaySurface::initialize(display_segment_->data(), display_segment_->size(), workers_, l.tile_width, l.tile_height);
         display_.emplace(display_segment_->data(), display_segment_->size(), workers_, l.tile_width, l.tile_height);
+    }
+
+    // Events a traced frame records, at most: a worker's steps (wall_worker.cpp) with room for
+    // frames run again after a fault.
+    static constexpr uint64_t kTraceEventsPerFrame = 20;
+    // Per slot at most 1 Mi events (32 MiB), and 512 MiB for the whole segment.
+    static constexpr uint64_t kMaxTraceSlotEvents = uint64_t(1) << 20, kMaxTraceBytes = uint64_t(512) << 20;
+
+    bool traced(uint64_t f) const
+    {
+        return options_.trace && options_.trace_frames.contains(f, options_.loop ? UINT64_MAX : options_.frames);
+    }
+
+    // The workers' trace buffers: room for every traced frame, up to the limits above (a
+    // buffer that fills counts what it drops, and the run says so).
+    void createTraceSegment()
+    {
+        uint64_t frames = 0;
+        const uint64_t most = kMaxTraceSlotEvents / kTraceEventsPerFrame;
+        const uint64_t run_frames = options_.loop ? most : options_.frames;
+        for (uint64_t f = 0; f < run_frames && frames < most; ++f) frames += traced(f) ? 1 : 0;
+        const uint64_t per_slot_limit = std::min(kMaxTraceSlotEvents, kMaxTraceBytes / (2 * uint64_t(workers_) * sizeof(TraceEvent)));
+        const uint64_t capacity = std::clamp<uint64_t>(frames * kTraceEventsPerFrame + 64, 64, per_slot_limit);
+        size_t bytes = TraceSegment::bytesFor(workers_, capacity);
+        std::string name = uniqueSegmentName("trace");
+        trace_segment_.emplace(owner_segments_.create(name, bytes));
+        TraceSegment::initialize(trace_segment_->data(), trace_segment_->size(), workers_, capacity);
+        traces_.emplace(trace_segment_->data(), trace_segment_->size(), workers_);
+        coordinator_events_.reserve(size_t(std::min(capacity, kMaxTraceSlotEvents)));
+        spdlog::debug("trace: {} events a worker, {:.1f} MiB ({})", capacity, double(bytes) / (1 << 20), name);
+    }
+
+    void traceCoordinator(TraceStep step, uint64_t frame, int64_t begin_ns)
+    {
+        // The vector was reserved up front: a full one drops the event rather than allocate.
+        if (coordinator_events_.size() < coordinator_events_.capacity())
+            coordinator_events_.push_back({begin_ns, steadyNs(), frame, uint32_t(step), uint32_t(TraceTrack::FrameLoop)});
+        else
+            ++coordinator_dropped_;
+    }
+
+    // Copies the events of (r, incarnation) out of its slot: at the end of the run, or before
+    // the slot is prepared for the incarnation two later (the process is reaped by then).
+    void drainTrace(uint32_t r, uint32_t incarnation)
+    {
+        const TraceSlotHeader* slot = traces_->slot(r, incarnation);
+        if (!slot) return;
+        auto events = traces_->events(*slot);
+        const WorkerReport& report = reportOf(r, incarnation);
+        std::string device = report.incarnation == incarnation && report.magic == kWorkerReportMagic
+                                 ? std::string(report.device_name, strnlen(report.device_name, sizeof report.device_name))
+                                 : std::string("?");
+        TracedProcess process;
+        process.pid = int(processes_.pid(r, incarnation));
+        process.name = fmt::format("worker {} ({}){}", r, device, incarnation > 0 ? fmt::format(", incarnation {}", incarnation) : "");
+        process.sort_index = 1 + r * 1000 + incarnation;
+        process.events.assign(events.begin(), events.end());
+        process.dropped = slot->dropped.load(std::memory_order_relaxed);
+        result_.trace.processes.push_back(std::move(process));
+    }
+
+    void collectTrace()
+    {
+        TracedProcess coordinator;
+        coordinator.pid = int(getpid());
+        coordinator.name = "coordinator";
+        coordinator.sort_index = 0;
+        coordinator.events = std::move(coordinator_events_);
+        coordinator.dropped = coordinator_dropped_;
+        result_.trace.processes.insert(result_.trace.processes.begin(), std::move(coordinator));
+        for (uint32_t r = 0; r < workers_; ++r) {
+            if (!started_any_[r]) continue;
+            const uint32_t last = ranks_[r].incarnation;
+            if (last >= 1) drainTrace(r, last - 1);
+            drainTrace(r, last);
+        }
+        if (uint64_t dropped = result_.trace.dropped(); dropped > 0)
+            spdlog::warn("trace: {} events did not fit the trace buffers and are missing (trace fewer frames with --trace-frames)", dropped);
     }
 
     void createControlSegment()
@@ -361,6 +446,8 @@ private:
         copyName(d.exchange_segment, exchange_->name(), "segment");
         copyName(d.display_segment, display_segment_->name(), "segment");
         copyName(d.selection_segment, selection_segment_->name(), "segment");
+        if (trace_segment_) copyName(d.trace_segment, trace_segment_->name(), "segment");
+        d.overlay = options_.overlay ? 1 : 0;
         d.timeout_ms = options_.timeout.count();
     }
 
@@ -373,6 +460,10 @@ private:
         if (incarnation >= 2 && !processes_.reaped(r, incarnation - 2)) {
             spdlog::warn("worker {}: killing incarnation {} (still running) before reusing its memory", r, incarnation - 2);
             processes_.killAndReap(r, incarnation - 2);
+        }
+        if (traces_) {
+            if (incarnation >= 2) drainTrace(r, incarnation - 2);
+            traces_->prepareSlot(r, incarnation);
         }
         exchange_view().prepareSlot(r, incarnation);
         WorkerReport& report = reportOf(r, incarnation);
@@ -485,6 +576,7 @@ private:
         state.stop = stop ? 1 : 0;
         state.save = !stop && options_.save_frames.contains(frame, options_.loop ? UINT64_MAX : options_.frames) ? 1 : 0;
         state.camera = path_.at(frame);
+        state.trace = !stop && traced(frame) ? 1 : 0;
         state.membership = membership_;
         for (uint32_t t = 0; t < workers_; ++t) {
             state.tile_owner[t] = owner_[t];
@@ -496,21 +588,26 @@ private:
 
     void runFrame(uint64_t f)
     {
+        const int64_t frame_begin = steadyNs();
         admitReady();
         for (;;) {
             if (membership_.live == 0) {
                 waitForAnyWorker();
                 continue;
             }
-            selectFrame(f);
+            selectFrame(f, f);
             publish(f, false);
             auto attempt = SteadyClock::now();
             try {
+                int64_t wait_begin = steadyNs();
                 transport_->barrier(SyncPoint::Camera, f);
+                if (traced(f)) traceCoordinator(TraceStep::CoordinatorCameraWait, f, wait_begin);
                 // The next frame's selection while the workers draw this one: every live worker
                 // is past this frame's camera barrier, so done with the slot it overwrites.
-                if (options_.loop || f + 1 < options_.frames) selectFrame(f + 1);
+                if (options_.loop || f + 1 < options_.frames) selectFrame(f + 1, f);
+                wait_begin = steadyNs();
                 transport_->barrier(SyncPoint::Display, f);
+                if (traced(f)) traceCoordinator(TraceStep::CoordinatorDisplayWait, f, wait_begin);
                 // What the hang limit scales with: frames as the workers draw them, not the
                 // waits for a failed worker or for its restart.
                 recent_attempt_ms_.push_back(msSince(attempt));
@@ -521,7 +618,12 @@ private:
             }
         }
         collect(f);
-        if (options_.save_frames.contains(f, options_.loop ? UINT64_MAX : options_.frames)) saveFrame(f);
+        if (options_.save_frames.contains(f, options_.loop ? UINT64_MAX : options_.frames)) {
+            const int64_t save_begin = steadyNs();
+            saveFrame(f);
+            if (traced(f)) traceCoordinator(TraceStep::CoordinatorSave, f, save_begin);
+        }
+        if (traced(f)) traceCoordinator(TraceStep::CoordinatorFrame, f, frame_begin);
     }
 
     void waitForAnyWorker()
@@ -625,6 +727,7 @@ private:
         fault.what = what;
         fault.last_sign_ms = rank.beat_changed_unix;
         fault.detected_ms = unixMs();
+        fault.detected_ns = steadyNs();
         bool was_live = rank.live;
         rank.live = false;
         rank.starting = false;
@@ -765,6 +868,10 @@ private:
     std::optional<SharedSegment> display_segment_;
     std::optional<SharedSegment> control_;
     std::optional<DisplaySurface> display_;
+    std::optional<SharedSegment> trace_segment_;
+    std::optional<TraceSegment> traces_;
+    std::vector<TraceEvent> coordinator_events_;  // reserved when the trace segment is made
+    uint64_t coordinator_dropped_ = 0;
     std::optional<ShmTransport> transport_;
     WorkerProcesses processes_;
     std::vector<Rank> ranks_;

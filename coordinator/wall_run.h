@@ -18,6 +18,7 @@
 
 #include "balance/balancer.h"
 #include "cache/cached_scene.h"
+#include "chrome_trace.h"
 #include "lod/lod_selection.h"
 #include "scene/camera_path.h"
 #include "scene/scene.h"
@@ -51,6 +52,9 @@ struct WallRunOptions {
     std::string out_dir;
     FrameList save_frames;
     bool region_outlines = false;
+    bool overlay = false;           // statistics drawn onto each tile (wall/stats_overlay.h)
+    bool trace = false;             // record a timeline of trace_frames (WallRunResult::trace)
+    FrameList trace_frames = FrameList::parse("all");
     bool validation = false;
     std::chrono::milliseconds timeout{120'000};     // any wait on another process
     std::chrono::milliseconds hang_timeout{2'000};  // no heartbeat this long: hung
@@ -69,6 +73,7 @@ struct FaultRecord {
     std::string what;                // "was killed by signal 9 (Killed)", "hung: ...", "failed: ..."
     int64_t last_sign_ms = 0;        // Unix ms: its heartbeat last seen to move
     int64_t detected_ms = 0;         // Unix ms: declared dead
+    int64_t detected_ns = 0;         // the same on the steady clock, for the trace
     int64_t recovered_ms = 0;        // the first frame completed without it (0: none)
     uint64_t recovered_frame = 0;
     int64_t restarted_ms = 0;        // its replacement's process started (0: no restart)
@@ -84,6 +89,7 @@ struct WallRunResult {
     std::vector<std::string> device_names;              // per worker
     std::vector<std::string> written;                   // wall image files, in order
     std::vector<FaultRecord> faults;
+    RunTrace trace;                                     // with options.trace: every process's steps
     bool interrupted = false;                           // a --loop run ended by Ctrl-C or SIGTERM
 };
 

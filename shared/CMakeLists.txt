@@ -5,7 +5,9 @@ add_library(tessera_util STATIC
   util/file.cpp
   util/mapped_file.cpp
   util/process_memory.cpp
+  util/process_usage.cpp
   util/image.cpp
+  util/bitmap_font.cpp
   util/logging.cpp
   util/parse.cpp
   util/thread_pool.cpp
@@ -66,6 +68,8 @@ add_library(tessera_shared STATIC
   wall/tile_owners.cpp
   wall/wall_file.cpp
   wall/region_outlines.cpp
+  wall/trace_segment.cpp
+  wall/stats_overlay.cpp
   lod/cluster_mesh.cpp
   lod/far_field.cpp
   lod/proxy_mesh.cpp

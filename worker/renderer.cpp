@@ -304,6 +304,7 @@ struct Renderer::Impl {
     void render(const Camera& camera, const Canvas& canvas, const PixelRect& region, const LodSelection* lod, ImageRgba8& out)
     {
         auto start = Clock::now();
+        stats.begin_ns = steadyNs();
         if (!has_scene) failInput("render: no scene set");
         if (region.empty() || region.right() > canvas.width || region.bottom() > canvas.height)
             failInput("render: region {}x{}+{}+{} does not lie inside the {}x{} screen", region.width, region.height, region.x,
@@ -325,6 +326,7 @@ struct Renderer::Impl {
                       demand.triangles, double(budget) / double(1 << 20),
                       double(uint64_t(geometry.residency.poolPages()) * kPageBytes) / double(1 << 20));
         auto upload_start = Clock::now();
+        stats.upload_begin_ns = steadyNs();
         StreamStats streamed = streamFrame(geometry, device, upload, scene, selection, demand);
         stats.upload_ms = msSince(upload_start);
         stats.objects_drawn = streamed.jobs;
@@ -338,6 +340,7 @@ struct Renderer::Impl {
             out.height = region.height;
             out.pixels.resize(region.area() * 4);
         }
+        stats.draw_begin_ns = steadyNs();
         // Blocks alternate between two command contexts and readback buffers: block i is
         // drawn while block i - 1's pixels are copied out.
         const size_t blocks = demand.blocks.size();
@@ -357,6 +360,7 @@ struct Renderer::Impl {
             uint32_t first = streamed.block_first_draw[i], count = streamed.block_first_draw[i + 1] - first;
             recordBlockPass(commands, demand.blocks[i], first, count, constants, view_projection, canvas, readback[i % 2]);
             if (i + 1 == blocks) vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, timestamps, 2);
+            if (i == 0) stats.device_begin_ns = steadyNs();
             submitCommands(device, context);
         }
         for (size_t i = blocks >= 2 ? blocks - 2 : 0; i < blocks; ++i) {
@@ -372,6 +376,7 @@ struct Renderer::Impl {
         stats.reform_ms = double(ticks[1] - ticks[0]) * period;
         stats.gpu_ms = double(ticks[2] - ticks[0]) * period;
         stats.frame_ms = msSince(start);
+        stats.end_ns = steadyNs();
     }
 };
 

@@ -50,6 +50,11 @@ struct RenderStats {
     double reform_ms = 0.0;        // device timestamps around mesh reformation
     double gpu_ms = 0.0;           // device timestamps around reformation, render pass and readback
     double frame_ms = 0.0;         // CPU wall time of the whole render() call
+    // When its parts ran, on the steady clock (util/time.h), for the trace: culling from
+    // begin_ns, streaming from upload_begin_ns, drawing and readback from draw_begin_ns.
+    // The device's timestamps are placed from device_begin_ns, when the first block was
+    // submitted: reformation then takes reform_ms and the whole device frame gpu_ms.
+    int64_t begin_ns = 0, upload_begin_ns = 0, draw_begin_ns = 0, end_ns = 0, device_begin_ns = 0;
 };
 
 class Renderer {

@@ -28,6 +28,7 @@
 #include "util/error.h"
 #include "util/image.h"
 #include "util/text.h"
+#include "util/process_usage.h"
 #include "util/thread_pool.h"
 #include "util/time.h"
 #include "wall/display_surface.h"
@@ -35,6 +36,8 @@
 #include "wall/region_outlines.h"
 #include "wall/run_control.h"
 #include "wall/scene_segment.h"
+#include "wall/stats_overlay.h"
+#include "wall/trace_segment.h"
 #include "wall/wall_layout.h"
 
 namespace tessera {
@@ -71,6 +74,8 @@ RunDescription checkedDescription(const SharedSegment& segment, uint32_t rank, u
     if (run.display_mode > uint32_t(DisplayMode::X11)) fail(fmt::format("display mode {}", run.display_mode));
     if (run.balance_mode > uint32_t(BalanceMode::Lookahead)) fail(fmt::format("balance mode {}", run.balance_mode));
     if (run.timeout_ms <= 0) fail("a timeout of 0");
+    if (run.overlay > 1) fail(fmt::format("overlay {}", run.overlay));
+    nameIn(run.trace_segment, "trace segment");
     if (!(run.max_error_pixels >= 0.0 && std::isfinite(run.max_error_pixels))) fail(fmt::format("an error limit of {}", run.max_error_pixels));
     for (uint32_t t = 0; t < run.workers; ++t) nameIn(run.windows[t].display, "display");
     (void)incarnation;
@@ -113,6 +118,11 @@ public:
           display_(display_segment_.data(), display_segment_.size(), run_.workers, run_.tile_width, run_.tile_height),
           pool_(std::max(1u, std::min(run_.balance_threads, 256u)))
     {
+        if (run_.trace_segment[0] != '\0') {
+            trace_segment_.emplace(SharedSegment::open(nameIn(run_.trace_segment, "trace segment"), SharedSegment::Access::ReadWrite));
+            TraceSegment traces(trace_segment_->data(), trace_segment_->size(), run_.workers);
+            trace_ = TraceRecorder(traces, rank, incarnation);
+        }
         if (transport_.ranks() != run_.workers)
             throw std::runtime_error(fmt::format("the exchange has {} ranks for {} workers", transport_.ranks(), run_.workers));
         report_.pid = uint32_t(getpid());
@@ -277,15 +287,26 @@ private:
         stats.live_workers = m.liveCount();
         stats.tiles_shown = uint32_t(owned_tiles_.size());
         injectTestFault(rank_, incarnation_, f);
+        // The frame's steps on the trace's timeline, when this frame is traced.
+        const bool traced = state.trace != 0 && trace_.enabled();
+        int64_t mark = steadyNs();
+        const int64_t frame_begin = mark;
+        auto traceStep = [&](TraceStep what) {
+            int64_t now = steadyNs();
+            if (traced) trace_.record(what, TraceTrack::FrameLoop, f, mark, now);
+            mark = now;
+        };
 
         auto step = Clock::now();
         transport_.barrier(SyncPoint::Camera, f);
         stats.camera_sync_ms = msSince(step);
+        traceStep(TraceStep::CameraSync);
 
         step = Clock::now();
         selection_.read(f, scene_.view, canvas_.width, canvas_.height, lod_);
         stats.lod_ms = msSince(step);
         transport_.beat();
+        traceStep(TraceStep::Lod);
         step = Clock::now();
         // Last frame's render times, leaf by leaf (time mode); 0 where a worker has none.
         last_render_ms_.assign(m.liveCount(), 0.0);
@@ -293,6 +314,7 @@ private:
             if (const FrameReport* r = f > 0 ? peerReport(m, m.liveRank(leaf), f - 1) : nullptr) last_render_ms_[leaf] = r->render_ms;
         PixelRect region = balancer_->regionOf(m.liveIndex(rank_), guardedFootprints(), last_render_ms_);
         stats.balance_ms = msSince(step);
+        traceStep(TraceStep::Balance);
         stats.region = region;
         stats.balancer_triangles = balancer_->lastStats().triangles;
 
@@ -302,6 +324,9 @@ private:
             stats.degraded = 1;
         }
         stats.lod_ms += msSince(step);
+        // Checking the selection against device memory (and lowering N to fit) is LOD selection too.
+        traceStep(TraceStep::LodFit);
+        mark = steadyNs();
         stats.lod_budget = lod_.budget;
         stats.selection_hash = selectionHash(lod_);
         stats.selected_triangles = lod_.selected_triangles;
@@ -313,7 +338,10 @@ private:
         renderer.render(state.camera, canvas_, region, &lod_, region_pixels_);
         transport_.beat();
         const RenderStats& rs = renderer.lastStats();
+        if (traced) traceRender(rs, f);
+        mark = steadyNs();
         stats.render_ms = rs.frame_ms;
+        stats.cull_ms = rs.cull_ms;
         stats.upload_ms = rs.upload_ms;
         stats.reform_ms = rs.reform_ms;
         stats.gpu_ms = rs.gpu_ms;
@@ -335,15 +363,26 @@ private:
         step = Clock::now();
         transport_.barrier(SyncPoint::Render, f);
         stats.render_sync_ms = msSince(step);
+        traceStep(TraceStep::RenderSync);
 
         step = Clock::now();
         transport_.beat();
         exchange(m, state, f, region, stats);
         stats.exchange_ms = msSince(step);
+        traceStep(TraceStep::Exchange);
 
         step = Clock::now();
-        display(state, m, f);
+        display(state, m, f, stats);
         stats.display_ms = msSince(step);
+        traceStep(TraceStep::Display);
+
+        // The process's use over one whole frame cycle, from this point of the frame before.
+        const ProcessUsage usage = usage_probe_.sample();
+        stats.cpu_user_ms = usage.user_ms - last_usage_.user_ms;
+        stats.cpu_system_ms = usage.system_ms - last_usage_.system_ms;
+        stats.rss_bytes = usage.resident_bytes;
+        stats.peak_rss_bytes = usage.peak_resident_bytes;
+        last_usage_ = usage;
 
         out.stats = stats;
         step = Clock::now();
@@ -356,7 +395,25 @@ private:
             throw;
         }
         last_display_sync_ms_ = msSince(step);
+        traceStep(TraceStep::DisplaySync);
+        if (traced) trace_.record(TraceStep::Frame, TraceTrack::FrameLoop, f, frame_begin, mark);
         if (presenter_) presenter_->present();
+        stats.display_sync_ms = last_display_sync_ms_;
+        last_stats_ = stats;
+    }
+
+    // The render step and its parts on the frame loop's track, the device's work on its own.
+    void traceRender(const RenderStats& rs, uint64_t f)
+    {
+        trace_.record(TraceStep::Render, TraceTrack::FrameLoop, f, rs.begin_ns, rs.end_ns);
+        trace_.record(TraceStep::Cull, TraceTrack::FrameLoop, f, rs.begin_ns, rs.upload_begin_ns);
+        trace_.record(TraceStep::Upload, TraceTrack::FrameLoop, f, rs.upload_begin_ns, rs.draw_begin_ns);
+        trace_.record(TraceStep::Draw, TraceTrack::FrameLoop, f, rs.draw_begin_ns, rs.end_ns);
+        const int64_t reform_end = rs.device_begin_ns + int64_t(rs.reform_ms * 1e6);
+        const int64_t device_end = rs.device_begin_ns + int64_t(rs.gpu_ms * 1e6);
+        trace_.record(TraceStep::DeviceFrame, TraceTrack::Device, f, rs.device_begin_ns, device_end);
+        trace_.record(TraceStep::DeviceReform, TraceTrack::Device, f, rs.device_begin_ns, reform_end);
+        trace_.record(TraceStep::DeviceRaster, TraceTrack::Device, f, reform_end, device_end);
     }
 
     void exchange(const Membership& m, const PublishedState& state, uint64_t f, const PixelRect& region, WorkerFrameStats& stats)
@@ -439,7 +496,7 @@ private:
 
     // Shows the tiles: into their display buffers (the coordinator saves the wall from them)
     // and, in window mode, into their windows' next images (presented after the display barrier).
-    void display(const PublishedState& state, const Membership& m, uint64_t f)
+    void display(const PublishedState& state, const Membership& m, uint64_t f, const WorkerFrameStats& stats)
     {
         std::vector<PixelRect> regions;
         if (run_.region_outlines)
@@ -449,9 +506,11 @@ private:
         for (size_t i = 0; i < owned_tiles_.size(); ++i) {
             const uint32_t t = owned_tiles_[i];
             const ImageRgba8* shown = &tile_images_[i];
-            if (run_.region_outlines) {
+            if (run_.region_outlines || run_.overlay) {
                 outlined_ = tile_images_[i];
-                drawRegionOutlines(outlined_, tile_rects_[i], regions);
+                if (run_.region_outlines) drawRegionOutlines(outlined_, tile_rects_[i], regions);
+                if (run_.overlay)
+                    drawStatsOverlay(outlined_, rank_, report_.device_name, stats, f > 0 && last_stats_.frame == f - 1 ? &last_stats_ : nullptr);
                 shown = &outlined_;
             }
             uint8_t* buffer = display_.buffer(t, state.display_parity[t]);
@@ -487,6 +546,11 @@ private:
     DisplaySurface display_;
     ThreadPool pool_;
     std::unique_ptr<TilePresenter> presenter_;
+    std::optional<SharedSegment> trace_segment_;
+    TraceRecorder trace_;  // records nothing when the run is not traced
+    UsageProbe usage_probe_;
+    ProcessUsage last_usage_ = usage_probe_.sample();
+    WorkerFrameStats last_stats_{.frame = UINT64_MAX};  // the last frame completed, for the overlay
     std::optional<Balancer> balancer_;
     uint64_t joined_epoch_ = UINT64_MAX;
     LodSelection lod_;

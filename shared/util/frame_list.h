@@ -1,5 +1,5 @@
 #pragma once
-// --save-frames LIST: which frames of a run to write out.
+// --save-frames LIST, --trace-frames LIST: which frames of a run to write out or to trace.
 //
 //   "last" (the default), "all", "none", or a comma list of frame numbers and ranges, a range
 //   with an optional step: "0,10,100-120,0-100000/50". Frames are counted from 0 over the whole
@@ -14,7 +14,8 @@ namespace tessera {
 
 class FrameList {
 public:
-    static FrameList parse(std::string_view text);  // throws InputError naming --save-frames
+    // Throws InputError naming `option`.
+    static FrameList parse(std::string_view text, std::string_view option = "--save-frames");
 
     bool contains(uint64_t frame, uint64_t frame_count) const;
     // The largest frame named explicitly (0 if none), to check it against the run's length.

@@ -18,6 +18,13 @@ inline double secondsSince(SteadyClock::time_point start)
     return std::chrono::duration<double>(SteadyClock::now() - start).count();
 }
 
+// The steady clock in nanoseconds. On Linux it is CLOCK_MONOTONIC, one clock for every process
+// of the machine: the coordinator and its workers can place each other's steps on one timeline.
+inline int64_t steadyNs()
+{
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(SteadyClock::now().time_since_epoch()).count();
+}
+
 // Milliseconds since the Unix epoch: timestamps that other processes and scripts can compare.
 inline int64_t unixMs()
 {

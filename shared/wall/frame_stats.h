@@ -1,6 +1,6 @@
 #pragma once
 // What a worker measured in one frame: the coordinator collects one record per worker per
-// frame into the run's CSV and its summary (and, later, Chrome traces and breakdowns).
+// frame into the run's CSV, its summary and breakdown table (run_report.h).
 
 #include <cstdint>
 
@@ -31,11 +31,17 @@ struct WorkerFrameStats {
     uint64_t device_bytes = 0;        // device memory allocated in all
     uint64_t bytes_sent = 0;          // pixel bytes sent to other workers
     uint64_t bytes_received = 0;      // pixel bytes received from them
+    // The process, sampled at the end of the frame's display step (util/process_usage.h).
+    double cpu_user_ms = 0.0;         // CPU time in user mode during the frame, all threads
+    double cpu_system_ms = 0.0;       // and in the kernel
+    uint64_t rss_bytes = 0;           // resident memory now
+    uint64_t peak_rss_bytes = 0;      // and the most so far
     // Milliseconds per step, in frame order.
     double camera_sync_ms = 0.0;      // waiting at the camera barrier
     double lod_ms = 0.0;              // reading the coordinator's LOD selection; lowering N to fit device memory
     double balance_ms = 0.0;          // the tree walk (strip splits) down to this worker's leaf
     double render_ms = 0.0;           // culling, streaming, reformation, drawing, readback
+    double cull_ms = 0.0;             // of which culling against the region and planning what the device lacks
     double upload_ms = 0.0;           // of which streaming geometry and writing draw records
     double reform_ms = 0.0;           // of which mesh reformation on the device (timestamps)
     double gpu_ms = 0.0;              // of which on the device in all (timestamps)

@@ -38,8 +38,8 @@ inline constexpr int kWorkerExitBadInput = 2;   // the run's input was wrong: th
 inline constexpr int kWorkerExitAborted = 3;    // the run was aborted by someone else
 inline constexpr int kWorkerExitFatal = 4;      // the run cannot go on (e.g. validation messages): it ends
 inline constexpr int kWorkerExitFenced = 5;     // it found itself declared dead and stepped aside
-inline constexpr uint64_t kRunControlMagic = 0x354c5254'53455454ull;  // "TTESTRL5"
-inline constexpr uint32_t kRunControlVersion = 5;
+inline constexpr uint64_t kRunControlMagic = 0x364c5254'53455454ull;  // "TTESTRL6"
+inline constexpr uint32_t kRunControlVersion = 6;
 inline constexpr uint64_t kWorkerReportMagic = 0x31545052'53455454ull;  // "TTESPRT1"
 
 enum class DisplayMode : uint32_t { Headless = 0, X11 = 1 };
@@ -74,6 +74,9 @@ struct RunDescription {
     char exchange_segment[128];
     char display_segment[128];  // the tiles' display buffers (wall/display_surface.h)
     char selection_segment[128];  // each frame's LOD selection (wall/published_selection.h)
+    char trace_segment[128];      // the workers' trace buffers (wall/trace_segment.h); empty: no trace
+    uint32_t overlay;             // 1: a statistics overlay is drawn onto each tile (wall/stats_overlay.h)
+    uint32_t reserved;
     int64_t timeout_ms;         // for every wait on another process
 };
 
@@ -83,7 +86,7 @@ struct PublishedState {
     uint32_t stop;  // 1: leave the frame loop and exit cleanly
     uint32_t save;  // 1: this frame's tiles are saved (the coordinator writes the files)
     Camera camera;
-    uint32_t reserved;
+    uint32_t trace;  // 1: the workers record this frame's steps (--trace-frames)
     Membership membership;
     uint32_t tile_owner[kMaxWorkers];      // the rank that shows tile t
     uint32_t display_parity[kMaxWorkers];  // which of tile t's two display buffers it writes
