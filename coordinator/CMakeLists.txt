@@ -13,6 +13,9 @@ add_executable(tessera
   worker_processes.cpp
   run_report.cpp
   run_breakdown.cpp
+  study_file.cpp
+  study_results.cpp
+  study_command.cpp
   chrome_trace.cpp
   bench_scale.cpp
   bench_wall.cpp

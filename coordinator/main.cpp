@@ -9,6 +9,7 @@
 #include "info_command.h"
 #include "prep_command.h"
 #include "render_command.h"
+#include "study_command.h"
 #include "util/error.h"
 #include "util/logging.h"
 #include "wall_run.h"
@@ -26,6 +27,7 @@ int main(int argc, char** argv)
     tessera::addRenderCommand(app);
     tessera::addBenchCommand(app);
     tessera::addExportCommand(app);
+    tessera::addStudyCommand(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {

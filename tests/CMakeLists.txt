@@ -43,6 +43,7 @@ tessera_test(lod_simplify_test lod_meshes.cpp)
 tessera_test(scene_cache_test VULKAN test_scenes.cpp tessera_process.cpp)
 tessera_test(profiling_test VULKAN tessera_process.cpp)
 target_link_libraries(profiling_test PRIVATE nlohmann_json::nlohmann_json)
+tessera_test(study_test VULKAN tessera_process.cpp wall_runs.cpp)
 
 # The tsan and fuzz builds, made as parts of this build (ExternalProject of this same source
 # tree with other options) and run by its tests.

@@ -104,14 +104,7 @@ glm::vec3 readVector(const Json& frame, const char* key, const Problem& problem)
 
 CameraPath loadCameraPath(const std::filesystem::path& file)
 {
-    std::ifstream in;
-    uint64_t size = 0;
-    std::string error;
-    if (!openRegularFile(file, in, size, error)) fail(file, "cannot read file: " + error);
-    if (size > kMaxFileBytes) fail(file, fmt::format("{} bytes is too large for a camera path (at most {})", size, kMaxFileBytes));
-    std::string text(static_cast<size_t>(size), '\0');
-    in.read(text.data(), static_cast<std::streamsize>(text.size()));
-    if (static_cast<uint64_t>(in.gcount()) != size) fail(file, "cannot read file: read error");
+    std::string text = readSmallFile(file, kMaxFileBytes, "camera path");
     return parseCameraPath(text, file);
 }
 

@@ -145,14 +145,7 @@ WallLayout parseWallFile(std::string_view text, const std::string& name)
 
 WallLayout loadWallFile(const std::filesystem::path& file)
 {
-    std::ifstream in;
-    uint64_t size = 0;
-    std::string error;
-    if (!openRegularFile(file, in, size, error)) fail(file.string(), "cannot read file: " + error);
-    if (size > kMaxFileBytes) fail(file.string(), fmt::format("{} bytes is too large for a wall file", size));
-    std::string text(size_t(size), '\0');
-    in.read(text.data(), std::streamsize(text.size()));
-    if (uint64_t(in.gcount()) != size) fail(file.string(), "cannot read file: read error");
+    std::string text = readSmallFile(file, kMaxFileBytes, "wall file");
     return parseWallFile(text, file.string());
 }
 

@@ -1,0 +1,232 @@
+#include "study_file.h"
+
+#include <algorithm>
+#include <set>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "run_options.h"
+#include "util/error.h"
+#include "util/file.h"
+#include "util/json_error.h"
+#include "util/parse.h"
+
+namespace tessera {
+
+namespace {
+
+using Json = nlohmann::json;
+constexpr uint64_t kMaxFileBytes = 1ull << 20;
+constexpr uint64_t kMaxPoints = 10000;
+
+const std::set<std::string> kTopKeys = {"name", "description", "scene", "path", "frames", "skip_frames", "repeats",
+                                        "raster_threads", "balance_threads", "grid", "quick", "plot"};
+const std::set<std::string> kQuickKeys = {"scene", "path", "frames", "skip_frames", "repeats", "raster_threads", "balance_threads", "grid"};
+const std::set<std::string> kGridKeys = {"workers", "wall", "screen", "budget", "strips", "balance", "lod", "balancing", "device_memory"};
+
+class StudyReader {
+public:
+    explicit StudyReader(std::string name) : name_(std::move(name)) {}
+
+    [[noreturn]] void fail(std::string_view problem) const
+    {
+        std::string message = name_ + ": " + std::string(problem);
+        std::replace_if(message.begin(), message.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20; }, ' ');
+        throw InputError(message);
+    }
+
+    static std::string shortText(const Json& value)
+    {
+        std::string text = value.dump();
+        return text.size() <= 40 ? text : text.substr(0, 37) + "...";
+    }
+
+    void onlyKeys(const Json& object, const std::set<std::string>& allowed, const std::string& where) const
+    {
+        if (!object.is_object()) fail(fmt::format("{} must be an object, got {}", where, shortText(object)));
+        for (const auto& [key, value] : object.items())
+            if (!allowed.count(key))
+                fail(fmt::format("unknown key \"{}\" in {} (expected one of: {})", key, where, fmt::join(allowed, ", ")));
+    }
+
+    uint64_t whole(const Json& value, const std::string& what, uint64_t lo, uint64_t hi) const
+    {
+        if (!value.is_number_integer() || (value.is_number_integer() && !value.is_number_unsigned() && value.get<int64_t>() < 0))
+            fail(fmt::format("{} must be a whole number of at least {}, got {}", what, lo, shortText(value)));
+        uint64_t v = value.get<uint64_t>();
+        if (v < lo || v > hi) fail(fmt::format("{} is {}, outside [{}, {}]", what, v, lo, hi));
+        return v;
+    }
+
+    std::string text(const Json& value, const std::string& what) const
+    {
+        if (!value.is_string()) fail(fmt::format("{} must be a string, got {}", what, shortText(value)));
+        return value.get<std::string>();
+    }
+
+    // A grid axis: a non-empty array of values (one value alone counts as one).
+    template <typename Read>
+    auto axis(const Json& grid, const std::string& key, Read read) const
+    {
+        const Json& value = grid.at(key);
+        Json list = value.is_array() ? value : Json::array({value});
+        if (list.empty()) fail(fmt::format("grid.{} is empty: give at least one value", key));
+        std::vector<decltype(read(list[0], std::string()))> out;
+        for (size_t i = 0; i < list.size(); ++i) out.push_back(read(list[i], fmt::format("grid.{}[{}]", key, i)));
+        return out;
+    }
+
+private:
+    std::string name_;
+};
+
+// The file with its "quick" changes applied: top-level keys replaced, grid axes replaced one by one.
+Json applyQuick(Json root)
+{
+    if (!root.contains("quick")) return root;
+    const Json quick = root["quick"];
+    for (const auto& [key, value] : quick.items()) {
+        if (key == "grid") {
+            for (const auto& [axis, values] : value.items()) root["grid"][axis] = values;
+        } else {
+            root[key] = value;
+        }
+    }
+    return root;
+}
+
+}  // namespace
+
+StudySpec loadStudyFile(const std::filesystem::path& file, bool quick)
+{
+    const std::string name = file.string();
+    StudyReader r(name);
+    std::string contents = readSmallFile(file, kMaxFileBytes, "study file");
+    Json root;
+    try {
+        root = Json::parse(contents);
+    } catch (const Json::exception& e) {
+        r.fail("not valid JSON: " + jsonErrorText(e));
+    }
+    r.onlyKeys(root, kTopKeys, "the study");
+    if (root.contains("quick")) {
+        r.onlyKeys(root["quick"], kQuickKeys, "\"quick\"");
+        if (root["quick"].contains("grid")) r.onlyKeys(root["quick"]["grid"], kGridKeys, "quick.grid");
+    }
+    if (quick) root = applyQuick(root);
+    if (!root.contains("name")) r.fail("the study has no \"name\"");
+    if (!root.contains("grid")) r.fail("the study has no \"grid\"");
+    r.onlyKeys(root["grid"], kGridKeys, "\"grid\"");
+
+    StudySpec spec;
+    spec.name = r.text(root["name"], "name");
+    if (spec.name.empty() || spec.name.size() > 64 ||
+        !std::all_of(spec.name.begin(), spec.name.end(), [](char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-'; }))
+        r.fail(fmt::format("name \"{}\": 1 to 64 of a-z, 0-9 and -", spec.name));
+    if (root.contains("description")) spec.description = r.text(root["description"], "description");
+    if (root.contains("scene")) spec.scene = r.text(root["scene"], "scene");
+    if (root.contains("path")) {
+        spec.path = r.text(root["path"], "path");
+        if (spec.path != "walkthrough") spec.path = std::filesystem::absolute(file.parent_path() / spec.path).lexically_normal().string();
+    }
+    if (root.contains("frames")) spec.frames = r.whole(root["frames"], "frames", 1, 1'000'000);
+    if (root.contains("skip_frames")) spec.skip_frames = r.whole(root["skip_frames"], "skip_frames", 0, 1'000'000);
+    if (spec.skip_frames >= spec.frames) r.fail(fmt::format("skip_frames {} leaves none of the {} frames", spec.skip_frames, spec.frames));
+    if (root.contains("repeats")) spec.repeats = uint32_t(r.whole(root["repeats"], "repeats", 1, 100));
+    if (root.contains("raster_threads")) spec.raster_threads = int32_t(r.whole(root["raster_threads"], "raster_threads", 0, 256));
+    if (root.contains("balance_threads")) spec.balance_threads = uint32_t(r.whole(root["balance_threads"], "balance_threads", 1, 256));
+    if (root.contains("plot")) {
+        if (!root["plot"].is_object()) r.fail("plot must be an object");
+        spec.plot_json = root["plot"].dump();
+    }
+
+    const Json& grid = root["grid"];
+    auto number = [&](uint64_t lo, uint64_t hi) { return [&r, lo, hi](const Json& v, const std::string& what) { return uint32_t(r.whole(v, what, lo, hi)); }; };
+    auto string = [&r](const Json& v, const std::string& what) { return r.text(v, what); };
+    auto boolean = [&r](const Json& v, const std::string& what) {
+        if (!v.is_boolean()) r.fail(fmt::format("{} must be true or false, got {}", what, StudyReader::shortText(v)));
+        return v.get<bool>();
+    };
+    auto budget = [&r](const Json& v, const std::string& what) {
+        if (v.is_number_integer()) return std::to_string(r.whole(v, what, 1, UINT64_MAX));
+        return r.text(v, what);
+    };
+    if (grid.contains("workers") && grid.contains("wall")) r.fail("grid: give \"workers\" or \"wall\", not both");
+    if (grid.contains("workers")) spec.grid.workers = r.axis(grid, "workers", number(1, kMaxWorkers));
+    if (grid.contains("wall")) spec.grid.walls = r.axis(grid, "wall", string);
+    if (grid.contains("screen")) spec.grid.screens = r.axis(grid, "screen", string);
+    if (grid.contains("budget")) spec.grid.budgets = r.axis(grid, "budget", budget);
+    if (grid.contains("strips")) spec.grid.strips = r.axis(grid, "strips", number(2, 1u << 20));
+    if (grid.contains("balance")) spec.grid.balances = r.axis(grid, "balance", string);
+    if (grid.contains("lod")) spec.grid.lod = r.axis(grid, "lod", boolean);
+    if (grid.contains("balancing")) spec.grid.balancing = r.axis(grid, "balancing", boolean);
+    if (grid.contains("device_memory")) spec.grid.device_memory = r.axis(grid, "device_memory", string);
+
+    Json canonical = root;
+    canonical.erase("description");
+    canonical.erase("plot");
+    canonical.erase("quick");
+    canonical["quick version"] = quick;
+    spec.canonical = canonical.dump();
+    return spec;
+}
+
+std::vector<StudyPoint> expandStudy(const StudySpec& spec, const std::string& out_dir)
+{
+    const StudyGrid& g = spec.grid;
+    const std::vector<std::string> walls = g.walls.empty() ? std::vector<std::string>{""} : g.walls;
+    const std::vector<uint32_t> workers = g.walls.empty() ? g.workers : std::vector<uint32_t>{0};
+    uint64_t count = uint64_t(walls.size()) * workers.size() * g.screens.size() * g.budgets.size() * g.strips.size() *
+                     g.balances.size() * g.lod.size() * g.balancing.size() * g.device_memory.size();
+    if (count > kMaxPoints) failInput("study {}: its grid has {} points; at most {}", spec.name, count, kMaxPoints);
+    std::vector<StudyPoint> points;
+    for (const std::string& wall : walls)
+        for (uint32_t k : workers)
+            for (const std::string& screen : g.screens)
+                for (const std::string& budget : g.budgets)
+                    for (uint32_t strips : g.strips)
+                        for (const std::string& balance : g.balances)
+                            for (bool lod : g.lod)
+                                for (bool balancing : g.balancing)
+                                    for (const std::string& memory : g.device_memory) {
+                                        StudyPoint p;
+                                        p.index = uint32_t(points.size());
+                                        WallRunOptions& run = p.run;
+                                        if (wall.empty()) {
+                                            run.layout = wallForScreen(k, screen, "grid.screen");
+                                        } else {
+                                            const bool file = wall.ends_with(".json") || wall.find('/') != std::string::npos;
+                                            if (file && g.screens.size() > 1)
+                                                failInput("study {}: grid.screen and the wall file {} exclude each other", spec.name, wall);
+                                            run.layout = wallFromOptions(wall, "", 0);
+                                            if (!file) {
+                                                auto [w, h] = parseExtent(screen, "grid.screen");
+                                                run.layout.tile_width = w / run.layout.columns;
+                                                run.layout.tile_height = h / run.layout.rows;
+                                            }
+                                        }
+                                        p.workers = run.layout.workers();
+                                        p.wall = wall.empty() ? fmt::format("{}x{}", run.layout.rows, run.layout.columns) : wall;
+                                        p.screen = fmt::format("{}x{}", run.layout.screenWidth(), run.layout.screenHeight());
+                                        p.lod = lod;
+                                        p.budget = lod ? budget : "full";
+                                        run.triangle_budget = parseTriangleBudget(p.budget, "grid.budget");
+                                        p.strips = strips;
+                                        p.balancing = balancing;
+                                        p.balance = balancing ? balance : "even";
+                                        run.balance.mode = parseBalanceMode(p.balance);
+                                        run.balance.strip_count = strips;
+                                        p.device_memory = memory;
+                                        if (!memory.empty()) run.device_memory = parseBytes(memory, "grid.device_memory");
+                                        run.balance_threads = spec.balance_threads;
+                                        run.frames = spec.frames;
+                                        run.save_frames = FrameList::parse("none");
+                                        run.out_dir = out_dir;
+                                        validateWallRun(run);
+                                        points.push_back(std::move(p));
+                                    }
+    return points;
+}
+
+}  // namespace tessera
