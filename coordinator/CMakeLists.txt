@@ -18,6 +18,7 @@ add_executable(tessera
   study_command.cpp
   chrome_trace.cpp
   bench_scale.cpp
+  bench_trace.cpp
   bench_wall.cpp
   bench_simplify.cpp
   bench_lod.cpp

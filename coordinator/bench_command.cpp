@@ -4,6 +4,7 @@
 #include "bench_lod.h"
 #include "bench_quality.h"
 #include "bench_scale.h"
+#include "bench_trace.h"
 #include "bench_wall.h"
 
 #include <algorithm>
@@ -122,6 +123,7 @@ void addBenchCommand(CLI::App& app)
     addBenchLodCommand(*bench);
     addBenchQualityCommand(*bench);
     addBenchScaleCommand(*bench);
+    addBenchTraceCommand(*bench);
 }
 
 }  // namespace tessera

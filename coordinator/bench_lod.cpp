@@ -71,11 +71,7 @@ std::vector<QualityRow> measureQuality(const SceneView& view, const CameraPath& 
 // The comparison runs hold full detail too, so they take what the device reports.
 WallRunOptions wallRun(const BenchLodOptions& options, uint64_t frames, const std::string& out, bool memory_budget = true)
 {
-    WallRunOptions run;
-    run.layout = wallForScreen(options.gpus, options.screen, "--screen");
-    run.frames = frames;
-    run.save_frames = FrameList::parse("none");
-    run.out_dir = out;
+    WallRunOptions run = headlessRun(wallForScreen(options.gpus, options.screen, "--screen"), frames, out);
     if (memory_budget && !options.device_memory.empty()) run.device_memory = parseBytes(options.device_memory, "--device-memory");
     return run;
 }

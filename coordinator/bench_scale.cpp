@@ -78,12 +78,8 @@ void benchScale(const BenchScaleOptions& options)
     std::vector<ScaleRun> runs;
     for (const std::string& text : options.runs) runs.push_back(parseRun(text, options));
     TempDirectory out("tessera-bench-scale");
-    WallRunOptions wall;
-    wall.layout = wallFromOptions(options.wall, options.tile, 0);
-    wall.frames = options.frames;
+    WallRunOptions wall = headlessRun(wallFromOptions(options.wall, options.tile, 0), options.frames, out.path().string());
     wall.triangle_budget = parseTriangleBudget(options.budget, "--budget");
-    wall.save_frames = FrameList::parse("none");
-    wall.out_dir = out.path().string();
     validateWallRun(wall);
     const float aspect = float(wall.layout.screenWidth()) / float(wall.layout.screenHeight());
 

@@ -38,13 +38,9 @@ void benchWall(const BenchWallOptions& options)
     std::vector<WallRunOptions> runs;
     for (uint32_t k : options.gpus) {
         for (BalanceMode mode : modes) {
-            WallRunOptions run;
-            run.layout = wallForScreen(k, options.screen, "--screen");
-            run.frames = options.frames;
+            WallRunOptions run = headlessRun(wallForScreen(k, options.screen, "--screen"), options.frames, out.path().string());
             run.balance.mode = mode;
             run.balance.strip_count = options.strips;
-            run.save_frames = FrameList::parse("none");
-            run.out_dir = out.path().string();
             validateWallRun(run);
             runs.push_back(run);
         }

@@ -97,6 +97,16 @@ WallLayout wallForScreen(uint32_t workers, const std::string& screen, const char
     return layout;
 }
 
+WallRunOptions headlessRun(const WallLayout& layout, uint64_t frames, const std::string& out_dir)
+{
+    WallRunOptions run;
+    run.layout = layout;
+    run.frames = frames;
+    run.save_frames = FrameList::parse("none");
+    run.out_dir = out_dir;
+    return run;
+}
+
 void validateWallRun(const WallRunOptions& run)
 {
     const WallLayout& l = run.layout;

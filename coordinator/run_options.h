@@ -12,6 +12,10 @@ namespace tessera {
 // Throws InputError (one line, naming the option) when `run` cannot be run as asked.
 void validateWallRun(const WallRunOptions& run);
 
+// A headless run of `frames` frames on `layout` that saves no images (benchmarks, studies);
+// the caller sets the rest and validates it.
+WallRunOptions headlessRun(const WallLayout& layout, uint64_t frames, const std::string& out_dir);
+
 // "RxC" (rows x columns) or a wall file; `tile` ("WxH", or empty for the default screen of
 // 1920x1080 shared among the tiles) applies to RxC only. `gpus` (0: from the wall) must match.
 WallLayout wallFromOptions(const std::string& wall, const std::string& tile, uint32_t gpus);

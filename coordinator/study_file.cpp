@@ -177,55 +177,56 @@ std::vector<StudyPoint> expandStudy(const StudySpec& spec, const std::string& ou
     const StudyGrid& g = spec.grid;
     const std::vector<std::string> walls = g.walls.empty() ? std::vector<std::string>{""} : g.walls;
     const std::vector<uint32_t> workers = g.walls.empty() ? g.workers : std::vector<uint32_t>{0};
-    uint64_t count = uint64_t(walls.size()) * workers.size() * g.screens.size() * g.budgets.size() * g.strips.size() *
-                     g.balances.size() * g.lod.size() * g.balancing.size() * g.device_memory.size();
+    // The axes in order, the last varying fastest.
+    const size_t sizes[] = {walls.size(), workers.size(), g.screens.size(), g.budgets.size(), g.strips.size(),
+                            g.balances.size(), g.lod.size(), g.balancing.size(), g.device_memory.size()};
+    uint64_t count = 1;
+    for (size_t n : sizes) count *= n;
     if (count > kMaxPoints) failInput("study {}: its grid has {} points; at most {}", spec.name, count, kMaxPoints);
     std::vector<StudyPoint> points;
-    for (const std::string& wall : walls)
-        for (uint32_t k : workers)
-            for (const std::string& screen : g.screens)
-                for (const std::string& budget : g.budgets)
-                    for (uint32_t strips : g.strips)
-                        for (const std::string& balance : g.balances)
-                            for (bool lod : g.lod)
-                                for (bool balancing : g.balancing)
-                                    for (const std::string& memory : g.device_memory) {
-                                        StudyPoint p;
-                                        p.index = uint32_t(points.size());
-                                        WallRunOptions& run = p.run;
-                                        if (wall.empty()) {
-                                            run.layout = wallForScreen(k, screen, "grid.screen");
-                                        } else {
-                                            const bool file = wall.ends_with(".json") || wall.find('/') != std::string::npos;
-                                            if (file && g.screens.size() > 1)
-                                                failInput("study {}: grid.screen and the wall file {} exclude each other", spec.name, wall);
-                                            run.layout = wallFromOptions(wall, "", 0);
-                                            if (!file) {
-                                                auto [w, h] = parseExtent(screen, "grid.screen");
-                                                run.layout.tile_width = w / run.layout.columns;
-                                                run.layout.tile_height = h / run.layout.rows;
-                                            }
-                                        }
-                                        p.workers = run.layout.workers();
-                                        p.wall = wall.empty() ? fmt::format("{}x{}", run.layout.rows, run.layout.columns) : wall;
-                                        p.screen = fmt::format("{}x{}", run.layout.screenWidth(), run.layout.screenHeight());
-                                        p.lod = lod;
-                                        p.budget = lod ? budget : "full";
-                                        run.triangle_budget = parseTriangleBudget(p.budget, "grid.budget");
-                                        p.strips = strips;
-                                        p.balancing = balancing;
-                                        p.balance = balancing ? balance : "even";
-                                        run.balance.mode = parseBalanceMode(p.balance);
-                                        run.balance.strip_count = strips;
-                                        p.device_memory = memory;
-                                        if (!memory.empty()) run.device_memory = parseBytes(memory, "grid.device_memory");
-                                        run.balance_threads = spec.balance_threads;
-                                        run.frames = spec.frames;
-                                        run.save_frames = FrameList::parse("none");
-                                        run.out_dir = out_dir;
-                                        validateWallRun(run);
-                                        points.push_back(std::move(p));
-                                    }
+    for (uint64_t index = 0; index < count; ++index) {
+        size_t at[std::size(sizes)];
+        uint64_t rest = index;
+        for (size_t a = std::size(sizes); a-- > 0;) {
+            at[a] = size_t(rest % sizes[a]);
+            rest /= sizes[a];
+        }
+        const std::string& wall = walls[at[0]];
+        const std::string& screen = g.screens[at[2]];
+        StudyPoint p;
+        p.index = uint32_t(index);
+        WallLayout layout;
+        if (wall.empty()) {
+            layout = wallForScreen(workers[at[1]], screen, "grid.screen");
+        } else {
+            const bool file = wall.ends_with(".json") || wall.find('/') != std::string::npos;
+            if (file && g.screens.size() > 1) failInput("study {}: grid.screen and the wall file {} exclude each other", spec.name, wall);
+            layout = wallFromOptions(wall, "", 0);
+            if (!file) {
+                auto [w, h] = parseExtent(screen, "grid.screen");
+                layout.tile_width = w / layout.columns;
+                layout.tile_height = h / layout.rows;
+            }
+        }
+        p.run = headlessRun(layout, spec.frames, out_dir);
+        WallRunOptions& run = p.run;
+        p.workers = layout.workers();
+        p.wall = wall.empty() ? fmt::format("{}x{}", layout.rows, layout.columns) : wall;
+        p.screen = fmt::format("{}x{}", layout.screenWidth(), layout.screenHeight());
+        p.lod = g.lod[at[6]];
+        p.budget = p.lod ? g.budgets[at[3]] : "full";
+        run.triangle_budget = parseTriangleBudget(p.budget, "grid.budget");
+        p.strips = g.strips[at[4]];
+        p.balancing = g.balancing[at[7]];
+        p.balance = p.balancing ? g.balances[at[5]] : "even";
+        run.balance.mode = parseBalanceMode(p.balance);
+        run.balance.strip_count = p.strips;
+        p.device_memory = g.device_memory[at[8]];
+        if (!p.device_memory.empty()) run.device_memory = parseBytes(p.device_memory, "grid.device_memory");
+        run.balance_threads = spec.balance_threads;
+        validateWallRun(run);
+        points.push_back(std::move(p));
+    }
     return points;
 }
 

@@ -187,6 +187,13 @@ void createDevice(Device& result, const DeviceOptions& options)
 
     result.queue_family = graphicsQueueFamily(result.physical);
     if (result.queue_family == UINT32_MAX) failInput("Vulkan device '{}' has no graphics queue", result.properties.deviceName);
+    {
+        uint32_t count = 0;
+        vkGetPhysicalDeviceQueueFamilyProperties(result.physical, &count, nullptr);
+        std::vector<VkQueueFamilyProperties> families(count);
+        vkGetPhysicalDeviceQueueFamilyProperties(result.physical, &count, families.data());
+        result.timestamp_bits = families[result.queue_family].timestampValidBits;
+    }
 
     float priority = 1.0f;
     VkDeviceQueueCreateInfo queue_info{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};

@@ -23,6 +23,7 @@ struct Device {
     VkDevice device = VK_NULL_HANDLE;
     VkQueue queue = VK_NULL_HANDLE;
     uint32_t queue_family = 0;
+    uint32_t timestamp_bits = 0;  // the queue's timestampValidBits; 0: no timestamps, no device timings
     uint32_t index = 0;
     VkPhysicalDeviceProperties properties{};
     VkPhysicalDeviceMemoryProperties memory{};

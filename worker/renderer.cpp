@@ -53,11 +53,14 @@ struct Renderer::Impl {
         createCommandContext(frame[0], device, "frame commands 0");
         createCommandContext(frame[1], device, "frame commands 1");
         createCommandContext(upload, device, "upload commands");
-        VkQueryPoolCreateInfo query{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
-        query.queryType = VK_QUERY_TYPE_TIMESTAMP;
-        query.queryCount = 3;
-        VK_CHECK(vkCreateQueryPool(device.device, &query, nullptr, &timestamps));
-        nameObject(device, VK_OBJECT_TYPE_QUERY_POOL, timestamps, "frame timestamps");
+        // Device timings where the queue has timestamps; without them reform_ms and gpu_ms stay 0.
+        if (device.timestamp_bits > 0) {
+            VkQueryPoolCreateInfo query{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+            query.queryType = VK_QUERY_TYPE_TIMESTAMP;
+            query.queryCount = 3;
+            VK_CHECK(vkCreateQueryPool(device.device, &query, nullptr, &timestamps));
+            nameObject(device, VK_OBJECT_TYPE_QUERY_POOL, timestamps, "frame timestamps");
+        }
     }
 
     ~Impl()
@@ -352,14 +355,16 @@ struct Renderer::Impl {
             }
             VkCommandBuffer commands = beginCommands(device, context);
             if (i == 0) {
-                vkCmdResetQueryPool(commands, timestamps, 0, 3);
-                vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_TOP_OF_PIPE_BIT, timestamps, 0);
+                if (timestamps) {
+                    vkCmdResetQueryPool(commands, timestamps, 0, 3);
+                    vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_TOP_OF_PIPE_BIT, timestamps, 0);
+                }
                 recordReformation(commands, streamed.chunks);
-                vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, timestamps, 1);
+                if (timestamps) vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, timestamps, 1);
             }
             uint32_t first = streamed.block_first_draw[i], count = streamed.block_first_draw[i + 1] - first;
             recordBlockPass(commands, demand.blocks[i], first, count, constants, view_projection, canvas, readback[i % 2]);
-            if (i + 1 == blocks) vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, timestamps, 2);
+            if (timestamps && i + 1 == blocks) vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, timestamps, 2);
             if (i == 0) stats.device_begin_ns = steadyNs();
             submitCommands(device, context);
         }
@@ -369,12 +374,17 @@ struct Renderer::Impl {
         }
         finishFrame(geometry);
 
-        uint64_t ticks[3] = {0, 0, 0};
-        VK_CHECK(vkGetQueryPoolResults(device.device, timestamps, 0, 3, sizeof(ticks), ticks, sizeof(uint64_t),
-                                       VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
-        double period = double(device.properties.limits.timestampPeriod) * 1e-6;
-        stats.reform_ms = double(ticks[1] - ticks[0]) * period;
-        stats.gpu_ms = double(ticks[2] - ticks[0]) * period;
+        stats.device_timed = timestamps != VK_NULL_HANDLE;
+        if (timestamps) {
+            uint64_t ticks[3] = {0, 0, 0};
+            VK_CHECK(vkGetQueryPoolResults(device.device, timestamps, 0, 3, sizeof(ticks), ticks, sizeof(uint64_t),
+                                           VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+            // Only the low timestamp_bits count: differences wrap around at 2^bits.
+            const uint64_t mask = device.timestamp_bits >= 64 ? ~uint64_t(0) : (uint64_t(1) << device.timestamp_bits) - 1;
+            const double period = double(device.properties.limits.timestampPeriod) * 1e-6;
+            stats.reform_ms = double((ticks[1] - ticks[0]) & mask) * period;
+            stats.gpu_ms = double((ticks[2] - ticks[0]) & mask) * period;
+        }
         stats.frame_ms = msSince(start);
         stats.end_ns = steadyNs();
     }

@@ -47,6 +47,7 @@ struct RenderStats {
     uint64_t selection_bytes = 0;  // the geometry the frame needs: what uploading it afresh would cost
     double cull_ms = 0.0;          // CPU: culling against the region and planning the frame
     double upload_ms = 0.0;        // CPU: streaming the missing geometry, writing the draw records
+    bool device_timed = false;     // the device has timestamps: reform_ms and gpu_ms are measured
     double reform_ms = 0.0;        // device timestamps around mesh reformation
     double gpu_ms = 0.0;           // device timestamps around reformation, render pass and readback
     double frame_ms = 0.0;         // CPU wall time of the whole render() call

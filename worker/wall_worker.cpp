@@ -409,6 +409,7 @@ private:
         trace_.record(TraceStep::Cull, TraceTrack::FrameLoop, f, rs.begin_ns, rs.upload_begin_ns);
         trace_.record(TraceStep::Upload, TraceTrack::FrameLoop, f, rs.upload_begin_ns, rs.draw_begin_ns);
         trace_.record(TraceStep::Draw, TraceTrack::FrameLoop, f, rs.draw_begin_ns, rs.end_ns);
+        if (!rs.device_timed) return;  // a queue without timestamps: no device track
         const int64_t reform_end = rs.device_begin_ns + int64_t(rs.reform_ms * 1e6);
         const int64_t device_end = rs.device_begin_ns + int64_t(rs.gpu_ms * 1e6);
         trace_.record(TraceStep::DeviceFrame, TraceTrack::Device, f, rs.device_begin_ns, device_end);
