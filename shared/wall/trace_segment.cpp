@@ -77,8 +77,8 @@ void TraceSegment::prepareSlot(uint32_t rank, uint32_t incarnation)
     slot->incarnation = incarnation;
     slot->count.store(0, std::memory_order_relaxed);
     slot->dropped.store(0, std::memory_order_relaxed);
-    // release: pairs with nothing in flight (the process starts afterwards); it orders the
-    // fields before the magic for a reader that looks at the slot meanwhile.
+    // release: the fields before the magic. Its reader is the slot's process, which starts
+    // afterwards (fork and exec order everything before it), so this is belt and braces.
     std::atomic_ref<uint64_t>(slot->magic).store(kTraceSlotMagic, std::memory_order_release);
 }
 
