@@ -96,23 +96,19 @@ void runStudy(const StudyOptions& options)
             run.point = p;
             run.repeat = r;
             const auto start = SteadyClock::now();
-            // The runs' own logging is the study's progress line; warnings and errors stay.
-            const auto level = spdlog::get_level();
-            if (level == spdlog::level::info) spdlog::set_level(spdlog::level::warn);
+            // A run's own log is its frame progress; warnings and errors stay.
+            point.run.quiet_start = true;
             try {
                 WallRunResult result = runWall(point.run, view, scene.scene.name, paths.at(point.screen));
-                spdlog::set_level(level);
                 run.status = "ok";
                 run.metrics = studyMetrics(result, point.run.layout, spec.skip_frames);
                 if (!result.device_names.empty()) device = result.device_names[0];
                 writeStatsCsv(dir / "runs" / fmt::format("p{:03}-r{}.csv", p, r), result);
             } catch (const Interrupted&) {
-                spdlog::set_level(level);
                 throw;
             } catch (const std::exception& e) {
                 // A point the machine cannot run (its device memory cannot hold the frame, say)
                 // is a result too: the dissertation's tables show it as "—".
-                spdlog::set_level(level);
                 run.status = fmt::format("failed: {}", e.what());
                 spdlog::warn("study {}: point {} (repeat {}) failed: {}", spec.name, p, r, e.what());
             }

@@ -195,7 +195,7 @@ public:
         : options_(options), path_(path), workers_(options.layout.workers()), ranks_(workers_)
     {
         if (size_t removed = removeStaleSegments(); removed > 0)
-            spdlog::info("cleaned up {} stale shared-memory segment(s) of an earlier run", removed);
+            spdlog::log(startLevel(), "cleaned up {} stale shared-memory segment(s) of an earlier run", removed);
         createSceneSegment(scene, scene_name, copied);
         createSelectionSegment();
         createExchangeSegment();
@@ -213,7 +213,7 @@ public:
     {
         auto start = SteadyClock::now(), last_progress = start;
         for (uint32_t r = 0; r < workers_; ++r) launch(r);
-        spdlog::info("started {} worker process(es)", workers_);
+        spdlog::log(startLevel(), "started {} worker process(es)", workers_);
         waitUntilReady();
         result_.device_names.resize(workers_);
         for (uint32_t r = 0; r < workers_; ++r) result_.device_names[r] = deviceName(r);
@@ -270,6 +270,7 @@ private:
     };
 
     RunControl* control() { return static_cast<RunControl*>(control_->data()); }
+    spdlog::level::level_enum startLevel() const { return options_.quiet_start ? spdlog::level::debug : spdlog::level::info; }
     WorkerReport& reportOf(uint32_t rank, uint32_t incarnation) { return control()->reports[rank][incarnation % 2]; }
 
     std::string deviceName(uint32_t r)
@@ -286,7 +287,7 @@ private:
         scene_.emplace(owner_segments_.create(name, bytes));
         double reserve_s = secondsSince(start);
         writeSceneSegment(scene_->data(), scene_->size(), scene, scene_name, copied);
-        spdlog::info("scene in shared memory: {:.1f} MiB ({}) in {:.2f} s (reserved in {:.2f} s); {}", double(bytes) / (1 << 20), name,
+        spdlog::log(startLevel(), "scene in shared memory: {:.1f} MiB ({}) in {:.2f} s (reserved in {:.2f} s); {}", double(bytes) / (1 << 20), name,
                      secondsSince(start), reserve_s, describeMemory(processMemory()));
     }
 
@@ -473,8 +474,10 @@ private:
         std::atomic_ref<uint64_t>(report.magic).store(kWorkerReportMagic, std::memory_order_release);
 
         std::string executable = executableDirectory() + "/tessera-worker";
-        // Workers log at the coordinator's level.
-        std::string log_level(spdlog::level::to_string_view(spdlog::get_level()).data());
+        // Workers log at the coordinator's level (a quiet start: their warnings and errors only).
+        spdlog::level::level_enum level = spdlog::get_level();
+        if (options_.quiet_start) level = std::max(level, spdlog::level::warn);
+        std::string log_level(spdlog::level::to_string_view(level).data());
         processes_.start(executable,
                          {"--control", control_->name(), "--rank", std::to_string(r), "--incarnation", std::to_string(incarnation),
                           "--coordinator", std::to_string(getpid()), "--log-level", log_level},

@@ -56,6 +56,7 @@ struct WallRunOptions {
     bool trace = false;             // record a timeline of trace_frames (WallRunResult::trace)
     FrameList trace_frames = FrameList::parse("all");
     bool validation = false;
+    bool quiet_start = false;       // the start-up's log lines at debug, the workers' below warnings off (a study's runs)
     std::chrono::milliseconds timeout{120'000};     // any wait on another process
     std::chrono::milliseconds hang_timeout{2'000};  // no heartbeat this long: hung
     uint32_t restarts = 3;          // per worker
