@@ -39,8 +39,9 @@ COMPONENTS = [
 LABELS = {
     "fps": "frames/s", "frame_ms": "ms a frame", "balancer_share": "balancer's share of the frame (%)",
     "balance_mean": "triangles, max/mean over workers", "triangle_spread": "triangles, most - fewest of a worker",
-    "speedup": "speed-up against 1 worker", "strips": "stripNum", "budget": "N (triangles)", "workers": "workers",
+    "speedup": "speed-up against 1 worker", "strips": "stripNum", "budget": "N (million triangles)", "workers": "workers",
     "screen": "screen", "balance": "balancing", "sync_ms": "synchronisation, ms a frame",
+    "max_error_px": "largest projected error (px)",
 }
 
 
@@ -68,7 +69,7 @@ def budget_value(text):
 
 def x_value(row, key):
     if key == "budget":
-        return budget_value(row[key])
+        return budget_value(row[key]) / 1e6
     if key == "screen":
         w, h = row[key].split("x")
         return float(w) * float(h) / 1e6
@@ -215,7 +216,7 @@ def figure_bars(rows, fig, title):
     plt.figure(figsize=(max(6, 1.4 * len(rows) + 2), 4.5))
     plt.bar(range(len(rows)), mid, yerr=[low, high], capsize=4, color=[f"C{i}" for i in range(len(rows))])
     for i, m in enumerate(mid):
-        plt.text(i, m, f"{m:.2f}", ha="center", va="bottom", fontsize=8)
+        plt.text(i, m + high[i], f"{m:.2f}", ha="center", va="bottom", fontsize=8)
     plt.xticks(range(len(rows)), labels, fontsize=8, rotation=15 if len(rows) > 4 else 0)
     plt.ylabel(LABELS.get(y, y))
     plt.title(title)
