@@ -26,6 +26,7 @@ namespace {
 struct StudyOptions {
     std::string file;
     bool quick = false;
+    bool list = false;
     std::string out;  // default: study-out/NAME[-quick]
     SceneOptions scene;
 };
@@ -55,6 +56,17 @@ void pinRasterThreads(int32_t threads)
 void runStudy(const StudyOptions& options)
 {
     StudySpec spec = loadStudyFile(options.file, options.quick);
+    if (options.list) {
+        // What the study would run, checked as a run checks it, and nothing run.
+        std::vector<StudyPoint> points = expandStudy(spec, std::filesystem::temp_directory_path().string());
+        fmt::print("study {}{}: scene {}, {} frames a run, {} point(s) x {} repeat(s) = {} runs\n", spec.name, options.quick ? " (quick)" : "",
+                   spec.scene, spec.frames, points.size(), spec.repeats, points.size() * spec.repeats);
+        for (const StudyPoint& p : points)
+            fmt::print("  point {}: {} worker(s), wall {}, screen {}, N {}, {} strips, balance {}, LOD {}, device memory {}\n", p.index,
+                       p.workers, p.wall, p.screen, p.budget, p.strips, p.balance, p.lod ? "on" : "off",
+                       p.device_memory.empty() ? "the device's" : p.device_memory);
+        return;
+    }
     const std::filesystem::path dir = options.out.empty() ? std::filesystem::path("study-out") / (spec.name + (options.quick ? "-quick" : ""))
                                                           : std::filesystem::path(options.out);
     std::error_code ec;
@@ -141,6 +153,7 @@ void addStudyCommand(CLI::App& app)
                                                     "resumable; medians and spreads to CSV (launch/studies/)");
     command->add_option("file", options->file, "The study, FILE.json")->required();
     command->add_flag("--quick", options->quick, "Run the study's quick version (its \"quick\" changes)");
+    command->add_flag("--list", options->list, "Check the study and list its points without running them");
     command->add_option("--out", options->out, "Directory for runs.csv, results.csv and tables.md (default: study-out/NAME)");
     addCacheOptions(*command, options->scene);
     command->callback([options] { runStudy(*options); });

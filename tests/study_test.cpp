@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "tessera_process.h"
+#include "util/image.h"
 #include "wall_runs.h"
 
 namespace tessera {
@@ -34,7 +35,12 @@ fs::path writeStudy(const ScopedTempDir& dir, const std::string& name, const std
 std::string smallStudy(uint64_t frames)
 {
     return fmt::format(R"({{"name": "small", "scene": "plant:300K", "frames": {}, "skip_frames": 1, "repeats": 2, "raster_threads": 0,
-                          "grid": {{"workers": [1, 2], "screen": ["128x96"]}}, "plot": {{"figures": []}}}})",
+                          "grid": {{"workers": [1, 2], "screen": ["128x96"]}}, "plot": {{"figures": [
+                            {{"file": "breakdown.png", "kind": "breakdown", "x": "workers"}},
+                            {{"file": "speedup.png", "kind": "speedup"}},
+                            {{"file": "line.png", "kind": "line", "x": "workers", "y": ["fps", "sync_ms"]}},
+                            {{"file": "frames.png", "kind": "frames", "y": "fps", "series": "workers"}},
+                            {{"file": "bars.png", "kind": "bars", "y": "fps", "label": ["workers"]}}]}}}})",
                        frames);
 }
 
@@ -92,6 +98,14 @@ TEST(Study, RunsEveryPointRepeatedAndInterleavedAndWritesMediansAndSpreads)
     std::string tables = slurp(dir / "out" / "tables.md");
     EXPECT_NE(tables.find("| workers | frames/s | speed-up (cores allow) |"), std::string::npos) << tables;
 
+    // The plot script draws every kind of figure from what the study wrote.
+    ProcessResult plots = runProgram("/usr/bin/python3", {std::string(TESSERA_SOURCE_DIR) + "/launch/studies/plot.py", (dir / "out").string()});
+    ASSERT_EQ(plots.exit_code, 0) << plots.err;
+    for (const char* png : {"breakdown.png", "speedup.png", "line.png", "frames.png", "bars.png"}) {
+        ImageRgba8 image = readPng(dir / "out" / png);
+        EXPECT_GT(image.width, 300u) << png;
+    }
+
     // Run again: nothing is left to do, and nothing is redone.
     const std::string before = slurp(dir / "out" / "runs.csv");
     ProcessResult again = runTessera({"--log-level", "info", "study", file.string(), "--out", (dir / "out").string()});
@@ -141,6 +155,24 @@ TEST(Study, APointTheDeviceCannotHoldIsRecordedAsFailedAndTheStudyGoesOn)
     EXPECT_EQ(results[0].at("runs"), "0");
     EXPECT_EQ(results[1].at("status"), "ok");
     EXPECT_NE(slurp(dir / "out" / "tables.md").find("| 64K | — (failed: "), std::string::npos);
+}
+
+// Every study shipped in launch/studies/, full and quick, is a valid study.
+TEST(Study, EveryShippedStudyIsValidInBothVersions)
+{
+    size_t studies = 0;
+    for (const auto& entry : fs::directory_iterator(fs::path(TESSERA_SOURCE_DIR) / "launch" / "studies")) {
+        if (entry.path().extension() != ".json") continue;
+        ++studies;
+        for (bool quick : {false, true}) {
+            std::vector<std::string> args{"study", entry.path().string(), "--list"};
+            if (quick) args.push_back("--quick");
+            ProcessResult run = runTessera(args);
+            EXPECT_EQ(run.exit_code, 0) << entry.path() << (quick ? " --quick" : "") << "\n" << run.err;
+            EXPECT_NE(run.out.find("point 0: "), std::string::npos) << run.out;
+        }
+    }
+    EXPECT_GE(studies, 10u);
 }
 
 TEST(Study, BadStudyFilesAreOneLineErrors)

@@ -39,13 +39,14 @@ ScopedTempDir::~ScopedTempDir()
         std::filesystem::remove_all(path_, ec);
 }
 
-TesseraProcess::TesseraProcess(const std::vector<std::string>& args, const std::vector<std::string>& environment)
+TesseraProcess::TesseraProcess(const std::vector<std::string>& args, const std::vector<std::string>& environment,
+                               const std::string& executable)
 {
     static std::atomic<int> counter{0};
     auto dir = freshTempDir("process-" + std::to_string(counter++));
     out_path_ = dir / "out.txt";
     err_path_ = dir / "err.txt";
-    std::string exe = TESSERA_EXECUTABLE;
+    std::string exe = executable.empty() ? std::string(TESSERA_EXECUTABLE) : executable;
     std::vector<std::string> copy = args;
     std::vector<char*> argv{exe.data()};
     for (auto& a : copy) argv.push_back(a.data());
@@ -97,6 +98,12 @@ ProcessResult TesseraProcess::wait(std::chrono::milliseconds timeout)
 ProcessResult runTessera(const std::vector<std::string>& args)
 {
     TesseraProcess process(args);
+    return process.wait();
+}
+
+ProcessResult runProgram(const std::string& executable, const std::vector<std::string>& args)
+{
+    TesseraProcess process(args, {}, executable);
     return process.wait();
 }
 

@@ -21,8 +21,10 @@ struct ProcessResult {
 // A tessera process started in the background; its output goes to files.
 class TesseraProcess {
 public:
-    // `environment`: NAME=VALUE settings added to the child's environment.
-    explicit TesseraProcess(const std::vector<std::string>& args, const std::vector<std::string>& environment = {});
+    // `environment`: NAME=VALUE settings added to the child's environment; `executable`: another
+    // program than tessera.
+    explicit TesseraProcess(const std::vector<std::string>& args, const std::vector<std::string>& environment = {},
+                            const std::string& executable = {});
     ~TesseraProcess();  // kills it if still running
     TesseraProcess(const TesseraProcess&) = delete;
     TesseraProcess& operator=(const TesseraProcess&) = delete;
@@ -39,6 +41,8 @@ private:
 
 // Runs tessera with `args` to the end.
 ProcessResult runTessera(const std::vector<std::string>& args);
+// Runs another program (a script of launch/, say) with `args` to the end.
+ProcessResult runProgram(const std::string& executable, const std::vector<std::string>& args);
 
 std::string slurp(const std::filesystem::path& path);
 
