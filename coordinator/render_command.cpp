@@ -126,6 +126,8 @@ WallRunOptions runFromOptions(const RenderOptions& options)
             failInput("{} {}: directory {} does not exist", option, *file, path.parent_path().string());
         if (std::filesystem::is_directory(path, ec)) failInput("{} {}: is a directory", option, *file);
     }
+    if (run.trace && run.loop && run.trace_frames.includesLast())
+        failInput("--trace-frames last: a --loop run's last frame is not known while it runs; name frames or ranges");
     if (run.trace && !run.loop && run.trace_frames.largestNamed() >= run.frames)
         failInput("--trace-frames: frame {} is past the run's last frame {}", run.trace_frames.largestNamed(), run.frames - 1);
     validateWallRun(run);

@@ -214,6 +214,7 @@ TEST(ProfilingOptions, BadTraceOptionsAreOneLineErrors)
     expectError({"--trace", (out / "t.json").string(), "--trace-frames", "9"}, "past the run's last frame");
     expectError({"--trace", "/nonexistent/dir/t.json"}, "--trace");
     expectError({"--trace", out.string()}, "is a directory");
+    expectError({"--trace", (out / "t.json").string(), "--loop", "--trace-frames", "last"}, "--trace-frames last");
 }
 
 }  // namespace
