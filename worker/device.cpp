@@ -110,14 +110,20 @@ static std::vector<VkPhysicalDevice> physicalDevices(VkInstance instance)
     return devices;
 }
 
-static uint32_t graphicsQueueFamily(VkPhysicalDevice physical)
+// The graphics queue family, one with timestamps if there is one, and its timestampValidBits
+// (0: the queue has no timestamps). UINT32_MAX when the device has no graphics queue.
+static uint32_t graphicsQueueFamily(VkPhysicalDevice physical, uint32_t& timestamp_bits)
 {
     uint32_t count = 0;
     vkGetPhysicalDeviceQueueFamilyProperties(physical, &count, nullptr);
     std::vector<VkQueueFamilyProperties> families(count);
     vkGetPhysicalDeviceQueueFamilyProperties(physical, &count, families.data());
+    timestamp_bits = 0;
     for (uint32_t i = 0; i < count; ++i)
-        if ((families[i].queueFlags & VK_QUEUE_GRAPHICS_BIT) && families[i].timestampValidBits > 0) return i;
+        if ((families[i].queueFlags & VK_QUEUE_GRAPHICS_BIT) && families[i].timestampValidBits > 0) {
+            timestamp_bits = families[i].timestampValidBits;
+            return i;
+        }
     for (uint32_t i = 0; i < count; ++i)
         if (families[i].queueFlags & VK_QUEUE_GRAPHICS_BIT) return i;
     return UINT32_MAX;
@@ -185,15 +191,8 @@ void createDevice(Device& result, const DeviceOptions& options)
         if (result.memory.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT)
             result.device_local_bytes = std::max<uint64_t>(result.device_local_bytes, result.memory.memoryHeaps[h].size);
 
-    result.queue_family = graphicsQueueFamily(result.physical);
+    result.queue_family = graphicsQueueFamily(result.physical, result.timestamp_bits);
     if (result.queue_family == UINT32_MAX) failInput("Vulkan device '{}' has no graphics queue", result.properties.deviceName);
-    {
-        uint32_t count = 0;
-        vkGetPhysicalDeviceQueueFamilyProperties(result.physical, &count, nullptr);
-        std::vector<VkQueueFamilyProperties> families(count);
-        vkGetPhysicalDeviceQueueFamilyProperties(result.physical, &count, families.data());
-        result.timestamp_bits = families[result.queue_family].timestampValidBits;
-    }
 
     float priority = 1.0f;
     VkDeviceQueueCreateInfo queue_info{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
