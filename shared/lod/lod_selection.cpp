@@ -199,7 +199,7 @@ double forEachLargerThan(const Frame& f, double tau, ThreadPool& pool, Visit&& v
             visit(footprint, Seen{pixelsPerUnit(object, per_world_unit), size, -kInfinity, cover}, thread);
     };
     const HierarchyView& h = scene.hierarchy;
-    if (h.covers(scene.objects.size())) {
+    if (h.covers(scene.staticObjects().size())) {
         auto enter = [&](NodeVisit& at) {
             if (at.node.proxy != 0) {
                 // A proxy is a candidate wherever the walk reaches it larger than tau; below
@@ -240,6 +240,12 @@ double forEachLargerThan(const Frame& f, double tau, ThreadPool& pool, Visit&& v
             f.passed();
         });
     }
+    // A crowd moves every frame and is in no hierarchy: each instance is looked at.
+    const size_t crowd_first = scene.staticObjects().size();
+    pool.parallelFor(scene.crowd_objects, kMinChunk, [&](size_t begin, size_t end, uint32_t thread) {
+        for (size_t i = begin; i < end; ++i) consider(uint32_t(crowd_first + i), thread, kInfinity);
+        f.passed();
+    });
     return left_out.load(std::memory_order_relaxed);
 }
 
@@ -282,7 +288,7 @@ Bracket bracketThreshold(const Frame& f, uint64_t budget, double stop_at, Thread
     Bracket b;
     float largest = 0.0f;
     const HierarchyView& h = f.scene.hierarchy;
-    if (h.covers(f.scene.objects.size())) {
+    if (h.covers(f.scene.staticObjects().size())) {
         for (const glm::vec3& offset : h.copy_offsets) {
             const Aabb box{h.nodes[0].bounds.min + offset, h.nodes[0].bounds.max + offset};
             double bound = largestOnScreen(f.projection, h.nodes[0], box);
@@ -292,6 +298,7 @@ Bracket bracketThreshold(const Frame& f, uint64_t budget, double stop_at, Thread
     } else {
         for (const Object& object : f.scene.placedObjects()) largest = std::max(largest, sizeOnScreen(f.projection, object.world_bounds));
     }
+    for (const Object& object : f.scene.crowdObjects()) largest = std::max(largest, sizeOnScreen(f.projection, object.world_bounds));
     // A power of two at least as large as every object with its margin: nothing drawn fits.
     b.high = std::exp2(std::ceil(std::log2(std::max(double(largest), 1e-30) * 1.001)));
     for (double tau = b.high / 2.0; tau >= kSmallestThreshold; tau /= 2.0) {

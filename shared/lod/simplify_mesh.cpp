@@ -117,7 +117,7 @@ struct QueueEntry {
 
 class Simplifier {
 public:
-    Simplifier(std::span<const Vertex> vertices, std::span<const uint32_t> indices);
+    Simplifier(std::span<const Vertex> vertices, std::span<const uint32_t> indices, std::span<const uint32_t> keys);
     void run();
 
     // Results, in original numbering.
@@ -141,11 +141,15 @@ private:
     bool closesTriangularHole(const Candidate& c, uint32_t y) const;
     bool foldsAway(uint32_t p, const Candidate& c) const;
     bool facesFindLikeNormals(uint32_t p, const Candidate& c, bool& folds);
-    uint32_t nearestShade(uint32_t v) const;  // the target's vertex (target_wedges_) that shades most like v
+    // The target's vertex (target_wedges_) that shades most like v, among those of v's
+    // attribute key when there are keys and one has it (else among all).
+    uint32_t nearestShade(uint32_t v) const;
+    bool keyOnTarget(uint32_t v) const;  // whether a target vertex has v's key (always without keys)
     void evaluate(uint32_t p);
     void collapse(uint32_t p, Candidate c);
 
     std::span<const Vertex> vertices_;
+    std::span<const uint32_t> keys_;   // per vertex, or empty
     uint32_t n_ = 0, m_ = 0;
     std::vector<uint32_t> pos_of_;     // per vertex: the first vertex at its position ("point")
     std::vector<uint32_t> tw_;         // per corner: current vertex (exact duplicates merged)
@@ -168,12 +172,13 @@ private:
     std::vector<QueueEntry> queue_;
 };
 
-Simplifier::Simplifier(std::span<const Vertex> vertices, std::span<const uint32_t> indices)
-    : vertices_(vertices), n_(uint32_t(vertices.size())), m_(uint32_t(indices.size() / 3))
+Simplifier::Simplifier(std::span<const Vertex> vertices, std::span<const uint32_t> indices, std::span<const uint32_t> keys)
+    : vertices_(vertices), keys_(keys), n_(uint32_t(vertices.size())), m_(uint32_t(indices.size() / 3))
 {
     pos_of_ = firstOfEqualPosition(vertices);
-    canonical = firstOfEqual<6>(n_, [&](uint32_t v, uint32_t* w) {
+    canonical = firstOfEqual<7>(n_, [&](uint32_t v, uint32_t* w) {
         for (int i = 0; i < 3; ++i) w[i] = floatKey(vertices[v].position[i]), w[3 + i] = floatKey(vertices[v].normal[i]);
+        w[6] = keys.empty() ? 0 : keys[v];
     });
     tw_.resize(size_t(m_) * 3);
     tp_.resize(size_t(m_) * 3);
@@ -488,6 +493,7 @@ bool Simplifier::facesFindLikeNormals(uint32_t p, const Candidate& c, bool& fold
     gatherWedges(other_corners_, tw_, target_wedges_);
     for (uint32_t v : wedge_list_) {
         if (std::find(c.from, c.from + c.mapped, v) != c.from + c.mapped) continue;
+        if (!keyOnTarget(v)) return false;  // it would cross an attribute seam
         uint32_t w = nearestShade(v);
         if (shadeLikeness(vertices_[v].normal, vertices_[w].normal) < 0.0f) return false;
         folds |= isFold(vertices_[v].normal, vertices_[w].normal);
@@ -495,11 +501,19 @@ bool Simplifier::facesFindLikeNormals(uint32_t p, const Candidate& c, bool& fold
     return true;
 }
 
+bool Simplifier::keyOnTarget(uint32_t v) const
+{
+    if (keys_.empty()) return true;
+    return std::any_of(target_wedges_.begin(), target_wedges_.end(), [&](uint32_t w) { return keys_[w] == keys_[v]; });
+}
+
 uint32_t Simplifier::nearestShade(uint32_t v) const
 {
     uint32_t nearest = target_wedges_.front();
     float nearness = -4.0f;
+    const bool same_key_only = !keys_.empty() && keyOnTarget(v);
     for (uint32_t w : target_wedges_) {
+        if (same_key_only && keys_[w] != keys_[v]) continue;
         float d = shadeLikeness(vertices_[v].normal, vertices_[w].normal);
         if (d > nearness) nearest = w, nearness = d;
     }
@@ -659,12 +673,15 @@ void Simplifier::run()
 }  // namespace
 
 uint32_t simplifyMesh(std::span<Vertex> vertices, std::span<uint32_t> indices, std::span<uint32_t> collapse_to,
-                      std::span<LodStep> lod_steps)
+                      std::span<LodStep> lod_steps, std::span<const uint32_t> attribute_keys,
+                      std::span<uint32_t> original_vertex)
 {
     assert(indices.size() % 3 == 0 && collapse_to.size() == vertices.size() && lod_steps.size() == vertices.size());
+    assert(attribute_keys.empty() || attribute_keys.size() == vertices.size());
+    assert(original_vertex.empty() || original_vertex.size() == vertices.size());
     uint32_t n = uint32_t(vertices.size()), m = uint32_t(indices.size() / 3);
     if (n == 0) return 0;
-    Simplifier s(vertices, indices);
+    Simplifier s(vertices, indices, attribute_keys);
     s.run();
 
     // Collapse sequence over all vertices: unreferenced ones, then exact duplicates, then the
@@ -709,6 +726,8 @@ uint32_t simplifyMesh(std::span<Vertex> vertices, std::span<uint32_t> indices, s
         for (int k = 0; k < 3; ++k) indices[3 * i + k] = new_index[old_indices[3 * triangle_order[i] + k]];
     std::vector<Vertex> old_vertices(vertices.begin(), vertices.end());
     for (uint32_t v = 0; v < n; ++v) vertices[new_index[v]] = old_vertices[v];
+    if (!original_vertex.empty())
+        for (uint32_t v = 0; v < n; ++v) original_vertex[new_index[v]] = v;
 
     for (uint32_t v = 0; v < n; ++v) {
         uint32_t to = s.into[v];                     // collapsed by the simplification

@@ -52,10 +52,18 @@ namespace tessera {
 // lod_steps[vNum - 1].triangles triangles, each index remapped by collapsedIndex(), hold no
 // index >= vNum and no triangle with two equal indices.
 //
+// `attribute_keys`, if given (one per vertex), tell apart vertices of equal position and normal
+// that differ in attributes the mesh does not store (a texture seam's two sides, named by their
+// chart): they are distinct vertices of the point, a seam like one of two normals, never merged,
+// and no vertex collapses onto one of another key, so no LOD's triangle spans two keys.
+// `original_vertex`, if given (one per vertex), receives for each new index the vertex's index
+// on input: what parallel per-vertex data (skin weights) is permuted by.
+//
 // Caveat: the vertices of a seam point or a corner take adjacent indices; at a vNum between
 // them the point has moved on some sides only, which leaves a crack for that vNum; LOD
 // selection (lod_selection.cpp) never stops there.
 uint32_t simplifyMesh(std::span<Vertex> vertices, std::span<uint32_t> indices, std::span<uint32_t> collapse_to,
-                      std::span<LodStep> lod_steps);
+                      std::span<LodStep> lod_steps, std::span<const uint32_t> attribute_keys = {},
+                      std::span<uint32_t> original_vertex = {});
 
 }  // namespace tessera

@@ -94,11 +94,18 @@ struct SceneView {
     Aabb bounds;
     std::span<const uint32_t> collapse_to;  // empty, or parallel to vertices
     std::span<const LodStep> lod_steps;     // empty, or parallel to vertices
-    HierarchyView hierarchy;                // empty, or over all objects (scene/object_hierarchy.h)
+    HierarchyView hierarchy;                // empty, or over all static objects (scene/object_hierarchy.h)
+    // Crowd instances (crowd/crowd_placement.h), the last `crowd_objects` of `objects`, after the
+    // placed objects and the far-field proxies: placed anew every frame, in no hierarchy.
+    size_t crowd_objects = 0;
 
     bool hasLod() const { return !collapse_to.empty(); }
-    // The objects the scene is made of, without the far-field proxies that stand in for them.
-    std::span<const Object> placedObjects() const { return placedPart(objects, hierarchy); }
+    // The objects that do not move: placed objects and far-field proxies.
+    std::span<const Object> staticObjects() const { return objects.first(objects.size() - crowd_objects); }
+    std::span<const Object> crowdObjects() const { return objects.last(crowd_objects); }
+    // The objects the scene is made of, without the far-field proxies that stand in for them
+    // and without a crowd.
+    std::span<const Object> placedObjects() const { return placedPart(staticObjects(), hierarchy); }
     static std::span<const Object> placedPart(std::span<const Object> all, const HierarchyView& h)
     {
         return h.empty() ? all : all.first(std::min<size_t>(all.size(), h.placedObjects()));

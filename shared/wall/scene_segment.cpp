@@ -47,7 +47,7 @@ struct Layout {
     size_t total = 0;
 };
 
-Layout layoutFor(const SceneView& scene, const std::string& name)
+Layout layoutFor(const SceneView& scene, const std::string& name, const SceneView& extra)
 {
     Layout l;
     size_t at = alignUp(sizeof(SceneHeader));
@@ -57,12 +57,12 @@ Layout layoutFor(const SceneView& scene, const std::string& name)
         return r;
     };
     l.name = place(name.size(), 1);
-    l.vertices = place(scene.vertices.size(), sizeof(Vertex));
-    l.indices = place(scene.indices.size(), sizeof(uint32_t));
-    l.meshes = place(scene.meshes.size(), sizeof(Mesh));
-    l.objects = place(scene.objects.size(), sizeof(Object));
-    l.collapse_to = place(scene.collapse_to.size(), sizeof(uint32_t));
-    l.lod_steps = place(scene.lod_steps.size(), sizeof(LodStep));
+    l.vertices = place(scene.vertices.size() + extra.vertices.size(), sizeof(Vertex));
+    l.indices = place(scene.indices.size() + extra.indices.size(), sizeof(uint32_t));
+    l.meshes = place(scene.meshes.size() + extra.meshes.size(), sizeof(Mesh));
+    l.objects = place(scene.staticObjects().size(), sizeof(Object));
+    l.collapse_to = place(scene.collapse_to.size() + extra.collapse_to.size(), sizeof(uint32_t));
+    l.lod_steps = place(scene.lod_steps.size() + extra.lod_steps.size(), sizeof(LodStep));
     l.hierarchy_nodes = place(scene.hierarchy.nodes.size(), sizeof(HierarchyNode));
     l.hierarchy_slots = place(scene.hierarchy.slots.size(), sizeof(uint32_t));
     l.copy_offsets = place(scene.hierarchy.copy_offsets.size(), sizeof(glm::vec3));
@@ -80,11 +80,18 @@ std::span<const T> spanOf(const std::byte* base, size_t bytes, const Range& r, c
 
 }  // namespace
 
-size_t sceneSegmentBytes(const SceneView& scene, const std::string& name) { return layoutFor(scene, name).total; }
-
-void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const std::string& name, const CopiedPiece& copied)
+size_t sceneSegmentBytes(const SceneView& scene, const std::string& name, const SceneView& extra_meshes)
 {
-    Layout l = layoutFor(scene, name);
+    return layoutFor(scene, name, extra_meshes).total;
+}
+
+void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const std::string& name, const CopiedPiece& copied,
+                       const SceneView& extra_meshes)
+{
+    const SceneView& extra = extra_meshes;
+    if (!extra.meshes.empty() && scene.collapse_to.empty() != extra.collapse_to.empty())
+        throw std::logic_error("writeSceneSegment: the scene and its extra meshes must both have LOD arrays or neither");
+    Layout l = layoutFor(scene, name, extra);
     if (bytes < l.total) throw std::logic_error("writeSceneSegment: block too small");
     auto* base = static_cast<std::byte*>(memory);
     SceneHeader header{kMagic, kVersion, uint32_t(sizeof(SceneHeader)), l.total, scene.bounds,
@@ -93,12 +100,12 @@ void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const
                        scene.hierarchy.block_proxies};
     std::memcpy(base, &header, sizeof header);
     // memcpy from an empty vector's null data() is undefined even for 0 bytes.
-    auto copy = [&](const Range& r, const void* data, size_t size) {
+    auto copy = [&](const Range& r, const void* data, size_t size, size_t at = 0) {
         constexpr size_t kPiece = size_t{64} << 20;
         const auto* from = static_cast<const std::byte*>(data);
         for (size_t done = 0; done < size; done += kPiece) {
             size_t n = std::min(kPiece, size - done);
-            std::memcpy(base + r.offset + done, from + done, n);
+            std::memcpy(base + r.offset + at + done, from + done, n);
             if (copied) copied(std::span<const std::byte>(from + done, n));
         }
     };
@@ -106,9 +113,20 @@ void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const
     copy(l.vertices, scene.vertices.data(), scene.vertices.size_bytes());
     copy(l.indices, scene.indices.data(), scene.indices.size_bytes());
     copy(l.meshes, scene.meshes.data(), scene.meshes.size_bytes());
-    copy(l.objects, scene.objects.data(), scene.objects.size_bytes());
+    copy(l.objects, scene.objects.data(), scene.staticObjects().size_bytes());
     copy(l.collapse_to, scene.collapse_to.data(), scene.collapse_to.size_bytes());
     copy(l.lod_steps, scene.lod_steps.data(), scene.lod_steps.size_bytes());
+    // The extra meshes after the scene's, their offsets moved past its arrays.
+    copy(l.vertices, extra.vertices.data(), extra.vertices.size_bytes(), scene.vertices.size_bytes());
+    copy(l.indices, extra.indices.data(), extra.indices.size_bytes(), scene.indices.size_bytes());
+    copy(l.collapse_to, extra.collapse_to.data(), extra.collapse_to.size_bytes(), scene.collapse_to.size_bytes());
+    copy(l.lod_steps, extra.lod_steps.data(), extra.lod_steps.size_bytes(), scene.lod_steps.size_bytes());
+    auto* meshes = reinterpret_cast<Mesh*>(base + l.meshes.offset) + scene.meshes.size();
+    for (size_t m = 0; m < extra.meshes.size(); ++m) {
+        meshes[m] = extra.meshes[m];
+        meshes[m].first_vertex += scene.vertices.size();
+        meshes[m].first_index += scene.indices.size();
+    }
     copy(l.hierarchy_nodes, scene.hierarchy.nodes.data(), scene.hierarchy.nodes.size_bytes());
     copy(l.hierarchy_slots, scene.hierarchy.slots.data(), scene.hierarchy.slots.size_bytes());
     copy(l.copy_offsets, scene.hierarchy.copy_offsets.data(), scene.hierarchy.copy_offsets.size_bytes());

@@ -15,16 +15,20 @@
 namespace tessera {
 
 // Bytes needed to hold `scene` (header, name, the geometry and LOD arrays and the object
-// hierarchy, each array 64-byte aligned).
-size_t sceneSegmentBytes(const SceneView& scene, const std::string& name);
+// hierarchy, each array 64-byte aligned) and `extra_meshes` (the meshes and arrays of a view
+// without objects: a crowd's characters). A crowd's instances are not stored: every process
+// places them itself.
+size_t sceneSegmentBytes(const SceneView& scene, const std::string& name, const SceneView& extra_meshes = {});
 
 // Told of each piece of a scene's arrays once it is in the block, so that a source mapped
 // from a file can let its pages go (the block would otherwise be held twice).
 using CopiedPiece = std::function<void(std::span<const std::byte>)>;
 
-// Writes `scene` into `memory` (at least sceneSegmentBytes bytes, 64-byte aligned).
+// Writes `scene` into `memory` (at least sceneSegmentBytes bytes, 64-byte aligned), and after
+// its meshes `extra_meshes`' (mesh i of them becomes mesh scene.meshes.size() + i). Both have
+// LOD arrays or neither.
 void writeSceneSegment(void* memory, size_t bytes, const SceneView& scene, const std::string& name,
-                       const CopiedPiece& copied = {});
+                       const CopiedPiece& copied = {}, const SceneView& extra_meshes = {});
 
 struct MappedScene {
     SceneView view;     // spans into the block
