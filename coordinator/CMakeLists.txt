@@ -8,6 +8,7 @@ add_executable(tessera
   bench_command.cpp
   export_command.cpp
   run_options.cpp
+  crowd_options.cpp
   display_check.cpp
   wall_run.cpp
   worker_processes.cpp

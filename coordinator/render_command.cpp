@@ -8,6 +8,7 @@
 #include <spdlog/spdlog.h>
 #include <sys/statvfs.h>
 
+#include "crowd_options.h"
 #include "run_options.h"
 #include "run_breakdown.h"
 #include "run_report.h"
@@ -54,6 +55,9 @@ struct RenderOptions {
     double sync_timeout_s = 120.0;
     double hang_timeout_s = 2.0;
     uint32_t restarts = 3;
+    uint32_t crowd = 0;          // instances; 0: no crowd
+    std::string characters;      // empty: every built-in character
+    uint64_t crowd_seed = 1;
 };
 
 CameraPath pathFromOptions(const RenderOptions& options, const SceneView& view, float aspect)
@@ -108,6 +112,7 @@ WallRunOptions runFromOptions(const RenderOptions& options)
         run.trace_frames = FrameList::parse(options.trace_frames, "--trace-frames");
     }
     run.validation = options.validation;
+    if (options.crowd == 0 && !options.characters.empty()) failInput("--characters: needs --crowd COUNT");
     run.timeout = secondsOption(options.sync_timeout_s, "--sync-timeout", 0.01, 86400.0);
     run.hang_timeout = secondsOption(options.hang_timeout_s, "--hang-timeout", 0.1, 86400.0);
     run.restarts = options.restarts;
@@ -143,10 +148,15 @@ void runRender(const RenderOptions& options)
     scene_options.map_geometry = true;  // copied into shared memory, and needed here no more
     PreparedScene scene = prepareSceneFromOptions(scene_options);
     SceneView view = scene.view();
+    if (options.crowd > 0) {
+        if (!view.hasLod()) failInput("--crowd: the scene has no LOD data (it could not be preprocessed)");
+        run.crowd = prepareCrowd(options.characters);
+        run.crowd_spec = crowdOver(view, options.crowd, options.crowd_seed);
+    }
     float aspect = float(run.layout.screenWidth()) / float(run.layout.screenHeight());
     CameraPath path = pathFromOptions(options, view, aspect);
     if (!options.save_path.empty()) saveCameraPath(path, options.save_path);
-    checkSharedMemory(run.layout, sceneSegmentBytes(view, scene.scene.name));
+    checkSharedMemory(run.layout, sceneSegmentBytes(view, scene.scene.name, run.crowd ? run.crowd->scene.view() : SceneView{}));
 
     spdlog::info("{} worker(s): {}x{} wall of {}x{} tiles ({}x{} screen), balance {}, {}", workers, run.layout.rows,
                  run.layout.columns, run.layout.tile_width, run.layout.tile_height, run.layout.screenWidth(),
@@ -159,6 +169,13 @@ void runRender(const RenderOptions& options)
     if (run.trace) writeChromeTrace(options.trace, result.trace, result.faults);
 
     fmt::print("{}: {} triangles in {} objects\n", scene_name, groupedNumber(size.triangles), groupedNumber(size.objects));
+    if (run.crowd) {
+        uint64_t crowd_triangles = 0;
+        for (uint32_t i = 0; i < run.crowd_spec.count; ++i)
+            crowd_triangles += run.crowd->scene.meshes[run.crowd->characters[i % run.crowd->characters.size()].mesh].triangleCount();
+        fmt::print("crowd: {} instances of {} character(s), {} triangles at full detail\n", groupedNumber(run.crowd_spec.count),
+                   run.crowd->characters.size(), groupedNumber(crowd_triangles));
+    }
     fmt::print("{} worker(s) on {}, {}x{} wall of {}x{} tiles, balance {}\n", workers,
                result.device_names.empty() ? "?" : result.device_names[0], run.layout.rows, run.layout.columns,
                run.layout.tile_width, run.layout.tile_height, balanceModeName(run.balance.mode));
@@ -231,6 +248,11 @@ void addRenderCommand(CLI::App& app)
     command->add_option("--hang-timeout", options->hang_timeout_s,
                         "Seconds without a sign of life before a worker is declared hung (at least a few frame times)")
         ->capture_default_str();
+    command->add_option("--crowd", options->crowd, "Animated characters walking the scene's ground (0: none)")
+        ->check(CLI::Range(0u, kMaxCrowd));
+    command->add_option("--characters", options->characters,
+                        "The crowd's characters: built-in names (biped, quadruped, spider, winged, serpent) and .gltf/.glb files, comma-separated (default: every built-in one)");
+    command->add_option("--crowd-seed", options->crowd_seed, "Seed of the crowd's placement, paths and clips")->capture_default_str();
     command->add_option("--restarts", options->restarts, "Restarts per worker after it fails (0: none)")->capture_default_str();
     command->callback([options] { runRender(*options); });
 }

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "crowd_options.h"
 #include "run_report.h"
 #include "scene/camera_path.h"
 #include "scene_options.h"
@@ -92,6 +93,9 @@ void runStudy(const StudyOptions& options)
         scene_options.spec = spec.scene;
         PreparedScene scene = prepareSceneFromOptions(scene_options);
         const SceneView view = scene.view();
+        std::shared_ptr<const CrowdAssets> crowd;
+        for (const StudyPoint& point : points)
+            if (point.crowd > 0 && !crowd) crowd = prepareCrowd(spec.characters);
         std::map<std::string, CameraPath> paths;  // by screen: the walkthrough depends on its aspect
         pinRasterThreads(spec.raster_threads);
         const auto study_start = SteadyClock::now();
@@ -102,8 +106,13 @@ void runStudy(const StudyOptions& options)
             StudyPoint& point = points[p];
             const float aspect = float(point.run.layout.screenWidth()) / float(point.run.layout.screenHeight());
             if (!paths.count(point.screen))
-                paths.emplace(point.screen, spec.path == "walkthrough" ? walkthroughPath(view, aspect, uint32_t(std::min<uint64_t>(spec.frames, UINT32_MAX)))
-                                                                       : loadCameraPath(spec.path));
+                paths.emplace(point.screen, !spec.camera.empty()        ? CameraPath{{parseCamera(spec.camera, view.bounds)}}
+                                            : spec.path == "walkthrough" ? walkthroughPath(view, aspect, uint32_t(std::min<uint64_t>(spec.frames, UINT32_MAX)))
+                                                                         : loadCameraPath(spec.path));
+            if (point.crowd > 0) {
+                point.run.crowd = crowd;
+                point.run.crowd_spec = crowdOver(view, point.crowd, 1);
+            }
             StudyRun run;
             run.point = p;
             run.repeat = r;

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "run_options.h"
+#include "scene/camera.h"
 #include "util/error.h"
 #include "util/file.h"
 #include "util/json_error.h"
@@ -20,10 +21,11 @@ using Json = nlohmann::json;
 constexpr uint64_t kMaxFileBytes = 1ull << 20;
 constexpr uint64_t kMaxPoints = 10000;
 
-const std::set<std::string> kTopKeys = {"name", "description", "scene", "path", "frames", "skip_frames", "repeats",
-                                        "raster_threads", "balance_threads", "grid", "quick", "plot"};
+const std::set<std::string> kTopKeys = {"name", "description", "scene", "path", "camera", "characters", "frames", "skip_frames",
+                                        "repeats", "raster_threads", "balance_threads", "grid", "quick", "plot"};
 const std::set<std::string> kQuickKeys = {"scene", "path", "frames", "skip_frames", "repeats", "raster_threads", "balance_threads", "grid"};
-const std::set<std::string> kGridKeys = {"workers", "wall", "screen", "budget", "strips", "balance", "lod", "balancing", "device_memory"};
+const std::set<std::string> kGridKeys = {"workers", "wall", "screen", "budget", "strips", "balance", "lod", "balancing",
+                                         "device_memory", "crowd"};
 
 class StudyReader {
 public:
@@ -130,6 +132,12 @@ StudySpec loadStudyFile(const std::filesystem::path& file, bool quick)
         spec.path = r.text(root["path"], "path");
         if (spec.path != "walkthrough") spec.path = std::filesystem::absolute(file.parent_path() / spec.path).lexically_normal().string();
     }
+    if (root.contains("camera")) {
+        if (root.contains("path")) r.fail("give \"path\" or \"camera\", not both");
+        spec.camera = r.text(root["camera"], "camera");
+        parseCamera(spec.camera, Aabb{glm::vec3(-1.0f), glm::vec3(1.0f)});  // its form; the scene is not loaded yet
+    }
+    if (root.contains("characters")) spec.characters = r.text(root["characters"], "characters");
     if (root.contains("frames")) spec.frames = r.whole(root["frames"], "frames", 1, 1'000'000);
     if (root.contains("skip_frames")) spec.skip_frames = r.whole(root["skip_frames"], "skip_frames", 0, 1'000'000);
     if (spec.skip_frames >= spec.frames) r.fail(fmt::format("skip_frames {} leaves none of the {} frames", spec.skip_frames, spec.frames));
@@ -162,6 +170,10 @@ StudySpec loadStudyFile(const std::filesystem::path& file, bool quick)
     if (grid.contains("lod")) spec.grid.lod = r.axis(grid, "lod", boolean);
     if (grid.contains("balancing")) spec.grid.balancing = r.axis(grid, "balancing", boolean);
     if (grid.contains("device_memory")) spec.grid.device_memory = r.axis(grid, "device_memory", string);
+    if (grid.contains("crowd")) spec.grid.crowd = r.axis(grid, "crowd", number(0, kMaxCrowd));
+    if (!spec.characters.empty() && std::find_if(spec.grid.crowd.begin(), spec.grid.crowd.end(), [](uint32_t c) { return c > 0; }) ==
+                                        spec.grid.crowd.end())
+        r.fail("characters: needs a crowd in grid.crowd");
 
     Json canonical = root;
     canonical.erase("description");
@@ -179,7 +191,7 @@ std::vector<StudyPoint> expandStudy(const StudySpec& spec, const std::string& ou
     const std::vector<uint32_t> workers = g.walls.empty() ? g.workers : std::vector<uint32_t>{0};
     // The axes in order, the last varying fastest.
     const size_t sizes[] = {walls.size(), workers.size(), g.screens.size(), g.budgets.size(), g.strips.size(),
-                            g.balances.size(), g.lod.size(), g.balancing.size(), g.device_memory.size()};
+                            g.balances.size(), g.lod.size(), g.balancing.size(), g.device_memory.size(), g.crowd.size()};
     uint64_t count = 1;
     for (size_t n : sizes) count *= n;
     if (count > kMaxPoints) failInput("study {}: its grid has {} points; at most {}", spec.name, count, kMaxPoints);
@@ -223,6 +235,7 @@ std::vector<StudyPoint> expandStudy(const StudySpec& spec, const std::string& ou
         run.balance.strip_count = p.strips;
         p.device_memory = g.device_memory[at[8]];
         if (!p.device_memory.empty()) run.device_memory = parseBytes(p.device_memory, "grid.device_memory");
+        p.crowd = g.crowd[at[9]];
         run.balance_threads = spec.balance_threads;
         validateWallRun(run);
         points.push_back(std::move(p));

@@ -22,8 +22,11 @@
 //       "strips": [2048], "balance": ["lookahead"],
 //       "lod": [true, false],                false: full detail whatever "budget" says
 //       "balancing": [true, false],          false: the screen split evenly ("balance": even)
-//       "device_memory": ["256M", ""]        per worker; "": what the device reports
+//       "device_memory": ["256M", ""],       per worker; "": what the device reports
+//       "crowd": [0, 5000, 30000]            animated instances on the scene's ground (render --crowd)
 //     },
+//     "characters": "biped,spider",          the crowd's, as render --characters (default: all built-in)
+//     "camera": "EX,EY,EZ,TX,TY,TZ",         one fixed camera instead of "path" (as render --camera)
 //     "quick": {"frames": 40, "repeats": 1, "grid": {...}},   the quick version's changes
 //     "plot": {...}                          for the plot script (launch/studies/plot.py)
 //   }
@@ -47,6 +50,7 @@ struct StudyGrid {
     std::vector<bool> lod{true};
     std::vector<bool> balancing{true};
     std::vector<std::string> device_memory{""};
+    std::vector<uint32_t> crowd{0};
 };
 
 struct StudySpec {
@@ -54,6 +58,8 @@ struct StudySpec {
     std::string description;
     std::string scene = "plant";
     std::string path = "walkthrough";  // or a file (made absolute)
+    std::string camera;                // a fixed camera instead of the path
+    std::string characters;            // the crowd's (empty: every built-in one)
     uint64_t frames = 300;
     uint64_t skip_frames = 2;
     uint32_t repeats = 3;
@@ -76,6 +82,7 @@ struct StudyPoint {
     bool lod = true;
     bool balancing = true;
     std::string device_memory; // as written; "" for the device's
+    uint32_t crowd = 0;        // instances (run.crowd and run.crowd_spec are set by the runner)
     WallRunOptions run;        // out_dir, frames and save_frames are set by the runner
 };
 

@@ -16,7 +16,7 @@ namespace tessera {
 
 namespace {
 
-constexpr const char* kSettingsHeader = "workers,wall,screen,budget,strips,balance,lod,balancing,device_memory";
+constexpr const char* kSettingsHeader = "workers,wall,screen,budget,strips,balance,lod,balancing,device_memory,crowd";
 
 // FNV-1a: a hash that stays the same from build to build, to tell studies apart on resume.
 uint64_t stableHash(std::string_view text)
@@ -35,8 +35,8 @@ std::string csvField(std::string text)
 
 std::string settingsOf(const StudyPoint& p)
 {
-    return fmt::format("{},{},{},{},{},{},{},{},{}", p.workers, csvField(p.wall), p.screen, p.budget, p.strips, p.balance, p.lod ? 1 : 0,
-                       p.balancing ? 1 : 0, p.device_memory.empty() ? "device" : p.device_memory);
+    return fmt::format("{},{},{},{},{},{},{},{},{},{}", p.workers, csvField(p.wall), p.screen, p.budget, p.strips, p.balance,
+                       p.lod ? 1 : 0, p.balancing ? 1 : 0, p.device_memory.empty() ? "device" : p.device_memory, p.crowd);
 }
 
 std::vector<std::string> splitCsv(const std::string& line)
@@ -228,7 +228,7 @@ std::string writeStudyResults(const std::filesystem::path& dir, const StudySpec&
     const uint32_t cores = std::max(1u, std::thread::hardware_concurrency());
     auto sameButWorkers = [](const StudyPoint& a, const StudyPoint& b) {
         return a.screen == b.screen && a.budget == b.budget && a.strips == b.strips && a.balance == b.balance && a.lod == b.lod &&
-               a.balancing == b.balancing && a.device_memory == b.device_memory;
+               a.balancing == b.balancing && a.device_memory == b.device_memory && a.crowd == b.crowd;
     };
     std::vector<double> speedup(points.size(), 0.0);
     for (const StudyPoint& p : points)
@@ -267,6 +267,7 @@ std::string writeStudyResults(const std::filesystem::path& dir, const StudySpec&
         {"LOD", [](const StudyPoint& p) { return std::string(p.lod ? "on" : "off"); }},
         {"balancing", [](const StudyPoint& p) { return std::string(p.balancing ? "on" : "off"); }},
         {"device memory", [](const StudyPoint& p) { return p.device_memory.empty() ? std::string("device") : p.device_memory; }},
+        {"crowd", [](const StudyPoint& p) { return std::to_string(p.crowd); }},
     };
     // A setting varies when its axis has several values. The mode run and N also change with
     // "balancing" and "lod" (even, full) and the wall with "workers": those columns show only

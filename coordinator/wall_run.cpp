@@ -28,6 +28,8 @@
 #include "wall/display_surface.h"
 #include "wall/published_selection.h"
 #include "wall/scene_segment.h"
+#include "crowd/crowd_scene.h"
+#include "crowd/crowd_segment.h"
 #include "wall/tile_owners.h"
 #include "wall/trace_segment.h"
 #include "worker_processes.h"
@@ -197,6 +199,7 @@ public:
         if (size_t removed = removeStaleSegments(); removed > 0)
             spdlog::log(startLevel(), "cleaned up {} stale shared-memory segment(s) of an earlier run", removed);
         createSceneSegment(scene, scene_name, copied);
+        if (options.crowd) createCrowdSegment(scene);
         createSelectionSegment();
         createExchangeSegment();
         createDisplaySegment();
@@ -282,19 +285,37 @@ private:
     void createSceneSegment(const SceneView& scene, const std::string& scene_name, const CopiedPiece& copied)
     {
         auto start = SteadyClock::now();
-        size_t bytes = sceneSegmentBytes(scene, scene_name);
+        const SceneView characters = options_.crowd ? options_.crowd->scene.view() : SceneView{};
+        size_t bytes = sceneSegmentBytes(scene, scene_name, characters);
         std::string name = uniqueSegmentName("scene");
         scene_.emplace(owner_segments_.create(name, bytes));
         double reserve_s = secondsSince(start);
-        writeSceneSegment(scene_->data(), scene_->size(), scene, scene_name, copied);
+        writeSceneSegment(scene_->data(), scene_->size(), scene, scene_name, copied, characters);
         spdlog::log(startLevel(), "scene in shared memory: {:.1f} MiB ({}) in {:.2f} s (reserved in {:.2f} s); {}", double(bytes) / (1 << 20), name,
                      secondsSince(start), reserve_s, describeMemory(processMemory()));
+    }
+
+    // The crowd's spec and characters, their meshes the scene segment's (after the scene's own).
+    void createCrowdSegment(const SceneView& scene)
+    {
+        crowd_characters_ = options_.crowd->characters;
+        for (CrowdCharacter& c : crowd_characters_) c.mesh += uint32_t(scene.meshes.size());
+        CrowdAssetsView assets = options_.crowd->view();
+        assets.characters = crowd_characters_;
+        size_t bytes = crowdSegmentBytes(assets);
+        std::string name = uniqueSegmentName("crowd");
+        crowd_segment_.emplace(owner_segments_.create(name, bytes));
+        writeCrowdSegment(crowd_segment_->data(), crowd_segment_->size(), options_.crowd_spec, assets);
+        const MappedScene segment = viewSceneSegment(scene_->data(), scene_->size());
+        crowd_scene_ = std::make_unique<CrowdScene>(segment.view, options_.crowd_spec, assets);
+        spdlog::log(startLevel(), "crowd of {} instances of {} characters; {:.1f} MiB of weights and poses ({})",
+                    options_.crowd_spec.count, crowd_characters_.size(), double(bytes) / (1 << 20), name);
     }
 
     // The frames' LOD selections, made here once a frame for every worker.
     void createSelectionSegment()
     {
-        scene_view_ = viewSceneSegment(scene_->data(), scene_->size()).view;
+        scene_view_ = crowd_scene_ ? crowd_scene_->view() : viewSceneSegment(scene_->data(), scene_->size()).view;
         const uint64_t objects = scene_view_.objects.size();
         const uint64_t capacity = PublishedSelection::capacityFor(objects, options_.triangle_budget);
         size_t bytes = PublishedSelection::bytesFor(capacity);
@@ -313,6 +334,7 @@ private:
         if (slot_frame_[f % 2] == f) return;
         auto start = SteadyClock::now();
         const int64_t begin_ns = steadyNs();
+        if (crowd_scene_) crowd_scene_->place(f);  // scene_view_ holds its objects
         selectLod(scene_view_, path_.at(f), options_.layout.screenWidth(), options_.layout.screenHeight(), options_.triangle_budget,
                   *selection_pool_, selection_lod_, options_.max_error_pixels);
         selection_->publish(f, selection_lod_);
@@ -448,6 +470,7 @@ private:
         copyName(d.display_segment, display_segment_->name(), "segment");
         copyName(d.selection_segment, selection_segment_->name(), "segment");
         if (trace_segment_) copyName(d.trace_segment, trace_segment_->name(), "segment");
+        if (crowd_segment_) copyName(d.crowd_segment, crowd_segment_->name(), "segment");
         d.overlay = options_.overlay ? 1 : 0;
         d.timeout_ms = options_.timeout.count();
     }
@@ -861,7 +884,10 @@ private:
     uint64_t current_frame_ = 0;
     SegmentOwner owner_segments_;  // removes the segments on every exit path, after they are unmapped
     std::optional<SharedSegment> scene_;
-    SceneView scene_view_;  // of the scene segment
+    SceneView scene_view_;  // of the scene segment, with the crowd placed after its objects when there is one
+    std::optional<SharedSegment> crowd_segment_;
+    std::vector<CrowdCharacter> crowd_characters_;  // their meshes the scene segment's
+    std::unique_ptr<CrowdScene> crowd_scene_;
     std::optional<SharedSegment> selection_segment_;
     std::optional<PublishedSelection> selection_;
     std::optional<ThreadPool> selection_pool_;

@@ -12,6 +12,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -19,6 +20,8 @@
 #include "balance/balancer.h"
 #include "cache/cached_scene.h"
 #include "chrome_trace.h"
+#include "crowd/crowd_assets.h"
+#include "crowd/crowd_placement.h"
 #include "lod/lod_selection.h"
 #include "scene/camera_path.h"
 #include "scene/scene.h"
@@ -57,6 +60,10 @@ struct WallRunOptions {
     FrameList trace_frames = FrameList::parse("all");
     bool validation = false;
     bool quiet_start = false;       // the start-up's log lines at debug, the workers' below warnings off (a study's runs)
+    // A crowd over the scene (crowd/crowd_assets.h, crowd/crowd_placement.h): its characters'
+    // meshes go into the scene segment after the scene's, the rest into a crowd segment.
+    std::shared_ptr<const CrowdAssets> crowd;
+    CrowdSpec crowd_spec;
     std::chrono::milliseconds timeout{120'000};     // any wait on another process
     std::chrono::milliseconds hang_timeout{2'000};  // no heartbeat this long: hung
     uint32_t restarts = 3;          // per worker

@@ -1,6 +1,6 @@
 # Shaders are name.stage.glsl; each is compiled to SPIR-V at build time and embedded as a
 # uint32_t array (kShader_<name>_<stage>) in a generated header under ${binary}/shaders.
-set(TESSERA_SHADERS mesh.vert.glsl mesh.frag.glsl reform.comp.glsl)
+set(TESSERA_SHADERS mesh.vert.glsl mesh.frag.glsl reform.comp.glsl skin.comp.glsl)
 set(generated_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
 set(generated_headers)
 foreach(shader ${TESSERA_SHADERS})

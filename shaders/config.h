@@ -35,6 +35,22 @@ struct DrawJob {
     uint vertex_pages;    // first page-table entry of the mesh's vertex pages
     uint collapse_pages;  // ... of its collapse_to pages
     uint triangle_pages;  // ... of its triangle (index) pages
+    // A crowd instance (crowd/crowd_assets.h): its vNum vertices are skinned into the frame's
+    // skinned vertices from skinned_first on, and its reformed indices point there.
+    uint skinned_first;   // TESSERA_NOT_SKINNED for a static object
+    uint pose_first;      // its pose block: the skinning matrix of joint j is poses[pose_first + j]
+    uint skin_first;      // its character's weights: vertex i's are skin[skin_first + i]
+    uint reserved;
+};
+#define TESSERA_NOT_SKINNED 0xffffffffu
+
+// One per 64 selected vertices of a crowd instance: one skinning workgroup.
+#define TESSERA_SKIN_GROUP_SIZE TESSERA_PAGE_VERTICES
+struct SkinChunk {
+    uint job;           // into the frame's DrawJobs
+    uint first_vertex;  // a multiple of TESSERA_SKIN_GROUP_SIZE
+    uint vertex_count;  // 1..TESSERA_SKIN_GROUP_SIZE
+    uint reserved;
 };
 
 // One per page of an object's selected triangles.
@@ -61,10 +77,25 @@ struct ReformConstants {
     uint chunk_count;
 };
 
+// The skinning dispatch's push constants. skin holds SkinWeights (24 bytes: four 16-bit joints,
+// four float weights), poses PoseMatrix (three vec4 rows), skinned Vertex (24 bytes).
+struct SkinConstants {
+    uint64_t pool;
+    uint64_t page_table;
+    uint64_t jobs;
+    uint64_t chunks;      // SkinChunks
+    uint64_t skin;
+    uint64_t poses;
+    uint64_t skinned;
+    uint chunk_count;
+};
+
 #define TESSERA_VERTEX_BINDING 0
 
 #ifdef __cplusplus
-static_assert(sizeof(DrawJob) == 80);
+static_assert(sizeof(DrawJob) == 96);
+static_assert(sizeof(SkinChunk) == 16);
+static_assert(sizeof(SkinConstants) == 64);
 static_assert(sizeof(DrawChunk) == 16);
 static_assert(sizeof(FrameConstants) == 88);
 static_assert(sizeof(ReformConstants) == 40);

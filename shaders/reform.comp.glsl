@@ -34,6 +34,11 @@ void main()
         uint i = triangles.words[t * 3 + corner];
         while (i >= job.vertex_count)
             i = page(pageOf(job.collapse_pages + i / TESSERA_PAGE_WORDS)).words[i % TESSERA_PAGE_WORDS];
+        if (job.skinned_first != TESSERA_NOT_SKINNED) {
+            // A crowd instance draws its skinned copy of the vertex (skin.comp.glsl).
+            reformed.words[t * 3 + corner] = job.skinned_first + i;
+            continue;
+        }
         uint vertex_page = pageOf(job.vertex_pages + i / TESSERA_PAGE_VERTICES);
         reformed.words[t * 3 + corner] = vertex_page * TESSERA_PAGE_VERTICES + i % TESSERA_PAGE_VERTICES;
     }

@@ -40,6 +40,7 @@ add_library(tessera_shared STATIC
   scene/camera_path.cpp
   scene/walkthrough.cpp
   scene/canvas.cpp
+  scene/ground.cpp
   wall/wall_layout.cpp
   balance/gpu_tree.cpp
   balance/footprints.cpp
@@ -77,6 +78,21 @@ add_library(tessera_shared STATIC
   lod/prepare_lod.cpp
   lod/hausdorff.cpp
   lod/triangle_tree.cpp
+  crowd/character.cpp
+  crowd/animation.cpp
+  crowd/crowd_assets.cpp
+  crowd/crowd_placement.cpp
+  crowd/crowd_segment.cpp
+  crowd/crowd_scene.cpp
+  crowd/procedural_characters.cpp
+  crowd/procedural_creatures.cpp
+  crowd/procedural_body.cpp
+  crowd/procedural_motion.cpp
+  loaders/gltf_character.cpp
+  loaders/gltf_character_accessors.cpp
+  loaders/gltf_character_skeleton.cpp
+  loaders/gltf_character_mesh.cpp
+  loaders/gltf_character_animation.cpp
 )
 target_include_directories(tessera_shared PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tessera_shared

@@ -44,6 +44,9 @@ tessera_test(scene_cache_test VULKAN test_scenes.cpp tessera_process.cpp)
 tessera_test(profiling_test VULKAN tessera_process.cpp)
 target_link_libraries(profiling_test PRIVATE nlohmann_json::nlohmann_json)
 tessera_test(study_test VULKAN tessera_process.cpp wall_runs.cpp)
+tessera_test(character_test)
+tessera_test(gltf_character_test)
+tessera_test(crowd_test VULKAN)
 
 # The tsan and fuzz builds, made as parts of this build (ExternalProject of this same source
 # tree with other options) and run by its tests.

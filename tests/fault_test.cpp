@@ -165,6 +165,29 @@ TEST(Faults, ALostDeviceAnAbortAndAHungDeviceAreSurvived)
     EXPECT_NE(faults.find("hung"), std::string::npos) << faults;
 }
 
+// A crowd keeps its fault handling: a worker aborted and one whose device is lost come back,
+// the survivors carry their tiles meanwhile, and every frame equals the single worker's.
+TEST(Faults, AWallWithACrowdSurvivesItsWorkers)
+{
+    const Wall wall{2, 2};
+    const std::vector<std::string> crowd{"--scene", "ground:120", "--crowd", "800", "--budget", "150K", "--frames", "60"};
+    ScopedTempDir single("fault-crowd-single");
+    std::vector<std::string> reference = wallRun(Wall{1, 1}, single, crowd);
+    reference[std::find(reference.begin(), reference.end(), "--tile") - reference.begin() + 1] =
+        fmt::format("{}x{}", wall.columns * kTileWidth, wall.rows * kTileHeight);
+    ProcessResult alone = runTessera(reference);
+    ASSERT_EQ(alone.exit_code, 0) << alone.err;
+
+    ScopedTempDir out("fault-crowd");
+    TesseraProcess run(wallRun(wall, out, crowd), {"TESSERA_TEST_FAULT=1:15:abort,2:30:device-lost"});
+    const pid_t coordinator = run.pid();
+    ProcessResult result = run.wait(5min);
+    ASSERT_EQ(result.exit_code, 0) << result.err;
+    EXPECT_GE(readCsv(out / "stats-faults.csv").size(), 2u) << result.out;
+    EXPECT_EQ(differingFrames(single.path(), out.path(), 60), 0u) << "frames differ from the single worker's";
+    EXPECT_TRUE(segmentsOf(coordinator).empty());
+}
+
 TEST(Faults, EveryWorkerGoneWithNoRestartLeftEndsWithOneLine)
 {
     const Wall wall{1, 2};

@@ -151,6 +151,13 @@ TEST(Wall, CompositeEqualsTheSingleWorkerRenderWithLodUnderADeviceMemoryBudgetBe
     }
 }
 
+// Skinned, animated instances with their own LODs, balanced with the ground under them: every
+// worker places the crowd itself for each frame, and the composite is the single worker's.
+TEST(Wall, CompositeEqualsTheSingleWorkerRenderWithACrowd)
+{
+    expectCompositeEqualsSingleWorker("ground:120", "crowd", {"--crowd", "1500", "--budget", "400K"}, {{1, 2}, {2, 2}, {2, 3}});
+}
+
 TEST(Wall, CompositeEqualsTheSingleWorkerRenderOnAGltfFile)
 {
     // A Khronos CAD sample (Debian's assimp-testmodels, installed by launch/setup).

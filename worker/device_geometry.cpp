@@ -27,6 +27,11 @@ uint32_t chunksOf(uint32_t triangles)
     return (triangles + TESSERA_PAGE_TRIANGLES - 1) / TESSERA_PAGE_TRIANGLES;
 }
 
+uint32_t skinChunksOf(uint32_t vertices)
+{
+    return (vertices + TESSERA_SKIN_GROUP_SIZE - 1) / TESSERA_SKIN_GROUP_SIZE;
+}
+
 // Packs chunks' reformed indices into output pages in order: a chunk goes where the last one
 // ended, or at the start of a new page when it would not fit there (a chunk never straddles
 // pages, which need not be adjacent in the pool).
@@ -49,6 +54,7 @@ struct OutputPacker {
 gpu::DrawJob drawJobOf(const Object& object)
 {
     gpu::DrawJob job{};
+    job.skinned_first = TESSERA_NOT_SKINNED;
     glm::mat4 rows = glm::transpose(object.transform);
     for (int r = 0; r < 3; ++r) job.model_rows[r] = rows[r];
     job.color = glm::vec4(float(object.color & 0xff), float((object.color >> 8) & 0xff), float((object.color >> 16) & 0xff),
@@ -93,6 +99,8 @@ void planFrame(const SceneView& scene, const LodSelection& lod, const Canvas& ca
     out.objects.clear();
     out.needs.assign(scene.meshes.size(), MeshPrefix{});
     out.geometry_pages = out.chunks = out.output_pages = out.triangles = out.bytes = out.block_draws = 0;
+    out.skinned_vertices = out.skin_chunks = 0;
+    const size_t crowd_first = scene.staticObjects().size();
     out.blocks = blocksOf(canvas, region);
     // (block, object) pairs, gathered object-major and regrouped block-major below.
     out.block_begin.assign(out.blocks.size() + 1, 0);
@@ -121,6 +129,10 @@ void planFrame(const SceneView& scene, const LodSelection& lod, const Canvas& ca
             if (referenced > vnum) need.collapse = std::max(need.collapse, referenced);
         }
         out.objects.push_back(f.object);
+        if (f.object >= crowd_first) {
+            out.skinned_vertices += vnum;
+            out.skin_chunks += skinChunksOf(vnum);
+        }
         out.chunks += chunksOf(tnum);
         out.triangles += tnum;
         for (uint32_t first = 0; first < tnum; first += TESSERA_PAGE_TRIANGLES)
@@ -140,7 +152,7 @@ void planFrame(const SceneView& scene, const LodSelection& lod, const Canvas& ca
 }
 
 void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneView& scene, uint64_t budget_bytes,
-                          uint64_t triangle_budget, uint32_t canvas_blocks)
+                          uint64_t triangle_budget, uint32_t canvas_blocks, const CrowdAssetsView* crowd)
 {
     g.residency.reset(scene, 0);
     uint64_t table_bytes = std::max<uint64_t>(16, uint64_t(g.residency.tableEntries()) * sizeof(uint32_t));
@@ -182,6 +194,26 @@ void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneVi
         most_output_pages = std::min(most_output_pages, 2 * (triangle_budget * 3 * sizeof(uint32_t) / kPageBytes + 1));
     uint64_t staging_reserve = std::min<uint64_t>(kStagingBytes, rest / 20);
 
+    // A crowd: its assets, and the skinned vertices of what N triangles can select of its
+    // instances (at most every instance at full detail), within a quarter of the rest.
+    uint64_t crowd_bytes = 0, most_skinned = 0;
+    const bool has_crowd = crowd && scene.crowd_objects > 0;
+    if (has_crowd) {
+        uint64_t full = 0;
+        for (const Object& object : scene.crowdObjects()) full += scene.meshes[object.mesh].vertex_count;
+        most_skinned = triangle_budget == UINT64_MAX ? full : std::min(full, triangle_budget);
+        uint64_t assets = crowd->skin.size_bytes() + crowd->poses.size_bytes() + 2 * kAllocationSlack;
+        uint64_t per_vertex = sizeof(Vertex) + sizeof(gpu::SkinChunk);  // a chunk per vertex at worst, one per 64 mostly
+        if (assets + rest / 8 > rest)
+            failInput("device memory budget: {:.1f} MiB cannot hold the crowd's weights and poses ({:.1f} MiB)",
+                      double(budget_bytes) / double(1 << 20), double(assets) / double(1 << 20));
+        most_skinned = std::max<uint64_t>(1, std::min(most_skinned, (rest / 4) / per_vertex));
+        g.skinned_capacity = most_skinned;
+        g.skin_chunk_capacity = uint32_t(std::min<uint64_t>(most_skinned / TESSERA_SKIN_GROUP_SIZE + most_jobs, most_skinned));
+        crowd_bytes = assets + most_skinned * sizeof(Vertex) + uint64_t(g.skin_chunk_capacity) * sizeof(gpu::SkinChunk);
+    }
+    rest -= std::min(rest, crowd_bytes);
+
     // The pool: the rest, but no more than one buffer can be, nor than the whole scene needs.
     uint64_t full_pages = std::min<uint64_t>(g.chunk_capacity, most_output_pages);
     for (const Mesh& mesh : scene.meshes)
@@ -210,6 +242,20 @@ void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneVi
                  VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT, MemoryUse::Upload, "indirect draws");
     if (!g.pool.data)
         createBuffer(g.staging, device, staging_reserve, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, MemoryUse::Upload, "upload staging");
+    if (has_crowd) {
+        // Read by every skinned vertex; written once, so host-visible memory serves on any device.
+        createBuffer(g.skin, device, std::max<uint64_t>(16, crowd->skin.size_bytes()), address, MemoryUse::Upload,
+                     "crowd skin weights");
+        createBuffer(g.poses, device, std::max<uint64_t>(16, crowd->poses.size_bytes()), address, MemoryUse::Upload,
+                     "crowd pose blocks");
+        if (!crowd->skin.empty()) std::memcpy(g.skin.data, crowd->skin.data(), crowd->skin.size_bytes());
+        if (!crowd->poses.empty()) std::memcpy(g.poses.data, crowd->poses.data(), crowd->poses.size_bytes());
+        createBuffer(g.skinned, device, g.skinned_capacity * sizeof(Vertex),
+                     VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | address,
+                     MemoryUse::DeviceLocal, "crowd skinned vertices");
+        createBuffer(g.skin_chunks, device, uint64_t(g.skin_chunk_capacity) * sizeof(gpu::SkinChunk), address,
+                     MemoryUse::Upload, "crowd skinning chunks");
+    }
     g.allocated_bytes = device.allocated_bytes->load(std::memory_order_relaxed) - before;
     g.residency.reset(scene, pool_pages);
     spdlog::debug("device geometry: {} pages ({:.1f} MiB) of pool, {} jobs, {} chunks, {:.1f} MiB in all", pool_pages,
@@ -219,7 +265,9 @@ void createDeviceGeometry(DeviceGeometry& g, const Device& device, const SceneVi
 
 void destroyDeviceGeometry(DeviceGeometry& g, const Device& device)
 {
-    for (Buffer* b : {&g.pool, &g.page_table, &g.jobs, &g.chunks, &g.indirect, &g.staging}) destroyBuffer(*b, device);
+    for (Buffer* b : {&g.pool, &g.page_table, &g.jobs, &g.chunks, &g.indirect, &g.staging, &g.skin, &g.poses, &g.skinned,
+                      &g.skin_chunks})
+        destroyBuffer(*b, device);
     g = DeviceGeometry{};
 }
 
@@ -227,11 +275,12 @@ bool fits(const DeviceGeometry& g, const FrameDemand& demand)
 {
     return demand.geometry_pages + demand.output_pages <= g.residency.poolPages() &&
            demand.objects.size() <= g.job_capacity && demand.chunks <= g.chunk_capacity &&
-           demand.block_draws <= g.draw_capacity;
+           demand.block_draws <= g.draw_capacity && demand.skinned_vertices <= g.skinned_capacity &&
+           demand.skin_chunks <= g.skin_chunk_capacity;
 }
 
 StreamStats streamFrame(DeviceGeometry& g, const Device& device, CommandContext& upload, const SceneView& scene,
-                        const LodSelection& lod, const FrameDemand& demand)
+                        const LodSelection& lod, const FrameDemand& demand, const CrowdFrame* crowd)
 {
     if (!fits(g, demand)) throw std::logic_error("streamFrame: the demand does not fit the device geometry");
     StreamStats stats;
@@ -248,7 +297,11 @@ StreamStats streamFrame(DeviceGeometry& g, const Device& device, CommandContext&
     auto* jobs = static_cast<gpu::DrawJob*>(g.jobs.data);
     auto* chunks = static_cast<gpu::DrawChunk*>(g.chunks.data);
     auto* draws = static_cast<VkDrawIndexedIndirectCommand*>(g.indirect.data);
-    uint32_t c = 0;
+    auto* skin_chunks = static_cast<gpu::SkinChunk*>(g.skin_chunks.data);
+    const size_t crowd_first = scene.staticObjects().size();
+    if (scene.crowd_objects > 0 && demand.skinned_vertices > 0 && (!crowd || !skin_chunks))
+        throw std::logic_error("streamFrame: a crowd drawn without its CrowdFrame");
+    uint32_t c = 0, skinned = 0, s = 0;
     g.first_chunk.resize(demand.objects.size() + 1);
     g.chunk_words.resize(demand.chunks);
     for (uint32_t j = 0; j < demand.objects.size(); ++j) {
@@ -260,6 +313,15 @@ StreamStats streamFrame(DeviceGeometry& g, const Device& device, CommandContext&
         job.vertex_pages = g.residency.vertexTable(object.mesh);
         job.collapse_pages = g.residency.collapseTable(object.mesh);
         job.triangle_pages = g.residency.triangleTable(object.mesh);
+        if (o >= crowd_first) {
+            // Its skinned vertices follow the previous instances' (a prefix sum over vNum).
+            job.skinned_first = skinned;
+            job.pose_first = crowd->pose_first[o - crowd_first];
+            job.skin_first = crowd->assets.characters[crowd->character_of_mesh[object.mesh]].first_skin;
+            for (uint32_t first = 0; first < job.vertex_count; first += TESSERA_SKIN_GROUP_SIZE)
+                skin_chunks[s++] = {j, first, std::min<uint32_t>(TESSERA_SKIN_GROUP_SIZE, job.vertex_count - first), 0};
+            skinned += job.vertex_count;
+        }
         jobs[j] = job;
         uint32_t triangles = lod.triangles[o];
         for (uint32_t first = 0; first < triangles; first += TESSERA_PAGE_TRIANGLES, ++c) {
@@ -276,9 +338,14 @@ StreamStats streamFrame(DeviceGeometry& g, const Device& device, CommandContext&
     // write-combined memory, slow to read back.
     uint32_t d = 0;
     stats.block_first_draw.assign(demand.blocks.size() + 1, 0);
+    stats.block_first_crowd_draw.assign(demand.blocks.size(), 0);
     for (size_t b = 0; b < demand.blocks.size(); ++b) {
+        stats.block_first_crowd_draw[b] = UINT32_MAX;
         for (uint32_t i = demand.block_begin[b]; i < demand.block_begin[b + 1]; ++i) {
             uint32_t j = demand.block_objects[i];
+            // Objects come in order, the crowd's last: its draws are the block's tail.
+            if (demand.objects[j] >= crowd_first && stats.block_first_crowd_draw[b] == UINT32_MAX)
+                stats.block_first_crowd_draw[b] = d;
             uint32_t triangles = lod.triangles[demand.objects[j]];
             for (uint32_t k = g.first_chunk[j]; k < g.first_chunk[j + 1]; ++k, ++d) {
                 uint32_t first = (k - g.first_chunk[j]) * TESSERA_PAGE_TRIANGLES;
@@ -287,9 +354,11 @@ StreamStats streamFrame(DeviceGeometry& g, const Device& device, CommandContext&
             }
         }
         stats.block_first_draw[b + 1] = d;
+        if (stats.block_first_crowd_draw[b] == UINT32_MAX) stats.block_first_crowd_draw[b] = d;
     }
     stats.jobs = uint32_t(demand.objects.size());
     stats.chunks = c;
+    stats.skin_chunks = s;
     return stats;
 }
 

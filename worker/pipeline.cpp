@@ -1,11 +1,13 @@
 #include "pipeline.h"
 
 #include <cstddef>
+#include <string>
 
 #include "config.h"
 #include "mesh_frag.spv.h"
 #include "mesh_vert.spv.h"
 #include "reform_comp.spv.h"
+#include "skin_comp.spv.h"
 #include "scene/scene.h"
 #include "vk_check.h"
 
@@ -36,11 +38,12 @@ static VkPipelineLayout createPushOnlyLayout(const Device& device, VkShaderStage
     return layout;
 }
 
-void createReformPipeline(Pipeline& result, const Device& device)
+template <size_t N>
+static void createComputePipeline(Pipeline& result, const Device& device, const uint32_t (&code)[N], uint32_t push_bytes,
+                                  const char* name)
 {
-    result.layout = createPushOnlyLayout(device, VK_SHADER_STAGE_COMPUTE_BIT, sizeof(gpu::ReformConstants),
-                                         "reform pipeline layout");
-    VkShaderModule module = createShader(device, kShader_reform_comp, "reform.comp");
+    result.layout = createPushOnlyLayout(device, VK_SHADER_STAGE_COMPUTE_BIT, push_bytes, (std::string(name) + " layout").c_str());
+    VkShaderModule module = createShader(device, code, name);
     VkComputePipelineCreateInfo info{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
     info.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
     info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
@@ -50,7 +53,17 @@ void createReformPipeline(Pipeline& result, const Device& device)
     VkResult r = vkCreateComputePipelines(device.device, VK_NULL_HANDLE, 1, &info, nullptr, &result.pipeline);
     vkDestroyShaderModule(device.device, module, nullptr);
     VK_CHECK(r);
-    nameObject(device, VK_OBJECT_TYPE_PIPELINE, result.pipeline, "reform pipeline");
+    nameObject(device, VK_OBJECT_TYPE_PIPELINE, result.pipeline, name);
+}
+
+void createReformPipeline(Pipeline& result, const Device& device)
+{
+    createComputePipeline(result, device, kShader_reform_comp, sizeof(gpu::ReformConstants), "reform pipeline");
+}
+
+void createSkinPipeline(Pipeline& result, const Device& device)
+{
+    createComputePipeline(result, device, kShader_skin_comp, sizeof(gpu::SkinConstants), "skin pipeline");
 }
 
 void createMeshPipeline(Pipeline& result, const Device& device)

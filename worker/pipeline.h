@@ -1,6 +1,7 @@
 #pragma once
-// The two pipelines of a frame: reformation (compute: the selected prefixes' indices, remapped
-// to pool positions) and the mesh pipeline (draws every chunk with its object's DrawJob). Both
+// The pipelines of a frame: reformation (compute: the selected prefixes' indices, remapped
+// to pool positions), skinning (compute: a crowd instance's selected vertices posed) and the
+// mesh pipeline (draws every chunk with its object's DrawJob). All
 // take everything through push constants and buffer device addresses: no descriptor sets.
 
 #include <vulkan/vulkan.h>
@@ -19,6 +20,8 @@ struct Pipeline {
 
 void createMeshPipeline(Pipeline& result, const Device& device);
 void createReformPipeline(Pipeline& result, const Device& device);
+// The crowd's skinning (compute: each selected vertex of an instance blended by its pose block).
+void createSkinPipeline(Pipeline& result, const Device& device);
 void destroyPipeline(Pipeline& pipeline, const Device& device);
 
 }  // namespace tessera

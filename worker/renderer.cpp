@@ -1,5 +1,6 @@
 #include "renderer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <vector>
@@ -26,12 +27,15 @@ struct Renderer::Impl {
     Device device;
     Pipeline mesh_pipeline;
     Pipeline reform_pipeline;
+    Pipeline skin_pipeline;
     CommandContext frame[2];  // block passes alternate between them, so readback overlaps drawing
     CommandContext upload;    // staging copies, where the pool is not host-visible
     VkQueryPool timestamps = VK_NULL_HANDLE;
     DeviceGeometry geometry;
     SceneView scene;
     bool has_scene = false;
+    CrowdFrame crowd;  // when the scene has a crowd
+    std::vector<uint32_t> character_of_mesh;
     uint64_t budget = 0;
     uint64_t triangle_budget = UINT64_MAX;
     uint32_t canvas_blocks = 0;  // of the canvas the targets and geometry were made for
@@ -50,6 +54,7 @@ struct Renderer::Impl {
         triangle_budget = options.triangle_budget;
         createMeshPipeline(mesh_pipeline, device);
         createReformPipeline(reform_pipeline, device);
+        createSkinPipeline(skin_pipeline, device);
         createCommandContext(frame[0], device, "frame commands 0");
         createCommandContext(frame[1], device, "frame commands 1");
         createCommandContext(upload, device, "upload commands");
@@ -71,6 +76,7 @@ struct Renderer::Impl {
         destroyCommandContext(upload, device);
         destroyCommandContext(frame[1], device);
         destroyCommandContext(frame[0], device);
+        destroyPipeline(skin_pipeline, device);
         destroyPipeline(reform_pipeline, device);
         destroyPipeline(mesh_pipeline, device);
         destroyDevice(device);
@@ -91,6 +97,18 @@ struct Renderer::Impl {
         destroyTargets();
         scene = view;
         has_scene = true;
+        crowd = CrowdFrame{};
+    }
+
+    void setCrowd(const CrowdAssetsView& assets, std::span<const uint32_t> pose_first)
+    {
+        if (!has_scene || pose_first.size() != scene.crowd_objects)
+            throw std::logic_error("setCrowd: set the scene with its crowd first");
+        VK_CHECK(vkDeviceWaitIdle(device.device));
+        destroyTargets();
+        character_of_mesh.assign(scene.meshes.size(), kNoCharacter);
+        for (uint32_t c = 0; c < assets.characters.size(); ++c) character_of_mesh[assets.characters[c].mesh] = c;
+        crowd = CrowdFrame{assets, pose_first, character_of_mesh};
     }
 
     // The render targets (one canvas block) and, in what the budget leaves, the device
@@ -118,7 +136,9 @@ struct Renderer::Impl {
             failInput("device memory budget {:.1f} MiB: the {}x{} canvas-block render targets alone take {:.1f} MiB",
                       double(budget) / double(1 << 20), width, height, double(targets) / double(1 << 20));
         }
-        createDeviceGeometry(geometry, device, scene, budget - targets, triangle_budget, blocks);
+        if (scene.crowd_objects > 0 && crowd.pose_first.empty()) failInput("render: a crowd without its characters (setCrowd)");
+        createDeviceGeometry(geometry, device, scene, budget - targets, triangle_budget, blocks,
+                             scene.crowd_objects > 0 ? &crowd.assets : nullptr);
     }
 
     const LodSelection& fullDetail(const Camera& camera, const Canvas& canvas)
@@ -146,12 +166,14 @@ struct Renderer::Impl {
         if (device.end_label) device.end_label(commands);
     }
 
-    void recordReformation(VkCommandBuffer commands, uint32_t chunk_count)
+    void recordReformation(VkCommandBuffer commands, uint32_t chunk_count, uint32_t skin_chunk_count)
     {
         // Geometry copied in by the upload context (or the host) before this submission, and
-        // last frame's draws reading the output pages that this dispatch overwrites.
+        // last frame's draws reading the output pages and skinned vertices that these
+        // dispatches overwrite.
         VkMemoryBarrier2 before{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
-        before.srcStageMask = VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT | VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT;
+        before.srcStageMask = VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT | VK_PIPELINE_STAGE_2_INDEX_INPUT_BIT |
+                              VK_PIPELINE_STAGE_2_VERTEX_ATTRIBUTE_INPUT_BIT;
         before.srcAccessMask = VK_ACCESS_2_TRANSFER_WRITE_BIT | VK_ACCESS_2_HOST_WRITE_BIT;
         before.dstStageMask = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
         before.dstAccessMask = VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT;
@@ -160,6 +182,17 @@ struct Renderer::Impl {
         dependency.pMemoryBarriers = &before;
         vkCmdPipelineBarrier2(commands, &dependency);
 
+        if (skin_chunk_count > 0) {
+            label(commands, "crowd skinning");
+            gpu::SkinConstants constants{geometry.pool.address, geometry.page_table.address, geometry.jobs.address,
+                                         geometry.skin_chunks.address, geometry.skin.address, geometry.poses.address,
+                                         geometry.skinned.address, skin_chunk_count};
+            vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, skin_pipeline.pipeline);
+            vkCmdPushConstants(commands, skin_pipeline.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(constants), &constants);
+            uint32_t x = std::min<uint32_t>(skin_chunk_count, TESSERA_MAX_GROUPS_X);
+            vkCmdDispatch(commands, x, (skin_chunk_count + x - 1) / x, 1);
+            endLabel(commands);
+        }
         if (chunk_count > 0) {
             label(commands, "mesh reformation");
             gpu::ReformConstants constants{geometry.pool.address, geometry.page_table.address, geometry.jobs.address,
@@ -182,16 +215,32 @@ struct Renderer::Impl {
         vkCmdPipelineBarrier2(commands, &dependency);
     }
 
-    void recordDraws(VkCommandBuffer commands, uint32_t first_draw, uint32_t draw_count, const gpu::FrameConstants& constants)
+    // Draws [first_draw, first_draw + draw_count), those from first_crowd_draw on from the
+    // skinned vertices.
+    void recordDraws(VkCommandBuffer commands, uint32_t first_draw, uint32_t draw_count, uint32_t first_crowd_draw,
+                     const gpu::FrameConstants& constants)
     {
         if (draw_count == 0) return;
         vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_GRAPHICS, mesh_pipeline.pipeline);
         vkCmdPushConstants(commands, mesh_pipeline.layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0,
                            sizeof(constants), &constants);
         VkDeviceSize zero = 0;
-        // Reformed indices are pool positions of vertices: the pool is both buffers.
-        vkCmdBindVertexBuffers(commands, TESSERA_VERTEX_BINDING, 1, &geometry.pool.buffer, &zero);
+        // Reformed indices are pool positions of vertices: the pool is both buffers; a crowd
+        // instance's are positions in the skinned vertices.
         vkCmdBindIndexBuffer(commands, geometry.pool.buffer, 0, VK_INDEX_TYPE_UINT32);
+        const uint32_t end = first_draw + draw_count, crowd_from = std::clamp(first_crowd_draw, first_draw, end);
+        if (crowd_from > first_draw) {
+            vkCmdBindVertexBuffers(commands, TESSERA_VERTEX_BINDING, 1, &geometry.pool.buffer, &zero);
+            drawIndirect(commands, first_draw, crowd_from - first_draw);
+        }
+        if (end > crowd_from) {
+            vkCmdBindVertexBuffers(commands, TESSERA_VERTEX_BINDING, 1, &geometry.skinned.buffer, &zero);
+            drawIndirect(commands, crowd_from, end - crowd_from);
+        }
+    }
+
+    void drawIndirect(VkCommandBuffer commands, uint32_t first_draw, uint32_t draw_count)
+    {
         uint32_t max_draws = std::max(1u, device.properties.limits.maxDrawIndirectCount);
         for (uint32_t first = 0; first < draw_count; first += max_draws) {
             uint32_t count = std::min(max_draws, draw_count - first);
@@ -205,7 +254,7 @@ struct Renderer::Impl {
     // origin is the block's, with the block's projection and whole-block viewport, then the
     // part copied to `out`'s readback buffer.
     void recordBlockPass(VkCommandBuffer commands, const CanvasBlock& block, uint32_t first_draw, uint32_t draw_count,
-                         gpu::FrameConstants constants, const glm::mat4& view_projection, const Canvas& canvas,
+                         uint32_t first_crowd_draw, gpu::FrameConstants constants, const glm::mat4& view_projection, const Canvas& canvas,
                          const Buffer& out)
     {
         const PixelRect origin = canvas.nominalBlock(block.column, block.row);
@@ -261,7 +310,7 @@ struct Renderer::Impl {
         VkViewport viewport{0.0f, 0.0f, float(origin.width), float(origin.height), 0.0f, 1.0f};  // the whole block, always
         vkCmdSetViewport(commands, 0, 1, &viewport);
         vkCmdSetScissor(commands, 0, 1, &area);
-        recordDraws(commands, first_draw, draw_count, constants);
+        recordDraws(commands, first_draw, draw_count, first_crowd_draw, constants);
         vkCmdEndRendering(commands);
 
         VkImageMemoryBarrier2 to_copy{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER_2};
@@ -293,6 +342,37 @@ struct Renderer::Impl {
         host_dependency.pMemoryBarriers = &to_host;
         vkCmdPipelineBarrier2(commands, &host_dependency);
         endLabel(commands);
+    }
+
+    std::vector<Vertex> skinnedVertices()
+    {
+        std::vector<Vertex> out(demand.skinned_vertices);
+        if (out.empty()) return out;
+        // The skinned vertices may live where the host cannot map them: copied out once, for checks.
+        Buffer readback_buffer;
+        createBuffer(readback_buffer, device, out.size() * sizeof(Vertex), VK_BUFFER_USAGE_TRANSFER_DST_BIT, MemoryUse::Readback,
+                     "skinned vertices readback");
+        VkCommandBuffer commands = beginCommands(device, upload);
+        VkMemoryBarrier2 barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
+        barrier.srcStageMask = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
+        barrier.srcAccessMask = VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT;
+        barrier.dstStageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
+        barrier.dstAccessMask = VK_ACCESS_2_TRANSFER_READ_BIT;
+        VkDependencyInfo dependency{VK_STRUCTURE_TYPE_DEPENDENCY_INFO};
+        dependency.memoryBarrierCount = 1;
+        dependency.pMemoryBarriers = &barrier;
+        vkCmdPipelineBarrier2(commands, &dependency);
+        VkBufferCopy copy{0, 0, out.size() * sizeof(Vertex)};
+        vkCmdCopyBuffer(commands, geometry.skinned.buffer, readback_buffer.buffer, 1, &copy);
+        barrier.srcStageMask = VK_PIPELINE_STAGE_2_COPY_BIT;
+        barrier.srcAccessMask = VK_ACCESS_2_TRANSFER_WRITE_BIT;
+        barrier.dstStageMask = VK_PIPELINE_STAGE_2_HOST_BIT;
+        barrier.dstAccessMask = VK_ACCESS_2_HOST_READ_BIT;
+        vkCmdPipelineBarrier2(commands, &dependency);
+        submitAndWait(device, upload);
+        std::memcpy(out.data(), readback_buffer.data, out.size() * sizeof(Vertex));
+        destroyBuffer(readback_buffer, device);
+        return out;
     }
 
     // Copies a block's part, read back into `from`, to its place in the region's image.
@@ -330,7 +410,8 @@ struct Renderer::Impl {
                       double(uint64_t(geometry.residency.poolPages()) * kPageBytes) / double(1 << 20));
         auto upload_start = Clock::now();
         stats.upload_begin_ns = steadyNs();
-        StreamStats streamed = streamFrame(geometry, device, upload, scene, selection, demand);
+        StreamStats streamed = streamFrame(geometry, device, upload, scene, selection, demand,
+                                           scene.crowd_objects > 0 ? &crowd : nullptr);
         stats.upload_ms = msSince(upload_start);
         stats.objects_drawn = streamed.jobs;
         stats.triangles_drawn = demand.triangles;
@@ -359,11 +440,12 @@ struct Renderer::Impl {
                     vkCmdResetQueryPool(commands, timestamps, 0, 3);
                     vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_TOP_OF_PIPE_BIT, timestamps, 0);
                 }
-                recordReformation(commands, streamed.chunks);
+                recordReformation(commands, streamed.chunks, streamed.skin_chunks);
                 if (timestamps) vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, timestamps, 1);
             }
             uint32_t first = streamed.block_first_draw[i], count = streamed.block_first_draw[i + 1] - first;
-            recordBlockPass(commands, demand.blocks[i], first, count, constants, view_projection, canvas, readback[i % 2]);
+            recordBlockPass(commands, demand.blocks[i], first, count, streamed.block_first_crowd_draw[i], constants,
+                            view_projection, canvas, readback[i % 2]);
             if (timestamps && i + 1 == blocks) vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_BOTTOM_OF_PIPE_BIT, timestamps, 2);
             if (i == 0) stats.device_begin_ns = steadyNs();
             submitCommands(device, context);
@@ -393,6 +475,10 @@ struct Renderer::Impl {
 Renderer::Renderer(const RendererOptions& options) : impl_(std::make_unique<Impl>(options)) {}
 Renderer::~Renderer() = default;
 void Renderer::setScene(const SceneView& scene) { impl_->setScene(scene); }
+void Renderer::setCrowd(const CrowdAssetsView& assets, std::span<const uint32_t> pose_first)
+{
+    impl_->setCrowd(assets, pose_first);
+}
 bool Renderer::fits(const LodSelection& lod, const Canvas& canvas, const PixelRect& region)
 {
     return impl_->fits(lod, canvas, region);
@@ -403,6 +489,7 @@ void Renderer::render(const Camera& camera, const Canvas& canvas, const PixelRec
     impl_->render(camera, canvas, region, lod, out);
 }
 const RenderStats& Renderer::lastStats() const { return impl_->stats; }
+std::vector<Vertex> Renderer::skinnedVertices() { return impl_->skinnedVertices(); }
 bool Renderer::validationEnabled() const { return impl_->device.validation; }
 uint64_t Renderer::validationMessages() const { return impl_->device.validation_messages->load(std::memory_order_relaxed); }
 std::string Renderer::deviceName() const { return impl_->device.properties.deviceName; }

@@ -14,7 +14,9 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <vector>
 
+#include "crowd/crowd_assets.h"
 #include "lod/lod_selection.h"
 #include "mesh_prefix.h"
 #include "scene/camera.h"
@@ -69,6 +71,11 @@ public:
     // the geometry it lacks. The arrays behind `scene` must stay alive while the renderer
     // draws them.
     void setScene(const SceneView& scene);
+    // For a scene with a crowd (scene.crowd_objects > 0; the caller places its instances in the
+    // scene's objects before each frame): the characters' assets, and each instance's first pose
+    // matrix, one per crowd object, rewritten by the caller with the objects. Both must stay
+    // alive while the renderer draws. Call after setScene.
+    void setCrowd(const CrowdAssetsView& assets, std::span<const uint32_t> pose_first);
 
     // Whether the frame `lod` selects for `region` fits the device memory budget (the
     // selected geometry of the objects covering the region, their reformed indices and draws).
@@ -94,6 +101,9 @@ public:
     }
 
     const RenderStats& lastStats() const;
+    // The last frame's skinned vertices (a crowd's drawn instances, in object order, each its
+    // vNum vertices): read back from the device, for checking the skinning against the CPU.
+    std::vector<Vertex> skinnedVertices();
     // What of each mesh the device holds now (after the last frame): the last frame's need.
     std::span<const MeshPrefix> residentSet() const;
     uint64_t memoryBudget() const;    // bytes the renderer never allocates past

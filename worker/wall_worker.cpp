@@ -17,6 +17,8 @@
 
 #include "balance/balancer.h"
 #include "balance/footprints.h"
+#include "crowd/crowd_scene.h"
+#include "crowd/crowd_segment.h"
 #include "device.h"
 #include "lod/lod_selection.h"
 #include "renderer.h"
@@ -76,6 +78,7 @@ RunDescription checkedDescription(const SharedSegment& segment, uint32_t rank, u
     if (run.timeout_ms <= 0) fail("a timeout of 0");
     if (run.overlay > 1) fail(fmt::format("overlay {}", run.overlay));
     nameIn(run.trace_segment, "trace segment");
+    nameIn(run.crowd_segment, "crowd segment");
     if (!(run.max_error_pixels >= 0.0 && std::isfinite(run.max_error_pixels))) fail(fmt::format("an error limit of {}", run.max_error_pixels));
     for (uint32_t t = 0; t < run.workers; ++t) nameIn(run.windows[t].display, "display");
     (void)incarnation;
@@ -95,6 +98,19 @@ void checkState(const PublishedState& state, const RunDescription& run)
     }
 }
 
+std::optional<SharedSegment> openCrowdSegment(const RunDescription& run)
+{
+    if (run.crowd_segment[0] == '\0') return std::nullopt;
+    return SharedSegment::open(nameIn(run.crowd_segment, "crowd segment"), SharedSegment::Access::ReadOnly);
+}
+
+std::unique_ptr<CrowdScene> crowdSceneOf(const std::optional<SharedSegment>& segment, const MappedScene& scene)
+{
+    if (!segment) return nullptr;
+    MappedCrowd crowd = readCrowdSegment(segment->data(), segment->size(), scene.view.meshes);
+    return std::make_unique<CrowdScene>(scene.view, crowd.spec, crowd.assets);
+}
+
 class WallWorker {
 public:
     WallWorker(const std::string& control_segment, uint32_t rank, uint32_t incarnation, uint32_t coordinator_pid)
@@ -109,8 +125,10 @@ public:
           canvas_(canvasFor(layout_.screenWidth(), layout_.screenHeight())),
           scene_segment_(SharedSegment::open(nameIn(run_.scene_segment, "scene segment"), SharedSegment::Access::ReadOnly)),
           scene_(readSceneSegment(scene_segment_.data(), scene_segment_.size())),
+          crowd_segment_(openCrowdSegment(run_)),
+          crowd_scene_(crowdSceneOf(crowd_segment_, scene_)),
           selection_segment_(SharedSegment::open(nameIn(run_.selection_segment, "selection segment"), SharedSegment::Access::ReadOnly)),
-          selection_(selection_segment_.data(), selection_segment_.size(), scene_.view.objects.size()),
+          selection_(selection_segment_.data(), selection_segment_.size(), view().objects.size()),
           exchange_segment_(SharedSegment::open(nameIn(run_.exchange_segment, "exchange segment"), SharedSegment::Access::ReadWrite)),
           transport_(exchange_segment_.data(), exchange_segment_.size(), rank, incarnation, &control_->published.epoch,
                      [this] { checkCoordinator(); }),
@@ -129,6 +147,8 @@ public:
     }
 
     WorkerReport& report() { return report_; }
+    // The scene it draws: the scene segment's, with the crowd placed after it when there is one.
+    const SceneView& view() const { return crowd_scene_ ? crowd_scene_->view() : scene_.view; }
     bool aborted() const { return transport_.aborted(); }
 
     void run()
@@ -139,11 +159,12 @@ public:
         Renderer renderer(RendererOptions{device, run_.validation != 0, run_.device_memory, windows, run_.triangle_budget});
         transport_.beat();  // each step of the start says "still running" to the coordinator
         copyText(report_.device_name, renderer.deviceName());
-        renderer.setScene(scene_.view);
+        renderer.setScene(view());
+        if (crowd_scene_) renderer.setCrowd(crowd_scene_->assets(), crowd_scene_->poseFirst());
         // The selection's per-object arrays, touched now: at millions of objects their first
         // page faults would otherwise cost the first frame a few hundred milliseconds.
-        lod_.vertices.assign(scene_.view.objects.size(), 0);
-        lod_.triangles.assign(scene_.view.objects.size(), 0);
+        lod_.vertices.assign(view().objects.size(), 0);
+        lod_.triangles.assign(view().objects.size(), 0);
         if (windows) presenter_ = std::make_unique<TilePresenter>(renderer, layout_, rank_);
         // The windows go before the device they present with, on every way out.
         struct ClosesWindows {
@@ -151,7 +172,7 @@ public:
             ~ClosesWindows() { presenter.reset(); }
         } closes_windows{presenter_};
         spdlog::info("{} objects on {} with at most {:.1f} MiB of device memory; tile {}x{} at {},{}",
-                     scene_.view.objects.size(), renderer.deviceName(), double(renderer.memoryBudget()) / (1 << 20),
+                     view().objects.size(), renderer.deviceName(), double(renderer.memoryBudget()) / (1 << 20),
                      layout_.tile_width, layout_.tile_height, layout_.tile(rank_).x, layout_.tile(rank_).y);
         transport_.beat();
         warmUp(renderer);
@@ -235,7 +256,8 @@ private:
         PublishedState state = readState(control_->published, sequence);
         if (sequence == 0) return;  // nothing published yet: the run is starting
         PixelRect tile = layout_.tile(rank_);
-        selectLod(scene_.view, state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_, run_.max_error_pixels, beat_);
+        if (crowd_scene_) crowd_scene_->place(state.frame);
+        selectLod(view(), state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_, run_.max_error_pixels, beat_);
         if (renderer.fits(lod_, canvas_, tile)) renderer.render(state.camera, canvas_, tile, &lod_, region_pixels_);
     }
 
@@ -303,7 +325,8 @@ private:
         traceStep(TraceStep::CameraSync);
 
         step = Clock::now();
-        selection_.read(f, scene_.view, canvas_.width, canvas_.height, lod_);
+        if (crowd_scene_) crowd_scene_->place(f);  // the instances the coordinator selected frame f's LODs for
+        selection_.read(f, view(), canvas_.width, canvas_.height, lod_);
         stats.lod_ms = msSince(step);
         transport_.beat();
         traceStep(TraceStep::Lod);
@@ -480,11 +503,11 @@ private:
         uint64_t asked = lod_.budget, too_many = std::min(lod_.budget, lod_.selected_triangles), fitting = 0;
         while (too_many - fitting > std::max<uint64_t>(1, too_many / 64)) {
             uint64_t mid = fitting + (too_many - fitting) / 2;
-            selectLod(scene_.view, camera, canvas_.width, canvas_.height, mid, pool_, lod_, run_.max_error_pixels, beat_);
+            selectLod(view(), camera, canvas_.width, canvas_.height, mid, pool_, lod_, run_.max_error_pixels, beat_);
             (renderer.fits(lod_, canvas_, region) ? fitting : too_many) = mid;
             transport_.beat();
         }
-        selectLod(scene_.view, camera, canvas_.width, canvas_.height, std::max<uint64_t>(fitting, 1), pool_, lod_,
+        selectLod(view(), camera, canvas_.width, canvas_.height, std::max<uint64_t>(fitting, 1), pool_, lod_,
                   run_.max_error_pixels, beat_);
         if (!renderer.fits(lod_, canvas_, region))
             failInput("--device-memory {:.1f} MiB cannot hold even the coarsest LODs of the region", double(renderer.memoryBudget()) / (1 << 20));
@@ -539,6 +562,8 @@ private:
     Canvas canvas_;
     SharedSegment scene_segment_;
     MappedScene scene_;
+    std::optional<SharedSegment> crowd_segment_;
+    std::unique_ptr<CrowdScene> crowd_scene_;  // the scene with its crowd placed, when there is one
     SharedSegment selection_segment_;
     PublishedSelection selection_;  // the coordinator's LOD selection of each frame
     SharedSegment exchange_segment_;

@@ -24,6 +24,7 @@
 
 #include "loaders/gltf_loader.h"
 #include "loaders/scene_source.h"
+#include "scene/ground.h"
 #include "lod/prepare_lod.h"
 #include "plant/plant.h"
 #include "util/error.h"
@@ -652,6 +653,9 @@ uint64_t sceneInputHash(const std::string& spec)
     switch (what.format) {
     case SceneFormat::plant:
         h.add(fmt::format("plant:{}:{} generator {}", what.plant.triangles, what.plant.seed, kPlantGeneratorVersion));
+        break;
+    case SceneFormat::ground:
+        h.add(fmt::format("ground:{} tile {}", what.ground_size, kGroundTile));
         break;
     case SceneFormat::gltf:
         h.add("gltf");

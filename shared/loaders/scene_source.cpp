@@ -7,6 +7,7 @@
 #include "cache/scene_cache.h"
 #include "loaders/gltf_loader.h"
 #include "loaders/ply_loader.h"
+#include "scene/ground.h"
 #include "util/error.h"
 #include "util/parse.h"
 
@@ -29,9 +30,25 @@ static PlantParams parsePlantSpec(const std::string& spec)
     return params;
 }
 
+static float parseGroundSpec(const std::string& spec)
+{
+    std::string_view rest = std::string_view(spec).substr(6);  // after "ground"
+    if (rest.empty()) return 200.0f;
+    if (rest.front() != ':') failInput("scene '{}': expected ground or ground:SIZE (metres)", spec);
+    uint64_t size = parseCount(rest.substr(1), "scene " + spec + ": SIZE");
+    if (size < uint64_t(kGroundTile) || size > uint64_t(kMaxGroundSize))
+        failInput("scene '{}': the ground is {} to {} metres wide", spec, kGroundTile, kMaxGroundSize);
+    return float(size);
+}
+
 SceneSpec parseSceneSpec(const std::string& spec)
 {
     SceneSpec out;
+    if (spec == "ground" || spec.starts_with("ground:")) {
+        out.format = SceneFormat::ground;
+        out.ground_size = parseGroundSpec(spec);
+        return out;
+    }
     if (spec == "plant" || spec.starts_with("plant:")) {
         out.format = SceneFormat::plant;
         out.plant = parsePlantSpec(spec);
@@ -42,7 +59,7 @@ SceneSpec parseSceneSpec(const std::string& spec)
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
     std::error_code ec;
     if (!std::filesystem::is_regular_file(out.file, ec))
-        failInput("{}: no such file (scenes are plant, plant:SIZE[:SEED], or a .gltf, .glb, .ply or .tcache file)", spec);
+        failInput("{}: no such file (scenes are plant, plant:SIZE[:SEED], ground[:SIZE], or a .gltf, .glb, .ply or .tcache file)", spec);
     if (ext == kSceneCacheExtension || isSceneCacheFile(out.file)) out.format = SceneFormat::cache;
     else if (ext == ".gltf" || ext == ".glb") out.format = SceneFormat::gltf;
     else if (ext == ".ply") out.format = SceneFormat::ply;
@@ -56,6 +73,11 @@ Scene loadScene(const std::string& spec)
     switch (what.format) {
     case SceneFormat::plant: {
         Scene scene = generatePlant(what.plant);
+        scene.name = spec;
+        return scene;
+    }
+    case SceneFormat::ground: {
+        Scene scene = makeGround(what.ground_size);
         scene.name = spec;
         return scene;
     }

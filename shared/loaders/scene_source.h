@@ -3,6 +3,7 @@
 //
 //   plant                 the built-in plant at its default size
 //   plant:SIZE[:SEED]     the built-in plant with SIZE triangles (500K, 2M, 200M, 1500000)
+//   ground[:SIZE]         a flat ground of SIZE x SIZE metres (default 200) for a crowd (scene/ground.h)
 //   FILE.gltf|.glb|.ply   a file
 //   FILE.tcache           a preprocessed-scene cache (cache/scene_cache.h), recognised by its
 //                         magic whatever its name; named directly, a damaged one is an error
@@ -19,11 +20,12 @@
 
 namespace tessera {
 
-enum class SceneFormat { plant, gltf, ply, cache };
+enum class SceneFormat { plant, ground, gltf, ply, cache };
 
 struct SceneSpec {
     SceneFormat format = SceneFormat::plant;
     PlantParams plant;           // for plant
+    float ground_size = 0.0f;    // for ground, metres
     std::filesystem::path file;  // for the others
 };
 

@@ -39,7 +39,7 @@ inline constexpr int kWorkerExitAborted = 3;    // the run was aborted by someon
 inline constexpr int kWorkerExitFatal = 4;      // the run cannot go on (e.g. validation messages): it ends
 inline constexpr int kWorkerExitFenced = 5;     // it found itself declared dead and stepped aside
 inline constexpr uint64_t kRunControlMagic = 0x364c5254'53455454ull;  // "TTESTRL6"
-inline constexpr uint32_t kRunControlVersion = 6;
+inline constexpr uint32_t kRunControlVersion = 7;
 inline constexpr uint64_t kWorkerReportMagic = 0x31545052'53455454ull;  // "TTESPRT1"
 
 enum class DisplayMode : uint32_t { Headless = 0, X11 = 1 };
@@ -75,6 +75,7 @@ struct RunDescription {
     char display_segment[128];  // the tiles' display buffers (wall/display_surface.h)
     char selection_segment[128];  // each frame's LOD selection (wall/published_selection.h)
     char trace_segment[128];      // the workers' trace buffers (wall/trace_segment.h); empty: no trace
+    char crowd_segment[128];      // the crowd and its characters (crowd/crowd_segment.h); empty: no crowd
     uint32_t overlay;             // 1: a statistics overlay is drawn onto each tile (wall/stats_overlay.h)
     uint32_t reserved;
     int64_t timeout_ms;         // for every wait on another process

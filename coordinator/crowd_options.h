@@ -1,0 +1,28 @@
+#pragma once
+// The crowd a command asks for (--crowd COUNT, --characters LIST, --crowd-seed N): its
+// characters loaded and prepared, and where it stands.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "crowd/character.h"
+#include "crowd/crowd_assets.h"
+#include "crowd/crowd_placement.h"
+#include "scene/scene.h"
+
+namespace tessera {
+
+// The characters `list` names, comma-separated: built-in ones by name (biped, quadruped,
+// spider, winged, serpent) and glTF files (.gltf, .glb) by path; empty: every built-in one.
+// Throws InputError for an unknown name or a bad file.
+std::vector<Character> loadCharacters(const std::string& list);
+
+// The characters prepared for the device, with a line of what they are.
+std::shared_ptr<const CrowdAssets> prepareCrowd(const std::string& list);
+
+// `count` instances over the ground of `scene`: its bounds' extent in x and z, at its lowest y.
+CrowdSpec crowdOver(const SceneView& scene, uint32_t count, uint64_t seed);
+
+}  // namespace tessera
