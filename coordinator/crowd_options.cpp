@@ -2,9 +2,12 @@
 
 #include <chrono>
 #include <filesystem>
+#include <optional>
 
 #include <spdlog/spdlog.h>
 
+#include "cache/cached_scene.h"
+#include "cache/crowd_cache.h"
 #include "crowd/procedural_characters.h"
 #include "loaders/gltf_character.h"
 #include "util/error.h"
@@ -34,15 +37,32 @@ std::vector<Character> loadCharacters(const std::string& list)
     return out;
 }
 
-std::shared_ptr<const CrowdAssets> prepareCrowd(const std::string& list)
+std::shared_ptr<const CrowdAssets> prepareCrowd(const std::string& list, bool use_cache, const std::string& cache_dir)
 {
     auto start = SteadyClock::now();
     std::vector<Character> characters = loadCharacters(list);
+    const uint64_t hash = charactersHash(characters);
+    const std::filesystem::path dir = cache_dir.empty() ? defaultSceneCacheDir() : std::filesystem::path(cache_dir);
+    const std::filesystem::path file = dir.empty() ? std::filesystem::path() : crowdCachePath(dir, hash);
+    std::string problem;
+    if (use_cache && !file.empty()) {
+        if (std::optional<CrowdAssets> cached = readCrowdCache(file, hash, problem)) {
+            spdlog::info("{} character(s) from the cache {} in {:.2f} s", cached->characters.size(), file.string(), secondsSince(start));
+            return std::make_shared<CrowdAssets>(std::move(*cached));
+        }
+        if (!problem.empty()) spdlog::warn("crowd cache {}: {}; preparing the characters again", file.string(), problem);
+    }
     auto assets = std::make_shared<CrowdAssets>(prepareCrowdAssets(characters));
     uint64_t triangles = 0;
     for (const Mesh& mesh : assets->scene.meshes) triangles += mesh.triangleCount();
     spdlog::info("{} character(s) ({} triangles in all) prepared in {:.2f} s", assets->characters.size(), triangles,
                  secondsSince(start));
+    if (use_cache && !file.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(dir, ec);
+        std::string error;
+        if (!writeCrowdCache(file, hash, *assets, error)) spdlog::warn("crowd cache {}: not written: {}", file.string(), error);
+    }
     return assets;
 }
 

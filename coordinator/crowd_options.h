@@ -19,8 +19,11 @@ namespace tessera {
 // Throws InputError for an unknown name or a bad file.
 std::vector<Character> loadCharacters(const std::string& list);
 
-// The characters prepared for the device, with a line of what they are.
-std::shared_ptr<const CrowdAssets> prepareCrowd(const std::string& list);
+// The characters prepared for the device, with a line of what they are: from the crowd cache
+// (cache/crowd_cache.h) in `cache_dir` (empty: the scene cache's default) when it holds them,
+// else prepared and written there; `use_cache` false prepares them in memory.
+std::shared_ptr<const CrowdAssets> prepareCrowd(const std::string& list, bool use_cache = true,
+                                                const std::string& cache_dir = {});
 
 // `count` instances over the ground of `scene`: its bounds' extent in x and z, at its lowest y.
 CrowdSpec crowdOver(const SceneView& scene, uint32_t count, uint64_t seed);

@@ -150,7 +150,7 @@ void runRender(const RenderOptions& options)
     SceneView view = scene.view();
     if (options.crowd > 0) {
         if (!view.hasLod()) failInput("--crowd: the scene has no LOD data (it could not be preprocessed)");
-        run.crowd = prepareCrowd(options.characters);
+        run.crowd = prepareCrowd(options.characters, !options.scene.no_cache, options.scene.cache_dir);
         run.crowd_spec = crowdOver(view, options.crowd, options.crowd_seed);
     }
     float aspect = float(run.layout.screenWidth()) / float(run.layout.screenHeight());

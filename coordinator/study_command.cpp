@@ -63,9 +63,10 @@ void runStudy(const StudyOptions& options)
         fmt::print("study {}{}: scene {}, {} frames a run, {} point(s) x {} repeat(s) = {} runs\n", spec.name, options.quick ? " (quick)" : "",
                    spec.scene, spec.frames, points.size(), spec.repeats, points.size() * spec.repeats);
         for (const StudyPoint& p : points)
-            fmt::print("  point {}: {} worker(s), wall {}, screen {}, N {}, {} strips, balance {}, LOD {}, device memory {}\n", p.index,
+            fmt::print("  point {}: {} worker(s), wall {}, screen {}, N {}, {} strips, balance {}, LOD {}, device memory {}{}\n", p.index,
                        p.workers, p.wall, p.screen, p.budget, p.strips, p.balance, p.lod ? "on" : "off",
-                       p.device_memory.empty() ? "the device's" : p.device_memory);
+                       p.device_memory.empty() ? "the device's" : p.device_memory,
+                       p.crowd > 0 ? fmt::format(", crowd {}", p.crowd) : std::string());
         return;
     }
     const std::filesystem::path dir = options.out.empty() ? std::filesystem::path("study-out") / (spec.name + (options.quick ? "-quick" : ""))
@@ -95,7 +96,7 @@ void runStudy(const StudyOptions& options)
         const SceneView view = scene.view();
         std::shared_ptr<const CrowdAssets> crowd;
         for (const StudyPoint& point : points)
-            if (point.crowd > 0 && !crowd) crowd = prepareCrowd(spec.characters);
+            if (point.crowd > 0 && !crowd) crowd = prepareCrowd(spec.characters, !options.scene.no_cache, options.scene.cache_dir);
         std::map<std::string, CameraPath> paths;  // by screen: the walkthrough depends on its aspect
         pinRasterThreads(spec.raster_threads);
         const auto study_start = SteadyClock::now();

@@ -275,11 +275,13 @@ std::string writeStudyResults(const std::filesystem::path& dir, const StudySpec&
     const StudyGrid& g = spec.grid;
     const bool axis_varies[] = {g.workers.size() > 1, g.walls.size() > 1, g.screens.size() > 1, g.budgets.size() > 1,
                                 g.strips.size() > 1, g.balances.size() > 1, g.lod.size() > 1, g.balancing.size() > 1,
-                                g.device_memory.size() > 1};
+                                g.device_memory.size() > 1, g.crowd.size() > 1};
+    static_assert(std::size(axis_varies) == std::size(all_settings));
     std::vector<const Setting*> varying, fixed;
     for (size_t i = 0; i < std::size(all_settings); ++i) {
         const bool derived_wall = i == 1 && g.walls.empty() && g.workers.size() > 1;
-        if (!derived_wall) (axis_varies[i] ? varying : fixed).push_back(&all_settings[i]);
+        const bool no_crowd = std::string(all_settings[i].title) == "crowd" && g.crowd == std::vector<uint32_t>{0};
+        if (!derived_wall && !no_crowd) (axis_varies[i] ? varying : fixed).push_back(&all_settings[i]);
     }
     if (varying.empty()) varying.push_back(&all_settings[0]);
     const bool workers_vary = std::any_of(varying.begin(), varying.end(), [](const Setting* s) { return std::string(s->title) == "workers"; });

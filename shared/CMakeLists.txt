@@ -52,6 +52,7 @@ add_library(tessera_shared STATIC
   loaders/scene_source.cpp
   cache/scene_cache.cpp
   cache/cached_scene.cpp
+  cache/crowd_cache.cpp
   plant/plant_generator.cpp
   plant/process_unit.cpp
   plant/tank_farm.cpp

@@ -46,7 +46,7 @@ target_link_libraries(profiling_test PRIVATE nlohmann_json::nlohmann_json)
 tessera_test(study_test VULKAN tessera_process.cpp wall_runs.cpp)
 tessera_test(character_test)
 tessera_test(gltf_character_test)
-tessera_test(crowd_test VULKAN)
+tessera_test(crowd_test VULKAN tessera_process.cpp)
 
 # The tsan and fuzz builds, made as parts of this build (ExternalProject of this same source
 # tree with other options) and run by its tests.

@@ -130,6 +130,21 @@ TEST(Cli, BadRenderOptionsAreOneLineErrors)
     EXPECT_EQ(unknown.exit_code, 2);
 }
 
+TEST(Cli, BadCrowdOptionsAreOneLineErrors)
+{
+    auto render = commandWith({"--log-level", "off", "render", "--scene", "ground:50", "--tile", "64x48"});
+    expectOneLineError(render({"--crowd", "10", "--characters", "centaur"}), "centaur");
+    expectOneLineError(render({"--crowd", "10", "--characters", "biped,,spider"}), "--characters");
+    expectOneLineError(render({"--characters", "biped"}), "--crowd");
+    expectOneLineError(render({"--crowd", "2000000"}), "--crowd");
+    expectOneLineError(render({"--crowd", "-3"}), "--crowd");
+    expectOneLineError(render({"--crowd", "10", "--characters", "/nonexistent/hero.glb"}), "/nonexistent/hero.glb");
+    auto broken = tempFile("broken-hero.gltf", R"({"asset": {"version": "2.0"}, "nodes": [{"mesh": 0, "skin": 0}]})");
+    expectOneLineError(render({"--crowd", "10", "--characters", broken.string()}), broken.string());
+    expectOneLineError(runTessera({"--log-level", "off", "info", "ground:5"}), "ground:5");
+    expectOneLineError(runTessera({"--log-level", "off", "info", "ground:wide"}), "ground:wide");
+}
+
 TEST(Cli, RenderWritesTheWallAndItsTiles)
 {
     ScopedTempDir out("render-out");

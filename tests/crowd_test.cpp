@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
 #include <map>
 #include <numbers>
 #include <set>
@@ -12,19 +15,24 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
 
+#include "cache/crowd_cache.h"
 #include "crowd/animation.h"
 #include "crowd/crowd_assets.h"
 #include "crowd/crowd_placement.h"
 #include "crowd/crowd_scene.h"
 #include "crowd/procedural_characters.h"
+#include "loaders/gltf_character.h"
 #include "lod/lod_prefix.h"
 #include "lod/lod_selection.h"
 #include "lod/prepare_lod.h"
 #include "renderer.h"
 #include "scene/camera.h"
+#include "tessera_process.h"
 
 namespace tessera {
 namespace {
+
+namespace fs = std::filesystem;
 
 // A tube along y from 0 to 2 bending at its middle: three joints in a chain, the lower and upper
 // halves two charts meeting at a seam ring (its vertices twice, equal in everything but chart),
@@ -113,6 +121,22 @@ TEST(CrowdAssets, EveryLodPrefixOfASkinnedMeshIsValidAndNoTriangleSpansASeam)
 {
     CrowdAssets assets = prepareCrowdAssets(std::vector<Character>{bendingTube()});
     expectValidSkinnedPrefixes(assets, 0);
+}
+
+// The built-in characters and a real one converted by assimp, every vNum of each.
+TEST(CrowdAssets, TheBuiltInCharactersAndAFilesKeepValidPrefixesAndTheirSeams)
+{
+    std::vector<Character> characters;
+    for (std::string_view name : proceduralCharacterNames()) characters.push_back(makeProceduralCharacter(name));
+    characters.push_back(loadGltfCharacter(fs::path(TESSERA_TEST_DATA) / "characters" / "wuson.glb"));
+    CrowdAssets assets = prepareCrowdAssets(characters);
+    for (uint32_t c = 0; c < assets.characters.size(); ++c) {
+        SCOPED_TRACE(assets.names[c]);
+        expectValidSkinnedPrefixes(assets, c);
+        const Mesh& mesh = assets.scene.meshes[assets.characters[c].mesh];
+        // Coarse enough to matter: the coarsest LOD keeps under a tenth of the triangles.
+        EXPECT_LT(lodOf(assets, assets.characters[c].mesh, mesh.min_vertex_count).size() / 3, mesh.triangleCount() / 10);
+    }
 }
 
 TEST(CrowdAssets, WeightsAndChartsTravelWithTheirVertices)
@@ -250,6 +274,41 @@ TEST(Crowd, WalkersMoveAtTheirWalkSpeed)
         EXPECT_NEAR(moved, p.scale * p.rate * 1.0f, 0.01f) << "instance " << i;
     }
     EXPECT_GT(walkers, 100u);
+}
+
+TEST(CrowdCache, ReadsBackWhatItWroteAndRefusesEveryDamagedCopy)
+{
+    std::vector<Character> characters{bendingTube(), makeProceduralCharacter("spider")};
+    CrowdAssets assets = prepareCrowdAssets(characters);
+    const uint64_t hash = charactersHash(characters);
+    ScopedTempDir dir("crowd-cache");
+    fs::path file = crowdCachePath(dir.path(), hash);
+    std::string problem;
+    EXPECT_FALSE(readCrowdCache(file, hash, problem));
+    EXPECT_TRUE(problem.empty()) << "a missing cache is no problem";
+    ASSERT_TRUE(writeCrowdCache(file, hash, assets, problem)) << problem;
+    std::optional<CrowdAssets> back = readCrowdCache(file, hash, problem);
+    ASSERT_TRUE(back) << problem;
+    EXPECT_EQ(back->names, assets.names);
+    auto same = [](const auto& a, const auto& b) {
+        return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(a[0])) == 0;
+    };
+    EXPECT_TRUE(same(back->skin, assets.skin) && same(back->poses, assets.poses) && same(back->chart, assets.chart));
+    EXPECT_TRUE(same(back->scene.vertices, assets.scene.vertices) && same(back->scene.indices, assets.scene.indices) &&
+                same(back->scene.collapse_to, assets.scene.collapse_to) && same(back->scene.lod_steps, assets.scene.lod_steps));
+    EXPECT_FALSE(readCrowdCache(file, hash + 1, problem)) << "made from other characters";
+    EXPECT_NE(charactersHash(std::vector<Character>{bendingTube()}), hash);
+
+    std::string bytes = slurp(file);
+    std::mt19937 random(5);
+    for (int trial = 0; trial < 64; ++trial) {
+        std::string damaged = bytes;
+        if (trial % 2) damaged.resize(random() % bytes.size());
+        else damaged[random() % bytes.size()] ^= char(1 + random() % 255);
+        std::ofstream(file, std::ios::binary | std::ios::trunc).write(damaged.data(), std::streamsize(damaged.size()));
+        EXPECT_FALSE(readCrowdCache(file, hash, problem)) << "trial " << trial;
+        EXPECT_FALSE(problem.empty());
+    }
 }
 
 // A flat ground with a LOD, under a crowd of tubes, seen from above at an angle.

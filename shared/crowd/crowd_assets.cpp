@@ -14,6 +14,8 @@
 namespace tessera {
 namespace {
 
+constexpr float kStrideShare = 0.55f;
+
 PoseMatrix fromMat4(const glm::mat4& m)
 {
     PoseMatrix out;
@@ -126,6 +128,10 @@ CrowdAssets prepareCrowdAssets(std::span<const Character> characters)
         c.base = posed.min.y;
         glm::vec3 size = posed.size();
         c.extent = std::max({size.x, size.y, size.z});
+        // A file says nothing of how fast its walk cycle goes over the ground: a cycle covers
+        // about 0.55 of the character's size (a person's 1.1 s cycle, 1.8 m tall: 0.9 m/s).
+        if (c.walk_speed == 0.0f && c.walk != kNoAnimation && assets.animations[c.first_animation + c.walk].duration > 0.0f)
+            c.walk_speed = kStrideShare * c.extent / assets.animations[c.first_animation + c.walk].duration;
         assets.characters.push_back(c);
         assets.names.push_back(character.name);
         const Mesh& mesh = assets.scene.meshes[c.mesh];

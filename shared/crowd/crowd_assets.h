@@ -42,7 +42,9 @@ struct CrowdCharacter {
     uint32_t walk = kNoAnimation;  // the walk cycle (of its animations), or none
     uint32_t idle = kNoAnimation;  // the idle clip, or none
     uint32_t color = 0;
-    float walk_speed = 0.0f;       // mesh units per second at rate 1; 0: the character keeps its place
+    // Mesh units per second at rate 1 (a character that gives none but has a walk clip: 0.55 of
+    // its size per cycle); 0: it keeps its place.
+    float walk_speed = 0.0f;
     // Of the box every clip's every pose lies in, skinned mesh units: its height, its largest
     // side and its lowest y (where its feet are).
     float height = 0.0f;
