@@ -136,6 +136,7 @@ constexpr StatsColumn kStatsColumns[] = {
     {"cull_ms", [](const WorkerFrameStats& s) { return ms(s.cull_ms); }},
     {"upload_ms", [](const WorkerFrameStats& s) { return ms(s.upload_ms); }},
     {"reform_ms", [](const WorkerFrameStats& s) { return ms(s.reform_ms); }},
+    {"skin_ms", [](const WorkerFrameStats& s) { return ms(s.skin_ms); }},
     {"gpu_ms", [](const WorkerFrameStats& s) { return ms(s.gpu_ms); }},
     {"render_sync_ms", [](const WorkerFrameStats& s) { return ms(s.render_sync_ms); }},
     {"exchange_ms", [](const WorkerFrameStats& s) { return ms(s.exchange_ms); }},

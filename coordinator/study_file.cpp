@@ -22,7 +22,7 @@ constexpr uint64_t kMaxFileBytes = 1ull << 20;
 constexpr uint64_t kMaxPoints = 10000;
 
 const std::set<std::string> kTopKeys = {"name", "description", "scene", "path", "camera", "characters", "frames", "skip_frames",
-                                        "repeats", "raster_threads", "balance_threads", "grid", "quick", "plot"};
+                                        "repeats", "raster_threads", "balance_threads", "hang_timeout", "grid", "quick", "plot"};
 const std::set<std::string> kQuickKeys = {"scene", "path", "frames", "skip_frames", "repeats", "raster_threads", "balance_threads", "grid"};
 const std::set<std::string> kGridKeys = {"workers", "wall", "screen", "budget", "strips", "balance", "lod", "balancing",
                                          "device_memory", "crowd"};
@@ -144,6 +144,7 @@ StudySpec loadStudyFile(const std::filesystem::path& file, bool quick)
     if (root.contains("repeats")) spec.repeats = uint32_t(r.whole(root["repeats"], "repeats", 1, 100));
     if (root.contains("raster_threads")) spec.raster_threads = int32_t(r.whole(root["raster_threads"], "raster_threads", 0, 256));
     if (root.contains("balance_threads")) spec.balance_threads = uint32_t(r.whole(root["balance_threads"], "balance_threads", 1, 256));
+    if (root.contains("hang_timeout")) spec.hang_timeout_s = uint32_t(r.whole(root["hang_timeout"], "hang_timeout", 1, 3600));
     if (root.contains("plot")) {
         if (!root["plot"].is_object()) r.fail("plot must be an object");
         spec.plot_json = root["plot"].dump();
@@ -237,6 +238,8 @@ std::vector<StudyPoint> expandStudy(const StudySpec& spec, const std::string& ou
         if (!p.device_memory.empty()) run.device_memory = parseBytes(p.device_memory, "grid.device_memory");
         p.crowd = g.crowd[at[9]];
         run.balance_threads = spec.balance_threads;
+        run.hang_timeout = std::chrono::seconds(spec.hang_timeout_s);
+        run.timeout = std::max(run.timeout, run.hang_timeout * 2);
         validateWallRun(run);
         points.push_back(std::move(p));
     }

@@ -14,6 +14,8 @@
 //     "raster_threads": 0,                   lavapipe's LP_NUM_THREADS per worker (0: one core
 //                                            each); omitted: the environment's
 //     "balance_threads": 1,                  threads per worker for load balancing
+//     "hang_timeout": 60,                    seconds without a heartbeat before a worker is hung (as
+//                                            --hang-timeout; a study's slow points are not faults)
 //     "grid": {                              every combination of these is a point
 //       "workers": [1, 2, 4],                worker processes on the squarest wall of them
 //       "wall": ["2x2", "walls/x.json"],     or walls, as render --wall (not with "workers")
@@ -65,6 +67,7 @@ struct StudySpec {
     uint32_t repeats = 3;
     int32_t raster_threads = -1;  // -1: leave LP_NUM_THREADS as the environment has it
     uint32_t balance_threads = 1;
+    uint32_t hang_timeout_s = 60;
     StudyGrid grid;
     std::string plot_json = "{}";  // the "plot" object as written, for the plot script
     std::string canonical;         // the spec as run (quick applied), to tell studies apart on resume

@@ -4,7 +4,8 @@
 // blended by its character's weights over the instance's pose block, and written to
 // skinned[skinned_first + i]: the selected vertices of all instances one after another, at
 // offsets the CPU took from prefix sums of their vNum. Reformation then points the instance's
-// indices there. The arithmetic is crowd/animation.cpp's skinVertex, in the same order.
+// indices there. The arithmetic is crowd/animation.cpp's skinVertex (within rounding: the
+// test allows 1e-4 of the character's size).
 #extension GL_GOOGLE_include_directive : require
 #include "config.h"
 #include "buffers.h"
@@ -31,17 +32,21 @@ void main()
     vec4 p = vec4(vertex.values[0], vertex.values[1], vertex.values[2], 1.0);
     vec3 n = vec3(vertex.values[3], vertex.values[4], vertex.values[5]);
 
+    // Four influences, unrolled and without branches (an unused one weighs 0 on joint 0): a
+    // private array indexed in a loop costs scratch memory on CPU devices.
     Words weights = Words(skin.skin + uint64_t(job.skin_first + i) * 24);
-    vec4 rows[3] = vec4[3](vec4(0.0), vec4(0.0), vec4(0.0));
-    for (uint k = 0; k < 4; ++k) {
-        float w = uintBitsToFloat(weights.words[2 + k]);
-        if (w == 0.0) continue;
-        uint joint = (weights.words[k / 2] >> (16 * (k % 2))) & 0xffffu;
-        Vec4s m = Vec4s(skin.poses + uint64_t(job.pose_first + joint) * 48);
-        for (uint r = 0; r < 3; ++r) rows[r] += m.values[r] * w;
-    }
-    vec3 position = vec3(dot(rows[0], p), dot(rows[1], p), dot(rows[2], p));
-    vec3 normal = vec3(dot(rows[0].xyz, n), dot(rows[1].xyz, n), dot(rows[2].xyz, n));
+    uint joints01 = weights.words[0], joints23 = weights.words[1];
+    vec4 w = vec4(uintBitsToFloat(weights.words[2]), uintBitsToFloat(weights.words[3]), uintBitsToFloat(weights.words[4]),
+                  uintBitsToFloat(weights.words[5]));
+    Vec4s m0 = Vec4s(skin.poses + uint64_t(job.pose_first + (joints01 & 0xffffu)) * 48);
+    Vec4s m1 = Vec4s(skin.poses + uint64_t(job.pose_first + (joints01 >> 16)) * 48);
+    Vec4s m2 = Vec4s(skin.poses + uint64_t(job.pose_first + (joints23 & 0xffffu)) * 48);
+    Vec4s m3 = Vec4s(skin.poses + uint64_t(job.pose_first + (joints23 >> 16)) * 48);
+    vec4 row0 = m0.values[0] * w.x + m1.values[0] * w.y + m2.values[0] * w.z + m3.values[0] * w.w;
+    vec4 row1 = m0.values[1] * w.x + m1.values[1] * w.y + m2.values[1] * w.z + m3.values[1] * w.w;
+    vec4 row2 = m0.values[2] * w.x + m1.values[2] * w.y + m2.values[2] * w.z + m3.values[2] * w.w;
+    vec3 position = vec3(dot(row0, p), dot(row1, p), dot(row2, p));
+    vec3 normal = vec3(dot(row0.xyz, n), dot(row1.xyz, n), dot(row2.xyz, n));
     float len = length(normal);
     normal = len > 0.0 ? normal / len : n;
 

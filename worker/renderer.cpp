@@ -62,7 +62,7 @@ struct Renderer::Impl {
         if (device.timestamp_bits > 0) {
             VkQueryPoolCreateInfo query{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
             query.queryType = VK_QUERY_TYPE_TIMESTAMP;
-            query.queryCount = 3;
+            query.queryCount = 5;
             VK_CHECK(vkCreateQueryPool(device.device, &query, nullptr, &timestamps));
             nameObject(device, VK_OBJECT_TYPE_QUERY_POOL, timestamps, "frame timestamps");
         }
@@ -166,7 +166,8 @@ struct Renderer::Impl {
         if (device.end_label) device.end_label(commands);
     }
 
-    void recordReformation(VkCommandBuffer commands, uint32_t chunk_count, uint32_t skin_chunk_count)
+    // With `queries`, queries 4 and 3 mark the start and the end of the skinning.
+    void recordReformation(VkCommandBuffer commands, uint32_t chunk_count, uint32_t skin_chunk_count, VkQueryPool queries)
     {
         // Geometry copied in by the upload context (or the host) before this submission, and
         // last frame's draws reading the output pages and skinned vertices that these
@@ -182,6 +183,7 @@ struct Renderer::Impl {
         dependency.pMemoryBarriers = &before;
         vkCmdPipelineBarrier2(commands, &dependency);
 
+        if (queries) vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, queries, 4);
         if (skin_chunk_count > 0) {
             label(commands, "crowd skinning");
             gpu::SkinConstants constants{geometry.pool.address, geometry.page_table.address, geometry.jobs.address,
@@ -193,6 +195,7 @@ struct Renderer::Impl {
             vkCmdDispatch(commands, x, (skin_chunk_count + x - 1) / x, 1);
             endLabel(commands);
         }
+        if (queries) vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, queries, 3);
         if (chunk_count > 0) {
             label(commands, "mesh reformation");
             gpu::ReformConstants constants{geometry.pool.address, geometry.page_table.address, geometry.jobs.address,
@@ -437,10 +440,10 @@ struct Renderer::Impl {
             VkCommandBuffer commands = beginCommands(device, context);
             if (i == 0) {
                 if (timestamps) {
-                    vkCmdResetQueryPool(commands, timestamps, 0, 3);
+                    vkCmdResetQueryPool(commands, timestamps, 0, 5);
                     vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_TOP_OF_PIPE_BIT, timestamps, 0);
                 }
-                recordReformation(commands, streamed.chunks, streamed.skin_chunks);
+                recordReformation(commands, streamed.chunks, streamed.skin_chunks, timestamps);
                 if (timestamps) vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, timestamps, 1);
             }
             uint32_t first = streamed.block_first_draw[i], count = streamed.block_first_draw[i + 1] - first;
@@ -458,13 +461,14 @@ struct Renderer::Impl {
 
         stats.device_timed = timestamps != VK_NULL_HANDLE;
         if (timestamps) {
-            uint64_t ticks[3] = {0, 0, 0};
-            VK_CHECK(vkGetQueryPoolResults(device.device, timestamps, 0, 3, sizeof(ticks), ticks, sizeof(uint64_t),
+            uint64_t ticks[5] = {0, 0, 0, 0, 0};
+            VK_CHECK(vkGetQueryPoolResults(device.device, timestamps, 0, 5, sizeof(ticks), ticks, sizeof(uint64_t),
                                            VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
             // Only the low timestamp_bits count: differences wrap around at 2^bits.
             const uint64_t mask = device.timestamp_bits >= 64 ? ~uint64_t(0) : (uint64_t(1) << device.timestamp_bits) - 1;
             const double period = double(device.properties.limits.timestampPeriod) * 1e-6;
             stats.reform_ms = double((ticks[1] - ticks[0]) & mask) * period;
+            stats.skin_ms = double((ticks[3] - ticks[4]) & mask) * period;
             stats.gpu_ms = double((ticks[2] - ticks[0]) & mask) * period;
         }
         stats.frame_ms = msSince(start);

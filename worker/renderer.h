@@ -50,7 +50,8 @@ struct RenderStats {
     double cull_ms = 0.0;          // CPU: culling against the region and planning the frame
     double upload_ms = 0.0;        // CPU: streaming the missing geometry, writing the draw records
     bool device_timed = false;     // the device has timestamps: reform_ms and gpu_ms are measured
-    double reform_ms = 0.0;        // device timestamps around mesh reformation
+    double reform_ms = 0.0;        // device timestamps around mesh reformation, a crowd's skinning included
+    double skin_ms = 0.0;          // of which the crowd's skinning
     double gpu_ms = 0.0;           // device timestamps around reformation, render pass and readback
     double frame_ms = 0.0;         // CPU wall time of the whole render() call
     // When its parts ran, on the steady clock (util/time.h), for the trace: culling from

@@ -367,6 +367,7 @@ private:
         stats.cull_ms = rs.cull_ms;
         stats.upload_ms = rs.upload_ms;
         stats.reform_ms = rs.reform_ms;
+        stats.skin_ms = rs.skin_ms;
         stats.gpu_ms = rs.gpu_ms;
         stats.objects_submitted = rs.objects_drawn;
         stats.triangles_submitted = rs.triangles_drawn;

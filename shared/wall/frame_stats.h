@@ -44,6 +44,7 @@ struct WorkerFrameStats {
     double cull_ms = 0.0;             // of which culling against the region and planning what the device lacks
     double upload_ms = 0.0;           // of which streaming geometry and writing draw records
     double reform_ms = 0.0;           // of which mesh reformation on the device (timestamps)
+    double skin_ms = 0.0;             // of which (of reform_ms) a crowd's skinning (timestamps)
     double gpu_ms = 0.0;              // of which on the device in all (timestamps)
     double render_sync_ms = 0.0;      // waiting at the render barrier
     double exchange_ms = 0.0;         // sending the pieces and assembling the tiles from theirs
