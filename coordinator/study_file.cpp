@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "crowd_options.h"
 #include "run_options.h"
 #include "scene/camera.h"
 #include "util/error.h"
@@ -135,9 +136,20 @@ StudySpec loadStudyFile(const std::filesystem::path& file, bool quick)
     if (root.contains("camera")) {
         if (root.contains("path")) r.fail("give \"path\" or \"camera\", not both");
         spec.camera = r.text(root["camera"], "camera");
-        parseCamera(spec.camera, Aabb{glm::vec3(-1.0f), glm::vec3(1.0f)});  // its form; the scene is not loaded yet
+        try {
+            parseCamera(spec.camera, Aabb{glm::vec3(-1.0f), glm::vec3(1.0f)});  // its form; the scene is not loaded yet
+        } catch (const InputError& e) {
+            r.fail(std::string("camera: ") + e.what());
+        }
     }
-    if (root.contains("characters")) spec.characters = r.text(root["characters"], "characters");
+    if (root.contains("characters")) {
+        spec.characters = r.text(root["characters"], "characters");
+        try {
+            loadCharacters(spec.characters);  // names and files checked before anything runs
+        } catch (const InputError& e) {
+            r.fail(std::string("characters: ") + e.what());
+        }
+    }
     if (root.contains("frames")) spec.frames = r.whole(root["frames"], "frames", 1, 1'000'000);
     if (root.contains("skip_frames")) spec.skip_frames = r.whole(root["skip_frames"], "skip_frames", 0, 1'000'000);
     if (spec.skip_frames >= spec.frames) r.fail(fmt::format("skip_frames {} leaves none of the {} frames", spec.skip_frames, spec.frames));

@@ -200,6 +200,13 @@ TEST(Study, BadStudyFilesAreOneLineErrors)
         {R"({"name": "x", "grid": {"device_memory": ["lots"]}})", "grid.device_memory"},
         {R"({"name": "x", "quick": {"name": "y"}, )" + grid + "}", "unknown key \"name\" in \"quick\""},
         {R"({"name": "x", "grid": {"workers": [1], "strips": [1]}})", "grid.strips[0] is 1"},
+        {R"({"name": "x", "grid": {"crowd": [-1]}})", "grid.crowd[0]"},
+        {R"({"name": "x", "grid": {"crowd": [2000000]}})", "grid.crowd[0]"},
+        {R"({"name": "x", "characters": "biped", )" + grid + "}", "characters: needs a crowd"},
+        {R"({"name": "x", "characters": "centaur", "grid": {"crowd": [10]}})", "centaur"},
+        {R"({"name": "x", "path": "walkthrough", "camera": "1,2,3,0,0,0", )" + grid + "}", "not both"},
+        {R"({"name": "x", "camera": "1,2", )" + grid + "}", "camera"},
+        {R"({"name": "x", "hang_timeout": 0, )" + grid + "}", "hang_timeout is 0"},
     };
     for (size_t i = 0; i < cases.size(); ++i) {
         const auto& [text, expected] = cases[i];
