@@ -5,21 +5,13 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "util/split_mix.h"
+
 namespace tessera::test {
 
 namespace {
 
-struct Random {
-    uint64_t state;
-    uint64_t next()
-    {
-        uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-        return z ^ (z >> 31);
-    }
-    float uniform(float lo, float hi) { return lo + (hi - lo) * float(next() >> 40) / float(1ull << 24); }
-};
+using Random = SplitMix64;
 
 uint32_t addBox(Scene& scene)
 {

@@ -7,21 +7,11 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "util/split_mix.h"
+
 namespace tessera {
 namespace {
 
-// splitmix64: a stream of well-mixed numbers from a seed, the same on every machine.
-struct Random {
-    uint64_t state;
-    uint64_t next()
-    {
-        uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-        return z ^ (z >> 31);
-    }
-    float uniform(float lo, float hi) { return lo + (hi - lo) * float(next() >> 40) * (1.0f / float(1 << 24)); }
-};
 
 constexpr float kWalkers = 0.75f;  // the share of instances that walk (where their character can)
 
@@ -50,7 +40,7 @@ Crowd::Crowd(const CrowdSpec& spec, const CrowdAssetsView& assets) : spec_(spec)
     plans_.resize(spec.count);
     const glm::vec2 extent = glm::max(spec.area_max - spec.area_min, glm::vec2(0.0f));
     for (uint32_t i = 0; i < spec.count; ++i) {
-        Random random{spec.seed * 0x2545f4914f6cdd1dull + i};
+        SplitMix64 random{spec.seed * 0x2545f4914f6cdd1dull + i};
         InstancePlan& p = plans_[i];
         p.character = i % uint32_t(assets.characters.size());
         const CrowdCharacter& c = assets.characters[p.character];

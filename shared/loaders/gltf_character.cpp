@@ -16,7 +16,9 @@
 #include <spdlog/spdlog.h>
 
 #include "loaders/gltf_character_parts.h"
+#include "loaders/gltf_types.h"
 #include "util/error.h"
+#include "util/text.h"
 #include "util/file.h"
 
 namespace tessera {
@@ -37,23 +39,6 @@ constexpr uint32_t kGlbJson = 0x4E4F534A;   // "JSON"
 constexpr size_t kGlbHeader = 12;
 constexpr size_t kGlbChunkHeader = 8;
 
-// tinygltf's messages run over several lines: joined with "; ", other control characters blanked.
-std::string oneLine(std::string_view text)
-{
-    std::string out;
-    bool line_break = false;
-    for (char c : text) {
-        if (c == '\n' || c == '\r') {
-            line_break = true;
-            continue;
-        }
-        if (line_break && !out.empty()) out += "; ";
-        line_break = false;
-        out += static_cast<unsigned char>(c) < 0x20 ? ' ' : c;
-    }
-    while (!out.empty() && (out.back() == ' ' || out.back() == '.' || out.back() == ';')) out.pop_back();
-    return out;
-}
 
 // tinygltf's messages quote the file's URIs, data: URIs (whole buffers) too: those are cut short.
 std::string shortenDataUris(std::string text)
@@ -149,27 +134,6 @@ std::string_view glbJson(std::string_view bytes, const std::string& source)
             failFile(source, "truncated: the BIN chunk runs past the end of the file");
     }
     return bytes.substr(kGlbHeader + kGlbChunkHeader, size_t(json_length));
-}
-
-int jsonDepth(std::string_view text)
-{
-    int depth = 0;
-    int deepest = 0;
-    bool in_string = false;
-    for (size_t i = 0; i < text.size(); ++i) {
-        char c = text[i];
-        if (in_string) {
-            if (c == '\\') ++i;
-            else if (c == '"') in_string = false;
-        } else if (c == '"') {
-            in_string = true;
-        } else if (c == '[' || c == '{') {
-            deepest = std::max(deepest, ++depth);
-        } else if (c == ']' || c == '}') {
-            --depth;
-        }
-    }
-    return deepest;
 }
 
 tinygltf::Model parseFile(const std::filesystem::path& path, const std::string& source)

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "loaders/gltf_character_parts.h"
+#include "loaders/gltf_types.h"
 
 namespace tessera::gltf_character {
 namespace {
@@ -38,32 +39,6 @@ const ComponentType* findComponentType(int gltf)
     return nullptr;
 }
 
-// Matrices other than MAT4 (whose columns may be padded) are never read here.
-size_t componentCount(int type)
-{
-    switch (type) {
-    case TINYGLTF_TYPE_SCALAR: return 1;
-    case TINYGLTF_TYPE_VEC2: return 2;
-    case TINYGLTF_TYPE_VEC3: return 3;
-    case TINYGLTF_TYPE_VEC4: return 4;
-    case TINYGLTF_TYPE_MAT4: return 16;
-    default: return 0;
-    }
-}
-
-const char* typeName(int type)
-{
-    switch (type) {
-    case TINYGLTF_TYPE_SCALAR: return "SCALAR";
-    case TINYGLTF_TYPE_VEC2: return "VEC2";
-    case TINYGLTF_TYPE_VEC3: return "VEC3";
-    case TINYGLTF_TYPE_VEC4: return "VEC4";
-    case TINYGLTF_TYPE_MAT2: return "MAT2";
-    case TINYGLTF_TYPE_MAT3: return "MAT3";
-    case TINYGLTF_TYPE_MAT4: return "MAT4";
-    default: return "of an unknown type";
-    }
-}
 
 uint32_t readLittleEndian(const unsigned char* p, size_t size)
 {
@@ -118,7 +93,7 @@ void checkRange(const Context& context, std::span<const unsigned char> bytes, si
 const ComponentType& checkRule(const Context& context, const tinygltf::Accessor& accessor, const AccessorRule& rule,
                                const std::string& where)
 {
-    if (accessor.type != rule.type) context.fail(fmt::format("{} is {}, not {}", where, typeName(accessor.type), typeName(rule.type)));
+    if (accessor.type != rule.type) context.fail(fmt::format("{} is {}, not {}", where, gltfTypeName(accessor.type), gltfTypeName(rule.type)));
     const ComponentType* type = findComponentType(accessor.componentType);
     if (!type || (type->bit & rule.component_types) == 0)
         context.fail(fmt::format("{} has component type {}, which is not allowed here", where,
@@ -203,7 +178,7 @@ const AccessorValues& readAccessor(Context& context, int index, const AccessorRu
     if (slot) return *slot;
     AccessorValues out;
     out.count = accessor.count;
-    out.components = componentCount(accessor.type);
+    out.components = gltfComponentCount(accessor.type);  // only the types its rules allow: no padded matrices
     out.component_bits = type.bit;
     readDense(context, accessor, type, out, where);  // which bounds the count by the data
     context.charge(uint64_t{out.count} * out.components * sizeof(double), where);

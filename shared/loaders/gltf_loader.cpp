@@ -29,8 +29,10 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include "loaders/gltf_types.h"
 #include "loaders/tinygltf.h"
 #include "util/error.h"
+#include "util/text.h"
 #include "util/time.h"
 #include "util/file.h"
 #include "util/mapped_file.h"
@@ -67,23 +69,6 @@ constexpr uint64_t kAppendRoom = 32;
 // Mapped input pages are let go each time this much geometry has been decoded from them.
 constexpr uint64_t kReleaseInputEvery = uint64_t{64} << 20;
 
-// Joins the lines of a multi-line message with "; " and blanks other control characters.
-std::string oneLine(std::string_view text)
-{
-    std::string out;
-    bool pending_break = false;
-    for (char c : text) {
-        if (c == '\n' || c == '\r') {
-            pending_break = true;
-            continue;
-        }
-        if (pending_break && !out.empty()) out += "; ";
-        pending_break = false;
-        out += static_cast<unsigned char>(c) < 0x20 ? ' ' : c;
-    }
-    while (!out.empty() && (out.back() == ' ' || out.back() == '.')) out.pop_back();
-    return out;
-}
 
 [[noreturn]] void fail(const std::string& source, std::string_view problem)
 {
@@ -354,27 +339,6 @@ bool writeWholeFile(std::string* err, const std::string&, const std::vector<unsi
 }
 
 // ---- JSON checks -----------------------------------------------------------------------------
-
-int jsonDepth(std::string_view text)
-{
-    int depth = 0;
-    int max_depth = 0;
-    bool in_string = false;
-    for (size_t i = 0; i < text.size(); ++i) {
-        char c = text[i];
-        if (in_string) {
-            if (c == '\\') ++i;
-            else if (c == '"') in_string = false;
-        } else if (c == '"') {
-            in_string = true;
-        } else if (c == '[' || c == '{') {
-            max_depth = std::max(max_depth, ++depth);
-        } else if (c == ']' || c == '}') {
-            --depth;
-        }
-    }
-    return max_depth;
-}
 
 Json parseJson(std::string_view text, const std::string& source)
 {
@@ -676,31 +640,6 @@ size_t componentSize(int component_type)
     case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
     case TINYGLTF_COMPONENT_TYPE_FLOAT: return 4;
     default: return 0;  // INT and DOUBLE are not glTF 2.0 types
-    }
-}
-
-size_t componentCount(int type)
-{
-    switch (type) {
-    case TINYGLTF_TYPE_SCALAR: return 1;
-    case TINYGLTF_TYPE_VEC2: return 2;
-    case TINYGLTF_TYPE_VEC3: return 3;
-    case TINYGLTF_TYPE_VEC4: return 4;
-    case TINYGLTF_TYPE_MAT2: return 4;
-    case TINYGLTF_TYPE_MAT3: return 9;
-    case TINYGLTF_TYPE_MAT4: return 16;
-    default: return 0;
-    }
-}
-
-const char* typeName(int type)
-{
-    switch (type) {
-    case TINYGLTF_TYPE_SCALAR: return "SCALAR";
-    case TINYGLTF_TYPE_VEC2: return "VEC2";
-    case TINYGLTF_TYPE_VEC3: return "VEC3";
-    case TINYGLTF_TYPE_VEC4: return "VEC4";
-    default: return "a matrix";
     }
 }
 
@@ -1212,7 +1151,7 @@ private:
         if (index < 0 || static_cast<size_t>(index) >= model_.accessors.size())
             fail(fmt::format("{} uses accessor {}, which does not exist", what, index));
         const tinygltf::Accessor& a = model_.accessors[index];
-        if (a.type != expected_type) fail(fmt::format("{}: accessor {} is {}, not {}", what, index, typeName(a.type), typeName(expected_type)));
+        if (a.type != expected_type) fail(fmt::format("{}: accessor {} is {}, not {}", what, index, gltfTypeName(a.type), gltfTypeName(expected_type)));
         if (componentSize(a.componentType) == 0)
             fail(fmt::format("{}: accessor {} has unsupported componentType {}", what, index, a.componentType));
         if (expected_type == TINYGLTF_TYPE_SCALAR && !isIndexComponent(a.componentType))
@@ -1248,7 +1187,7 @@ private:
     Elements<T> readAccessor(int index, int expected_type, const std::string& what)
     {
         const tinygltf::Accessor& a = accessor(index, expected_type, what);
-        size_t components = componentCount(a.type);
+        size_t components = gltfComponentCount(a.type);
         size_t component_size = componentSize(a.componentType);
         size_t element_size = components * component_size;
         if (a.count > std::numeric_limits<uint32_t>::max()) fail(fmt::format("{}: accessor {} has too many elements", what, index));
@@ -1303,7 +1242,7 @@ private:
             fail(fmt::format("{}: indices componentType {} is not an unsigned integer type", where, sparse.indices.componentType));
         if (sparse.indices.byteOffset < 0 || sparse.values.byteOffset < 0) fail(fmt::format("{}: negative byteOffset", where));
         size_t count = static_cast<size_t>(sparse.count);
-        size_t components = componentCount(a.type);
+        size_t components = gltfComponentCount(a.type);
         size_t component_size = componentSize(a.componentType);
         size_t index_size = componentSize(sparse.indices.componentType);
         std::span<const unsigned char> indices = viewBytes(sparse.indices.bufferView, where + " indices");

@@ -1,5 +1,5 @@
 #pragma once
-// Text into the fixed-size character fields of shared-memory structs.
+// Text into the fixed-size character fields of shared-memory structs, and messages made one line.
 
 #include <algorithm>
 #include <cstddef>
@@ -28,6 +28,25 @@ void copyName(char (&to)[N], std::string_view from, std::string_view what)
     if (from.size() >= N) failInput("{} '{}' is longer than {} characters", what, from, N - 1);
     std::memcpy(to, from.data(), from.size());
     to[from.size()] = '\0';
+}
+
+// A message of several lines (tinygltf's) as one: its lines joined with "; ", other control
+// characters blanked, trailing spaces, dots and semicolons dropped.
+inline std::string oneLine(std::string_view text)
+{
+    std::string out;
+    bool line_break = false;
+    for (char c : text) {
+        if (c == '\n' || c == '\r') {
+            line_break = true;
+            continue;
+        }
+        if (line_break && !out.empty()) out += "; ";
+        line_break = false;
+        out += static_cast<unsigned char>(c) < 0x20 ? ' ' : c;
+    }
+    while (!out.empty() && (out.back() == ' ' || out.back() == '.' || out.back() == ';')) out.pop_back();
+    return out;
 }
 
 // 100001700 -> "100,001,700".
