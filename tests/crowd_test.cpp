@@ -274,6 +274,9 @@ TEST(Crowd, WalkersMoveAtTheirWalkSpeed)
         }
         ++walkers;
         EXPECT_NEAR(moved, p.scale * p.rate * 1.0f, 0.01f) << "instance " << i;
+        // Facing where it goes: the character's front (+Z in mesh space) along its step.
+        glm::vec3 front = glm::normalize(glm::vec3(crowd.transformAt(i, 10)[2]));
+        EXPECT_GT(glm::dot(glm::normalize(b - a), front), 0.99f) << "instance " << i;
     }
     EXPECT_GT(walkers, 100u);
 }
