@@ -27,6 +27,7 @@
 #include "util/thread_pool.h"
 #include "wall/display_surface.h"
 #include "wall/published_selection.h"
+#include "util/align.h"
 #include "wall/scene_segment.h"
 #include "crowd/crowd_scene.h"
 #include "crowd/crowd_segment.h"
@@ -167,7 +168,6 @@ public:
 };
 
 constexpr size_t kPage = 4096;
-size_t pageAlign(size_t n) { return (n + kPage - 1) / kPage * kPage; }
 
 // Ring capacity per ordered pair: what regions actually send is a small part of a tile, and
 // messages stream through rings smaller than themselves, so the rings stay small whatever the
@@ -446,7 +446,7 @@ private:
     {
         const WallLayout& l = options_.layout;
         std::string name = uniqueSegmentName("control");
-        control_.emplace(owner_segments_.create(name, pageAlign(sizeof(RunControl))));
+        control_.emplace(owner_segments_.create(name, alignUp(sizeof(RunControl), kPage)));
         RunControl* c = new (control_->data()) RunControl{};
         RunDescription& d = c->run;
         d.magic = kRunControlMagic;

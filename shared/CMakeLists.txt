@@ -4,6 +4,7 @@
 add_library(tessera_util STATIC
   util/file.cpp
   util/mapped_file.cpp
+  util/huge_pages.cpp
   util/process_memory.cpp
   util/process_usage.cpp
   util/image.cpp

@@ -22,12 +22,14 @@
 #include <fmt/format.h>
 #include <xxhash.h>
 
+#include "util/align.h"
 #include "loaders/gltf_loader.h"
 #include "loaders/scene_source.h"
 #include "scene/ground.h"
 #include "lod/prepare_lod.h"
 #include "plant/plant.h"
 #include "util/error.h"
+#include "util/huge_pages.h"
 
 namespace tessera {
 
@@ -70,7 +72,6 @@ int slotOf(uint32_t kind)
     return -1;
 }
 
-uint64_t alignUp(uint64_t n) { return (n + kSceneCacheAlign - 1) / kSceneCacheAlign * kSceneCacheAlign; }
 
 constexpr uint64_t kTableBytes = uint64_t{kSceneCacheSectionCount} * sizeof(SceneCacheSection);
 
@@ -110,7 +111,7 @@ Encoded encode(const Scene& scene, const std::string& source_spec, uint64_t inpu
         e.data[kHierarchySlots] = bytesOf(scene.hierarchy.slots);
     }
     uint64_t metadata_end = sizeof(SceneCacheHeader) + kTableBytes + source.size();
-    uint64_t at = alignUp(metadata_end);
+    uint64_t at = alignUp(metadata_end, kSceneCacheAlign);
     for (size_t i = 0; i < kSectionTypes.size(); ++i) {
         SceneCacheSection& s = e.table[i];
         s.kind = uint32_t(kSectionTypes[i].kind);
@@ -119,7 +120,7 @@ Encoded encode(const Scene& scene, const std::string& source_spec, uint64_t inpu
         s.bytes = e.data[i].size();
         s.count = s.bytes / s.element_bytes;
         s.checksum = checksumOf(e.data[i].data(), e.data[i].size());
-        at = alignUp(at + s.bytes);
+        at = alignUp(at + s.bytes, kSceneCacheAlign);
     }
     uint64_t total = e.table.back().offset + e.table.back().bytes;
 
@@ -168,19 +169,6 @@ void emit(const Encoded& e, Write&& write)
 
 std::string errnoText() { return std::strerror(errno); }
 
-void adviseHugePages(const void* data, size_t size)
-{
-#if defined(MADV_HUGEPAGE)
-    constexpr uintptr_t kHugePage = uintptr_t{2} << 20;
-    if (size < 4 * kHugePage) return;
-    uintptr_t begin = (reinterpret_cast<uintptr_t>(data) + kHugePage - 1) & ~(kHugePage - 1);
-    uintptr_t end = (reinterpret_cast<uintptr_t>(data) + size) & ~(kHugePage - 1);
-    if (end > begin) static_cast<void>(::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE));
-#else
-    static_cast<void>(data);
-    static_cast<void>(size);
-#endif
-}
 
 // ---- reading ---------------------------------------------------------------------------------
 

@@ -7,6 +7,8 @@
 
 #include <fmt/format.h>
 
+#include "util/align.h"
+
 namespace tessera {
 namespace {
 
@@ -32,7 +34,6 @@ struct CrowdHeader {
     Range characters, animations, skin, poses;
 };
 
-size_t alignUp(size_t n) { return (n + kAlign - 1) / kAlign * kAlign; }
 
 struct Layout {
     Range characters, animations, skin, poses;
@@ -42,10 +43,10 @@ struct Layout {
 Layout layoutFor(const CrowdAssetsView& a)
 {
     Layout l;
-    size_t at = alignUp(sizeof(CrowdHeader));
+    size_t at = alignUp(sizeof(CrowdHeader), kAlign);
     auto place = [&](size_t count, size_t element) {
         Range r{at, count};
-        at = alignUp(at + count * element);
+        at = alignUp(at + count * element, kAlign);
         return r;
     };
     l.characters = place(a.characters.size(), sizeof(CrowdCharacter));

@@ -32,6 +32,7 @@
 #include "loaders/gltf_types.h"
 #include "loaders/tinygltf.h"
 #include "util/error.h"
+#include "util/huge_pages.h"
 #include "util/text.h"
 #include "util/time.h"
 #include "util/file.h"
@@ -75,22 +76,6 @@ constexpr uint64_t kReleaseInputEvery = uint64_t{64} << 20;
     throw InputError(oneLine(source) + ": " + oneLine(problem));
 }
 
-// Asks the kernel to back a large buffer with huge pages where it can (Linux with transparent
-// huge pages in "madvise" mode): touching hundreds of MiB one 4 KiB page fault at a time costs
-// more than copying the data. Only a hint, done before the buffer is first written.
-void adviseHugePages(const void* data, size_t size)
-{
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-    constexpr uintptr_t kHugePage = uintptr_t{2} << 20;
-    if (size < 4 * kHugePage) return;
-    uintptr_t begin = (reinterpret_cast<uintptr_t>(data) + kHugePage - 1) & ~(kHugePage - 1);
-    uintptr_t end = (reinterpret_cast<uintptr_t>(data) + size) & ~(kHugePage - 1);
-    if (end > begin) static_cast<void>(madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE));
-#else
-    static_cast<void>(data);
-    static_cast<void>(size);
-#endif
-}
 
 // Resizes a vector about to be overwritten whole, large ones on huge pages.
 template <typename T>

@@ -7,20 +7,21 @@
 
 #include <fmt/format.h>
 
+#include "util/align.h"
+
 namespace tessera {
 
 namespace {
 
 constexpr uint64_t kMaxRingBytes = uint64_t(1) << 30;
 
-constexpr uint64_t alignUp(uint64_t value) { return (value + kCacheLine - 1) / kCacheLine * kCacheLine; }
 
-uint64_t headerBytes() { return alignUp(sizeof(ExchangeHeader)); }
+uint64_t headerBytes() { return alignUp(sizeof(ExchangeHeader), kCacheLine); }
 
 uint64_t slotBytesFor(uint32_t ranks, uint64_t ring_bytes)
 {
     // No ring to itself: K - 1 rings a slot.
-    return alignUp(sizeof(SlotHeader)) + 2 * uint64_t(ranks) * sizeof(PaddedCounter) + uint64_t(ranks - 1) * ring_bytes;
+    return alignUp(sizeof(SlotHeader), kCacheLine) + 2 * uint64_t(ranks) * sizeof(PaddedCounter) + uint64_t(ranks - 1) * ring_bytes;
 }
 
 bool validSizes(uint32_t ranks, uint64_t ring_bytes)
@@ -90,7 +91,7 @@ void ExchangeSegment::prepareSlot(uint32_t rank, uint32_t incarnation)
     if (rank >= ranks_) throw std::invalid_argument(fmt::format("exchange: no rank {} of {}", rank, ranks_));
     std::byte* base = slotBase(rank, incarnation % 2);
     // The counters and ring data start at zero; the ring bytes themselves need no clearing.
-    std::memset(base, 0, alignUp(sizeof(SlotHeader)) + 2 * uint64_t(ranks_) * sizeof(PaddedCounter));
+    std::memset(base, 0, alignUp(sizeof(SlotHeader), kCacheLine) + 2 * uint64_t(ranks_) * sizeof(PaddedCounter));
     SlotHeader* slot = std::construct_at(reinterpret_cast<SlotHeader*>(base));
     slot->rank = rank;
     slot->incarnation = incarnation;
@@ -112,7 +113,7 @@ SlotHeader& ExchangeSegment::slot(uint32_t rank, uint32_t incarnation) const
 PaddedCounter* ExchangeSegment::consumed(uint32_t rank, uint32_t incarnation) const
 {
     slot(rank, incarnation);
-    return std::launder(reinterpret_cast<PaddedCounter*>(slotBase(rank, incarnation % 2) + alignUp(sizeof(SlotHeader))));
+    return std::launder(reinterpret_cast<PaddedCounter*>(slotBase(rank, incarnation % 2) + alignUp(sizeof(SlotHeader), kCacheLine)));
 }
 
 PaddedCounter* ExchangeSegment::produced(uint32_t rank, uint32_t incarnation) const
@@ -126,7 +127,7 @@ std::byte* ExchangeSegment::ringData(uint32_t rank, uint32_t incarnation, uint32
     if (receiver >= ranks_ || receiver == rank)
         throw TransportError(fmt::format("exchange segment: no ring from rank {} to rank {}", rank, receiver));
     uint32_t index = receiver < rank ? receiver : receiver - 1;
-    return slotBase(rank, incarnation % 2) + alignUp(sizeof(SlotHeader)) + 2 * uint64_t(ranks_) * sizeof(PaddedCounter) +
+    return slotBase(rank, incarnation % 2) + alignUp(sizeof(SlotHeader), kCacheLine) + 2 * uint64_t(ranks_) * sizeof(PaddedCounter) +
            uint64_t(index) * ring_bytes_;
 }
 

@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "util/align.h"
 #include "transport/transport_error.h"
 
 namespace tessera {
@@ -12,9 +13,8 @@ namespace tessera {
 namespace {
 
 constexpr uint64_t kAlign = 64;
-uint64_t alignUp(uint64_t n) { return (n + kAlign - 1) / kAlign * kAlign; }
-uint64_t headerBytes() { return alignUp(sizeof(DisplaySurfaceHeader)); }
-uint64_t strideFor(uint32_t w, uint32_t h) { return alignUp(uint64_t(w) * h * 4); }
+uint64_t headerBytes() { return alignUp(sizeof(DisplaySurfaceHeader), kAlign); }
+uint64_t strideFor(uint32_t w, uint32_t h) { return alignUp(uint64_t(w) * h * 4, kAlign); }
 
 }  // namespace
 

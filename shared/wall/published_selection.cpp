@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "util/align.h"
 #include "lod/lod_prefix.h"
 #include "transport/transport_error.h"
 
@@ -35,9 +36,8 @@ static_assert(sizeof(SelectionSlotHeader) % 8 == 0);
 constexpr uint64_t kAlign = 64;
 constexpr uint64_t kHeaderWords = sizeof(SelectionSlotHeader) / 8;
 constexpr uint64_t kRecordWords = sizeof(SelectedObject) / 8;
-uint64_t alignUp(uint64_t n) { return (n + kAlign - 1) / kAlign * kAlign; }
-uint64_t blockHeaderBytes() { return alignUp(sizeof(PublishedSelectionHeader)); }
-uint64_t slotBytesFor(uint64_t capacity) { return alignUp(8 + sizeof(SelectionSlotHeader) + capacity * sizeof(SelectedObject)); }
+uint64_t blockHeaderBytes() { return alignUp(sizeof(PublishedSelectionHeader), kAlign); }
+uint64_t slotBytesFor(uint64_t capacity) { return alignUp(8 + sizeof(SelectionSlotHeader) + capacity * sizeof(SelectedObject), kAlign); }
 uint64_t sequenceFor(uint64_t frame) { return 2 * (frame + 1); }
 
 std::atomic_ref<uint64_t> wordAt(std::byte* slot, uint64_t index) { return std::atomic_ref<uint64_t>(reinterpret_cast<uint64_t*>(slot)[index]); }

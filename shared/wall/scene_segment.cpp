@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "util/align.h"
 #include "lod/prepare_lod.h"
 #include "util/error.h"
 
@@ -39,7 +40,6 @@ struct SceneHeader {
     uint64_t block_proxies;
 };
 
-size_t alignUp(size_t n) { return (n + kAlign - 1) / kAlign * kAlign; }
 
 struct Layout {
     Range name, vertices, indices, meshes, objects, collapse_to, lod_steps;
@@ -50,10 +50,10 @@ struct Layout {
 Layout layoutFor(const SceneView& scene, const std::string& name, const SceneView& extra)
 {
     Layout l;
-    size_t at = alignUp(sizeof(SceneHeader));
+    size_t at = alignUp(sizeof(SceneHeader), kAlign);
     auto place = [&](size_t count, size_t element) {
         Range r{at, count};
-        at = alignUp(at + count * element);
+        at = alignUp(at + count * element, kAlign);
         return r;
     };
     l.name = place(name.size(), 1);

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "util/align.h"
 #include "transport/transport_error.h"
 
 namespace tessera {
@@ -13,9 +14,8 @@ namespace tessera {
 namespace {
 
 constexpr uint64_t kAlign = 64;
-uint64_t alignUp(uint64_t n) { return (n + kAlign - 1) / kAlign * kAlign; }
-uint64_t headerBytes() { return alignUp(sizeof(TraceSegmentHeader)); }
-uint64_t strideFor(uint64_t capacity) { return alignUp(sizeof(TraceSlotHeader) + capacity * sizeof(TraceEvent)); }
+uint64_t headerBytes() { return alignUp(sizeof(TraceSegmentHeader), kAlign); }
+uint64_t strideFor(uint64_t capacity) { return alignUp(sizeof(TraceSlotHeader) + capacity * sizeof(TraceEvent), kAlign); }
 
 constexpr std::string_view kStepNames[] = {
     "frame", "camera sync", "LOD selection", "LOD: fit device memory", "load balancing", "render", "culling", "out-of-core streaming",
