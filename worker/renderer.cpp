@@ -181,6 +181,20 @@ struct Renderer::Impl {
         if (device.end_label) device.end_label(commands);
     }
 
+    // One workgroup per chunk of `pipeline`'s work (skinning, reformation), with `constants`;
+    // nothing when there are none. Groups past 65535 go into y.
+    void dispatchChunks(VkCommandBuffer commands, const Pipeline& pipeline, const char* name, const void* constants,
+                        uint32_t constant_bytes, uint32_t chunk_count)
+    {
+        if (chunk_count == 0) return;
+        label(commands, name);
+        vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline.pipeline);
+        vkCmdPushConstants(commands, pipeline.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, constant_bytes, constants);
+        uint32_t x = std::min<uint32_t>(chunk_count, TESSERA_MAX_GROUPS_X);
+        vkCmdDispatch(commands, x, (chunk_count + x - 1) / x, 1);
+        endLabel(commands);
+    }
+
     // With `queries`, queries 4 and 3 mark the start and the end of the skinning.
     void recordReformation(VkCommandBuffer commands, uint32_t chunk_count, uint32_t skin_chunk_count, VkQueryPool queries)
     {
@@ -199,28 +213,14 @@ struct Renderer::Impl {
         vkCmdPipelineBarrier2(commands, &dependency);
 
         if (queries) vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, queries, 4);
-        if (skin_chunk_count > 0) {
-            label(commands, "crowd skinning");
-            gpu::SkinConstants constants{geometry.pool.address, geometry.page_table.address, geometry.jobs.address,
-                                         geometry.skin_chunks.address, geometry.skin.address, geometry.poses.address,
-                                         geometry.skinned.address, skin_chunk_count};
-            vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, skin_pipeline.pipeline);
-            vkCmdPushConstants(commands, skin_pipeline.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(constants), &constants);
-            uint32_t x = std::min<uint32_t>(skin_chunk_count, TESSERA_MAX_GROUPS_X);
-            vkCmdDispatch(commands, x, (skin_chunk_count + x - 1) / x, 1);
-            endLabel(commands);
-        }
+        const gpu::SkinConstants skin{geometry.pool.address,    geometry.page_table.address, geometry.jobs.address,
+                                      geometry.skin_chunks.address, geometry.skin.address,  geometry.poses.address,
+                                      geometry.skinned.address,     skin_chunk_count};
+        dispatchChunks(commands, skin_pipeline, "crowd skinning", &skin, sizeof(skin), skin_chunk_count);
         if (queries) vkCmdWriteTimestamp2(commands, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, queries, 3);
-        if (chunk_count > 0) {
-            label(commands, "mesh reformation");
-            gpu::ReformConstants constants{geometry.pool.address, geometry.page_table.address, geometry.jobs.address,
-                                           geometry.chunks.address, chunk_count};
-            vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, reform_pipeline.pipeline);
-            vkCmdPushConstants(commands, reform_pipeline.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(constants), &constants);
-            uint32_t x = std::min<uint32_t>(chunk_count, TESSERA_MAX_GROUPS_X);
-            vkCmdDispatch(commands, x, (chunk_count + x - 1) / x, 1);
-            endLabel(commands);
-        }
+        const gpu::ReformConstants reform{geometry.pool.address, geometry.page_table.address, geometry.jobs.address,
+                                          geometry.chunks.address, chunk_count};
+        dispatchChunks(commands, reform_pipeline, "mesh reformation", &reform, sizeof(reform), chunk_count);
 
         VkMemoryBarrier2 after{VK_STRUCTURE_TYPE_MEMORY_BARRIER_2};
         after.srcStageMask = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT | VK_PIPELINE_STAGE_2_HOST_BIT;
