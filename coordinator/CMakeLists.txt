@@ -24,7 +24,8 @@ add_executable(tessera
   bench_simplify.cpp
   bench_lod.cpp
   bench_quality.cpp
-  tiled_render.cpp
+  render_worker.cpp
+  interrupt_signals.cpp
 )
 # The coordinator starts tessera-worker from its own directory.
 add_dependencies(tessera tessera-worker)
@@ -32,5 +33,10 @@ add_dependencies(tessera tessera-worker)
 find_package(meshoptimizer REQUIRED)
 # xcb: window mode checks that the wall's X displays can be reached before starting workers.
 pkg_check_modules(XCB REQUIRED IMPORTED_TARGET xcb)
-target_link_libraries(tessera PRIVATE tessera_shared tessera_worker CLI11::CLI11 meshoptimizer::meshoptimizer PkgConfig::XCB
+target_link_libraries(tessera PRIVATE tessera_shared CLI11::CLI11 meshoptimizer::meshoptimizer PkgConfig::XCB
   tessera_warnings)
+
+# The coordinator never touches a device: every Vulkan call runs in a worker process, so a
+# driver crash ends a worker, not the run. Checked here over everything the executable links.
+include(${PROJECT_SOURCE_DIR}/cmake/forbid_links.cmake)
+tessera_forbid_links(tessera tessera_worker tessera_wall_worker Vulkan::Vulkan)

@@ -19,9 +19,10 @@
 
 #include "cache/cached_scene.h"
 #include "loaders/scene_source.h"
-#include "renderer.h"
+#include "render_worker.h"
 #include "scene_options.h"
 #include "util/error.h"
+#include "util/time.h"
 
 namespace tessera {
 
@@ -43,25 +44,22 @@ double median(std::vector<double> values)
     return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
-// Renders the same full frame `frames` times after one warm-up frame (shader compilation
-// and first-touch page faults land in the first frame on lavapipe).
+// Has a worker render the same full frame `frames` times after one warm-up frame (shader
+// compilation and first-touch page faults land in the first frame on lavapipe).
 void benchRaster(const BenchOptions& options)
 {
     Scene scene = loadSceneFromOptions(options.scene);
     SceneView view = scene.view();
     Camera camera = defaultCamera(view.bounds, float(options.width) / float(options.height));
-    Renderer renderer(RendererOptions{});
-    renderer.setScene(view);
-    PixelRect full{0, 0, options.width, options.height};
-    renderer.render(camera, options.width, options.height, full);
+    RenderWorker worker(view, scene.name, {options.width, options.height});
+    uint64_t triangles = worker.render(camera, options.width, options.height).triangles_drawn;
     std::vector<double> gpu_ms, frame_ms;
     for (uint32_t f = 0; f < options.frames; ++f) {
-        renderer.render(camera, options.width, options.height, full);
-        gpu_ms.push_back(renderer.lastStats().gpu_ms);
-        frame_ms.push_back(renderer.lastStats().frame_ms);
+        RenderedFrame frame = worker.render(camera, options.width, options.height);
+        gpu_ms.push_back(frame.gpu_ms);
+        frame_ms.push_back(frame.frame_ms);
         spdlog::info("frame {}/{}: {:.1f} ms", f + 1, options.frames, frame_ms.back());
     }
-    uint64_t triangles = renderer.lastStats().triangles_drawn;
     const char* threads = std::getenv("LP_NUM_THREADS");
     double gpu = median(gpu_ms);
     fmt::print("raster scene={} triangles={} resolution={}x{} lp_num_threads={} frames={} median_gpu_ms={:.1f} "
@@ -81,10 +79,10 @@ void benchLoad(const BenchOptions& options)
     std::vector<double> seconds;
     uint64_t triangles = 0;
     for (uint32_t f = 0; f < options.frames; ++f) {
-        auto start = std::chrono::steady_clock::now();
+        auto start = SteadyClock::now();
         Scene scene = loadScene(options.file);
         if (options.prep) preprocessScene(scene, 0);
-        seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        seconds.push_back(secondsSince(start));
         triangles = computeStats(scene.view()).triangles;
         spdlog::info("load {}/{}: {:.2f} s", f + 1, options.frames, seconds.back());
     }

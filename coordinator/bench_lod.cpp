@@ -13,11 +13,10 @@
 #include <spdlog/spdlog.h>
 
 #include "lod/lod_selection.h"
-#include "renderer.h"
+#include "render_worker.h"
 #include "run_options.h"
 #include "run_report.h"
 #include "scene_options.h"
-#include "tiled_render.h"
 #include "util/error.h"
 #include "util/parse.h"
 #include "util/temp_directory.h"
@@ -44,11 +43,10 @@ struct QualityRow {
     double mean_psnr = 0.0, worst_psnr = std::numeric_limits<double>::infinity();
 };
 
-std::vector<QualityRow> measureQuality(const SceneView& view, const CameraPath& path, uint32_t w, uint32_t h,
+std::vector<QualityRow> measureQuality(const SceneView& view, const std::string& scene_name, const CameraPath& path, uint32_t w, uint32_t h,
                                        const std::vector<uint64_t>& budgets, uint32_t frames)
 {
-    Renderer renderer(RendererOptions{});
-    renderer.setScene(view);
+    RenderWorker worker(view, scene_name, {w, h});
     ThreadPool pool(std::max(1u, std::thread::hardware_concurrency()));
     std::vector<QualityRow> rows(budgets.size());
     LodSelection lod;
@@ -56,10 +54,10 @@ std::vector<QualityRow> measureQuality(const SceneView& view, const CameraPath& 
         const Camera& camera = path.at(uint64_t(q) * path.frames.size() / frames);
         selectLod(view, camera, w, h, kFullDetail, pool, lod);
         spdlog::info("quality frame {}/{}: full detail, {:.1f} M triangles", q + 1, frames, double(lod.selected_triangles) / 1e6);
-        ImageRgba8 reference = renderInTiles(renderer, camera, w, h, lod);
+        ImageRgba8 reference = worker.render(camera, w, h, &lod).image;
         for (size_t b = 0; b < budgets.size(); ++b) {
             selectLod(view, camera, w, h, budgets[b], pool, lod);
-            double p = psnr(renderInTiles(renderer, camera, w, h, lod), reference);
+            double p = psnr(worker.render(camera, w, h, &lod).image, reference);
             double capped = std::min(p, 99.0);  // identical images: report 99 dB, not infinity
             rows[b].mean_psnr += capped / frames;
             rows[b].worst_psnr = std::min(rows[b].worst_psnr, capped);
@@ -124,7 +122,7 @@ void benchLod(const BenchLodOptions& options)
                                    s.resident_bytes_max / double(1 << 20), s.device_bytes_max / double(1 << 20),
                                    s.degraded_frames));
     }
-    std::vector<QualityRow> quality = measureQuality(view, path, w, h, budgets, options.quality_frames);
+    std::vector<QualityRow> quality = measureQuality(view, scene.name, path, w, h, budgets, options.quality_frames);
 
     std::vector<std::string> compare_rows;
     if (options.compare) {

@@ -13,10 +13,9 @@
 #include <spdlog/spdlog.h>
 
 #include "lod/lod_selection.h"
-#include "renderer.h"
+#include "render_worker.h"
 #include "scene/camera_path.h"
 #include "scene_options.h"
-#include "tiled_render.h"
 #include "util/error.h"
 #include "util/parse.h"
 #include "util/time.h"
@@ -76,22 +75,24 @@ LodSelection onLargerCanvas(const LodSelection& lod, uint32_t factor, uint32_t w
 
 // The frame as the screen shows it: rendered at `factor` x `factor` samples a pixel and box-
 // filtered when factor > 1.
-ImageRgba8 renderAtScreen(Renderer& renderer, const Camera& camera, uint32_t w, uint32_t h, const LodSelection& lod,
+ImageRgba8 renderAtScreen(RenderWorker& worker, const Camera& camera, uint32_t w, uint32_t h, const LodSelection& lod,
                           uint32_t factor)
 {
-    if (factor == 1) return renderInTiles(renderer, camera, w, h, lod);
-    return boxDownsample(renderInTiles(renderer, camera, w * factor, h * factor, onLargerCanvas(lod, factor, w, h)), factor);
+    if (factor == 1) return worker.render(camera, w, h, &lod).image;
+    LodSelection larger = onLargerCanvas(lod, factor, w, h);
+    return boxDownsample(worker.render(camera, w * factor, h * factor, &larger).image, factor);
 }
 
 // Full detail as the screen shows it, every sample a quarter of a sample up and left of the
 // reference's: a displacement no viewer sees, which on geometry finer than a pixel moves the
 // aliasing as much as a change of the geometry would. What it scores is the floor of what the
 // measure can tell apart, for a picture that does not repeat the reference's samples exactly.
-ImageRgba8 shiftedByAQuarterSample(Renderer& renderer, const Camera& camera, uint32_t w, uint32_t h, const LodSelection& lod,
+ImageRgba8 shiftedByAQuarterSample(RenderWorker& worker, const Camera& camera, uint32_t w, uint32_t h, const LodSelection& lod,
                                    uint32_t factor)
 {
     const uint32_t k = 2 * factor;
-    ImageRgba8 twice = firstSamples(renderInTiles(renderer, camera, w * k, h * k, onLargerCanvas(lod, k, w, h)), 2);
+    LodSelection larger = onLargerCanvas(lod, k, w, h);
+    ImageRgba8 twice = firstSamples(worker.render(camera, w * k, h * k, &larger).image, 2);
     return factor == 1 ? twice : boxDownsample(twice, factor);
 }
 
@@ -149,8 +150,7 @@ void benchQuality(const BenchQualityOptions& options)
     BudgetRow shifted;  // full detail a quarter of a sample off (--shifted-reference)
 
     CameraPath path = walkthroughPath(view, float(w) / float(h));
-    Renderer renderer(RendererOptions{});
-    renderer.setScene(view);
+    RenderWorker worker(view, scene.name, {uint32_t(w * largest), uint32_t(h * largest)});
     ThreadPool pool(std::max(1u, std::thread::hardware_concurrency()));
     LodSelection lod;
     for (uint32_t q = 0; q < options.frames; ++q) {
@@ -159,17 +159,17 @@ void benchQuality(const BenchQualityOptions& options)
         selectLod(view, camera, w, h, kFullDetail, pool, lod);
         spdlog::info("frame {} ({}/{}): full detail, {:.1f} M triangles", frame, q + 1, options.frames,
                      double(lod.selected_triangles) / 1e6);
-        ImageRgba8 reference = renderAtScreen(renderer, camera, w, h, lod, options.supersample);
+        ImageRgba8 reference = renderAtScreen(worker, camera, w, h, lod, options.supersample);
         if (options.shifted_reference) {
             shifted.triangles += double(lod.selected_triangles) / options.frames;
-            score(shifted, shiftedByAQuarterSample(renderer, camera, w, h, lod, options.supersample), reference, frame,
+            score(shifted, shiftedByAQuarterSample(worker, camera, w, h, lod, options.supersample), reference, frame,
                   options.frames, !options.pictures.empty());
         }
         for (BudgetRow& row : rows) {
-            auto start = std::chrono::steady_clock::now();
+            auto start = SteadyClock::now();
             selectLod(view, camera, w, h, row.budget, pool, lod, options.max_error);
             row.select_ms += msSince(start) / options.frames;
-            ImageRgba8 image = renderAtScreen(renderer, camera, w, h, lod, options.supersample);
+            ImageRgba8 image = renderAtScreen(worker, camera, w, h, lod, options.supersample);
             row.triangles += double(lod.selected_triangles) / options.frames;
             row.error_max_mean += lod.max_error_pixels / options.frames;
             score(row, image, reference, frame, options.frames, !options.pictures.empty());

@@ -40,6 +40,9 @@ int main(int argc, char** argv)
     } catch (const tessera::InputError& e) {
         fmt::print(stderr, "tessera: error: {}\n", e.what());
         return tessera::kExitBadInput;
+    } catch (const tessera::DeviceError& e) {
+        fmt::print(stderr, "tessera: device error: {}\n", e.what());
+        return tessera::kExitDevice;
     } catch (const std::filesystem::filesystem_error& e) {
         // A path the user gave that the system refuses (too long, not allowed, ...).
         fmt::print(stderr, "tessera: error: {}: {}\n", e.path1().string(), e.code().message());
@@ -49,7 +52,7 @@ int main(int argc, char** argv)
         return 130;
     } catch (const std::exception& e) {
         fmt::print(stderr, "tessera: error: {}\n", e.what());
-        return 1;
+        return tessera::kExitFault;
     }
     return 0;
 }

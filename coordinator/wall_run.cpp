@@ -33,70 +33,19 @@
 #include "crowd/crowd_segment.h"
 #include "wall/tile_owners.h"
 #include "wall/trace_segment.h"
+#include "interrupt_signals.h"
 #include "worker_processes.h"
 
 namespace tessera {
 
 namespace {
 
-volatile std::sig_atomic_t g_interrupted = 0;
-extern "C" void onInterrupt(int) { g_interrupted = 1; }
-// Does nothing but interrupt the coordinator's futex sleep, so that a worker's death is seen at once.
-extern "C" void onChild(int) {}
-
-// SIGINT/SIGTERM end the run cleanly (workers stopped, shared memory removed) instead of
-// killing the coordinator mid-frame; SIGCHLD wakes its waits. The previous handlers come back
-// afterwards.
-class SignalGuard {
-public:
-    SignalGuard()
-    {
-        g_interrupted = 0;
-        struct sigaction action {};
-        action.sa_handler = onInterrupt;
-        sigemptyset(&action.sa_mask);
-        sigaction(SIGINT, &action, &old_int_);
-        sigaction(SIGTERM, &action, &old_term_);
-        struct sigaction child {};
-        child.sa_handler = onChild;
-        child.sa_flags = SA_NOCLDSTOP;  // no SA_RESTART: the sleep it interrupts returns
-        sigemptyset(&child.sa_mask);
-        sigaction(SIGCHLD, &child, &old_child_);
-    }
-    ~SignalGuard()
-    {
-        sigaction(SIGINT, &old_int_, nullptr);
-        sigaction(SIGTERM, &old_term_, nullptr);
-        sigaction(SIGCHLD, &old_child_, nullptr);
-    }
-    SignalGuard(const SignalGuard&) = delete;
-    SignalGuard& operator=(const SignalGuard&) = delete;
-
-private:
-    struct sigaction old_int_ {};
-    struct sigaction old_term_ {};
-    struct sigaction old_child_ {};
-};
-
-// Runs `start` with the signals the frame loop handles blocked: the threads it starts inherit
-// the mask, so that those signals reach the main thread and wake its waits.
-template <typename Start>
-void withLoopSignalsBlocked(Start&& start)
-{
-    sigset_t blocked, previous;
-    sigemptyset(&blocked);
-    for (int s : {SIGINT, SIGTERM, SIGCHLD}) sigaddset(&blocked, s);
-    pthread_sigmask(SIG_BLOCK, &blocked, &previous);
-    start();
-    pthread_sigmask(SIG_SETMASK, &previous, nullptr);
-}
-
 // Saved images are encoded and written on a thread of their own, off the frame loop.
 class ImageWriter {
 public:
     ImageWriter()
     {
-        withLoopSignalsBlocked([this] { thread_ = std::thread([this] { loop(); }); });
+        withInterruptSignalsBlocked([this] { thread_ = std::thread([this] { loop(); }); });
     }
     ~ImageWriter() { finish(); }
 
@@ -224,7 +173,7 @@ public:
         result_.trace.origin_ns = steadyNs();
         uint64_t f = 0;
         for (; options_.loop || f < options_.frames; ++f) {
-            if (options_.loop && g_interrupted) break;
+            if (options_.loop && interruptRequested()) break;
             current_frame_ = f;
             auto frame_start = SteadyClock::now();
             runFrame(f);
@@ -237,7 +186,7 @@ public:
             }
         }
         result_.total_ms = msSince(start);
-        result_.interrupted = options_.loop && g_interrupted;
+        result_.interrupted = options_.loop && interruptRequested();
         // A loop's last frame is known only now; its tiles are still in the display buffers.
         if (options_.loop && f > 0 && options_.save_frames.includesLast() && !options_.save_frames.contains(f - 1, UINT64_MAX))
             saveFrame(f - 1);
@@ -323,7 +272,7 @@ private:
         selection_segment_.emplace(owner_segments_.create(name, bytes));
         PublishedSelection::initialize(selection_segment_->data(), selection_segment_->size(), objects, capacity);
         selection_.emplace(selection_segment_->data(), selection_segment_->size(), objects);
-        withLoopSignalsBlocked([this] { selection_pool_.emplace(std::max(1u, std::thread::hardware_concurrency())); });
+        withInterruptSignalsBlocked([this] { selection_pool_.emplace(std::max(1u, std::thread::hardware_concurrency())); });
         spdlog::debug("selection block: {} objects a slot, {:.1f} MiB ({})", capacity, double(bytes) / (1 << 20), name);
     }
 
@@ -689,7 +638,7 @@ private:
     {
         // relaxed: a counter the workers only compare with their last reading.
         control()->published.coordinator_beat.fetch_add(1, std::memory_order_relaxed);
-        if (g_interrupted && !options_.loop) throw Interrupted("interrupted");
+        if (interruptRequested() && !options_.loop) throw Interrupted("interrupted");
         while (std::optional<WorkerExit> exit = processes_.pollExit()) onExit(*exit);
         auto now = SteadyClock::now();
         // Members are hung after the hang limit. A restarted worker beats between the steps of
@@ -732,6 +681,8 @@ private:
         std::string message(report.message, strnlen(report.message, sizeof report.message));
         if (!exit.signaled() && exit.exitCode() == kWorkerExitBadInput)
             throw InputError(fmt::format("worker {}: {}", exit.rank, message));
+        if (!exit.signaled() && exit.exitCode() == kWorkerExitDevice)
+            throw DeviceError(fmt::format("worker {}: {}", exit.rank, message));
         if (!exit.signaled() && exit.exitCode() == kWorkerExitFatal)
             throw std::runtime_error(fmt::format("worker {} (pid {}) failed in frame {}: {}", exit.rank, exit.pid, current_frame_, message));
         std::string what = !exit.signaled() && exit.exitCode() == kWorkerExitFailed && !message.empty()
@@ -837,10 +788,10 @@ private:
     void linger()
     {
         spdlog::info("keeping the last frame on the displays for {:.1f} s", options_.linger_s);
-        g_interrupted = 0;
+        clearInterrupt();
         auto until = SteadyClock::now() + std::chrono::milliseconds(int64_t(options_.linger_s * 1000.0));
         while (SteadyClock::now() < until) {
-            if (g_interrupted) break;
+            if (interruptRequested()) break;
             try {
                 watch();
             } catch (const MembershipMoved&) {
@@ -932,14 +883,14 @@ WallRunResult runToEnd(WallRun& run)
 
 WallRunResult runWall(const WallRunOptions& options, const SceneView& scene, const std::string& scene_name, const CameraPath& path)
 {
-    SignalGuard signals;
+    InterruptGuard signals;
     WallRun run(options, scene, scene_name, path);
     return runToEnd(run);
 }
 
 WallRunResult runWall(const WallRunOptions& options, PreparedScene&& scene, const CameraPath& path)
 {
-    SignalGuard signals;
+    InterruptGuard signals;
     std::optional<WallRun> run;
     {
         PreparedScene owned = std::move(scene);

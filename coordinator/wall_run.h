@@ -27,18 +27,13 @@
 #include "scene/scene.h"
 #include "util/frame_list.h"
 #include "wall/frame_stats.h"
+#include "interrupt_signals.h"
 #include "wall/run_control.h"
 #include "wall/wall_layout.h"
 
 namespace tessera {
 
 inline constexpr uint32_t kAutoDevice = UINT32_MAX;
-
-// Ctrl-C or SIGTERM ended the run (workers stopped, shared memory removed).
-class Interrupted : public std::runtime_error {
-public:
-    using std::runtime_error::runtime_error;
-};
 
 struct WallRunOptions {
     WallLayout layout;

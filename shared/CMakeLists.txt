@@ -66,6 +66,7 @@ add_library(tessera_shared STATIC
   lod/lod_selection.cpp
   wall/scene_segment.cpp
   wall/run_control.cpp
+  wall/render_service.cpp
   wall/display_surface.cpp
   wall/published_selection.cpp
   wall/tile_owners.cpp

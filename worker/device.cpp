@@ -96,7 +96,8 @@ static VkInstance createInstance(bool validation, bool debug_utils, bool present
     if (validation && debug_utils) info.pNext = &messenger;
 
     VkInstance instance = VK_NULL_HANDLE;
-    VK_CHECK(vkCreateInstance(&info, nullptr, &instance));
+    if (VK_CHECK_ALLOW(vkCreateInstance(&info, nullptr, &instance), VK_ERROR_INCOMPATIBLE_DRIVER) != VK_SUCCESS)
+        failDevice("no Vulkan driver found (Debian: mesa-vulkan-drivers provides lavapipe)");
     return instance;
 }
 
@@ -134,11 +135,11 @@ void createDevice(Device& result, const DeviceOptions& options)
     const char* env = std::getenv("TESSERA_VALIDATION");
     bool validation = options.validation || (env && std::strcmp(env, "1") == 0);
     if (validation && !hasLayer(kValidationLayer))
-        failInput("validation requested but {} is not installed (Debian: vulkan-validationlayers)", kValidationLayer);
+        failDevice("validation requested but {} is not installed (Debian: vulkan-validationlayers)", kValidationLayer);
     bool debug_utils = hasInstanceExtension(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
 
     if (options.presentation && (!hasInstanceExtension(VK_KHR_SURFACE_EXTENSION_NAME) || !hasInstanceExtension("VK_KHR_xcb_surface")))
-        failInput("--display x11: the Vulkan loader offers no VK_KHR_xcb_surface");
+        failDevice("--display x11: the Vulkan loader offers no VK_KHR_xcb_surface");
     result.validation = validation;
     result.presentation = options.presentation;
     result.instance = createInstance(validation, debug_utils, options.presentation, result.validation_messages.get());
@@ -156,7 +157,7 @@ void createDevice(Device& result, const DeviceOptions& options)
     }
 
     std::vector<VkPhysicalDevice> devices = physicalDevices(result.instance);
-    if (devices.empty()) failInput("no Vulkan device found (Debian: mesa-vulkan-drivers provides lavapipe)");
+    if (devices.empty()) failDevice("no Vulkan device found (Debian: mesa-vulkan-drivers provides lavapipe)");
     if (options.index >= devices.size())
         failInput("--device {}: only {} Vulkan device(s) present", options.index, devices.size());
     result.index = options.index;
@@ -164,7 +165,7 @@ void createDevice(Device& result, const DeviceOptions& options)
     vkGetPhysicalDeviceProperties(result.physical, &result.properties);
     vkGetPhysicalDeviceMemoryProperties(result.physical, &result.memory);
     if (result.properties.apiVersion < VK_API_VERSION_1_3)
-        failInput("Vulkan device '{}' supports only Vulkan {}.{}; Tessera needs 1.3", result.properties.deviceName,
+        failDevice("Vulkan device '{}' supports only Vulkan {}.{}; Tessera needs 1.3", result.properties.deviceName,
                   VK_API_VERSION_MAJOR(result.properties.apiVersion), VK_API_VERSION_MINOR(result.properties.apiVersion));
 
     VkPhysicalDeviceVulkan13Features supported13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
@@ -176,7 +177,7 @@ void createDevice(Device& result, const DeviceOptions& options)
     if (!supported.features.multiDrawIndirect || !supported.features.drawIndirectFirstInstance ||
         !supported.features.shaderInt64 || !supported12.bufferDeviceAddress || !supported13.dynamicRendering ||
         !supported13.synchronization2)
-        failInput("Vulkan device '{}' lacks multiDrawIndirect, drawIndirectFirstInstance, shaderInt64, bufferDeviceAddress, "
+        failDevice("Vulkan device '{}' lacks multiDrawIndirect, drawIndirectFirstInstance, shaderInt64, bufferDeviceAddress, "
                   "dynamicRendering or synchronization2",
                   result.properties.deviceName);
     VkPhysicalDeviceMaintenance4Properties maintenance4{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_4_PROPERTIES};
@@ -192,7 +193,7 @@ void createDevice(Device& result, const DeviceOptions& options)
             result.device_local_bytes = std::max<uint64_t>(result.device_local_bytes, result.memory.memoryHeaps[h].size);
 
     result.queue_family = graphicsQueueFamily(result.physical, result.timestamp_bits);
-    if (result.queue_family == UINT32_MAX) failInput("Vulkan device '{}' has no graphics queue", result.properties.deviceName);
+    if (result.queue_family == UINT32_MAX) failDevice("Vulkan device '{}' has no graphics queue", result.properties.deviceName);
 
     float priority = 1.0f;
     VkDeviceQueueCreateInfo queue_info{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
@@ -215,7 +216,7 @@ void createDevice(Device& result, const DeviceOptions& options)
     std::vector<const char*> device_extensions;
     if (options.presentation) {
         if (!hasDeviceExtension(result.physical, VK_KHR_SWAPCHAIN_EXTENSION_NAME))
-            failInput("--display x11: Vulkan device '{}' has no VK_KHR_swapchain", result.properties.deviceName);
+            failDevice("--display x11: Vulkan device '{}' has no VK_KHR_swapchain", result.properties.deviceName);
         device_extensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
     }
     VkDeviceCreateInfo info{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
@@ -254,7 +255,8 @@ std::vector<std::string> listDevices()
     VkInstanceCreateInfo info{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
     info.pApplicationInfo = &app;
     VkInstance instance = VK_NULL_HANDLE;
-    VK_CHECK(vkCreateInstance(&info, nullptr, &instance));
+    if (VK_CHECK_ALLOW(vkCreateInstance(&info, nullptr, &instance), VK_ERROR_INCOMPATIBLE_DRIVER) != VK_SUCCESS)
+        failDevice("no Vulkan driver found (Debian: mesa-vulkan-drivers provides lavapipe)");
     std::vector<std::string> names;
     for (VkPhysicalDevice d : physicalDevices(instance)) {
         VkPhysicalDeviceProperties p;

@@ -35,11 +35,11 @@ static VkDeviceMemory allocate(const Device& device, const VkMemoryRequirements&
         break;
     }
     uint32_t type = findMemoryType(device, requirements.memoryTypeBits, required, preferred);
-    if (type == UINT32_MAX) failInput("{}: no suitable Vulkan memory type on '{}'", name, device.properties.deviceName);
+    if (type == UINT32_MAX) failDevice("{}: no suitable Vulkan memory type on '{}'", name, device.properties.deviceName);
     const VkMemoryType& memory_type = device.memory.memoryTypes[type];
     VkDeviceSize heap = device.memory.memoryHeaps[memory_type.heapIndex].size;
     if (requirements.size > heap)
-        failInput("{}: needs {:.2f} GiB of device memory but '{}' has a {:.2f} GiB heap (out-of-core streaming is the fix)", name,
+        failDevice("{}: needs {:.2f} GiB of device memory but '{}' has a {:.2f} GiB heap", name,
                   double(requirements.size) / double(1ull << 30), device.properties.deviceName, double(heap) / double(1ull << 30));
     host_visible = memory_type.propertyFlags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT;
 
@@ -52,7 +52,7 @@ static VkDeviceMemory allocate(const Device& device, const VkMemoryRequirements&
     VkDeviceMemory memory = VK_NULL_HANDLE;
     VkResult r = vkAllocateMemory(device.device, &info, nullptr, &memory);
     if (r == VK_ERROR_OUT_OF_DEVICE_MEMORY || r == VK_ERROR_OUT_OF_HOST_MEMORY)
-        failInput("{}: {:.2f} GiB does not fit in the memory of '{}' ({})", name, double(requirements.size) / double(1ull << 30),
+        failDevice("{}: {:.2f} GiB does not fit in the memory of '{}' ({})", name, double(requirements.size) / double(1ull << 30),
                   device.properties.deviceName, vkResultName(r));
     VK_CHECK(r);
     nameObject(device, VK_OBJECT_TYPE_DEVICE_MEMORY, memory, name + " memory");
@@ -108,7 +108,7 @@ void createImage(Image& result, const Device& device, VkExtent2D extent, VkForma
 {
     uint32_t max_dimension = device.properties.limits.maxImageDimension2D;
     if (extent.width > max_dimension || extent.height > max_dimension)
-        failInput("{}: {}x{} pixels exceeds the device's largest image ({} pixels a side)", name, extent.width, extent.height,
+        failDevice("{}: {}x{} pixels exceeds the device's largest image ({} pixels a side)", name, extent.width, extent.height,
                   max_dimension);
     VkImageCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
     info.imageType = VK_IMAGE_TYPE_2D;

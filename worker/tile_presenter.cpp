@@ -34,7 +34,7 @@ ChosenFormat chooseFormat(const std::vector<VkSurfaceFormatKHR>& formats)
         for (const VkSurfaceFormatKHR& f : formats)
             if (f.format == want)
                 return {f, want == VK_FORMAT_B8G8R8A8_UNORM || want == VK_FORMAT_B8G8R8A8_SRGB};
-    failInput("--display x11: the window system offers no 8-bit RGBA or BGRA swapchain format");
+    failDevice("--display x11: the window system offers no 8-bit RGBA or BGRA swapchain format");
 }
 
 }  // namespace
@@ -118,7 +118,7 @@ struct TilePresenter::Window {
         VK_CHECK(vkCreateXcbSurfaceKHR(device.instance, &info, nullptr, &surface));
         VkBool32 supported = VK_FALSE;
         VK_CHECK(vkGetPhysicalDeviceSurfaceSupportKHR(device.physical, device.queue_family, surface, &supported));
-        if (!supported) failInput("--display x11: '{}' cannot present to display '{}'", device.properties.deviceName, place.display);
+        if (!supported) failDevice("--display x11: '{}' cannot present to display '{}'", device.properties.deviceName, place.display);
 
         VkSemaphoreCreateInfo semaphore{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
         VK_CHECK(vkCreateSemaphore(device.device, &semaphore, nullptr, &acquired));
@@ -136,7 +136,7 @@ struct TilePresenter::Window {
         VkSurfaceCapabilitiesKHR caps{};
         VK_CHECK(vkGetPhysicalDeviceSurfaceCapabilitiesKHR(device.physical, surface, &caps));
         if (!(caps.supportedUsageFlags & VK_IMAGE_USAGE_TRANSFER_DST_BIT))
-            failInput("--display x11: swapchain images of '{}' cannot be copied into", device.properties.deviceName);
+            failDevice("--display x11: swapchain images of '{}' cannot be copied into", device.properties.deviceName);
         uint32_t count = 0;
         VK_CHECK(vkGetPhysicalDeviceSurfaceFormatsKHR(device.physical, surface, &count, nullptr));
         std::vector<VkSurfaceFormatKHR> formats(count);

@@ -48,15 +48,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// A name from the control block, checked before use: terminated inside its field.
-template <size_t N>
-std::string nameIn(const char (&field)[N], const char* what)
-{
-    size_t n = strnlen(field, N);
-    if (n == N) throw std::runtime_error(fmt::format("run control block: the {} name is not terminated", what));
-    return std::string(field, n);
-}
-
 // The run description, copied out of shared memory and checked before anything trusts it.
 RunDescription checkedDescription(const SharedSegment& segment, uint32_t rank, uint32_t incarnation)
 {
@@ -77,10 +68,10 @@ RunDescription checkedDescription(const SharedSegment& segment, uint32_t rank, u
     if (run.balance_mode > uint32_t(BalanceMode::Lookahead)) fail(fmt::format("balance mode {}", run.balance_mode));
     if (run.timeout_ms <= 0) fail("a timeout of 0");
     if (run.overlay > 1) fail(fmt::format("overlay {}", run.overlay));
-    nameIn(run.trace_segment, "trace segment");
-    nameIn(run.crowd_segment, "crowd segment");
+    terminatedText(run.trace_segment, "trace segment");
+    terminatedText(run.crowd_segment, "crowd segment");
     if (!(run.max_error_pixels >= 0.0 && std::isfinite(run.max_error_pixels))) fail(fmt::format("an error limit of {}", run.max_error_pixels));
-    for (uint32_t t = 0; t < run.workers; ++t) nameIn(run.windows[t].display, "display");
+    for (uint32_t t = 0; t < run.workers; ++t) terminatedText(run.windows[t].display, "display");
     (void)incarnation;
     return run;
 }
@@ -101,7 +92,7 @@ void checkState(const PublishedState& state, const RunDescription& run)
 std::optional<SharedSegment> openCrowdSegment(const RunDescription& run)
 {
     if (run.crowd_segment[0] == '\0') return std::nullopt;
-    return SharedSegment::open(nameIn(run.crowd_segment, "crowd segment"), SharedSegment::Access::ReadOnly);
+    return SharedSegment::open(terminatedText(run.crowd_segment, "crowd segment"), SharedSegment::Access::ReadOnly);
 }
 
 std::unique_ptr<CrowdScene> crowdSceneOf(const std::optional<SharedSegment>& segment, const MappedScene& scene)
@@ -123,21 +114,21 @@ public:
           report_(attachReport()),
           layout_(wallOf(run_)),
           canvas_(canvasFor(layout_.screenWidth(), layout_.screenHeight())),
-          scene_segment_(SharedSegment::open(nameIn(run_.scene_segment, "scene segment"), SharedSegment::Access::ReadOnly)),
+          scene_segment_(SharedSegment::open(terminatedText(run_.scene_segment, "scene segment"), SharedSegment::Access::ReadOnly)),
           scene_(readSceneSegment(scene_segment_.data(), scene_segment_.size())),
           crowd_segment_(openCrowdSegment(run_)),
           crowd_scene_(crowdSceneOf(crowd_segment_, scene_)),
-          selection_segment_(SharedSegment::open(nameIn(run_.selection_segment, "selection segment"), SharedSegment::Access::ReadOnly)),
+          selection_segment_(SharedSegment::open(terminatedText(run_.selection_segment, "selection segment"), SharedSegment::Access::ReadOnly)),
           selection_(selection_segment_.data(), selection_segment_.size(), view().objects.size()),
-          exchange_segment_(SharedSegment::open(nameIn(run_.exchange_segment, "exchange segment"), SharedSegment::Access::ReadWrite)),
+          exchange_segment_(SharedSegment::open(terminatedText(run_.exchange_segment, "exchange segment"), SharedSegment::Access::ReadWrite)),
           transport_(exchange_segment_.data(), exchange_segment_.size(), rank, incarnation, &control_->published.epoch,
                      [this] { checkCoordinator(); }),
-          display_segment_(SharedSegment::open(nameIn(run_.display_segment, "display segment"), SharedSegment::Access::ReadWrite)),
+          display_segment_(SharedSegment::open(terminatedText(run_.display_segment, "display segment"), SharedSegment::Access::ReadWrite)),
           display_(display_segment_.data(), display_segment_.size(), run_.workers, run_.tile_width, run_.tile_height),
           pool_(std::max(1u, std::min(run_.balance_threads, 256u)))
     {
         if (run_.trace_segment[0] != '\0') {
-            trace_segment_.emplace(SharedSegment::open(nameIn(run_.trace_segment, "trace segment"), SharedSegment::Access::ReadWrite));
+            trace_segment_.emplace(SharedSegment::open(terminatedText(run_.trace_segment, "trace segment"), SharedSegment::Access::ReadWrite));
             TraceSegment traces(trace_segment_->data(), trace_segment_->size(), run_.workers);
             trace_ = TraceRecorder(traces, rank, incarnation);
         }
@@ -624,6 +615,8 @@ int runWallWorker(const std::string& control_segment, uint32_t rank, uint32_t in
         return kWorkerExitAborted;
     } catch (const InputError& e) {
         return fail(e, kWorkerExitBadInput);
+    } catch (const DeviceError& e) {
+        return fail(e, kWorkerExitDevice);
     } catch (const WallWorker::FatalError& e) {
         return fail(e, kWorkerExitFatal);
     } catch (const std::exception& e) {

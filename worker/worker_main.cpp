@@ -1,9 +1,12 @@
-// tessera-worker: one per GPU, started by the coordinator (`tessera render`), never by hand.
+// tessera-worker: one per GPU, started by the coordinator, never by hand: a wall worker
+// (`tessera render`: --control, --rank, --incarnation) or a render service for the benches
+// (--serve).
 #include <csignal>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "render_service_worker.h"
 #include "util/logging.h"
 #include "wall_worker.h"
 
@@ -12,22 +15,25 @@ int main(int argc, char** argv)
     tessera::tuneMallocForRendering();
     // Ctrl-C reaches the whole process group; the coordinator handles it and stops us.
     std::signal(SIGINT, SIG_IGN);
-    CLI::App app{"Tessera worker process (started by `tessera render`)"};
-    std::string control, log_level = "info";
+    CLI::App app{"Tessera worker process (started by `tessera render` and the benches)"};
+    std::string control, serve, log_level = "info";
     uint32_t rank = 0, incarnation = 0, coordinator = 0;
-    app.add_option("--control", control, "The run's control segment")->required();
-    app.add_option("--rank", rank, "This worker's index")->required();
-    app.add_option("--incarnation", incarnation, "Which process of this rank it is (0, then one more per restart)")->required();
+    CLI::Option* control_option = app.add_option("--control", control, "The wall run's control segment");
+    app.add_option("--serve", serve, "The render service's segment (the benches)")->excludes(control_option);
+    app.add_option("--rank", rank, "This worker's index")->needs(control_option);
+    app.add_option("--incarnation", incarnation, "Which process of this rank it is (0, then one more per restart)")->needs(control_option);
     app.add_option("--coordinator", coordinator, "The coordinator's process id")->required();
     app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
     try {
         app.parse(argc, argv);
-        tessera::initLogging(fmt::format("worker {}", rank), log_level);
+        if (control.empty() && serve.empty()) throw CLI::RequiredError("--control or --serve");
+        tessera::initLogging(serve.empty() ? fmt::format("worker {}", rank) : std::string("render worker"), log_level);
     } catch (const CLI::ParseError& e) {
         return app.exit(e);
     } catch (const std::exception& e) {
         fmt::print(stderr, "tessera-worker: error: {}\n", e.what());
         return tessera::kWorkerExitBadInput;
     }
+    if (!serve.empty()) return tessera::runRenderService(serve, coordinator);
     return tessera::runWallWorker(control, rank, incarnation, coordinator);
 }

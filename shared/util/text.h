@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 
@@ -28,6 +29,16 @@ void copyName(char (&to)[N], std::string_view from, std::string_view what)
     if (from.size() >= N) failInput("{} '{}' is longer than {} characters", what, from, N - 1);
     std::memcpy(to, from.data(), from.size());
     to[from.size()] = '\0';
+}
+
+// The text of a terminated fixed-size field another process wrote; a field without its
+// terminator is a std::runtime_error naming `what`.
+template <size_t N>
+std::string terminatedText(const char (&field)[N], std::string_view what)
+{
+    size_t n = strnlen(field, N);
+    if (n == N) throw std::runtime_error(fmt::format("the {} name is not terminated", what));
+    return std::string(field, n);
 }
 
 // A message of several lines (tinygltf's) as one: its lines joined with "; ", other control

@@ -38,6 +38,7 @@ inline constexpr int kWorkerExitBadInput = 2;   // the run's input was wrong: th
 inline constexpr int kWorkerExitAborted = 3;    // the run was aborted by someone else
 inline constexpr int kWorkerExitFatal = 4;      // the run cannot go on (e.g. validation messages): it ends
 inline constexpr int kWorkerExitFenced = 5;     // it found itself declared dead and stepped aside
+inline constexpr int kWorkerExitDevice = 6;     // its device cannot do what the run needs (DeviceError): the run ends
 inline constexpr uint64_t kRunControlMagic = 0x364c5254'53455454ull;  // "TTESTRL6"
 inline constexpr uint32_t kRunControlVersion = 8;
 inline constexpr uint64_t kWorkerReportMagic = 0x31545052'53455454ull;  // "TTESPRT1"

@@ -7,7 +7,7 @@
 
 namespace tessera {
 
-ImageRgba8 renderInTiles(Renderer& renderer, const Camera& camera, uint32_t w, uint32_t h, const LodSelection& lod)
+TiledFrame renderInTiles(Renderer& renderer, const Camera& camera, uint32_t w, uint32_t h, const LodSelection& lod)
 {
     for (uint32_t n = 1; n <= 16; n *= 2) {
         std::vector<PixelRect> tiles;
@@ -15,9 +15,13 @@ ImageRgba8 renderInTiles(Renderer& renderer, const Camera& camera, uint32_t w, u
             for (uint32_t tx = 0; tx < n; ++tx)
                 tiles.push_back({tx * w / n, ty * h / n, (tx + 1) * w / n - tx * w / n, (ty + 1) * h / n - ty * h / n});
         if (!std::all_of(tiles.begin(), tiles.end(), [&](const PixelRect& t) { return renderer.fits(lod, w, h, t); })) continue;
-        ImageRgba8 image(w, h);
-        for (const PixelRect& t : tiles) paste(image, renderer.render(camera, w, h, t, &lod), t.x, t.y);
-        return image;
+        TiledFrame frame{ImageRgba8(w, h), uint32_t(tiles.size())};
+        for (const PixelRect& t : tiles) {
+            paste(frame.image, renderer.render(camera, w, h, t, &lod), t.x, t.y);
+            frame.triangles_drawn += renderer.lastStats().triangles_drawn;
+            frame.gpu_ms += renderer.lastStats().gpu_ms;
+        }
+        return frame;
     }
     failInput("a frame at N={} does not fit device memory even in 256 tiles", lod.budget);
 }
