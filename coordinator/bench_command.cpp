@@ -17,8 +17,8 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "cache/cached_scene.h"
-#include "loaders/scene_source.h"
+#include "source/cached_scene.h"
+#include "source/scene_source.h"
 #include "render_worker.h"
 #include "scene_options.h"
 #include "util/error.h"
@@ -70,8 +70,9 @@ void benchRaster(const BenchOptions& options)
 
 void benchLoad(const BenchOptions& options)
 {
-    uint64_t bytes = 0;  // a plant is generated, not read
-    if (parseSceneSpec(options.file).format != SceneFormat::plant) {
+    const SceneSpec spec = parseSceneSpec(options.file);
+    uint64_t bytes = 0;  // a plant or a ground is generated, not read
+    if (spec.isFile()) {
         std::error_code ec;
         bytes = std::filesystem::file_size(options.file, ec);
         if (ec) failInput("{}: cannot read ({})", options.file, ec.message());
@@ -80,7 +81,7 @@ void benchLoad(const BenchOptions& options)
     uint64_t triangles = 0;
     for (uint32_t f = 0; f < options.frames; ++f) {
         auto start = SteadyClock::now();
-        Scene scene = loadScene(options.file);
+        Scene scene = loadScene(spec);
         if (options.prep) preprocessScene(scene, 0);
         seconds.push_back(secondsSince(start));
         triangles = computeStats(scene.view()).triangles;

@@ -8,7 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include "lod/lod_selection.h"
-#include "loaders/scene_source.h"
+#include "source/scene_source.h"
 #include "run_options.h"
 #include "run_report.h"
 #include "scene/camera_path.h"

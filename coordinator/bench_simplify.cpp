@@ -13,7 +13,7 @@
 #include <meshoptimizer.h>
 #include <spdlog/spdlog.h>
 
-#include "loaders/scene_source.h"
+#include "source/scene_source.h"
 #include "lod/hausdorff.h"
 #include "lod/lod_prefix.h"
 #include "lod/simplify_mesh.h"

@@ -8,6 +8,7 @@
 
 #include "chrome_trace.h"
 #include "lod/lod_selection.h"
+#include "util/parse.h"
 #include "run_options.h"
 #include "run_report.h"
 #include "scene/camera_path.h"

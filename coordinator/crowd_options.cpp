@@ -6,7 +6,7 @@
 
 #include <spdlog/spdlog.h>
 
-#include "cache/cached_scene.h"
+#include "source/cached_scene.h"
 #include "cache/crowd_cache.h"
 #include "crowd/procedural_characters.h"
 #include "loaders/gltf_character.h"

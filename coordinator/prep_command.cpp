@@ -8,9 +8,10 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include "cache/cached_scene.h"
+#include "source/cached_scene.h"
 #include "cache/scene_cache.h"
-#include "loaders/scene_source.h"
+#include "source/scene_input_hash.h"
+#include "source/scene_source.h"
 #include "util/error.h"
 #include "util/process_memory.h"
 #include "util/time.h"
@@ -31,9 +32,10 @@ void runPrep(const PrepOptions& options)
     auto start = std::chrono::steady_clock::now();
     // A cache given as the scene is checked and written anew as what it was built from.
     SceneCacheInfo cached;
-    const bool from_cache = parseSceneSpec(options.spec).format == SceneFormat::cache;
+    const SceneSpec spec = parseSceneSpec(options.spec);
+    const bool from_cache = spec.format == SceneFormat::Cache;
     Scene scene = from_cache ? loadSceneCache(options.spec, &cached) : Scene();
-    uint64_t hash = from_cache ? cached.input_hash : sceneInputHash(options.spec);
+    uint64_t hash = from_cache ? cached.input_hash : sceneInputHash(spec);
     std::string source = from_cache ? cached.source : options.spec;
     std::filesystem::path out = options.out;
     if (out.empty()) {
@@ -52,7 +54,7 @@ void runPrep(const PrepOptions& options)
 
     if (!from_cache) {
         spdlog::info("loading scene {}", options.spec);
-        scene = loadScene(options.spec);
+        scene = loadScene(spec);
     }
     double load_s = secondsSince(start);
     spdlog::info("loaded in {:.2f} s: {} objects, {} meshes; {}", load_s, scene.objects.size(), scene.meshes.size(),

@@ -7,6 +7,7 @@
 #include "scene/replicate.h"
 #include "util/parse.h"
 #include "util/process_memory.h"
+#include "util/time.h"
 
 namespace tessera {
 
@@ -25,17 +26,17 @@ void addCacheOptions(CLI::App& command, SceneOptions& options)
 PreparedScene prepareSceneFromOptions(const SceneOptions& options)
 {
     auto [rows, cols] = parseExtent(options.replicate, "--replicate");
-    auto start = std::chrono::steady_clock::now();
+    auto start = SteadyClock::now();
     spdlog::info("loading scene {}", options.spec);
     SceneCachePolicy policy;
     policy.enabled = !options.no_cache && options.preprocess;
     policy.preprocess = options.preprocess;
     policy.dir = options.cache_dir;
     policy.map_geometry = options.map_geometry;  // replication copies objects, never geometry
-    PreparedScene prepared = prepareScene(options.spec, policy);
+    PreparedScene prepared = prepareScene(parseSceneSpec(options.spec), policy);
     if (prepared.scene.hierarchy.nodes.empty()) prepared.scene.buildHierarchy();  // not preprocessed, or no objects
     replicateScene(prepared.scene, rows, cols);
-    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    double seconds = secondsSince(start);
     spdlog::info("scene ready in {:.2f} s: {} objects, {} meshes; {}", seconds, prepared.scene.objects.size(),
                  prepared.scene.meshes.size(), describeMemory(processMemory()));
     return prepared;

@@ -7,7 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "cache/cached_scene.h"
+#include "source/cached_scene.h"
 #include "scene/scene.h"
 
 namespace tessera {

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "balance/balancer.h"
-#include "cache/cached_scene.h"
+#include "source/cached_scene.h"
 #include "chrome_trace.h"
 #include "crowd/crowd_assets.h"
 #include "crowd/crowd_placement.h"

@@ -42,17 +42,19 @@ add_library(tessera_shared STATIC
   scene/walkthrough.cpp
   scene/canvas.cpp
   scene/ground.cpp
+  scene/footprints.cpp
   wall/wall_layout.cpp
   balance/gpu_tree.cpp
-  balance/footprints.cpp
   balance/strip_split.cpp
   balance/balancer.cpp
   loaders/gltf_loader.cpp
   loaders/gltf_writer.cpp
   loaders/ply_loader.cpp
-  loaders/scene_source.cpp
   cache/scene_cache.cpp
-  cache/cached_scene.cpp
+  source/scene_spec.cpp
+  source/scene_source.cpp
+  source/scene_input_hash.cpp
+  source/cached_scene.cpp
   cache/crowd_cache.cpp
   plant/plant_generator.cpp
   plant/process_unit.cpp
@@ -71,7 +73,6 @@ add_library(tessera_shared STATIC
   wall/published_selection.cpp
   wall/tile_owners.cpp
   wall/wall_file.cpp
-  wall/region_outlines.cpp
   wall/trace_segment.cpp
   wall/stats_overlay.cpp
   lod/cluster_mesh.cpp

@@ -12,7 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "balance/balancer.h"
-#include "balance/footprints.h"
+#include "scene/footprints.h"
 #include "balance/gpu_tree.h"
 #include "balance/strip_split.h"
 #include "wall/wall_layout.h"

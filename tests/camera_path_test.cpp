@@ -18,7 +18,7 @@
 #include <fmt/format.h>
 #include <glm/gtc/matrix_transform.hpp>
 
-#include "loaders/scene_source.h"
+#include "source/scene_source.h"
 #include "scene/camera_path.h"
 #include "test_scenes.h"
 #include "util/error.h"

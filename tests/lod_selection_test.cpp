@@ -372,13 +372,5 @@ TEST(LodSelection, AnErrorLimitStopsBelowTheBudget)
     }
 }
 
-TEST(LodSelection, BudgetTextIsParsedOrRejected)
-{
-    EXPECT_EQ(parseTriangleBudget("full", "--budget"), kFullDetail);
-    EXPECT_EQ(parseTriangleBudget("2M", "--budget"), 2'000'000u);
-    EXPECT_EQ(parseTriangleBudget("750000", "--budget"), 750'000u);
-    for (const char* bad : {"", "0", "-5", "lots", "2X", "1e99"}) EXPECT_THROW(parseTriangleBudget(bad, "--budget"), InputError) << bad;
-}
-
 }  // namespace
 }  // namespace tessera

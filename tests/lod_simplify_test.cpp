@@ -12,7 +12,7 @@
 
 #include <gtest/gtest.h>
 
-#include "loaders/scene_source.h"
+#include "source/scene_source.h"
 #include "lod/cluster_mesh.h"
 #include "lod/hausdorff.h"
 #include "lod/proxy_mesh.h"

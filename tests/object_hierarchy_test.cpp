@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "balance/footprints.h"
+#include "scene/footprints.h"
 #include "lod/lod_selection.h"
 #include "plant/plant.h"
 #include "scene/camera.h"

@@ -287,12 +287,12 @@ TEST(PartMeshes, BuildersGiveClosedOutwardFacingMeshes)
         {"spool one flange", [] { return makePipeSpool(0.15f, 3.75f, false, true); }},
         {"elbow", [] { return makeElbow(0.1f, 0.25f, 90.0f); }},
         {"elbow 45", [] { return makeElbow(0.4f, 1.25f, 45.0f); }},
-        {"gate valve", [] { return makeValve(0.05f, 0.5f, ValveStyle::kGate); }},
-        {"control valve", [] { return makeValve(0.25f, 1.75f, ValveStyle::kControl); }},
+        {"gate valve", [] { return makeValve(0.05f, 0.5f, ValveStyle::Gate); }},
+        {"control valve", [] { return makeValve(0.25f, 1.75f, ValveStyle::Control); }},
         {"pump", [] { return makePump(0.15f); }},
-        {"dome vessel", [] { return makeVerticalVessel(1.5f, 30.0f, Roof::kDome); }},
-        {"cone tank", [] { return makeVerticalVessel(14.0f, 18.0f, Roof::kCone); }},
-        {"flat plinth", [] { return makeVerticalVessel(6.5f, 0.25f, Roof::kFlat); }},
+        {"dome vessel", [] { return makeVerticalVessel(1.5f, 30.0f, Roof::Dome); }},
+        {"cone tank", [] { return makeVerticalVessel(14.0f, 18.0f, Roof::Cone); }},
+        {"flat plinth", [] { return makeVerticalVessel(6.5f, 0.25f, Roof::Flat); }},
         {"drum", [] { return makeHorizontalVessel(0.75f, 3.0f, false); }},
         {"exchanger", [] { return makeHorizontalVessel(1.0f, 5.0f, true); }},
         {"sphere", [] { return makeSphereTank(8.0f); }},
@@ -319,7 +319,7 @@ TEST(PartMeshes, SizesMatchTheirRoles)
 {
     EXPECT_GE(makePipeSpool(0.1f, 6.0f, true, true).triangleCount(), 200u);  // a few hundred
     EXPECT_LE(makePipeSpool(0.1f, 6.0f, true, true).triangleCount(), 1'000u);
-    EXPECT_GE(makeVerticalVessel(12.0f, 16.0f, Roof::kCone).triangleCount(), 10'000u);  // tens of thousands
+    EXPECT_GE(makeVerticalVessel(12.0f, 16.0f, Roof::Cone).triangleCount(), 10'000u);  // tens of thousands
     EXPECT_GE(makeSphereTank(8.0f).triangleCount(), 10'000u);
     EXPECT_LE(makeSphereTank(9.0f).triangleCount(), 100'000u);
 }

@@ -16,10 +16,11 @@
 
 #include <gtest/gtest.h>
 
-#include "cache/cached_scene.h"
+#include "source/cached_scene.h"
 #include "cache/scene_cache.h"
 #include "loaders/gltf_writer.h"
-#include "loaders/scene_source.h"
+#include "source/scene_input_hash.h"
+#include "source/scene_source.h"
 #include "tessera_process.h"
 #include "test_scenes.h"
 #include "util/error.h"
@@ -266,9 +267,9 @@ TEST(SceneCacheFormat, AMappedCacheShowsTheSceneItWouldRead)
     // Moved, it still shows the same pages.
     SceneCacheRead moved = std::move(mapped);
     EXPECT_EQ(moved.view().vertices.data(), b.vertices.data());
-    EXPECT_EQ(mapSceneCache(dir / "m.tcache", 8).status, SceneCacheStatus::stale);
-    EXPECT_EQ(mapSceneCache(dir / "none.tcache").status, SceneCacheStatus::missing);
-    EXPECT_EQ(mapSceneCache(dir.path()).status, SceneCacheStatus::unreadable);
+    EXPECT_EQ(mapSceneCache(dir / "m.tcache", 8).status, SceneCacheStatus::Stale);
+    EXPECT_EQ(mapSceneCache(dir / "none.tcache").status, SceneCacheStatus::Missing);
+    EXPECT_EQ(mapSceneCache(dir.path()).status, SceneCacheStatus::Unreadable);
 }
 
 TEST(SceneCacheFormat, SectionsArePageAlignedAndTheHeaderDescribesTheFile)
@@ -286,8 +287,8 @@ TEST(SceneCacheFormat, SectionsArePageAlignedAndTheHeaderDescribesTheFile)
         EXPECT_LE(s.offset + s.bytes, c.bytes.size()) << s.kind;
         EXPECT_EQ(s.bytes, s.count * s.element_bytes) << s.kind;
     }
-    EXPECT_EQ(c.section(SceneCacheSectionKind::vertices).count, 4u);
-    EXPECT_EQ(c.section(SceneCacheSectionKind::objects).count, 3u);
+    EXPECT_EQ(c.section(SceneCacheSectionKind::Vertices).count, 4u);
+    EXPECT_EQ(c.section(SceneCacheSectionKind::Objects).count, 3u);
 }
 
 TEST(SceneCacheFormat, RecognisedByMagicNotByName)
@@ -295,7 +296,7 @@ TEST(SceneCacheFormat, RecognisedByMagicNotByName)
     ScopedTempDir dir("cache-magic");
     writeSceneCache(dir / "scene.bin", tinyScene(false), "tiny", 1);
     EXPECT_TRUE(isSceneCacheFile(dir / "scene.bin"));
-    EXPECT_EQ(parseSceneSpec((dir / "scene.bin").string()).format, SceneFormat::cache);
+    EXPECT_EQ(parseSceneSpec((dir / "scene.bin").string()).format, SceneFormat::Cache);
     Scene loaded = loadScene((dir / "scene.bin").string());
     EXPECT_EQ(loaded.objects.size(), 3u);
     std::ofstream(dir / "fake.tcache") << "ply\nformat ascii 1.0\n";
@@ -317,7 +318,7 @@ TEST(SceneCacheCorruption, EveryTruncationIsDetected)
         for (size_t length = 0; length < c.bytes.size(); ++length) {
             SceneCacheRead read = decodeSceneCache(std::span(c.bytes).first(length), "x.tcache");
             expectRejected(read);
-            EXPECT_TRUE(read.status == SceneCacheStatus::damaged || (length == 0 && read.status == SceneCacheStatus::not_a_cache))
+            EXPECT_TRUE(read.status == SceneCacheStatus::Damaged || (length == 0 && read.status == SceneCacheStatus::NotACache))
                 << length << ": " << read.error;
             if (::testing::Test::HasFailure()) return;
         }
@@ -408,7 +409,7 @@ TEST(SceneCacheCorruption, WrongMagicIsNotACache)
     c.bytes[3] = std::byte{'X'};
     SceneCacheRead read = c.decode();
     expectRejected(read, "wrong magic");
-    EXPECT_EQ(read.status, SceneCacheStatus::not_a_cache);
+    EXPECT_EQ(read.status, SceneCacheStatus::NotACache);
     expectRejected(decodeSceneCache(std::as_bytes(std::span("glTF\2\0\0\0", 8)), "x.tcache"), "wrong magic");
 }
 
@@ -421,7 +422,7 @@ TEST(SceneCacheCorruption, AnotherFormatVersionIsReportedAsSuch)
     c.seal();
     SceneCacheRead read = c.decode();
     expectRejected(read, fmt::format("version {}", kSceneCacheVersion + 1));
-    EXPECT_EQ(read.status, SceneCacheStatus::version);
+    EXPECT_EQ(read.status, SceneCacheStatus::Version);
 }
 
 TEST(SceneCacheCorruption, AStaleInputHashIsReportedBeforeTheSectionsAreRead)
@@ -430,11 +431,11 @@ TEST(SceneCacheCorruption, AStaleInputHashIsReportedBeforeTheSectionsAreRead)
     EXPECT_TRUE(c.decode(42).ok());
     SceneCacheRead read = c.decode(43);
     expectRejected(read, "stale");
-    EXPECT_EQ(read.status, SceneCacheStatus::stale);
+    EXPECT_EQ(read.status, SceneCacheStatus::Stale);
     // Stale is found from the header alone: damage further on does not change the verdict.
     CacheBytes damaged = c;
     damaged.bytes.back() ^= std::byte{1};
-    EXPECT_EQ(damaged.decode(43).status, SceneCacheStatus::stale);
+    EXPECT_EQ(damaged.decode(43).status, SceneCacheStatus::Stale);
 }
 
 TEST(SceneCacheCorruption, SealedHeaderLiesAreCaught)
@@ -474,20 +475,20 @@ TEST(SceneCacheCorruption, OverlappingMisalignedAndOutOfBoundsSectionsAreCaught)
         d.seal();
         expectRejected(d.decode(), expected);
     };
-    withSection(K::vertices, [](SceneCacheSection& s, CacheBytes&) { s.offset += 4; }, "not 4096-byte aligned");
-    withSection(K::indices, [](SceneCacheSection& s, CacheBytes& d) { s.offset = d.section(K::vertices).offset; }, "overlap");
-    withSection(K::meshes, [](SceneCacheSection& s, CacheBytes&) { s.offset = 0; }, "overlaps the header");
-    withSection(K::lod_steps, [](SceneCacheSection& s, CacheBytes& d) { s.offset = (d.bytes.size() / 4096 + 2) * 4096; }, "past the end");
-    withSection(K::objects, [](SceneCacheSection& s, CacheBytes&) { s.offset = ~uint64_t{0} & ~(kSceneCacheAlign - 1); }, "past the end");
-    withSection(K::vertices, [](SceneCacheSection& s, CacheBytes&) { s.element_bytes = 16; }, "16-byte elements");
-    withSection(K::indices, [](SceneCacheSection& s, CacheBytes&) { s.kind = uint32_t(K::vertices); }, "appears twice");
-    withSection(K::indices, [](SceneCacheSection& s, CacheBytes&) { s.kind = 99; }, "unknown section kind 99");
-    withSection(K::indices, [](SceneCacheSection& s, CacheBytes&) { s.reserved = 5; }, "reserved");
+    withSection(K::Vertices, [](SceneCacheSection& s, CacheBytes&) { s.offset += 4; }, "not 4096-byte aligned");
+    withSection(K::Indices, [](SceneCacheSection& s, CacheBytes& d) { s.offset = d.section(K::Vertices).offset; }, "overlap");
+    withSection(K::Meshes, [](SceneCacheSection& s, CacheBytes&) { s.offset = 0; }, "overlaps the header");
+    withSection(K::LodSteps, [](SceneCacheSection& s, CacheBytes& d) { s.offset = (d.bytes.size() / 4096 + 2) * 4096; }, "past the end");
+    withSection(K::Objects, [](SceneCacheSection& s, CacheBytes&) { s.offset = ~uint64_t{0} & ~(kSceneCacheAlign - 1); }, "past the end");
+    withSection(K::Vertices, [](SceneCacheSection& s, CacheBytes&) { s.element_bytes = 16; }, "16-byte elements");
+    withSection(K::Indices, [](SceneCacheSection& s, CacheBytes&) { s.kind = uint32_t(K::Vertices); }, "appears twice");
+    withSection(K::Indices, [](SceneCacheSection& s, CacheBytes&) { s.kind = 99; }, "unknown section kind 99");
+    withSection(K::Indices, [](SceneCacheSection& s, CacheBytes&) { s.reserved = 5; }, "reserved");
     // Absurd counts: the sizes that go with them cannot fit, or do not multiply out.
-    withSection(K::vertices, [](SceneCacheSection& s, CacheBytes&) { s.count = uint64_t{1} << 58; s.bytes = s.count * 24; }, "past the end");
-    withSection(K::vertices, [](SceneCacheSection& s, CacheBytes&) { s.count = uint64_t{1} << 62; }, "elements");
-    withSection(K::collapse_to, [](SceneCacheSection& s, CacheBytes&) { s.count -= 1; s.bytes -= 4; }, "LOD arrays");
-    withSection(K::name, [](SceneCacheSection& s, CacheBytes&) { s.count = s.bytes = 1u << 20; }, "past the end");
+    withSection(K::Vertices, [](SceneCacheSection& s, CacheBytes&) { s.count = uint64_t{1} << 58; s.bytes = s.count * 24; }, "past the end");
+    withSection(K::Vertices, [](SceneCacheSection& s, CacheBytes&) { s.count = uint64_t{1} << 62; }, "elements");
+    withSection(K::CollapseTo, [](SceneCacheSection& s, CacheBytes&) { s.count -= 1; s.bytes -= 4; }, "LOD arrays");
+    withSection(K::Name, [](SceneCacheSection& s, CacheBytes&) { s.count = s.bytes = 1u << 20; }, "past the end");
 }
 
 TEST(SceneCacheCorruption, SealedSceneLiesAreCaughtByTheSceneChecks)
@@ -496,71 +497,71 @@ TEST(SceneCacheCorruption, SealedSceneLiesAreCaughtByTheSceneChecks)
     CacheBytes c = encodeTiny(true);
     {
         CacheBytes d = c;
-        d.setElement<uint32_t>(K::indices, 2, 1000);
+        d.setElement<uint32_t>(K::Indices, 2, 1000);
         expectRejected(d.decode(), "index 2 is 1000");
     }
     {
         CacheBytes d = c;
-        Mesh m = d.element<Mesh>(K::meshes, 0);
+        Mesh m = d.element<Mesh>(K::Meshes, 0);
         m.first_vertex = ~uint64_t{0} - 1;  // first_vertex + vertex_count wraps around
-        d.setElement(K::meshes, 0, m);
+        d.setElement(K::Meshes, 0, m);
         expectRejected(d.decode(), "outside the geometry arrays");
     }
     {
         CacheBytes d = c;
-        Mesh m = d.element<Mesh>(K::meshes, 0);
+        Mesh m = d.element<Mesh>(K::Meshes, 0);
         m.index_count = 5;
-        d.setElement(K::meshes, 0, m);
+        d.setElement(K::Meshes, 0, m);
         expectRejected(d.decode(), "whole triangle");
     }
     {
         CacheBytes d = c;
-        Object o = d.element<Object>(K::objects, 1);
+        Object o = d.element<Object>(K::Objects, 1);
         o.mesh = 7;
-        d.setElement(K::objects, 1, o);
+        d.setElement(K::Objects, 1, o);
         expectRejected(d.decode(), "missing mesh 7");
     }
     {
         CacheBytes d = c;
-        Vertex v = d.element<Vertex>(K::vertices, 3);
+        Vertex v = d.element<Vertex>(K::Vertices, 3);
         v.position.y = std::numeric_limits<float>::quiet_NaN();
-        d.setElement(K::vertices, 3, v);
+        d.setElement(K::Vertices, 3, v);
         expectRejected(d.decode(), "NaN");
     }
     {
         CacheBytes d = c;
-        d.setElement<uint32_t>(K::collapse_to, 2, 3);  // upwards: remapping would never end
+        d.setElement<uint32_t>(K::CollapseTo, 2, 3);  // upwards: remapping would never end
         expectRejected(d.decode(), "vertex 2 collapses into 3");
     }
     {
         CacheBytes d = c;
-        HierarchyNode root = d.element<HierarchyNode>(K::hierarchy_nodes, 0);
+        HierarchyNode root = d.element<HierarchyNode>(K::HierarchyNodes, 0);
         root.bounds.max.x -= 0.5f;  // no longer holds every object
-        d.setElement(K::hierarchy_nodes, 0, root);
+        d.setElement(K::HierarchyNodes, 0, root);
         expectRejected(d.decode(), "does not contain object");
     }
     {
         CacheBytes d = c;
-        d.setElement<uint32_t>(K::hierarchy_slots, 1, 0);  // object 0 twice, object 1 nowhere
+        d.setElement<uint32_t>(K::HierarchySlots, 1, 0);  // object 0 twice, object 1 nowhere
         expectRejected(d.decode(), "out of order, twice or out of range");
     }
     {
         CacheBytes d = c;
-        d.setElement(K::lod_steps, 1, LodStep{3, 4});  // more triangles than the mesh's 2
+        d.setElement(K::LodSteps, 1, LodStep{3, 4});  // more triangles than the mesh's 2
         expectRejected(d.decode(), "draws 3 triangles");
     }
     {
         CacheBytes d = c;
-        LodStep step = d.element<LodStep>(K::lod_steps, 1);
+        LodStep step = d.element<LodStep>(K::LodSteps, 1);
         step.fold = std::numeric_limits<float>::quiet_NaN();
-        d.setElement(K::lod_steps, 1, step);
+        d.setElement(K::LodSteps, 1, step);
         expectRejected(d.decode(), "has fold nan");
     }
     {
         CacheBytes d = c;
-        Mesh m = d.element<Mesh>(K::meshes, 0);
+        Mesh m = d.element<Mesh>(K::Meshes, 0);
         m.min_vertex_count = 5;
-        d.setElement(K::meshes, 0, m);
+        d.setElement(K::Meshes, 0, m);
         expectRejected(d.decode(), "min_vertex_count 5 outside");
     }
 }
@@ -601,7 +602,7 @@ TEST(SceneCacheCorruption, ADamagedFileIsRefusedWithItsPath)
     ScopedTempDir dir("cache-damaged");
     auto path = dir / "d.tcache";
     writeSceneCache(path, tinyScene(true), "tiny", 5);
-    SceneCacheSection vertices = CacheBytes{readBytes(path)}.section(SceneCacheSectionKind::vertices);
+    SceneCacheSection vertices = CacheBytes{readBytes(path)}.section(SceneCacheSectionKind::Vertices);
     flipByte(path, vertices.offset + 5);
     SceneCacheRead read = readSceneCache(path);
     EXPECT_FALSE(read.ok());
@@ -609,20 +610,20 @@ TEST(SceneCacheCorruption, ADamagedFileIsRefusedWithItsPath)
     EXPECT_THROW(loadSceneCache(path), InputError);
     std::filesystem::resize_file(path, 5000);
     EXPECT_NE(readSceneCache(path).error.find("truncated"), std::string::npos);
-    EXPECT_EQ(readSceneCache(dir / "none.tcache").status, SceneCacheStatus::missing);
-    EXPECT_EQ(readSceneCache(dir.path()).status, SceneCacheStatus::unreadable);
+    EXPECT_EQ(readSceneCache(dir / "none.tcache").status, SceneCacheStatus::Missing);
+    EXPECT_EQ(readSceneCache(dir.path()).status, SceneCacheStatus::Unreadable);
 }
 
 // ---- input hashing ---------------------------------------------------------------------------
 
 TEST(SceneInputHash, APlantIsHashedByItsCanonicalSpec)
 {
-    EXPECT_EQ(sceneInputHash("plant:1M"), sceneInputHash("plant:1000000"));
-    EXPECT_EQ(sceneInputHash("plant:1M"), sceneInputHash("plant:1M:1"));
-    EXPECT_NE(sceneInputHash("plant:1M"), sceneInputHash("plant:1M:2"));
-    EXPECT_NE(sceneInputHash("plant:1M"), sceneInputHash("plant:2M"));
-    EXPECT_THROW(sceneInputHash("plant:lots"), InputError);
-    EXPECT_THROW(sceneInputHash("/nonexistent/scene.glb"), InputError);
+    EXPECT_EQ(sceneInputHash(parseSceneSpec("plant:1M")), sceneInputHash(parseSceneSpec("plant:1000000")));
+    EXPECT_EQ(sceneInputHash(parseSceneSpec("plant:1M")), sceneInputHash(parseSceneSpec("plant:1M:1")));
+    EXPECT_NE(sceneInputHash(parseSceneSpec("plant:1M")), sceneInputHash(parseSceneSpec("plant:1M:2")));
+    EXPECT_NE(sceneInputHash(parseSceneSpec("plant:1M")), sceneInputHash(parseSceneSpec("plant:2M")));
+    EXPECT_THROW(sceneInputHash(parseSceneSpec("plant:lots")), InputError);
+    EXPECT_THROW(sceneInputHash(parseSceneSpec("/nonexistent/scene.glb")), InputError);
 }
 
 TEST(SceneInputHash, AFileIsHashedByItsBytesAndAGltfByItsExternalBuffersToo)
@@ -631,19 +632,19 @@ TEST(SceneInputHash, AFileIsHashedByItsBytesAndAGltfByItsExternalBuffersToo)
     Scene scene = tinyScene(false);
     writeGltf(scene.view(), dir / "a.gltf");
     ASSERT_TRUE(std::filesystem::exists(dir / "a.bin"));
-    uint64_t before = sceneInputHash((dir / "a.gltf").string());
-    EXPECT_EQ(before, sceneInputHash((dir / "a.gltf").string()));
+    uint64_t before = sceneInputHash(parseSceneSpec((dir / "a.gltf").string()));
+    EXPECT_EQ(before, sceneInputHash(parseSceneSpec((dir / "a.gltf").string())));
     // The same bytes elsewhere are the same input.
     std::filesystem::create_directory(dir / "copy");
     std::filesystem::copy_file(dir / "a.gltf", dir / "copy" / "a.gltf");
     std::filesystem::copy_file(dir / "a.bin", dir / "copy" / "a.bin");
-    EXPECT_EQ(before, sceneInputHash((dir / "copy" / "a.gltf").string()));
+    EXPECT_EQ(before, sceneInputHash(parseSceneSpec((dir / "copy" / "a.gltf").string())));
     flipByte(dir / "a.bin", 10);
-    EXPECT_NE(before, sceneInputHash((dir / "a.gltf").string()));
+    EXPECT_NE(before, sceneInputHash(parseSceneSpec((dir / "a.gltf").string())));
     flipByte(dir / "a.bin", 10);
-    EXPECT_EQ(before, sceneInputHash((dir / "a.gltf").string()));
+    EXPECT_EQ(before, sceneInputHash(parseSceneSpec((dir / "a.gltf").string())));
     std::ofstream(dir / "a.gltf", std::ios::app) << " ";
-    EXPECT_NE(before, sceneInputHash((dir / "a.gltf").string()));
+    EXPECT_NE(before, sceneInputHash(parseSceneSpec((dir / "a.gltf").string())));
 }
 
 // ---- where caches live, and when they are reused -----------------------------------------------
@@ -701,16 +702,16 @@ SceneCachePolicy policyIn(const std::filesystem::path& dir)
 TEST(SceneCacheAuto, BuiltOnceThenReusedUntouched)
 {
     ScopedTempDir dir("cache-auto");
-    PreparedScene first = prepareScene("plant:20K", policyIn(dir.path()));
-    EXPECT_EQ(first.origin, SceneOrigin::cache_built);
+    PreparedScene first = prepareScene(parseSceneSpec("plant:20K"), policyIn(dir.path()));
+    EXPECT_EQ(first.origin, SceneOrigin::CacheBuilt);
     EXPECT_TRUE(first.scene.view().hasLod()) << "the cache holds the preprocessed scene";
-    ASSERT_EQ(first.cache, sceneCachePath(dir.path(), sceneInputHash("plant:20K")));
+    ASSERT_EQ(first.cache, sceneCachePath(dir.path(), sceneInputHash(parseSceneSpec("plant:20K"))));
     auto written = std::filesystem::last_write_time(first.cache);
     struct stat before {};
     ASSERT_EQ(stat(first.cache.c_str(), &before), 0);
 
-    PreparedScene second = prepareScene("plant:20K", policyIn(dir.path()));
-    EXPECT_EQ(second.origin, SceneOrigin::cache_used);
+    PreparedScene second = prepareScene(parseSceneSpec("plant:20K"), policyIn(dir.path()));
+    EXPECT_EQ(second.origin, SceneOrigin::CacheUsed);
     EXPECT_EQ(second.cache, first.cache);
     expectBitExact(first.scene, second.scene);
     EXPECT_EQ(std::filesystem::last_write_time(first.cache), written);
@@ -722,42 +723,42 @@ TEST(SceneCacheAuto, BuiltOnceThenReusedUntouched)
 TEST(SceneCacheAuto, DamagedTruncatedAndStaleCachesAreRebuilt)
 {
     ScopedTempDir dir("cache-rebuild");
-    PreparedScene fresh = prepareScene("plant:20K", policyIn(dir.path()));
-    ASSERT_EQ(fresh.origin, SceneOrigin::cache_built);
+    PreparedScene fresh = prepareScene(parseSceneSpec("plant:20K"), policyIn(dir.path()));
+    ASSERT_EQ(fresh.origin, SceneOrigin::CacheBuilt);
     const std::filesystem::path path = fresh.cache;
     const std::vector<std::byte> good = readBytes(path);
 
-    SceneCacheSection vertices = CacheBytes{good}.section(SceneCacheSectionKind::vertices);
+    SceneCacheSection vertices = CacheBytes{good}.section(SceneCacheSectionKind::Vertices);
     flipByte(path, vertices.offset + vertices.bytes - 3);
-    PreparedScene damaged = prepareScene("plant:20K", policyIn(dir.path()));
-    EXPECT_EQ(damaged.origin, SceneOrigin::cache_rebuilt);
+    PreparedScene damaged = prepareScene(parseSceneSpec("plant:20K"), policyIn(dir.path()));
+    EXPECT_EQ(damaged.origin, SceneOrigin::CacheRebuilt);
     EXPECT_NE(damaged.note.find("checksum mismatch"), std::string::npos) << damaged.note;
     expectBitExact(fresh.scene, damaged.scene);
     EXPECT_EQ(readBytes(path), good);
 
     std::filesystem::resize_file(path, good.size() / 2);
-    PreparedScene truncated = prepareScene("plant:20K", policyIn(dir.path()));
-    EXPECT_EQ(truncated.origin, SceneOrigin::cache_rebuilt);
+    PreparedScene truncated = prepareScene(parseSceneSpec("plant:20K"), policyIn(dir.path()));
+    EXPECT_EQ(truncated.origin, SceneOrigin::CacheRebuilt);
     EXPECT_NE(truncated.note.find("truncated"), std::string::npos) << truncated.note;
     EXPECT_EQ(readBytes(path), good);
 
     // A valid cache of another input under this input's name.
     writeSceneCache(path, tinyScene(false), "tiny", 77);
-    PreparedScene stale = prepareScene("plant:20K", policyIn(dir.path()));
-    EXPECT_EQ(stale.origin, SceneOrigin::cache_rebuilt);
+    PreparedScene stale = prepareScene(parseSceneSpec("plant:20K"), policyIn(dir.path()));
+    EXPECT_EQ(stale.origin, SceneOrigin::CacheRebuilt);
     EXPECT_NE(stale.note.find("stale"), std::string::npos) << stale.note;
     expectBitExact(fresh.scene, stale.scene);
     EXPECT_EQ(readBytes(path), good);
 
-    EXPECT_EQ(prepareScene("plant:20K", policyIn(dir.path())).origin, SceneOrigin::cache_used);
+    EXPECT_EQ(prepareScene(parseSceneSpec("plant:20K"), policyIn(dir.path())).origin, SceneOrigin::CacheUsed);
 }
 
 TEST(SceneCacheAuto, AnUnusableCacheDirectoryIsNotAnError)
 {
     ScopedTempDir dir("cache-unusable");
     std::ofstream(dir / "file") << "x";
-    PreparedScene prepared = prepareScene("plant:20K", policyIn(dir / "file" / "cache"));
-    EXPECT_EQ(prepared.origin, SceneOrigin::preprocessed);
+    PreparedScene prepared = prepareScene(parseSceneSpec("plant:20K"), policyIn(dir / "file" / "cache"));
+    EXPECT_EQ(prepared.origin, SceneOrigin::Preprocessed);
     EXPECT_NE(prepared.note.find("cache directory"), std::string::npos) << prepared.note;
     EXPECT_FALSE(prepared.scene.objects.empty());
     EXPECT_TRUE(prepared.cache.empty());
@@ -768,8 +769,8 @@ TEST(SceneCacheAuto, NoCacheReadsAndWritesNothing)
     ScopedTempDir dir("cache-none");
     SceneCachePolicy policy = policyIn(dir.path());
     policy.enabled = false;
-    PreparedScene prepared = prepareScene("plant:20K", policy);
-    EXPECT_EQ(prepared.origin, SceneOrigin::preprocessed);
+    PreparedScene prepared = prepareScene(parseSceneSpec("plant:20K"), policy);
+    EXPECT_EQ(prepared.origin, SceneOrigin::Preprocessed);
     EXPECT_FALSE(prepared.scene.objects.empty());
     EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
 }
@@ -779,12 +780,12 @@ TEST(SceneCacheAuto, ACacheNamedAsTheSceneIsLoadedAsItIs)
     ScopedTempDir dir("cache-named");
     Scene scene = tinyScene(true);
     writeSceneCache(dir / "tiny.tcache", scene, "tiny", 3);
-    PreparedScene prepared = prepareScene((dir / "tiny.tcache").string(), policyIn(dir / "auto"));
-    EXPECT_EQ(prepared.origin, SceneOrigin::cache_named);
+    PreparedScene prepared = prepareScene(parseSceneSpec((dir / "tiny.tcache").string()), policyIn(dir / "auto"));
+    EXPECT_EQ(prepared.origin, SceneOrigin::CacheNamed);
     expectBitExact(scene, prepared.scene);
     EXPECT_FALSE(std::filesystem::exists(dir / "auto"));
     flipByte(dir / "tiny.tcache", 100);
-    EXPECT_THROW(prepareScene((dir / "tiny.tcache").string(), policyIn(dir / "auto")), InputError);
+    EXPECT_THROW(prepareScene(parseSceneSpec((dir / "tiny.tcache").string()), policyIn(dir / "auto")), InputError);
 }
 
 // ---- the executable --------------------------------------------------------------------------
@@ -817,7 +818,7 @@ TEST(SceneCacheCli, PrepOfACacheChecksItAndPutsItWhereRenderLooks)
     ASSERT_EQ(runTessera({"--log-level", "off", "prep", "plant:20K", "-o", cache.string()}).exit_code, 0);
     ProcessResult copy = runTessera({"--log-level", "off", "prep", cache.string(), "--cache", (dir / "auto").string()});
     ASSERT_EQ(copy.exit_code, 0) << copy.err;
-    EXPECT_EQ(readBytes(sceneCachePath(dir / "auto", sceneInputHash("plant:20K"))), readBytes(cache));
+    EXPECT_EQ(readBytes(sceneCachePath(dir / "auto", sceneInputHash(parseSceneSpec("plant:20K")))), readBytes(cache));
     flipByte(cache, 4096 + 10);
     expectOneLineError(runTessera({"--log-level", "off", "prep", cache.string(), "--cache", (dir / "auto").string()}),
                        "(file damaged)");
@@ -835,7 +836,7 @@ TEST(SceneCacheCli, InfoReportsBuiltReusedRebuiltAndNone)
     ASSERT_EQ(built.exit_code, 0) << built.err;
     EXPECT_NE(built.out.find("(built now)"), std::string::npos) << built.out;
     EXPECT_NE(info({}).out.find("(reused)"), std::string::npos);
-    std::filesystem::path cache = sceneCachePath(dir.path(), sceneInputHash("plant:20K"));
+    std::filesystem::path cache = sceneCachePath(dir.path(), sceneInputHash(parseSceneSpec("plant:20K")));
     flipByte(cache, 5000);
     ProcessResult rebuilt = info({});
     ASSERT_EQ(rebuilt.exit_code, 0) << rebuilt.err;
@@ -874,7 +875,7 @@ TEST(SceneCacheCli, ADamagedCacheNamedAsTheSceneExitsWith2AndOneLine)
     ASSERT_EQ(runTessera({"--log-level", "off", "prep", "plant:20K", "-o", good.string()}).exit_code, 0);
     auto damaged = dir / "damaged.tcache";
     std::filesystem::copy_file(good, damaged);
-    SceneCacheSection indices = CacheBytes{readBytes(damaged)}.section(SceneCacheSectionKind::indices);
+    SceneCacheSection indices = CacheBytes{readBytes(damaged)}.section(SceneCacheSectionKind::Indices);
     flipByte(damaged, indices.offset + indices.bytes / 2);
     expectOneLineError(runTessera({"--log-level", "off", "info", damaged.string()}), "section 'indices' checksum mismatch");
     expectOneLineError(runTessera({"--log-level", "off", "render", "--scene", damaged.string(), "--tile", "64x48", "--out",

@@ -5,8 +5,8 @@
 
 #include <gtest/gtest.h>
 
-#include "cache/cached_scene.h"
-#include "loaders/scene_source.h"
+#include "source/cached_scene.h"
+#include "source/scene_source.h"
 #include "wall/scene_segment.h"
 
 namespace tessera {

@@ -12,6 +12,7 @@
 #include "util/image.h"
 #include "util/error.h"
 #include "util/frame_list.h"
+#include "util/parse.h"
 #include "util/mapped_file.h"
 #include "util/process_memory.h"
 #include "util/temp_directory.h"
@@ -155,6 +156,14 @@ TEST(ProcessMemory, CountsMemoryTouched)
     EXPECT_GE(after.anonymous_bytes + (4u << 20), kBytes);
     EXPECT_EQ(block[kBytes - 1], 1);
     EXPECT_NE(describeMemory(after).find("GiB (peak "), std::string::npos);
+}
+
+TEST(Parse, TriangleBudgetTextIsParsedOrRejected)
+{
+    EXPECT_EQ(parseTriangleBudget("full", "--budget"), UINT64_MAX);
+    EXPECT_EQ(parseTriangleBudget("2M", "--budget"), 2'000'000u);
+    EXPECT_EQ(parseTriangleBudget("750000", "--budget"), 750'000u);
+    for (const char* bad : {"", "0", "-5", "lots", "2X", "1e99"}) EXPECT_THROW(parseTriangleBudget(bad, "--budget"), InputError) << bad;
 }
 
 }  // namespace

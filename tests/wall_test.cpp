@@ -15,7 +15,7 @@
 
 #include <gtest/gtest.h>
 
-#include "loaders/scene_source.h"
+#include "source/scene_source.h"
 #include "scene/camera_path.h"
 #include "tessera_process.h"
 #include "wall_runs.h"

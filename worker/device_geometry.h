@@ -10,7 +10,7 @@
 
 #include <glm/glm.hpp>
 
-#include "balance/footprints.h"
+#include "scene/footprints.h"
 #include "crowd/crowd_assets.h"
 #include "geometry_residency.h"
 #include "lod/lod_selection.h"

@@ -16,7 +16,7 @@
 #include <spdlog/spdlog.h>
 
 #include "balance/balancer.h"
-#include "balance/footprints.h"
+#include "scene/footprints.h"
 #include "crowd/crowd_scene.h"
 #include "crowd/crowd_segment.h"
 #include "device.h"
@@ -35,7 +35,7 @@
 #include "util/time.h"
 #include "wall/display_surface.h"
 #include "wall/published_selection.h"
-#include "wall/region_outlines.h"
+#include "region_outlines.h"
 #include "wall/run_control.h"
 #include "wall/scene_segment.h"
 #include "wall/stats_overlay.h"

@@ -15,6 +15,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "scene/footprints.h"
+
 namespace tessera {
 
 // The grid of the tree's leaves.
@@ -37,6 +39,13 @@ enum class SplitAxis {
 };
 
 enum class TreeSide : uint8_t { First, Second };  // left/top, right/bottom
+
+// The pixels of `region` a footprint covers along `axis` (scene/footprints.h's convention).
+inline PixelSpan coveredSpan(const ObjectFootprint& f, SplitAxis axis, const PixelRect& region)
+{
+    return axis == SplitAxis::Columns ? coveredSpan(f.x0, f.x1, region.x, region.x + region.width)
+                                      : coveredSpan(f.y0, f.y1, region.y, region.y + region.height);
+}
 
 // A child of an inner node, or the root: an inner node (index into GpuTree::nodes()) or a
 // leaf (index = worker).

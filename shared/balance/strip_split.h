@@ -15,7 +15,7 @@
 #include <span>
 #include <vector>
 
-#include "balance/footprints.h"
+#include "scene/footprints.h"
 #include "balance/gpu_tree.h"
 #include "scene/screen_rect.h"
 #include "util/thread_pool.h"

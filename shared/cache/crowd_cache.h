@@ -1,6 +1,6 @@
 #pragma once
 // Prepared characters kept between runs (crowd/crowd_assets.h), as static scenes are
-// (cache/cached_scene.h): a file named by the hash of the characters it was prepared from and of
+// (source/cached_scene.h): a file named by the hash of the characters it was prepared from and of
 // the preparation's version, `crowd-HASH.tcrowd` in the scene cache's directory.
 //
 // Format: a header (magic, version, the input hash, the payload's size and XXH3 checksum), then

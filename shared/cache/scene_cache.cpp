@@ -22,12 +22,8 @@
 #include <fmt/format.h>
 #include <xxhash.h>
 
-#include "util/align.h"
-#include "loaders/gltf_loader.h"
-#include "loaders/scene_source.h"
-#include "scene/ground.h"
 #include "lod/prepare_lod.h"
-#include "plant/plant.h"
+#include "util/align.h"
 #include "util/error.h"
 #include "util/huge_pages.h"
 
@@ -53,15 +49,15 @@ struct SectionType {
 
 // The order in which writeSceneCache lays the sections out; the index is a section's slot.
 constexpr std::array<SectionType, kSceneCacheSectionCount> kSectionTypes{{
-    {SceneCacheSectionKind::name, "name", 1},
-    {SceneCacheSectionKind::meshes, "meshes", sizeof(Mesh)},
-    {SceneCacheSectionKind::objects, "objects", sizeof(Object)},
-    {SceneCacheSectionKind::vertices, "vertices", sizeof(Vertex)},
-    {SceneCacheSectionKind::indices, "indices", sizeof(uint32_t)},
-    {SceneCacheSectionKind::collapse_to, "collapse_to", sizeof(uint32_t)},
-    {SceneCacheSectionKind::lod_steps, "lod_steps", sizeof(LodStep)},
-    {SceneCacheSectionKind::hierarchy_nodes, "hierarchy_nodes", sizeof(HierarchyNode)},
-    {SceneCacheSectionKind::hierarchy_slots, "hierarchy_slots", sizeof(uint32_t)},
+    {SceneCacheSectionKind::Name, "name", 1},
+    {SceneCacheSectionKind::Meshes, "meshes", sizeof(Mesh)},
+    {SceneCacheSectionKind::Objects, "objects", sizeof(Object)},
+    {SceneCacheSectionKind::Vertices, "vertices", sizeof(Vertex)},
+    {SceneCacheSectionKind::Indices, "indices", sizeof(uint32_t)},
+    {SceneCacheSectionKind::CollapseTo, "collapse_to", sizeof(uint32_t)},
+    {SceneCacheSectionKind::LodSteps, "lod_steps", sizeof(LodStep)},
+    {SceneCacheSectionKind::HierarchyNodes, "hierarchy_nodes", sizeof(HierarchyNode)},
+    {SceneCacheSectionKind::HierarchySlots, "hierarchy_slots", sizeof(uint32_t)},
 }};
 enum Slot : size_t { kName, kMeshes, kObjects, kVertices, kIndices, kCollapseTo, kLodSteps, kHierarchyNodes, kHierarchySlots };
 
@@ -255,7 +251,7 @@ public:
     {
         try {
             readAll();
-            result_.status = SceneCacheStatus::ok;
+            result_.status = SceneCacheStatus::Ok;
         } catch (const Problem&) {
             result_.scene = Scene();
             result_.mapped.reset();
@@ -279,7 +275,7 @@ private:
 
     void readExactly(uint64_t offset, void* out, size_t bytes, const char* what)
     {
-        if (!source_.read(offset, out, bytes)) fail(SceneCacheStatus::unreadable, "cannot read the {} (read error)", what);
+        if (!source_.read(offset, out, bytes)) fail(SceneCacheStatus::Unreadable, "cannot read the {} (read error)", what);
     }
 
     void readAll()
@@ -287,7 +283,7 @@ private:
         const uint64_t size = source_.size();
         readHeader(size);
         if (expected_ && header_.input_hash != *expected_)
-            fail(SceneCacheStatus::stale, "stale: built from {} with input hash {:016x}, not from this input ({:016x})",
+            fail(SceneCacheStatus::Stale, "stale: built from {} with input hash {:016x}, not from this input ({:016x})",
                  result_.info.source.empty() ? "another input" : result_.info.source, header_.input_hash, *expected_);
         checkSections(size);
         checkPadding(size);
@@ -301,37 +297,37 @@ private:
         size_t head = size_t(std::min<uint64_t>(size, sizeof magic));
         readExactly(0, magic, head, "header");
         if (std::memcmp(magic, kSceneCacheMagic, head) != 0 || size == 0)
-            fail(SceneCacheStatus::not_a_cache, "not a Tessera scene cache (wrong magic)");
+            fail(SceneCacheStatus::NotACache, "not a Tessera scene cache (wrong magic)");
         if (size < sizeof(SceneCacheHeader))
-            fail(SceneCacheStatus::damaged, "truncated: {} bytes, less than the {}-byte header (file damaged)", size,
+            fail(SceneCacheStatus::Damaged, "truncated: {} bytes, less than the {}-byte header (file damaged)", size,
                  sizeof(SceneCacheHeader));
         readExactly(0, &header_, sizeof header_, "header");
         const SceneCacheHeader& h = header_;
         if (h.version != kSceneCacheVersion)
-            fail(SceneCacheStatus::version, "cache format version {}, but this build reads version {} (rebuild it with tessera prep)",
+            fail(SceneCacheStatus::Version, "cache format version {}, but this build reads version {} (rebuild it with tessera prep)",
                  h.version, kSceneCacheVersion);
         if (h.header_bytes != sizeof(SceneCacheHeader))
-            fail(SceneCacheStatus::damaged, "header size {} is not {} (file damaged)", h.header_bytes, sizeof(SceneCacheHeader));
-        if (headerChecksum(h) != h.header_checksum) fail(SceneCacheStatus::damaged, "header checksum mismatch (file damaged)");
+            fail(SceneCacheStatus::Damaged, "header size {} is not {} (file damaged)", h.header_bytes, sizeof(SceneCacheHeader));
+        if (headerChecksum(h) != h.header_checksum) fail(SceneCacheStatus::Damaged, "header checksum mismatch (file damaged)");
         if (h.total_bytes > size)
-            fail(SceneCacheStatus::damaged, "truncated: the header says {} bytes, the file has {} (file damaged)", h.total_bytes, size);
+            fail(SceneCacheStatus::Damaged, "truncated: the header says {} bytes, the file has {} (file damaged)", h.total_bytes, size);
         if (h.total_bytes < size)
-            fail(SceneCacheStatus::damaged, "{} bytes, but the header says {} (trailing data)", size, h.total_bytes);
+            fail(SceneCacheStatus::Damaged, "{} bytes, but the header says {} (trailing data)", size, h.total_bytes);
         if (h.table_offset != sizeof(SceneCacheHeader) || h.section_count != kSceneCacheSectionCount ||
             h.section_entry_bytes != sizeof(SceneCacheSection))
-            fail(SceneCacheStatus::damaged, "section table of {} entries of {} bytes at {} is not this version's", h.section_count,
+            fail(SceneCacheStatus::Damaged, "section table of {} entries of {} bytes at {} is not this version's", h.section_count,
                  h.section_entry_bytes, h.table_offset);
         if (h.source_bytes > kSceneCacheMaxSourceBytes)
-            fail(SceneCacheStatus::damaged, "source spec of {} bytes is longer than {}", h.source_bytes, kSceneCacheMaxSourceBytes);
-        if ((h.flags & ~kSceneCacheHasLod) != 0) fail(SceneCacheStatus::damaged, "unknown flags {:#x}", h.flags);
+            fail(SceneCacheStatus::Damaged, "source spec of {} bytes is longer than {}", h.source_bytes, kSceneCacheMaxSourceBytes);
+        if ((h.flags & ~kSceneCacheHasLod) != 0) fail(SceneCacheStatus::Damaged, "unknown flags {:#x}", h.flags);
         if (h.reserved0 != 0 || std::any_of(std::begin(h.reserved), std::end(h.reserved), [](uint64_t r) { return r != 0; }))
-            fail(SceneCacheStatus::damaged, "reserved header fields are not zero");
+            fail(SceneCacheStatus::Damaged, "reserved header fields are not zero");
         metadata_end_ = h.table_offset + kTableBytes + h.source_bytes;
-        if (metadata_end_ > size) fail(SceneCacheStatus::damaged, "truncated inside the section table (file damaged)");
+        if (metadata_end_ > size) fail(SceneCacheStatus::Damaged, "truncated inside the section table (file damaged)");
         std::vector<std::byte> table(size_t(kTableBytes + h.source_bytes));
         readExactly(h.table_offset, table.data(), table.size(), "section table");
         if (checksumOf(table.data(), table.size()) != h.table_checksum)
-            fail(SceneCacheStatus::damaged, "section table checksum mismatch (file damaged)");
+            fail(SceneCacheStatus::Damaged, "section table checksum mismatch (file damaged)");
         std::memcpy(entries_.data(), table.data(), size_t(kTableBytes));
         result_.info.source.assign(reinterpret_cast<const char*>(table.data() + kTableBytes), h.source_bytes);
         result_.info.input_hash = h.input_hash;
@@ -345,24 +341,24 @@ private:
         std::array<bool, kSceneCacheSectionCount> seen{};
         for (const SceneCacheSection& s : entries_) {
             int slot = slotOf(s.kind);
-            if (slot < 0) fail(SceneCacheStatus::damaged, "unknown section kind {}", s.kind);
+            if (slot < 0) fail(SceneCacheStatus::Damaged, "unknown section kind {}", s.kind);
             const SectionType& type = kSectionTypes[size_t(slot)];
-            if (seen[size_t(slot)]) fail(SceneCacheStatus::damaged, "section '{}' appears twice", type.name);
+            if (seen[size_t(slot)]) fail(SceneCacheStatus::Damaged, "section '{}' appears twice", type.name);
             seen[size_t(slot)] = true;
             if (s.element_bytes != type.element_bytes)
-                fail(SceneCacheStatus::damaged, "section '{}' has {}-byte elements, expected {}", type.name, s.element_bytes,
+                fail(SceneCacheStatus::Damaged, "section '{}' has {}-byte elements, expected {}", type.name, s.element_bytes,
                      type.element_bytes);
             if (s.bytes % s.element_bytes != 0 || s.count != s.bytes / s.element_bytes)
-                fail(SceneCacheStatus::damaged, "section '{}' holds {} bytes, not {} elements of {} bytes", type.name, s.bytes, s.count,
+                fail(SceneCacheStatus::Damaged, "section '{}' holds {} bytes, not {} elements of {} bytes", type.name, s.bytes, s.count,
                      s.element_bytes);
             if (s.offset % kSceneCacheAlign != 0)
-                fail(SceneCacheStatus::damaged, "section '{}' at offset {} is not {}-byte aligned", type.name, s.offset, kSceneCacheAlign);
+                fail(SceneCacheStatus::Damaged, "section '{}' at offset {} is not {}-byte aligned", type.name, s.offset, kSceneCacheAlign);
             if (s.offset < metadata_end_)
-                fail(SceneCacheStatus::damaged, "section '{}' at offset {} overlaps the header", type.name, s.offset);
+                fail(SceneCacheStatus::Damaged, "section '{}' at offset {} overlaps the header", type.name, s.offset);
             if (s.offset > size || s.bytes > size - s.offset)
-                fail(SceneCacheStatus::damaged, "section '{}' ({} bytes at {}) runs past the end of the {}-byte file", type.name, s.bytes,
+                fail(SceneCacheStatus::Damaged, "section '{}' ({} bytes at {}) runs past the end of the {}-byte file", type.name, s.bytes,
                      s.offset, size);
-            if (s.reserved != 0) fail(SceneCacheStatus::damaged, "section '{}': reserved field is not zero", type.name);
+            if (s.reserved != 0) fail(SceneCacheStatus::Damaged, "section '{}': reserved field is not zero", type.name);
             sections_[size_t(slot)] = s;
         }
         std::array<size_t, kSceneCacheSectionCount> order{};
@@ -372,20 +368,20 @@ private:
             const SceneCacheSection& a = sections_[order[i - 1]];
             const SceneCacheSection& b = sections_[order[i]];
             if (a.bytes > 0 && b.bytes > 0 && a.offset + a.bytes > b.offset)
-                fail(SceneCacheStatus::damaged, "sections '{}' and '{}' overlap", kSectionTypes[order[i - 1]].name,
+                fail(SceneCacheStatus::Damaged, "sections '{}' and '{}' overlap", kSectionTypes[order[i - 1]].name,
                      kSectionTypes[order[i]].name);
         }
         if (sections_[kName].bytes > kMaxNameBytes)
-            fail(SceneCacheStatus::damaged, "scene name of {} bytes is longer than {}", sections_[kName].bytes, kMaxNameBytes);
-        if (sections_[kMeshes].count > UINT32_MAX) fail(SceneCacheStatus::damaged, "{} meshes, more than objects can address", sections_[kMeshes].count);
+            fail(SceneCacheStatus::Damaged, "scene name of {} bytes is longer than {}", sections_[kName].bytes, kMaxNameBytes);
+        if (sections_[kMeshes].count > UINT32_MAX) fail(SceneCacheStatus::Damaged, "{} meshes, more than objects can address", sections_[kMeshes].count);
         uint64_t vertices = sections_[kVertices].count;
         uint64_t collapse = sections_[kCollapseTo].count, steps = sections_[kLodSteps].count;
         if (result_.info.has_lod ? (collapse != vertices || steps != vertices) : (collapse != 0 || steps != 0))
-            fail(SceneCacheStatus::damaged, "LOD arrays of {} and {} entries do not match {} vertices{}", collapse, steps, vertices,
+            fail(SceneCacheStatus::Damaged, "LOD arrays of {} and {} entries do not match {} vertices{}", collapse, steps, vertices,
                  result_.info.has_lod ? "" : " without LOD");
-        if (result_.info.has_lod && vertices == 0) fail(SceneCacheStatus::damaged, "LOD flag set without vertices");
+        if (result_.info.has_lod && vertices == 0) fail(SceneCacheStatus::Damaged, "LOD flag set without vertices");
         if ((sections_[kHierarchyNodes].count == 0) != (sections_[kHierarchySlots].count == 0))
-            fail(SceneCacheStatus::damaged, "a hierarchy of {} nodes over {} slots", sections_[kHierarchyNodes].count,
+            fail(SceneCacheStatus::Damaged, "a hierarchy of {} nodes over {} slots", sections_[kHierarchyNodes].count,
                  sections_[kHierarchySlots].count);
     }
 
@@ -404,7 +400,7 @@ private:
                 readExactly(from, buffer.data(), n, "padding");
                 auto nonzero = std::find_if(buffer.begin(), buffer.end(), [](std::byte b) { return b != std::byte{0}; });
                 if (nonzero != buffer.end())
-                    fail(SceneCacheStatus::damaged, "non-zero byte in the padding at offset {} (file damaged)",
+                    fail(SceneCacheStatus::Damaged, "non-zero byte in the padding at offset {} (file damaged)",
                          from + uint64_t(nonzero - buffer.begin()));
                 from += n;
             }
@@ -418,7 +414,7 @@ private:
         checkZero(at, size);
     }
 
-    enum class SectionProblem { none, read_error, checksum };
+    enum class SectionProblem { None, ReadError, Checksum };
 
     // Reads a section into `out` (exactly its bytes long), hashing each piece as it arrives.
     // Touches nothing but `out`: sections are read on two threads.
@@ -431,10 +427,10 @@ private:
         auto* p = static_cast<std::byte*>(out);
         for (uint64_t done = 0; done < s.bytes; done += kPiece) {
             size_t n = size_t(std::min<uint64_t>(s.bytes - done, kPiece));
-            if (!source_.read(s.offset + done, p + done, n)) return SectionProblem::read_error;
+            if (!source_.read(s.offset + done, p + done, n)) return SectionProblem::ReadError;
             XXH3_64bits_update(state.get(), p + done, n);
         }
-        return XXH3_64bits_digest(state.get()) == s.checksum ? SectionProblem::none : SectionProblem::checksum;
+        return XXH3_64bits_digest(state.get()) == s.checksum ? SectionProblem::None : SectionProblem::Checksum;
     }
 
     // Large arrays go on transparent huge pages before they are first touched: faulting in
@@ -457,15 +453,15 @@ private:
         const SceneCacheSection& s = sections_[slot];
         const auto* at = reinterpret_cast<const std::byte*>(mapping_->bytes().data()) + s.offset;  // inside: checkSections
         out = std::span<const T>(reinterpret_cast<const T*>(at), size_t(s.count));  // 4096-aligned in a page-aligned mapping
-        return checksumOf(at, size_t(s.bytes)) == s.checksum ? SectionProblem::none : SectionProblem::checksum;
+        return checksumOf(at, size_t(s.bytes)) == s.checksum ? SectionProblem::None : SectionProblem::Checksum;
     }
 
     void check(size_t slot, SectionProblem problem)
     {
-        if (problem == SectionProblem::read_error)
-            fail(SceneCacheStatus::unreadable, "cannot read section '{}' (read error)", kSectionTypes[slot].name);
-        if (problem == SectionProblem::checksum)
-            fail(SceneCacheStatus::damaged, "section '{}' checksum mismatch (file damaged)", kSectionTypes[slot].name);
+        if (problem == SectionProblem::ReadError)
+            fail(SceneCacheStatus::Unreadable, "cannot read section '{}' (read error)", kSectionTypes[slot].name);
+        if (problem == SectionProblem::Checksum)
+            fail(SceneCacheStatus::Damaged, "section '{}' checksum mismatch (file damaged)", kSectionTypes[slot].name);
     }
 
     void readSections()
@@ -481,7 +477,7 @@ private:
         // The vertices, usually the largest section, are read on a second thread beside the
         // rest: most of a large load is the kernel clearing fresh pages, which then runs on
         // two cores.
-        SectionProblem vertex_problem = SectionProblem::none;
+        SectionProblem vertex_problem = SectionProblem::None;
         std::exception_ptr vertex_error;
         std::thread helper;
         if (!mapping_ && sections_[kVertices].bytes >= kParallelBytes) {
@@ -547,15 +543,15 @@ private:
             const Mesh& mesh = scene.meshes[m];
             if (mesh.first_vertex > scene.vertices.size() || mesh.vertex_count > scene.vertices.size() - mesh.first_vertex ||
                 mesh.first_index > scene.indices.size() || mesh.index_count > scene.indices.size() - mesh.first_index)
-                fail(SceneCacheStatus::damaged, "mesh {} lies outside the geometry arrays", m);
+                fail(SceneCacheStatus::Damaged, "mesh {} lies outside the geometry arrays", m);
             if (mesh.first_index % 3 != 0 || mesh.index_count % 3 != 0)
-                fail(SceneCacheStatus::damaged, "mesh {} does not start and end on a whole triangle", m);
-            if (!mesh.bounds.empty() && !finite(mesh.bounds)) fail(SceneCacheStatus::damaged, "mesh {} has non-finite bounds", m);
+                fail(SceneCacheStatus::Damaged, "mesh {} does not start and end on a whole triangle", m);
+            if (!mesh.bounds.empty() && !finite(mesh.bounds)) fail(SceneCacheStatus::Damaged, "mesh {} has non-finite bounds", m);
         }
         for (size_t o = 0; o < scene.objects.size(); ++o) {
             const Object& object = scene.objects[o];
             if (!object.world_bounds.empty() && !finite(object.world_bounds))
-                fail(SceneCacheStatus::damaged, "object {} has non-finite bounds", o);
+                fail(SceneCacheStatus::Damaged, "object {} has non-finite bounds", o);
         }
         // Both report "SOURCE: problem"; with an empty source the problem is what is left.
         try {
@@ -565,7 +561,7 @@ private:
         } catch (const InputError& e) {
             std::string what = e.what();
             if (what.starts_with(": ")) what.erase(0, 2);
-            fail(SceneCacheStatus::damaged, "{}", what);
+            fail(SceneCacheStatus::Damaged, "{}", what);
         }
     }
 
@@ -580,93 +576,9 @@ private:
     std::array<SceneCacheSection, kSceneCacheSectionCount> sections_{};  // by slot
 };
 
-// ---- input hashing ---------------------------------------------------------------------------
-
-class Hasher {
-public:
-    Hasher() : state_(XXH3_createState(), &XXH3_freeState)
-    {
-        if (!state_) throw std::bad_alloc();
-        XXH3_64bits_reset(state_.get());
-    }
-    void add(const void* data, size_t bytes) { XXH3_64bits_update(state_.get(), data, bytes); }
-    void add(std::string_view text)
-    {
-        uint64_t n = text.size();
-        add(&n, sizeof n);
-        add(text.data(), text.size());
-    }
-    void add(uint64_t value) { add(&value, sizeof value); }
-
-    // The file's bytes; false if it cannot be read whole.
-    bool addFile(const std::filesystem::path& path, std::string& error)
-    {
-        uint64_t size = 0;
-        bool missing = false;
-        int fd = openRegular(path, size, error, missing);
-        if (fd < 0) return false;
-        FileSource file(fd, size);
-        ::posix_fadvise(fd, 0, 0, POSIX_FADV_SEQUENTIAL);
-        add(size);
-        std::vector<std::byte> buffer(std::min<uint64_t>(size, kPiece * 4));
-        for (uint64_t done = 0; done < size; done += buffer.size()) {
-            size_t n = size_t(std::min<uint64_t>(size - done, buffer.size()));
-            if (!file.read(done, buffer.data(), n)) {
-                error = "read error";
-                return false;
-            }
-            add(buffer.data(), n);
-        }
-        return true;
-    }
-
-    uint64_t digest() const { return XXH3_64bits_digest(state_.get()); }
-
-private:
-    std::unique_ptr<XXH3_state_t, decltype(&XXH3_freeState)> state_;
-};
-
 }  // namespace
 
 uint64_t sceneCacheChecksum(const void* data, size_t bytes) { return checksumOf(data, bytes); }
-
-uint64_t sceneInputHash(const std::string& spec)
-{
-    SceneSpec what = parseSceneSpec(spec);
-    Hasher h;
-    h.add("tessera scene input");
-    h.add(kSceneCacheVersion);
-    h.add(kLodPreprocessVersion);
-    std::string error;
-    switch (what.format) {
-    case SceneFormat::plant:
-        h.add(fmt::format("plant:{}:{} generator {}", what.plant.triangles, what.plant.seed, kPlantGeneratorVersion));
-        break;
-    case SceneFormat::ground:
-        h.add(fmt::format("ground:{} tile {}", what.ground_size, kGroundTile));
-        break;
-    case SceneFormat::gltf:
-        h.add("gltf");
-        if (!h.addFile(what.file, error)) failInput("{}: cannot read file: {}", spec, error);
-        // External buffers are part of the input; a missing one makes loading fail anyway.
-        // Their uris are in the file's bytes already; where the file lies is no part of it.
-        for (const std::filesystem::path& buffer : gltfExternalFiles(what.file)) {
-            h.add("buffer");
-            if (!h.addFile(buffer, error)) h.add("missing");
-        }
-        break;
-    case SceneFormat::ply:
-        h.add("ply");
-        if (!h.addFile(what.file, error)) failInput("{}: cannot read file: {}", spec, error);
-        break;
-    case SceneFormat::cache:
-        // A cache is loaded as it is; its own input hash names what it holds.
-        h.add("cache");
-        if (!h.addFile(what.file, error)) failInput("{}: cannot read file: {}", spec, error);
-        break;
-    }
-    return h.digest();
-}
 
 bool isSceneCacheFile(const std::filesystem::path& path)
 {
@@ -757,7 +669,7 @@ namespace {
 SceneCacheRead cannotRead(const std::string& label, const std::string& error, bool missing)
 {
     SceneCacheRead out;
-    out.status = missing ? SceneCacheStatus::missing : SceneCacheStatus::unreadable;
+    out.status = missing ? SceneCacheStatus::Missing : SceneCacheStatus::Unreadable;
     out.error = fmt::format("tessera-cache {}: cannot read: {}", label, error);
     return out;
 }

@@ -57,15 +57,15 @@ inline constexpr const char* kSceneCacheExtension = ".tcache";
 inline constexpr uint32_t kLodPreprocessVersion = 8;
 
 enum class SceneCacheSectionKind : uint32_t {
-    name = 1,         // char: Scene::name
-    vertices = 2,     // Vertex
-    indices = 3,      // uint32_t
-    meshes = 4,       // Mesh
-    objects = 5,      // Object
-    collapse_to = 6,  // uint32_t; empty without LOD, else parallel to vertices
-    lod_steps = 7,    // LodStep; empty without LOD, else parallel to vertices
-    hierarchy_nodes = 8,  // HierarchyNode: the object hierarchy over all objects, one copy
-    hierarchy_slots = 9,  // uint32_t; empty exactly when hierarchy_nodes is
+    Name = 1,            // char: Scene::name
+    Vertices = 2,        // Vertex
+    Indices = 3,         // uint32_t
+    Meshes = 4,          // Mesh
+    Objects = 5,         // Object
+    CollapseTo = 6,      // uint32_t; empty without LOD, else parallel to vertices
+    LodSteps = 7,        // LodStep; empty without LOD, else parallel to vertices
+    HierarchyNodes = 8,  // HierarchyNode: the object hierarchy over all objects, one copy
+    HierarchySlots = 9,  // uint32_t; empty exactly when hierarchy_nodes is
 };
 
 inline constexpr uint32_t kSceneCacheHasLod = 1u << 0;  // SceneCacheHeader::flags
@@ -75,7 +75,7 @@ struct SceneCacheHeader {
     uint32_t version;
     uint32_t header_bytes;      // sizeof(SceneCacheHeader)
     uint64_t total_bytes;       // the file's size
-    uint64_t input_hash;        // sceneInputHash of what it was built from
+    uint64_t input_hash;        // sceneInputHash (source/scene_input_hash.h) of what it was built from
     uint32_t lod_version;       // kLodPreprocessVersion of the build that wrote it
     uint32_t flags;             // kSceneCacheHasLod
     uint64_t table_offset;      // = header_bytes
@@ -107,14 +107,6 @@ static_assert(sizeof(Vertex) == 24 && sizeof(Mesh) == 56 && sizeof(Object) == 96
 // The checksum the format uses (XXH3-64), for tools and tests that patch a cache.
 uint64_t sceneCacheChecksum(const void* data, size_t bytes);
 
-// The content hash of the input that `spec` names (a plant spec or a scene file, as
-// loaders/scene_source.h reads them), mixed with the cache format, plant generator and LOD
-// preprocessing versions. For a file: XXH3 of its bytes and, for glTF, of every external
-// buffer it references (by uri, resolved as the loader does; a missing one hashes as missing).
-// For a plant: its canonical spec (plant:TRIANGLES:SEED). Reads the whole file; throws
-// InputError for a spec that names nothing loadable.
-uint64_t sceneInputHash(const std::string& spec);
-
 // True if `path` is a regular file that begins with kSceneCacheMagic (what it is, whatever
 // its name says). False for anything unreadable.
 bool isSceneCacheFile(const std::filesystem::path& path);
@@ -130,13 +122,13 @@ uint64_t writeSceneCache(const std::filesystem::path& path, const Scene& scene, 
 std::vector<std::byte> encodeSceneCache(const Scene& scene, const std::string& source, uint64_t input_hash);
 
 enum class SceneCacheStatus {
-    ok,
-    missing,     // no file (not a problem when a cache is looked up)
-    unreadable,  // the system would not let us read it
-    not_a_cache, // wrong magic
-    version,     // another format version
-    damaged,     // truncated, corrupt or inconsistent
-    stale,       // a valid cache of another input than the one expected
+    Ok,
+    Missing,     // no file (not a problem when a cache is looked up)
+    Unreadable,  // the system would not let us read it
+    NotACache,   // wrong magic
+    Version,     // another format version
+    Damaged,     // truncated, corrupt or inconsistent
+    Stale,       // a valid cache of another input than the one expected
 };
 
 struct SceneCacheInfo {
@@ -167,13 +159,13 @@ inline SceneView viewWith(const Scene& scene, const std::optional<MappedGeometry
 }
 
 struct SceneCacheRead {
-    SceneCacheStatus status = SceneCacheStatus::missing;
+    SceneCacheStatus status = SceneCacheStatus::Missing;
     std::string error;  // one line, "tessera-cache FILE: problem", unless ok
     Scene scene;        // the whole scene when ok (less the mapped arrays), else empty
     std::optional<MappedGeometry> mapped;  // mapSceneCache: the arrays `scene` does not hold
     SceneCacheInfo info;
 
-    bool ok() const { return status == SceneCacheStatus::ok; }
+    bool ok() const { return status == SceneCacheStatus::Ok; }
     SceneView view() const { return viewWith(scene, mapped); }
 };
 

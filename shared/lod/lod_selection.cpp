@@ -531,12 +531,4 @@ uint64_t selectionHash(const LodSelection& lod)
     return hash;
 }
 
-uint64_t parseTriangleBudget(const std::string& text, const char* option)
-{
-    if (text == "full") return kFullDetail;
-    uint64_t n = parseCount(text, option);
-    if (n == 0) failInput("{}: expected a positive triangle count or 'full', got '{}'", option, text);
-    return n;
-}
-
 }  // namespace tessera

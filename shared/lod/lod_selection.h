@@ -35,14 +35,14 @@
 #include <limits>
 #include <vector>
 
-#include "balance/footprints.h"
+#include "scene/footprints.h"
 #include "scene/camera.h"
 #include "scene/scene.h"
 #include "util/thread_pool.h"
 
 namespace tessera {
 
-inline constexpr uint64_t kFullDetail = std::numeric_limits<uint64_t>::max();  // N = everything
+inline constexpr uint64_t kFullDetail = std::numeric_limits<uint64_t>::max();  // N = everything (util/parse.h reads "full" as it)
 inline constexpr uint64_t kDefaultTriangleBudget = 2'000'000;  // about 4 fps of lavapipe, all cores
 // The most a drawn object's LOD may lie from full detail, as a share of its size on screen
 // (docs/RESULTS.md: 1/8 to 1/128 measured).
@@ -156,9 +156,5 @@ void clearDrawn(LodSelection& lod, size_t objects);
 
 // A hash of the selection's vNum of every object: equal in every worker of a frame.
 uint64_t selectionHash(const LodSelection& lod);
-
-// "full" -> kFullDetail, otherwise a positive count with an optional K/M/G suffix ("500K",
-// "2M", "1500000"). Throws InputError naming `option` on anything else.
-uint64_t parseTriangleBudget(const std::string& text, const char* option);
 
 }  // namespace tessera

@@ -15,22 +15,22 @@ PartMesh buildPart(const PartKey& k)
     auto grid = [](int32_t v) { return metres(v); };
     auto cm = [](int32_t v) { return static_cast<float>(v) * 0.01f; };
     switch (k.part) {
-    case Part::kSpool: return makePipeSpool(kPipeClasses[k.a].radius, grid(k.b), (k.c & 1) != 0, (k.c & 2) != 0);
-    case Part::kElbow: return makeElbow(kPipeClasses[k.a].radius, grid(kPipeClasses[k.a].bend), static_cast<float>(k.b));
-    case Part::kValve:
+    case Part::Spool: return makePipeSpool(kPipeClasses[k.a].radius, grid(k.b), (k.c & 1) != 0, (k.c & 2) != 0);
+    case Part::Elbow: return makeElbow(kPipeClasses[k.a].radius, grid(kPipeClasses[k.a].bend), static_cast<float>(k.b));
+    case Part::Valve:
         return makeValve(kPipeClasses[k.a].radius, grid(kPipeClasses[k.a].valve), static_cast<ValveStyle>(k.b));
-    case Part::kPump: return makePump(kPipeClasses[k.a].radius);
-    case Part::kVessel: return makeVerticalVessel(grid(k.a), grid(k.b), static_cast<Roof>(k.c));
-    case Part::kDrum: return makeHorizontalVessel(grid(k.a), grid(k.b), k.c != 0);
-    case Part::kSphere: return makeSphereTank(grid(k.a));
-    case Part::kBeam: return makeIBeam(kBeams[k.a].depth, kBeams[k.a].width, cm(k.b));
-    case Part::kTube: return makeTube(static_cast<float>(k.a) * 0.001f, cm(k.b));
-    case Part::kBox: return makeBox({-cm(k.a) * 0.5f, 0.0f, -cm(k.c) * 0.5f}, {cm(k.a) * 0.5f, cm(k.b), cm(k.c) * 0.5f});
-    case Part::kGrating: return makeGrating(grid(k.a), grid(k.b));
-    case Part::kRailing: return makeRailing(grid(k.a));
-    case Part::kStair: return makeStairFlight(grid(k.a), grid(k.b), grid(k.c));
-    case Part::kLadder: return makeLadder(grid(k.a));
-    case Part::kPlatform: return makeRingPlatform(grid(k.a), grid(k.b));
+    case Part::Pump: return makePump(kPipeClasses[k.a].radius);
+    case Part::Vessel: return makeVerticalVessel(grid(k.a), grid(k.b), static_cast<Roof>(k.c));
+    case Part::Drum: return makeHorizontalVessel(grid(k.a), grid(k.b), k.c != 0);
+    case Part::Sphere: return makeSphereTank(grid(k.a));
+    case Part::Beam: return makeIBeam(kBeams[k.a].depth, kBeams[k.a].width, cm(k.b));
+    case Part::Tube: return makeTube(static_cast<float>(k.a) * 0.001f, cm(k.b));
+    case Part::Box: return makeBox({-cm(k.a) * 0.5f, 0.0f, -cm(k.c) * 0.5f}, {cm(k.a) * 0.5f, cm(k.b), cm(k.c) * 0.5f});
+    case Part::Grating: return makeGrating(grid(k.a), grid(k.b));
+    case Part::Railing: return makeRailing(grid(k.a));
+    case Part::Stair: return makeStairFlight(grid(k.a), grid(k.b), grid(k.c));
+    case Part::Ladder: return makeLadder(grid(k.a));
+    case Part::Platform: return makeRingPlatform(grid(k.a), grid(k.b));
     }
     return {};
 }

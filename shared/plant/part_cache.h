@@ -33,21 +33,21 @@ enum Beam : int { kColumnSection, kMainBeam, kSecondaryBeam, kLightSection };
 inline constexpr std::array<BeamProfile, 4> kBeams{{{0.36f, 0.3f}, {0.45f, 0.2f}, {0.3f, 0.15f}, {0.2f, 0.12f}}};
 
 enum class Part : uint8_t {
-    kSpool,     // a: pipe class, b: length (steps), c: flange bits
-    kElbow,     // a: pipe class, b: angle (degrees)
-    kValve,     // a: pipe class, b: style
-    kPump,      // a: pipe class
-    kVessel,    // a: radius (steps), b: height (steps), c: roof
-    kDrum,      // a: radius (steps), b: length (steps), c: exchanger channel
-    kSphere,    // a: radius (steps)
-    kBeam,      // a: profile, b: length (cm)
-    kTube,      // a: radius (mm), b: length (cm)
-    kBox,       // a, b, c: size x, y, z (cm); standing on y=0, centred in x and z
-    kGrating,   // a: width (steps), b: length (steps)
-    kRailing,   // a: length (steps)
-    kStair,     // a: rise, b: going, c: width (steps)
-    kLadder,    // a: height (steps)
-    kPlatform,  // a: inner radius, b: width (steps)
+    Spool,     // a: pipe class, b: length (steps), c: flange bits
+    Elbow,     // a: pipe class, b: angle (degrees)
+    Valve,     // a: pipe class, b: style
+    Pump,      // a: pipe class
+    Vessel,    // a: radius (steps), b: height (steps), c: roof
+    Drum,      // a: radius (steps), b: length (steps), c: exchanger channel
+    Sphere,    // a: radius (steps)
+    Beam,      // a: profile, b: length (cm)
+    Tube,      // a: radius (mm), b: length (cm)
+    Box,       // a, b, c: size x, y, z (cm); standing on y=0, centred in x and z
+    Grating,   // a: width (steps), b: length (steps)
+    Railing,   // a: length (steps)
+    Stair,     // a: rise, b: going, c: width (steps)
+    Ladder,    // a: height (steps)
+    Platform,  // a: inner radius, b: width (steps)
 };
 
 struct PartKey {

@@ -396,7 +396,7 @@ PartMesh makeValve(float pipe_radius, float length, ValveStyle style)
              line({stem, bonnet_top}, {stem, stem_top}, 2), {{stem, stem_top}, {0.0f, stem_top}}},
             16);
 
-    if (style == ValveStyle::kGate) {
+    if (style == ValveStyle::Gate) {
         // Hand wheel: rim, hub and three spokes.
         float wheel = std::max(0.12f, 1.1f * flangeRadius(r)), bar = 0.01f + 0.03f * r;
         float y = stem_top - 0.06f;
@@ -463,16 +463,16 @@ PartMesh makeVerticalVessel(float radius, float height, Roof roof)
     Strip shell = line({radius, 0.0f}, {radius, height}, piecesAlong(height, kVesselRingSpacing));
     std::vector<Strip> strips{{{0.0f, 0.0f}, {radius, 0.0f}}};
     switch (roof) {
-    case Roof::kDome:
+    case Roof::Dome:
         // The 2:1 head meets the shell tangentially, so it continues the same smooth strip.
         appendStrip(shell, ellipseArc({0.0f, height}, radius, radius * 0.5f, 0.0, kPi / 2, std::max(4, segments / 8)));
         strips.push_back(shell);
         break;
-    case Roof::kCone:
+    case Roof::Cone:
         strips.push_back(shell);
         strips.push_back(line({radius, height}, {0.0f, height + radius * 0.2f}, std::max(2, segments / 16)));
         break;
-    case Roof::kFlat:
+    case Roof::Flat:
         strips.push_back(shell);
         strips.push_back({{radius, height}, {0.0f, height}});
         break;

@@ -35,7 +35,7 @@ PartMesh makePipeSpool(float radius, float length, bool flange_start, bool flang
 // (bend_radius, 0, 0); a 90 degree elbow leaves at (bend_radius, 0, bend_radius) heading +X.
 PartMesh makeElbow(float radius, float bend_radius, float angle_degrees);
 
-enum class ValveStyle : uint8_t { kGate, kControl };
+enum class ValveStyle : uint8_t { Gate, Control };
 
 // Flanged valve: flow along +Z from z=0 to z=length; stem and hand wheel (gate) or diaphragm
 // actuator (control) up +Y.
@@ -47,7 +47,7 @@ inline constexpr glm::vec3 kPumpSuction{0.0f, 0.75f, 0.75f};
 inline constexpr glm::vec3 kPumpDischarge{0.0f, 1.5f, 0.0f};
 PartMesh makePump(float pipe_radius);
 
-enum class Roof : uint8_t { kFlat, kCone, kDome };
+enum class Roof : uint8_t { Flat, Cone, Dome };
 
 // Vertical vessel or tank around the Y axis standing on y=0: a flat bottom, a shell `height`
 // high, then the roof: kDome is a 2:1 elliptical head (radius/2 high), kCone rises radius/5.

@@ -138,7 +138,7 @@ void emitStraight(Unit& u, const PipeRun& run, Grid from, Grid dir, int length, 
     for (int i = 0; i < pieces; ++i) {
         int piece = length / pieces + (i < length % pieces ? 1 : 0);
         int flanges = ((i > 0 || flange_start) ? 1 : 0) | ((i + 1 < pieces || flange_end) ? 2 : 0);
-        u.add({Part::kSpool, run.pipe_class, piece, flanges}, orient(metres(p), glm::vec3(dir), up), run.colour);
+        u.add({Part::Spool, run.pipe_class, piece, flanges}, orient(metres(p), glm::vec3(dir), up), run.colour);
         p += dir * piece;
     }
 }
@@ -156,7 +156,7 @@ PipeRun finishRun(std::vector<Grid> points, int pipe_class, bool flange_start, b
     run.max_spool = rng.pick(std::array<int, 3>{16, 20, 24});
     if (rng.chance(0.7)) {
         run.valve = true;  // isolation valve near the equipment
-        run.valve_style = rng.chance(0.7) ? ValveStyle::kGate : ValveStyle::kControl;
+        run.valve_style = rng.chance(0.7) ? ValveStyle::Gate : ValveStyle::Control;
     }
     return run;
 }
@@ -211,7 +211,7 @@ void emitPipe(Unit& u, const PipeRun& run)
             int before = std::min(length - pipe.valve - 2, 2 + pipe.bend);
             emitStraight(u, run, from, dir, before, flange_a, true);
             glm::vec3 stem = dir.y != 0 ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
-            u.add({Part::kValve, run.pipe_class, static_cast<int>(run.valve_style)}, orient(metres(from + dir * before), glm::vec3(dir), stem),
+            u.add({Part::Valve, run.pipe_class, static_cast<int>(run.valve_style)}, orient(metres(from + dir * before), glm::vec3(dir), stem),
                   kValveColours[static_cast<size_t>(run.valve_style)]);
             emitStraight(u, run, from + dir * (before + pipe.valve), dir, length - before - pipe.valve, true, flange_b);
         } else {
@@ -220,7 +220,7 @@ void emitPipe(Unit& u, const PipeRun& run)
         if (i + 2 < n) {  // the elbow at b
             Grid next = axisOf(run.points[i + 2] - b);
             glm::vec3 din(dir), dout(next);
-            u.add({Part::kElbow, run.pipe_class, 90}, orient(metres(b - dir * pipe.bend), din, glm::cross(din, dout)), run.colour);
+            u.add({Part::Elbow, run.pipe_class, 90}, orient(metres(b - dir * pipe.bend), din, glm::cross(din, dout)), run.colour);
         }
     }
 }

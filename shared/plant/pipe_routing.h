@@ -80,7 +80,7 @@ struct PipeRun {
     int pipe_class = 1;
     bool flange_start = true, flange_end = true;
     bool valve = false;  // on the first straight long enough for one
-    ValveStyle valve_style = ValveStyle::kGate;
+    ValveStyle valve_style = ValveStyle::Gate;
     int max_spool = 24;
     glm::vec3 colour{0.6f};
 };

@@ -43,7 +43,7 @@ int addVesselRow(Unit& u, int bays, int pump_z, int row_z, std::vector<Nozzle>& 
     for (int k = 0; k < bays; ++k) {
         if (!u.rng.chance(0.65)) continue;
         int x = k * kBay + 12, radius = u.rng.pick(std::array<int, 4>{4, 6, 8, 10}), height = 4 * u.rng.range(3, 8);
-        int top = addVessel(u, {x, 0, row_z}, radius, height, Roof::kDome, kVesselWhite);
+        int top = addVessel(u, {x, 0, row_z}, radius, height, Roof::Dome, kVesselWhite);
         highest = std::max(highest, top);
         int pipe_class = u.rng.range(0, 2);
         nozzles.push_back({{x, top, row_z}, {0, 1, 0}, pipe_class});
@@ -72,7 +72,7 @@ void addTowerRow(Unit& u, int bays, int row_z, int clear_height, std::vector<Noz
         int x = k * kBay + 12;
         int radius = towers ? u.rng.pick(std::array<int, 4>{6, 8, 10, 12}) : u.rng.pick(std::array<int, 3>{12, 14, 16});
         int height = towers ? 16 * u.rng.range(5, 11) : 8 * u.rng.range(4, 7);
-        int top = addVessel(u, {x, 0, row_z}, radius, height, Roof::kDome, towers ? kVesselWhite * 0.95f : kTankWhite);
+        int top = addVessel(u, {x, 0, row_z}, radius, height, Roof::Dome, towers ? kVesselWhite * 0.95f : kTankWhite);
         addPlatformsAndLadders(u, {x, 0, row_z}, radius, height);
         int min_run = clear_height + 6;
         Nozzle overhead{{x, top, row_z}, {0, 1, 0}, u.rng.range(2, 3)};

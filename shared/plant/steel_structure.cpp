@@ -56,7 +56,7 @@ void buildFloor(Unit& u, const Structure& s, int floor)
         for (int i = 0; i < s.nx; ++i)
             for (int p = 0; p < 12; ++p) {
                 glm::vec3 corner(bx(i) + 3.0f * static_cast<float>(p / 6), y, bz(j) + static_cast<float>(p % 6 + 1));
-                u.add({Part::kGrating, 4, kBay / 2}, turned(corner, 1), kGratingGrey);
+                u.add({Part::Grating, 4, kBay / 2}, turned(corner, 1), kGratingGrey);
             }
     // Railings round the edge in 3 m sections, open where the stair arrives.
     for (int i = 0; i < 2 * s.nx; ++i) {
@@ -74,13 +74,13 @@ void buildFloor(Unit& u, const Structure& s, int floor)
 void buildStairTower(Unit& u, const Structure& s)
 {
     float ox = metres(s.x0), oz = metres(s.z0);
-    PartKey flight{Part::kStair, 10, 14, 4};  // 2.5 m rise over 3.5 m, 1 m wide
+    PartKey flight{Part::Stair, 10, 14, 4};  // 2.5 m rise over 3.5 m, 1 m wide
     for (int f = 0; f < s.floors; ++f) {
         float y = floorY(f);
         u.add(flight, turned({ox + 0.6f, y, oz - 1.75f}, 1), kSafetyYellow);
-        u.add({Part::kGrating, 5, 9}, at({ox + 4.1f, y + 2.5f, oz - 2.25f}), kGratingGrey);
+        u.add({Part::Grating, 5, 9}, at({ox + 4.1f, y + 2.5f, oz - 2.25f}), kGratingGrey);
         u.add(flight, turned({ox + 4.1f, y + 2.5f, oz - 0.7f}, 3), kSafetyYellow);
-        u.add({Part::kGrating, 5, 9}, at({ox - 0.65f, y + kFloorHeight, oz - 2.25f}), kGratingGrey);
+        u.add({Part::Grating, 5, 9}, at({ox - 0.65f, y + kFloorHeight, oz - 2.25f}), kGratingGrey);
     }
     float height = floorY(s.floors);
     for (glm::vec2 p : {glm::vec2(ox - 0.65f, oz - 2.25f), glm::vec2(ox + 5.35f, oz - 2.25f), glm::vec2(ox + 5.35f, oz - 0.25f)})

@@ -34,10 +34,10 @@ void addStorageTank(Unit& u, Grid c, int radius, bool front_row, int gap_side, s
 {
     glm::vec3 centre = metres(c);
     int height = 8 * u.rng.range(4, 9);
-    u.add({Part::kVessel, radius + 2, 1, static_cast<int>(Roof::kFlat)}, at(centre), kConcrete);
-    addVessel(u, c, radius, height, Roof::kCone, kTankWhite);
-    u.add({Part::kPlatform, radius, 3}, at(centre + glm::vec3(0, metres(height), 0)), kGratingGrey);
-    u.add({Part::kLadder, height}, at(centre + glm::vec3(0, 0, metres(radius) + 0.9f)), kSafetyYellow);
+    u.add({Part::Vessel, radius + 2, 1, static_cast<int>(Roof::Flat)}, at(centre), kConcrete);
+    addVessel(u, c, radius, height, Roof::Cone, kTankWhite);
+    u.add({Part::Platform, radius, 3}, at(centre + glm::vec3(0, metres(height), 0)), kGratingGrey);
+    u.add({Part::Ladder, height}, at(centre + glm::vec3(0, 0, metres(radius) + 0.9f)), kSafetyYellow);
     int pipe_class = u.rng.range(1, 3);
     if (!front_row) {
         Nozzle n{{c.x + gap_side * (radius - 1), 7, c.z}, {gap_side, 0, 0}, pipe_class, false};
@@ -80,7 +80,7 @@ void buildTankFarm(Unit& u)
         for (int i = 0; i < nx; ++i) {
             Grid c(pitch / 2 + i * pitch, 0, first_row + j * pitch);
             if (spheres) {  // outlet from the bottom, under the bracing and between the legs
-                u.add({Part::kSphere, radius}, at(metres(c)), kTankWhite);
+                u.add({Part::Sphere, radius}, at(metres(c)), kTankWhite);
                 nozzles.push_back({{c.x, steps(kSphereLegHeight) + 1, c.z}, {0, -1, 0}, rng.range(1, 2), false});
                 continue;
             }

@@ -34,28 +34,28 @@ glm::mat4 alongSegment(glm::vec3 a, glm::vec3 b)
 
 void addBox(Unit& u, glm::vec3 base, glm::vec3 size, glm::vec3 colour)
 {
-    u.add({Part::kBox, centimetres(size.x), centimetres(size.y), centimetres(size.z)}, at(base), colour);
+    u.add({Part::Box, centimetres(size.x), centimetres(size.y), centimetres(size.z)}, at(base), colour);
 }
 
 void addColumn(Unit& u, glm::vec3 base, float height, Beam profile, glm::vec3 colour)
 {
-    u.add({Part::kBeam, profile, centimetres(height)}, orient(base, {0, 1, 0}, {1, 0, 0}), colour);
+    u.add({Part::Beam, profile, centimetres(height)}, orient(base, {0, 1, 0}, {1, 0, 0}), colour);
 }
 
 void addBeam(Unit& u, glm::vec3 start, glm::vec3 dir, float length, float top, Beam profile, glm::vec3 colour)
 {
     glm::vec3 origin(start.x, top - kBeams[profile].depth * 0.5f, start.z);
-    u.add({Part::kBeam, profile, centimetres(length)}, orient(origin, dir, {0, 1, 0}), colour);
+    u.add({Part::Beam, profile, centimetres(length)}, orient(origin, dir, {0, 1, 0}), colour);
 }
 
 void addBrace(Unit& u, glm::vec3 a, glm::vec3 b, glm::vec3 colour)
 {
-    u.add({Part::kTube, 80, centimetres(glm::length(b - a))}, alongSegment(a, b), colour);
+    u.add({Part::Tube, 80, centimetres(glm::length(b - a))}, alongSegment(a, b), colour);
 }
 
 void addRailing(Unit& u, glm::vec3 start, int length, bool along_z)
 {
-    u.add({Part::kRailing, length}, turned(start, along_z ? 3 : 0), kSafetyYellow);
+    u.add({Part::Railing, length}, turned(start, along_z ? 3 : 0), kSafetyYellow);
 }
 
 void addPad(Unit& u)
@@ -73,8 +73,8 @@ int insideShell(int centre_z, float radius, float offset, int side)
 
 int addVessel(Unit& u, Grid base, int radius, int height, Roof roof, glm::vec3 colour)
 {
-    u.add({Part::kVessel, radius, height, static_cast<int>(roof)}, at(metres(base)), colour);
-    return base.y + height + (roof == Roof::kDome ? radius / 2 : 0);
+    u.add({Part::Vessel, radius, height, static_cast<int>(roof)}, at(metres(base)), colour);
+    return base.y + height + (roof == Roof::Dome ? radius / 2 : 0);
 }
 
 void addPlatformsAndLadders(Unit& u, Grid centre, int radius, int height)
@@ -85,21 +85,21 @@ void addPlatformsAndLadders(Unit& u, Grid centre, int radius, int height)
     int below = 0;
     glm::vec3 ladder(metres(centre.x), 0.0f, metres(centre.z + radius) + 1.15f);
     for (int y : landings) {
-        u.add({Part::kPlatform, radius, 4}, at({metres(centre.x), metres(y), metres(centre.z)}), kGratingGrey);
+        u.add({Part::Platform, radius, 4}, at({metres(centre.x), metres(y), metres(centre.z)}), kGratingGrey);
         ladder.y = metres(below);
-        u.add({Part::kLadder, y - below}, at(ladder), kSafetyYellow);
+        u.add({Part::Ladder, y - below}, at(ladder), kSafetyYellow);
         below = y;
     }
 }
 
 void addPump(Unit& u, Grid base, int pipe_class)
 {
-    u.add({Part::kPump, pipe_class}, at(metres(base)), kPumpBlue);
+    u.add({Part::Pump, pipe_class}, at(metres(base)), kPumpBlue);
 }
 
 int addDrum(Unit& u, Grid base, int radius, int length, bool exchanger)
 {
-    u.add({Part::kDrum, radius, length, exchanger ? 1 : 0}, turned(metres(base), 1), exchanger ? kSteelColours[2] * 1.2f : kVesselWhite);
+    u.add({Part::Drum, radius, length, exchanger ? 1 : 0}, turned(metres(base), 1), exchanger ? kSteelColours[2] * 1.2f : kVesselWhite);
     return base.y + 2 * radius + steps(kSaddleHeight);
 }
 

@@ -27,6 +27,14 @@ uint64_t parseCount(std::string_view text, std::string_view what)
     return static_cast<uint64_t>(std::llround(value * scale));
 }
 
+uint64_t parseTriangleBudget(std::string_view text, std::string_view what)
+{
+    if (text == "full") return UINT64_MAX;
+    uint64_t n = parseCount(text, what);
+    if (n == 0) failInput("{}: expected a positive triangle count or 'full', got '{}'", what, text);
+    return n;
+}
+
 uint64_t parseBytes(std::string_view text, std::string_view what)
 {
     std::string_view digits = text;

@@ -1,4 +1,4 @@
-#include "cache/cached_scene.h"
+#include "source/cached_scene.h"
 
 #include <chrono>
 #include <cstdlib>
@@ -8,7 +8,8 @@
 #include <spdlog/spdlog.h>
 
 #include "cache/scene_cache.h"
-#include "loaders/scene_source.h"
+#include "source/scene_input_hash.h"
+#include "source/scene_source.h"
 #include "lod/far_field.h"
 #include "lod/prepare_lod.h"
 #include "util/error.h"
@@ -52,7 +53,7 @@ void preprocessScene(Scene& scene, uint32_t threads)
 
 namespace {
 
-Scene loadAndPreprocess(const std::string& spec, uint32_t threads)
+Scene loadAndPreprocess(const SceneSpec& spec, uint32_t threads)
 {
     Scene scene = loadScene(spec);
     preprocessScene(scene, threads);
@@ -61,21 +62,20 @@ Scene loadAndPreprocess(const std::string& spec, uint32_t threads)
 
 }  // namespace
 
-PreparedScene prepareScene(const std::string& spec, const SceneCachePolicy& policy)
+PreparedScene prepareScene(const SceneSpec& spec, const SceneCachePolicy& policy)
 {
     PreparedScene out;
-    SceneSpec what = parseSceneSpec(spec);
-    auto start = std::chrono::steady_clock::now();
-    if (what.format == SceneFormat::cache) {
-        SceneCacheRead read = policy.map_geometry ? mapSceneCache(what.file) : readSceneCache(what.file);
+    auto start = SteadyClock::now();
+    if (spec.format == SceneFormat::Cache) {
+        SceneCacheRead read = policy.map_geometry ? mapSceneCache(spec.file) : readSceneCache(spec.file);
         if (!read.ok()) throw InputError(read.error);
         out.scene = std::move(read.scene);
         out.mapped = std::move(read.mapped);
-        out.origin = SceneOrigin::cache_named;
-        out.cache = what.file;
+        out.origin = SceneOrigin::CacheNamed;
+        out.cache = spec.file;
         out.note = read.info.source;
         const SceneCacheInfo& info = read.info;
-        spdlog::info("using cache {} (built from {}) in {:.2f} s", what.file.string(), info.source, secondsSince(start));
+        spdlog::info("using cache {} (built from {}) in {:.2f} s", spec.file.string(), info.source, secondsSince(start));
         return out;
     }
     if (!policy.enabled) {
@@ -97,13 +97,13 @@ PreparedScene prepareScene(const std::string& spec, const SceneCachePolicy& poli
     if (read.ok()) {
         out.scene = std::move(read.scene);
         out.mapped = std::move(read.mapped);
-        out.scene.name = spec;  // the cache may have been built from a copy elsewhere
-        out.origin = SceneOrigin::cache_used;
+        out.scene.name = spec.text;  // the cache may have been built from a copy elsewhere
+        out.origin = SceneOrigin::CacheUsed;
         out.cache = path;
         spdlog::info("using cache {} in {:.2f} s", path.string(), secondsSince(start));
         return out;
     }
-    if (read.status != SceneCacheStatus::missing) {
+    if (read.status != SceneCacheStatus::Missing) {
         out.note = read.error;
         spdlog::warn("{}; rebuilding it", read.error);
     }
@@ -112,19 +112,19 @@ PreparedScene prepareScene(const std::string& spec, const SceneCachePolicy& poli
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
     if (!std::filesystem::is_directory(dir)) {
-        out.origin = SceneOrigin::preprocessed;
+        out.origin = SceneOrigin::Preprocessed;
         out.note = fmt::format("cache directory {}: cannot create it{}", dir.string(), ec ? " (" + ec.message() + ")" : "");
         spdlog::warn("{}; continuing without a cache", out.note);
         return out;
     }
     try {
-        auto write_start = std::chrono::steady_clock::now();
-        uint64_t bytes = writeSceneCache(path, out.scene, spec, hash);
-        out.origin = read.status == SceneCacheStatus::missing ? SceneOrigin::cache_built : SceneOrigin::cache_rebuilt;
+        auto write_start = SteadyClock::now();
+        uint64_t bytes = writeSceneCache(path, out.scene, spec.text, hash);
+        out.origin = read.status == SceneCacheStatus::Missing ? SceneOrigin::CacheBuilt : SceneOrigin::CacheRebuilt;
         out.cache = path;
         spdlog::info("wrote cache {} ({:.1f} MiB) in {:.2f} s", path.string(), double(bytes) / (1 << 20), secondsSince(write_start));
     } catch (const InputError& e) {
-        out.origin = SceneOrigin::preprocessed;
+        out.origin = SceneOrigin::Preprocessed;
         out.note = e.what();
         spdlog::warn("{}; continuing without a cache", e.what());
     }
@@ -135,11 +135,11 @@ std::string describeOrigin(const PreparedScene& prepared)
 {
     std::string path = prepared.cache.string();
     switch (prepared.origin) {
-    case SceneOrigin::cache_named: return fmt::format("{} (named as the scene; built from {})", path, prepared.note);
-    case SceneOrigin::cache_used: return fmt::format("{} (reused)", path);
-    case SceneOrigin::cache_built: return fmt::format("{} (built now)", path);
-    case SceneOrigin::cache_rebuilt: return fmt::format("{} (rebuilt: {})", path, prepared.note);
-    case SceneOrigin::preprocessed: return fmt::format("none ({})", prepared.note.empty() ? "not cached" : prepared.note);
+    case SceneOrigin::CacheNamed: return fmt::format("{} (named as the scene; built from {})", path, prepared.note);
+    case SceneOrigin::CacheUsed: return fmt::format("{} (reused)", path);
+    case SceneOrigin::CacheBuilt: return fmt::format("{} (built now)", path);
+    case SceneOrigin::CacheRebuilt: return fmt::format("{} (rebuilt: {})", path, prepared.note);
+    case SceneOrigin::Preprocessed: return fmt::format("none ({})", prepared.note.empty() ? "not cached" : prepared.note);
     }
     return "?";
 }

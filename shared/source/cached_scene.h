@@ -5,7 +5,7 @@
 // A command that loads a scene asks prepareScene for it. A cache named as the scene is loaded
 // as it is (a damaged one is an InputError). Otherwise the scene is preprocessed once per
 // input: its cache lives in the cache directory under the input's content hash
-// (sceneInputHash) and is
+// (source/scene_input_hash.h) and is
 //   valid        loaded ("using cache ...")
 //   missing      built: loaded from the source, preprocessed (LOD), written
 //   damaged, stale or of another format version
@@ -19,6 +19,7 @@
 
 #include "cache/scene_cache.h"
 #include "scene/scene.h"
+#include "source/scene_spec.h"
 
 namespace tessera {
 
@@ -31,17 +32,17 @@ struct SceneCachePolicy {
 };
 
 enum class SceneOrigin {
-    preprocessed,  // loaded and preprocessed in memory, no cache involved
-    cache_named,   // the scene named was a cache
-    cache_used,    // a valid cache of the input was found
-    cache_built,   // no cache was found; one was written
-    cache_rebuilt, // the cache was damaged or stale; it was written anew
+    Preprocessed,  // loaded and preprocessed in memory, no cache involved
+    CacheNamed,    // the scene named was a cache
+    CacheUsed,     // a valid cache of the input was found
+    CacheBuilt,    // no cache was found; one was written
+    CacheRebuilt,  // the cache was damaged or stale; it was written anew
 };
 
 struct PreparedScene {
     Scene scene;                    // less its geometry and LOD arrays when `mapped` holds them
     std::optional<MappedGeometry> mapped;
-    SceneOrigin origin = SceneOrigin::preprocessed;
+    SceneOrigin origin = SceneOrigin::Preprocessed;
     std::filesystem::path cache;  // the cache read or written; empty if none
     std::string note;             // why no cache was written, why one was rebuilt, or what a
                                   // cache named as the scene was built from
@@ -62,8 +63,8 @@ std::filesystem::path sceneCachePath(const std::filesystem::path& dir, uint64_t 
 void preprocessScene(Scene& scene, uint32_t threads);
 
 // The scene `spec` names, preprocessed, from or into the cache as `policy` says. Throws
-// InputError for a bad spec, a bad source file or a damaged cache named as the scene.
-PreparedScene prepareScene(const std::string& spec, const SceneCachePolicy& policy);
+// InputError for a bad source file or a damaged cache named as the scene.
+PreparedScene prepareScene(const SceneSpec& spec, const SceneCachePolicy& policy);
 
 // One line for `tessera info`: "cache /path (reused)", "none (--no-cache)", ...
 std::string describeOrigin(const PreparedScene& prepared);

@@ -1,4 +1,4 @@
-#include "wall/region_outlines.h"
+#include "region_outlines.h"
 
 #include <array>
 #include <cstring>

@@ -1,19 +1,19 @@
-#include "loaders/scene_source.h"
+#include "source/scene_spec.h"
 
 #include <algorithm>
 #include <cctype>
-#include <filesystem>
+#include <system_error>
 
 #include "cache/scene_cache.h"
-#include "loaders/gltf_loader.h"
-#include "loaders/ply_loader.h"
 #include "scene/ground.h"
 #include "util/error.h"
 #include "util/parse.h"
 
 namespace tessera {
 
-static PlantParams parsePlantSpec(const std::string& spec)
+namespace {
+
+PlantParams parsePlantSpec(const std::string& spec)
 {
     PlantParams params;
     std::string_view rest = std::string_view(spec).substr(5);  // after "plant"
@@ -30,7 +30,7 @@ static PlantParams parsePlantSpec(const std::string& spec)
     return params;
 }
 
-static float parseGroundSpec(const std::string& spec)
+float parseGroundSpec(const std::string& spec)
 {
     std::string_view rest = std::string_view(spec).substr(6);  // after "ground"
     if (rest.empty()) return 200.0f;
@@ -41,16 +41,20 @@ static float parseGroundSpec(const std::string& spec)
     return float(size);
 }
 
-SceneSpec parseSceneSpec(const std::string& spec)
+}  // namespace
+
+SceneSpec parseSceneSpec(std::string_view text)
 {
     SceneSpec out;
+    out.text = std::string(text);
+    const std::string& spec = out.text;
     if (spec == "ground" || spec.starts_with("ground:")) {
-        out.format = SceneFormat::ground;
+        out.format = SceneFormat::Ground;
         out.ground_size = parseGroundSpec(spec);
         return out;
     }
     if (spec == "plant" || spec.starts_with("plant:")) {
-        out.format = SceneFormat::plant;
+        out.format = SceneFormat::Plant;
         out.plant = parsePlantSpec(spec);
         return out;
     }
@@ -60,32 +64,11 @@ SceneSpec parseSceneSpec(const std::string& spec)
     std::error_code ec;
     if (!std::filesystem::is_regular_file(out.file, ec))
         failInput("{}: no such file (scenes are plant, plant:SIZE[:SEED], ground[:SIZE], or a .gltf, .glb, .ply or .tcache file)", spec);
-    if (ext == kSceneCacheExtension || isSceneCacheFile(out.file)) out.format = SceneFormat::cache;
-    else if (ext == ".gltf" || ext == ".glb") out.format = SceneFormat::gltf;
-    else if (ext == ".ply") out.format = SceneFormat::ply;
+    if (ext == kSceneCacheExtension || isSceneCacheFile(out.file)) out.format = SceneFormat::Cache;
+    else if (ext == ".gltf" || ext == ".glb") out.format = SceneFormat::Gltf;
+    else if (ext == ".ply") out.format = SceneFormat::Ply;
     else failInput("{}: unknown scene format '{}' (expected .gltf, .glb, .ply or .tcache)", spec, ext);
     return out;
-}
-
-Scene loadScene(const std::string& spec)
-{
-    SceneSpec what = parseSceneSpec(spec);
-    switch (what.format) {
-    case SceneFormat::plant: {
-        Scene scene = generatePlant(what.plant);
-        scene.name = spec;
-        return scene;
-    }
-    case SceneFormat::ground: {
-        Scene scene = makeGround(what.ground_size);
-        scene.name = spec;
-        return scene;
-    }
-    case SceneFormat::gltf: return loadGltf(what.file);
-    case SceneFormat::ply: return loadPly(what.file);
-    case SceneFormat::cache: return loadSceneCache(what.file);
-    }
-    failInput("{}: unknown scene format", spec);
 }
 
 }  // namespace tessera

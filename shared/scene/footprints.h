@@ -1,9 +1,10 @@
 #pragma once
 // Object footprints: where each object's bounding box lands on the full screen, and how many
-// triangles it brings (T_i of the dissertation's Algorithm 2). The input every balancing step
-// works on; each worker computes the same list from the same camera, so all agree.
+// triangles it brings (T_i of the dissertation's Algorithm 2). What LOD selection measures
+// objects by and the input every balancing step works on; everyone computes the same list
+// from the same camera, so all agree.
 //
-// Pixel-coverage convention, used by every part of the balancer: a footprint covers pixel
+// Pixel-coverage convention, used by LOD selection and every part of the balancer: a footprint covers pixel
 // columns [floor(x0), max(floor(x0) + 1, ceil(x1))) and pixel rows likewise, intersected with
 // the region considered. So a footprint is never narrower than one pixel (a zero-width box
 // still holds triangles that must land somewhere), and one that ends exactly on a pixel edge
@@ -17,7 +18,6 @@
 
 #include <glm/glm.hpp>
 
-#include "balance/gpu_tree.h"
 #include "scene/scene.h"
 #include "scene/screen_rect.h"
 #include "util/thread_pool.h"
@@ -41,8 +41,6 @@ struct PixelSpan {
 
 // The pixels of [lo, hi) that the continuous interval [a0, a1] covers, by the convention above.
 inline PixelSpan coveredSpan(float a0, float a1, uint32_t lo, uint32_t hi);
-// The same for a footprint along `axis`, within the region's extent on that axis.
-inline PixelSpan coveredSpan(const ObjectFootprint& footprint, SplitAxis axis, const PixelRect& region);
 // Whether the footprint covers at least one pixel of `region` (both axes).
 inline bool overlaps(const ObjectFootprint& footprint, const PixelRect& region);
 // Sum of the triangles of the footprints overlapping `region`: the balancer's estimate of a
@@ -123,15 +121,10 @@ inline PixelSpan coveredSpan(float a0, float a1, uint32_t lo, uint32_t hi)
     return {uint32_t(b), uint32_t(e)};
 }
 
-inline PixelSpan coveredSpan(const ObjectFootprint& f, SplitAxis axis, const PixelRect& region)
-{
-    return axis == SplitAxis::Columns ? coveredSpan(f.x0, f.x1, region.x, region.x + region.width)
-                                      : coveredSpan(f.y0, f.y1, region.y, region.y + region.height);
-}
-
 inline bool overlaps(const ObjectFootprint& f, const PixelRect& region)
 {
-    return !coveredSpan(f, SplitAxis::Columns, region).empty() && !coveredSpan(f, SplitAxis::Rows, region).empty();
+    return !coveredSpan(f.x0, f.x1, region.x, region.x + region.width).empty() &&
+           !coveredSpan(f.y0, f.y1, region.y, region.y + region.height).empty();
 }
 
 }  // namespace tessera

@@ -1,4 +1,4 @@
-#include "balance/footprints.h"
+#include "scene/footprints.h"
 
 #include <algorithm>
 #include <cassert>
