@@ -1,5 +1,5 @@
 #version 450
-// Mesh reformation (docs/method.md 4): one thread per triangle of a draw chunk. Each index of
+// Mesh reformation (docs/algorithms.md 4): one thread per triangle of a draw chunk. Each index of
 // the selected prefix follows the collapse chain until it lies below the object's vNum
 // (`while (i >= vNum) i = collapse_to[i]`), then becomes the pool position of that vertex,
 // so the draw reads vertices straight from the pages they were streamed into.

@@ -1054,7 +1054,7 @@ TEST(Balancer, BisectAndStripsOnTwoObjects)
     EXPECT_EQ(strips.regionOf(0, uniform_load, {}).width, 100u);
 }
 
-TEST(Balancer, StatsReportTimeAndTriangles)
+TEST(Balancer, StatsReportTheRegionsTriangles)
 {
     ThreadPool pool(1);
     WallLayout wall{1, 2, 100, 100};
@@ -1062,7 +1062,6 @@ TEST(Balancer, StatsReportTimeAndTriangles)
     Balancer balancer = balancerFor(wall, {BalanceMode::Even, 2048, 0.5}, pool);
     EXPECT_EQ(balancer.regionOf(0, fp, {}), wall.tile(0));
     EXPECT_EQ(balancer.lastStats().triangles, 16u);
-    EXPECT_GE(balancer.lastStats().ms, 0.0);
     balancer.regionOf(1, fp, {});
     EXPECT_EQ(balancer.lastStats().triangles, 18u);
 }

@@ -1034,7 +1034,7 @@ TEST(GltfCharacterRealTest, AssimpConvertedWusonLoadsAndAnimates)
 TEST(GltfCharacterRealTest, AssimpSimpleSkinSample)
 {
     fs::path path = kSamples / "glTF2/simple_skin/simple_skin.gltf";
-    if (!fs::is_directory(kSamples / "glTF2")) GTEST_SKIP() << "assimp-testmodels is not installed";
+    ASSERT_TRUE(fs::is_directory(kSamples / "glTF2")) << "assimp-testmodels is not installed (launch/setup installs it)";
     Character c = loadGltfCharacter(path);
     EXPECT_EQ(c.joints.size(), 2u);
     EXPECT_EQ(c.indices.size() / 3, 8u);

@@ -971,7 +971,7 @@ class GltfSampleTest : public ::testing::Test {
 protected:
     void SetUp() override
     {
-        if (!fs::is_directory(kSamples / "glTF2")) GTEST_SKIP() << "assimp-testmodels is not installed";
+        ASSERT_TRUE(fs::is_directory(kSamples / "glTF2")) << "assimp-testmodels is not installed (launch/setup installs it)";
         spdlog::set_level(spdlog::level::err);
     }
     void TearDown() override { spdlog::set_level(spdlog::level::info); }

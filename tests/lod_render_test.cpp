@@ -138,7 +138,8 @@ TEST(LodRender, AFrameThatDoesNotFitTheBudgetIsRefusedWithAClearError)
     }
     renderer.setScene(heavy.view());
     selectLod(heavy.view(), camera, kWidth, kHeight, kFullDetail, pool, lod);
-    if (renderer.fits(lod, kWidth, kHeight, {0, 0, kWidth, kHeight})) GTEST_SKIP() << "the scene fits; nothing to refuse";
+    // The premise, fixed by the scene and the budget: seven copies at full detail outgrow the pool.
+    ASSERT_FALSE(renderer.fits(lod, kWidth, kHeight, {0, 0, kWidth, kHeight}));
     EXPECT_THROW(renderer.render(camera, kWidth, kHeight, {0, 0, kWidth, kHeight}, &lod), InputError);
     EXPECT_LE(renderer.allocatedBytes(), budget);
 }

@@ -467,7 +467,7 @@ TEST(PrepareLod, EveryPrefixOfThePlantsMeshesIsValid)
 
 TEST(PrepareLod, EveryPrefixOfTheEngineIsValidAndErrorGrows)
 {
-    if (!std::filesystem::exists(kEngine)) GTEST_SKIP() << kEngine << " missing (assimp-testmodels)";
+    ASSERT_TRUE(std::filesystem::exists(kEngine)) << kEngine << " missing (assimp-testmodels; launch/setup installs it)";
     Scene scene = loadScene(kEngine);
     prepareLod(scene, 0);
     validateLod(scene.view(), scene.name);

@@ -189,6 +189,8 @@ TEST_F(PlantTest, WorldBoundsContainTransformedVertices)
     }
 }
 
+// The dissertation's plants mix many parts of a few hundred triangles with a few of tens of
+// thousands: LOD selection and the balancer are only exercised when both ends are there.
 TEST_F(PlantTest, PartSizesSpanHundredsToTensOfThousandsOfTriangles)
 {
     uint32_t smallest = UINT32_MAX, largest = 0;
@@ -203,6 +205,8 @@ TEST_F(PlantTest, PartSizesSpanHundredsToTensOfThousandsOfTriangles)
     EXPECT_GE(hundreds, 20);  // most parts are of the few-hundred kind
 }
 
+// Instancing: selection, culling and balancing work per object, so it is the object count
+// (thousands, each of a shared mesh) that they scale with, and no mesh is stored unused.
 TEST_F(PlantTest, HasThousandsOfObjectsSharingFewMeshes)
 {
     const Scene& s = scene();
@@ -214,6 +218,8 @@ TEST_F(PlantTest, HasThousandsOfObjectsSharingFewMeshes)
     EXPECT_TRUE(std::all_of(uses.begin(), uses.end(), [](int n) { return n > 0; }));  // no orphan meshes
 }
 
+// The default camera, the walkthrough and a crowd's ground are placed from the bounds: the
+// site stands on y = 0 and its structures rise tens of metres, not hundreds.
 TEST_F(PlantTest, StandsOnTheGround)
 {
     Aabb b = scene().bounds();
@@ -223,6 +229,8 @@ TEST_F(PlantTest, StandsOnTheGround)
     EXPECT_LT(b.max.y, 80.0f);
 }
 
+// Pictures are read by their colours (which object is which, where a region's border runs):
+// every object is opaque and neighbours differ.
 TEST_F(PlantTest, ColoursVaryByKindAndObject)
 {
     std::set<uint32_t> colours;
@@ -233,6 +241,8 @@ TEST_F(PlantTest, ColoursVaryByKindAndObject)
     EXPECT_GT(colours.size(), 100u);
 }
 
+// Mesh sharing is what lets a 100M-triangle plant fit in memory, in the cache and in the
+// scene segment: stored triangles and bytes stay a fraction of what the scene shows.
 TEST(PlantScale, MeshSharingKeepsLargeScenesSmall)
 {
     Scene s = generatePlant({5'000'000, 11});
@@ -242,6 +252,7 @@ TEST(PlantScale, MeshSharingKeepsLargeScenesSmall)
     EXPECT_LT(stats.memory_bytes * 5, stats.flat_memory_bytes);
 }
 
+// The default camera and the walkthrough frame a square site around the origin.
 TEST(PlantLayout, SiteIsRoughlySquareAndCentred)
 {
     Scene s = generatePlant({5'000'000, 4});

@@ -392,7 +392,7 @@ class PlySampleTest : public ::testing::Test {
 protected:
     void SetUp() override
     {
-        if (!fs::is_directory(kSamples)) GTEST_SKIP() << "assimp-testmodels is not installed";
+        ASSERT_TRUE(fs::is_directory(kSamples)) << "assimp-testmodels is not installed (launch/setup installs it)";
         spdlog::set_level(spdlog::level::err);
     }
     void TearDown() override { spdlog::set_level(spdlog::level::info); }

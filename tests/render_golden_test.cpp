@@ -1,6 +1,7 @@
-// Renders small scenes and compares them with reference images in tests/data.
-// A real GPU rasterises slightly differently from lavapipe, so the comparison has a
-// tolerance; TESSERA_UPDATE_GOLDEN=1 rewrites the references (review them before committing).
+// Renders small scenes and compares them with reference images in tests/data, made on
+// lavapipe. On lavapipe the render must equal its reference bit for bit; a real GPU
+// rasterises slightly differently, so there the comparison has a tolerance.
+// TESSERA_UPDATE_GOLDEN=1 rewrites the references (review them before committing).
 #include <cstdlib>
 #include <filesystem>
 
@@ -28,9 +29,15 @@ void expectMatchesGolden(const Scene& scene, const Camera& camera, uint32_t widt
     ImageRgba8 reference = readPng(golden);
     ASSERT_EQ(reference.width, width);
     ASSERT_EQ(reference.height, height);
-    ImageDifference diff = compareImages(image, reference, 24);
-    EXPECT_LT(diff.mean_abs_delta, 1.0) << name;
-    EXPECT_LT(double(diff.differing_pixels), 0.01 * width * height) << name;
+    if (renderer.deviceName().find("llvmpipe") != std::string::npos) {
+        EXPECT_TRUE(image.pixels == reference.pixels)
+            << name << ": lavapipe renders its own reference bit for bit; " << compareImages(image, reference, 0).differing_pixels
+            << " pixels differ";
+    } else {
+        ImageDifference diff = compareImages(image, reference, 24);
+        EXPECT_LT(diff.mean_abs_delta, 1.0) << name;
+        EXPECT_LT(double(diff.differing_pixels), 0.01 * width * height) << name;
+    }
     if (::testing::Test::HasFailure()) {
         auto failed = std::filesystem::temp_directory_path() / ("failed-" + name);
         writePng(failed, image);

@@ -194,8 +194,8 @@ TEST_F(RegionRender, CullingDropsObjectsOutsideTheRegion)
 TEST_F(RegionRender, RegionOutsideTheScreenIsAnInputError)
 {
     Camera camera = defaultCamera(scene_->bounds(), 1.0f);
-    EXPECT_THROW(renderer_->render(camera, 64, 64, {60, 0, 8, 8}), InputError);
-    EXPECT_THROW(renderer_->render(camera, 64, 64, {0, 0, 0, 8}), InputError);
+    EXPECT_THROW(renderer_->render(camera, 64, 64, {60, 0, 8, 8}), std::invalid_argument);
+    EXPECT_THROW(renderer_->render(camera, 64, 64, {0, 0, 0, 8}), std::invalid_argument);
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
 #pragma once
-// A worker's device-side geometry under its memory budget (docs/method.md 5): the page pool
+// A worker's device-side geometry under its memory budget (docs/algorithms.md 5): the page pool
 // that GeometryResidency manages, the page table the reformation shader reads, and the
 // frame's draw records (a DrawJob per drawn object, a DrawChunk and an indirect draw per page
 // of its selected triangles). Everything is allocated once, when the budget is split; a frame

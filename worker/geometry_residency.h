@@ -1,5 +1,5 @@
 #pragma once
-// What of the scene's geometry one worker's device holds (docs/method.md 5): for each mesh a
+// What of the scene's geometry one worker's device holds (docs/algorithms.md 5): for each mesh a
 // prefix of its vertices, of its collapse_to entries and of its triangles — the LOD-selected
 // portion its region needs — kept in whole pages of one fixed pool, so that the resident set
 // can grow and shrink every frame without fragmenting and without exceeding the pool.

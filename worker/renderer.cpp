@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <stdexcept>
 #include <vector>
 
 #include <fmt/format.h>
@@ -130,7 +131,7 @@ struct Renderer::Impl {
     // geometry: made when the block size changes (which drops what was resident).
     void ensureTargets(const Canvas& canvas)
     {
-        if (!has_scene) failInput("render: no scene set");
+        if (!has_scene) throw std::logic_error("render: no scene set");
         uint32_t width = canvas.block_width, height = canvas.block_height;
         const uint32_t blocks = canvas.columns * canvas.rows;  // the draw records are sized for them
         if (color.extent.width == width && color.extent.height == height && blocks == canvas_blocks) return;
@@ -151,7 +152,7 @@ struct Renderer::Impl {
             failInput("device memory budget {:.1f} MiB: the {}x{} canvas-block render targets alone take {:.1f} MiB",
                       double(budget) / double(1 << 20), width, height, double(targets) / double(1 << 20));
         }
-        if (scene.crowd_objects > 0 && crowd.pose_first.empty()) failInput("render: a crowd without its characters (setCrowd)");
+        if (scene.crowd_objects > 0 && crowd.pose_first.empty()) throw std::logic_error("render: a crowd without its characters (setCrowd)");
         createDeviceGeometry(geometry, device, scene, budget - targets, triangle_budget, blocks,
                              scene.crowd_objects > 0 ? &crowd.assets : nullptr);
     }
@@ -389,10 +390,11 @@ struct Renderer::Impl {
     {
         auto start = Clock::now();
         stats.begin_ns = steadyNs();
-        if (!has_scene) failInput("render: no scene set");
+        // The caller's mistakes, not the user's: the wall and the render service check what they pass.
+        if (!has_scene) throw std::logic_error("render: no scene set");
         if (region.empty() || region.right() > canvas.width || region.bottom() > canvas.height)
-            failInput("render: region {}x{}+{}+{} does not lie inside the {}x{} screen", region.width, region.height, region.x,
-                      region.y, canvas.width, canvas.height);
+            throw std::invalid_argument(fmt::format("render: region {}x{}+{}+{} does not lie inside the {}x{} screen", region.width,
+                                                    region.height, region.x, region.y, canvas.width, canvas.height));
         ensureTargets(canvas);
         const LodSelection& selection = lod ? *lod : fullDetail(camera, canvas);
 

@@ -1,5 +1,5 @@
 #pragma once
-// The screen-partitioning load balancer (dissertation ch. 3.1, docs/method.md 1): each worker
+// The screen-partitioning load balancer (dissertation ch. 3.1, docs/algorithms.md 1): each worker
 // finds its own render region by walking its root-to-leaf path of the GPU tree, one split
 // per inner node, from the same inputs as every other worker, so that the K regions tile the
 // screen exactly without any worker waiting for another.

@@ -1,6 +1,6 @@
 #pragma once
 // The single-step screen partitioning of the dissertation's Algorithm 2 (ch. 3.1.2, fig. 3.2),
-// as decoded in docs/method.md 1: cut a region into stripNum strips along one axis, add each
+// as decoded in docs/algorithms.md 1: cut a region into stripNum strips along one axis, add each
 // object's T to the Start array at the first strip it overlaps and to the End array at the
 // last, and put the line after the strip i that minimises
 //     Diff_i = |L_i / R_i - balRatio|,  L_i = S[0] + ... + S[i],  R_i = E[i+1] + ... + E[last]

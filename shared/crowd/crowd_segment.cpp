@@ -33,6 +33,7 @@ struct CrowdHeader {
     CrowdSpec spec;
     Range characters, animations, skin, poses;
 };
+static_assert(std::is_standard_layout_v<CrowdHeader> && std::is_trivially_copyable_v<CrowdHeader>);
 
 
 struct Layout {

@@ -1,5 +1,5 @@
 #pragma once
-// The far field (hierarchical LOD, docs/method.md 4): proxies for the inner nodes of a scene's
+// The far field (hierarchical LOD, docs/algorithms.md 4): proxies for the inner nodes of a scene's
 // object hierarchy, so that a distant part of the site keeps its mass on screen in a few
 // triangles instead of vanishing object by object.
 

@@ -1,5 +1,5 @@
 #pragma once
-// LOD selection (docs/method.md 4 [design]): share a triangle budget N among the objects in
+// LOD selection (docs/algorithms.md 4 [design]): share a triangle budget N among the objects in
 // the full-screen view frustum so that the largest error on screen is as small as it can be,
 // giving each object a vertex count vNum (and with it a triangle count tNum, a prefix of its
 // mesh).

@@ -1,5 +1,5 @@
 #pragma once
-// LOD preprocessing of a whole scene (docs/method.md 4), and the check of its result that every
+// LOD preprocessing of a whole scene (docs/algorithms.md 4), and the check of its result that every
 // loaded cache goes through.
 
 #include <cstdint>

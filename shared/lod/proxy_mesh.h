@@ -1,5 +1,5 @@
 #pragma once
-// One far-field proxy (docs/method.md 4): a merged, simplified stand-in for the objects below a
+// One far-field proxy (docs/algorithms.md 4): a merged, simplified stand-in for the objects below a
 // hierarchy node, drawn instead of them once the node is small on screen.
 //
 // The parts (the node's objects, or the proxies of proxied nodes below it, each at its coarsest

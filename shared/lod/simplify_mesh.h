@@ -1,5 +1,5 @@
 #pragma once
-// The LOD of one mesh by half-edge collapse (docs/method.md 4): a greedy sequence of
+// The LOD of one mesh by half-edge collapse (docs/algorithms.md 4): a greedy sequence of
 // collapses, cheapest quadric error first, run down to the coarsest mesh it can reach, and
 // the mesh's arrays reordered so that every LOD of the sequence is a prefix (scene/scene.h,
 // lod/lod_prefix.h).

@@ -1,5 +1,5 @@
 #pragma once
-// Camera paths: one camera per frame, the input of every benchmark run (docs/method.md 7: the
+// Camera paths: one camera per frame, the input of every benchmark run (docs/algorithms.md 7: the
 // dissertation measures frame-by-frame over a 1,200-frame walkthrough of the power plant).
 //
 // A path comes either from the scene (walkthroughPath, so every scene has one) or from a file.

@@ -1,7 +1,7 @@
 #pragma once
 // A single-producer single-consumer byte stream through a ring of `capacity` bytes in shared
 // memory: one per ordered pair of workers carries the frame exchange's pixel messages
-// (docs/method.md section 2 [design]). Messages are streamed, so a ring much smaller than a
+// (docs/algorithms.md section 2 [design]). Messages are streamed, so a ring much smaller than a
 // message still carries it: the producer writes while there is room, the consumer reads while
 // there are bytes, and both run their ends of every ring in the same loop (shm_transport).
 //

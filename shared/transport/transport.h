@@ -1,5 +1,5 @@
 #pragma once
-// The frame exchange and the per-frame synchronisations (docs/method.md sections 2-3), behind
+// The frame exchange and the per-frame synchronisations (docs/algorithms.md sections 2-3), behind
 // one interface: shared memory now (shm_transport.h), MPI between machines later. Nothing
 // here depends on how the bytes travel, nor on the scene: the transport moves pixels.
 //

@@ -5,7 +5,9 @@
 //                command-line value (kExitBadInput)
 //   DeviceError  the input is fine but the machine cannot do it: no Vulkan device, a missing
 //                feature or extension, too little device memory (kExitDevice)
-// Anything else is a fault of the program or the system, reported with exit code 1.
+// A caller's misuse of an interface is a std::logic_error (invalid_argument, ...): a bug, not
+// the user's input. Anything else is a fault of the program or the system, reported with exit
+// code 1 (kExitFault).
 
 #include <stdexcept>
 #include <string>

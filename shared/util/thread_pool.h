@@ -1,6 +1,6 @@
 #pragma once
 // A small pool of persistent threads for object-parallel loops (the balancer's footprint
-// projection and strip counting, docs/method.md 1: "object-parallel").
+// projection and strip counting, docs/algorithms.md 1: "object-parallel").
 //
 // parallelFor hands out chunks of [0, count) to the pool's threads and to the calling
 // thread, which takes part and returns when every chunk is done. The `thread` argument of

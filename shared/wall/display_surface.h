@@ -10,6 +10,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 namespace tessera {
 
@@ -24,6 +25,7 @@ struct DisplaySurfaceHeader {
     uint64_t buffer_stride;  // bytes between buffers
     uint64_t total_bytes;
 };
+static_assert(std::is_standard_layout_v<DisplaySurfaceHeader> && std::is_trivially_destructible_v<DisplaySurfaceHeader>);
 
 class DisplaySurface {
 public:

@@ -31,6 +31,7 @@ struct SelectionSlotHeader {
     uint64_t drawn;  // records that follow
     uint64_t hash;   // selectionHash of it
 };
+static_assert(std::is_standard_layout_v<SelectionSlotHeader> && std::is_trivially_copyable_v<SelectionSlotHeader>);
 static_assert(sizeof(SelectionSlotHeader) % 8 == 0);
 
 constexpr uint64_t kAlign = 64;

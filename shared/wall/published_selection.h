@@ -18,6 +18,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "lod/lod_selection.h"
@@ -33,6 +34,7 @@ struct PublishedSelectionHeader {
     uint64_t capacity;  // records per slot
     uint64_t slot_bytes;
 };
+static_assert(std::is_standard_layout_v<PublishedSelectionHeader> && std::is_trivially_copyable_v<PublishedSelectionHeader>);
 
 // One drawn object: its footprint (triangles = tNum) and its vNum.
 struct SelectedObject {

@@ -14,8 +14,12 @@
 //                     slot before starting its process (and after reaping the slot's previous
 //                     one); afterwards only that process writes it
 //
-// Orders: a worker writes its frame report before it arrives at the frame's display barrier
-// (a release, shared/transport), and the coordinator reads it after passing that barrier.
+// Each field below says who writes it and when. Orders, for the fields that are not atomics:
+// the description is written before any worker process exists (fork + exec orders it); a
+// worker writes its frame report before it arrives at the frame's display barrier (a release,
+// shared/transport), and the coordinator reads it after passing that barrier (an acquire). The
+// atomics state their order and its partner beside them. Everything a worker reads here it
+// checks before use (worker/wall_worker.cpp: checkedDescription, checkState).
 
 #include <atomic>
 #include <cstdint>
@@ -50,6 +54,7 @@ struct TileWindowRecord {
     int32_t x, y;
 };
 
+// Written by the coordinator before any worker starts; read-only afterwards.
 struct RunDescription {
     uint64_t magic;
     uint32_t version;
@@ -82,7 +87,7 @@ struct RunDescription {
     int64_t timeout_ms;         // for every wait on another process
 };
 
-// The coordinator's decision for the frame the workers run next.
+// The coordinator's decision for the frame the workers run next (in a PublishedBlock).
 struct PublishedState {
     uint64_t frame;
     uint32_t stop;  // 1: leave the frame loop and exit cleanly
@@ -95,16 +100,19 @@ struct PublishedState {
 };
 static_assert(std::is_trivially_copyable_v<PublishedState> && sizeof(PublishedState) % 8 == 0);
 
+// Written by the coordinator alone (publishState), read by every worker (readState).
 struct alignas(64) PublishedBlock {
-    // Sequence lock: odd while the coordinator writes `words`.
+    // Sequence lock: odd while the coordinator writes `words`. Stored release after the words,
+    // paired with the worker's acquire load before and after it copies them.
     std::atomic<uint64_t> sequence;
-    // The epoch of the last published membership, stored after it: the word the transport
-    // checks during every wait (shm_transport.h).
+    // The epoch of the last published membership, stored (release) after it: the word the
+    // transport loads (acquire) during every wait (shm_transport.h).
     std::atomic<uint64_t> epoch;
     // Bumped while the coordinator runs (it watches its workers in every wait): a worker
     // waiting long for the next frame (a linger, a wait for restarts) knows it is not hung.
+    // Relaxed on both sides: only its change is read, no other data travels with it.
     std::atomic<uint64_t> coordinator_beat;
-    uint64_t words[sizeof(PublishedState) / 8];  // a PublishedState, accessed a word at a time
+    uint64_t words[sizeof(PublishedState) / 8];  // a PublishedState, each word stored release and loaded acquire
 };
 
 enum class WorkerState : uint32_t { Starting = 0, Ready = 1, Failed = 2, Done = 3 };
@@ -119,16 +127,20 @@ struct FrameReport {
 };
 
 struct WorkerReport {
-    // Written by the coordinator when it prepares the slot.
+    // Written by the coordinator when it prepares the slot, before it starts the process; the
+    // magic is stored last (release); the process, started after, checks it before it uses the slot.
     uint64_t magic;
     uint32_t rank;
     uint32_t incarnation;
-    // Written by the slot's process.
+    // Written by the slot's process, and by nobody else, after it attached:
+    // its state: Ready once its device and scene are set up, Failed after it wrote `message`,
+    // Done when it leaves the frame loop. Stored release (pid, device_name and message before
+    // it), loaded acquire by the coordinator (stateOf, onExit) before it reads those fields.
     std::atomic<uint32_t> state;  // WorkerState
-    uint32_t pid;
-    char device_name[128];        // terminated
-    char message[512];            // why it failed, one line, terminated
-    FrameReport frames[2];        // frame f in slot f % 2
+    uint32_t pid;                 // when it attached
+    char device_name[128];        // terminated; before Ready
+    char message[512];            // why it failed, one line, terminated; before Failed
+    FrameReport frames[2];        // frame f in slot f % 2, before frame f's display barrier
 };
 static_assert(std::atomic<uint32_t>::is_always_lock_free);
 
@@ -137,6 +149,9 @@ struct RunControl {
     PublishedBlock published;
     WorkerReport reports[kMaxWorkers][2];  // [rank][incarnation % 2]
 };
+// Shared between processes mapping it at different addresses: plain data at fixed offsets.
+static_assert(std::is_standard_layout_v<RunControl> && std::is_trivially_destructible_v<RunControl>);
+static_assert(std::is_trivially_copyable_v<RunDescription> && std::is_trivially_copyable_v<FrameReport>);
 
 // The wall into the description (rows to windows; `wall` was validated), and back out of one
 // a worker has checked (rows x columns == workers, names terminated).

@@ -39,6 +39,7 @@ struct SceneHeader {
     uint64_t block_objects;
     uint64_t block_proxies;
 };
+static_assert(std::is_standard_layout_v<SceneHeader> && std::is_trivially_copyable_v<SceneHeader>);
 
 
 struct Layout {

@@ -14,6 +14,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 #include <span>
 #include <string_view>
 
@@ -70,6 +71,7 @@ struct TraceSegmentHeader {
     uint64_t slot_stride;
     uint64_t total_bytes;
 };
+static_assert(std::is_standard_layout_v<TraceSegmentHeader> && std::is_trivially_copyable_v<TraceSegmentHeader>);
 
 struct alignas(64) TraceSlotHeader {
     uint64_t magic;  // kTraceSlotMagic once prepared
@@ -81,6 +83,7 @@ struct alignas(64) TraceSlotHeader {
     std::atomic<uint64_t> dropped;  // events that found the buffer full (relaxed: a tally read at the end)
 };
 static_assert(std::atomic<uint64_t>::is_always_lock_free);
+static_assert(std::is_standard_layout_v<TraceSlotHeader> && std::is_trivially_destructible_v<TraceSlotHeader>);
 
 class TraceSegment {
 public:
