@@ -30,7 +30,7 @@ namespace {
 struct BenchLodOptions {
     SceneOptions scene;
     std::vector<std::string> budgets{"250K", "500K", "1M", "2M", "4M"};
-    uint32_t gpus = 4;
+    uint32_t workers = 4;
     std::string screen = "960x540";
     uint64_t frames = 120;          // of the walkthrough, evenly spaced
     uint32_t quality_frames = 6;    // of those, for PSNR
@@ -69,7 +69,7 @@ std::vector<QualityRow> measureQuality(const SceneView& view, const std::string&
 // The comparison runs hold full detail too, so they take what the device reports.
 WallRunOptions wallRun(const BenchLodOptions& options, uint64_t frames, const std::string& out, bool memory_budget = true)
 {
-    WallRunOptions run = headlessRun(wallForScreen(options.gpus, options.screen, "--screen"), frames, out);
+    WallRunOptions run = headlessRun(wallForScreen(options.workers, options.screen, "--screen"), frames, out);
     if (memory_budget && !options.device_memory.empty()) run.device_memory = parseBytes(options.device_memory, "--device-memory");
     return run;
 }
@@ -114,7 +114,7 @@ void benchLod(const BenchLodOptions& options)
 
     std::vector<std::string> rows;
     for (const WallRunOptions& run : runs) {
-        spdlog::info("N = {}: {} workers, {} frames", budgetName(run.triangle_budget), options.gpus, run.frames);
+        spdlog::info("N = {}: {} workers, {} frames", budgetName(run.triangle_budget), options.workers, run.frames);
         RunSummary s = summarize(runWall(run, view, scene.name, path), run.layout);
         rows.push_back(fmt::format("| {} | {:.2f} | {:.2f} | {:.1f} | {:.2f} | {:.2f} | {:.3f} | {:.1f} | {:.1f} | {} |",
                                    budgetName(run.triangle_budget), s.selected_triangles / 1e6, s.frames_per_second, s.coordinator_lod_ms,
@@ -129,7 +129,7 @@ void benchLod(const BenchLodOptions& options)
         CameraPath short_path = sampledWalkthrough(view, aspect, options.compare_frames);
         for (size_t i = 0; i < compare_runs.size(); ++i) {
             const WallRunOptions& run = compare_runs[i];
-            spdlog::info("{}: {} workers, {} frames", variants[i].name, options.gpus, run.frames);
+            spdlog::info("{}: {} workers, {} frames", variants[i].name, options.workers, run.frames);
             RunSummary s = summarize(runWall(run, view, scene.name, short_path), run.layout);
             compare_rows.push_back(fmt::format("| {} | {} | {} | {:.3f} | {:.1f} | {:.3f} | {:.2f} |", variants[i].name,
                                                budgetName(run.triangle_budget), balanceModeName(run.balance.mode),
@@ -139,7 +139,7 @@ void benchLod(const BenchLodOptions& options)
     }
 
     fmt::print("{}, {} workers, {}x{} screen, {} frames evenly spaced along the walkthrough; PSNR over {} of them\n\n",
-               scene.name, options.gpus, w, h, path.frames.size(), options.quality_frames);
+               scene.name, options.workers, w, h, path.frames.size(), options.quality_frames);
     fmt::print("| N | M triangles selected | frames/s | LOD ms | uploaded MB/frame | re-upload MB/frame | coherence ratio | "
                "resident MiB (max) | device MiB (max) | degraded frames | PSNR dB mean | PSNR dB worst |\n");
     fmt::print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
@@ -162,7 +162,7 @@ void addBenchLodCommand(CLI::App& bench)
     lod->add_option("--scene", options->scene.spec, "Scene spec, file or cache")->capture_default_str();
     addReplicateOption(*lod, options->scene);
     lod->add_option("--budgets", options->budgets, "Triangle budgets N")->delimiter(',')->capture_default_str();
-    lod->add_option("--gpus", options->gpus, "Workers")->capture_default_str();
+    lod->add_option("--workers", options->workers, "Workers")->capture_default_str();
     lod->add_option("--screen", options->screen, "WxH of the whole wall, shared among the tiles")->capture_default_str();
     lod->add_option("--frames", options->frames, "Frames per run, evenly spaced along the walkthrough")->capture_default_str();
     lod->add_option("--quality-frames", options->quality_frames, "Frames compared with full detail for PSNR")

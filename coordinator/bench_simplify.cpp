@@ -96,7 +96,7 @@ void benchSimplify(const BenchSimplifyOptions& options)
         std::vector<Vertex> vertices = c.vertices;
         std::vector<uint32_t> indices = c.indices, collapse(n);
         std::vector<LodStep> steps(n);
-        auto start = std::chrono::steady_clock::now();
+        auto start = SteadyClock::now();
         uint32_t min = simplifyMesh(vertices, indices, collapse, steps);
         double ours_s = secondsSince(start);
         ours_seconds += ours_s;
@@ -109,7 +109,7 @@ void benchSimplify(const BenchSimplifyOptions& options)
             size_t target = size_t(std::max(1.0, std::floor(triangles * level))) * 3;
             std::vector<uint32_t> theirs(c.indices.size());
             float result_error = 0;
-            start = std::chrono::steady_clock::now();
+            start = SteadyClock::now();
             theirs.resize(meshopt_simplify(theirs.data(), c.indices.data(), c.indices.size(), &c.vertices[0].position.x,
                                            n, sizeof(Vertex), target, 1.0f, 0, &result_error));
             meshopt_s += secondsSince(start);

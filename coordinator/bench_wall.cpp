@@ -22,7 +22,7 @@ namespace {
 
 struct BenchWallOptions {
     SceneOptions scene;
-    std::vector<uint32_t> gpus{2, 4};
+    std::vector<uint32_t> workers{2, 4};
     std::vector<std::string> modes{"even", "bisect", "time", "strips", "lookahead"};
     std::string screen = "960x540";
     uint64_t frames = kWalkthroughFrames;
@@ -36,7 +36,7 @@ void benchWall(const BenchWallOptions& options)
     TempDirectory out("tessera-bench-wall");
     // Every run is built and checked before the first starts.
     std::vector<WallRunOptions> runs;
-    for (uint32_t k : options.gpus) {
+    for (uint32_t k : options.workers) {
         for (BalanceMode mode : modes) {
             WallRunOptions run = headlessRun(wallForScreen(k, options.screen, "--screen"), options.frames, out.path().string());
             run.balance.mode = mode;
@@ -80,7 +80,7 @@ void addBenchWallCommand(CLI::App& bench)
     wall->add_option("--scene", options->scene.spec, "Scene spec or file")->capture_default_str();
     addReplicateOption(*wall, options->scene);
     addCacheOptions(*wall, options->scene);
-    wall->add_option("--gpus", options->gpus, "Worker counts")->delimiter(',')->capture_default_str();
+    wall->add_option("--workers", options->workers, "Worker counts")->delimiter(',')->capture_default_str();
     wall->add_option("--balance", options->modes, "Balance modes")->delimiter(',')->capture_default_str();
     wall->add_option("--screen", options->screen, "WxH of the whole wall, shared among the tiles")->capture_default_str();
     wall->add_option("--frames", options->frames, "Frames of the walkthrough per run")->capture_default_str();

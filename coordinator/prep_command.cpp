@@ -29,7 +29,7 @@ struct PrepOptions {
 
 void runPrep(const PrepOptions& options)
 {
-    auto start = std::chrono::steady_clock::now();
+    auto start = SteadyClock::now();
     // A cache given as the scene is checked and written anew as what it was built from.
     SceneCacheInfo cached;
     const SceneSpec spec = parseSceneSpec(options.spec);
@@ -59,11 +59,11 @@ void runPrep(const PrepOptions& options)
     double load_s = secondsSince(start);
     spdlog::info("loaded in {:.2f} s: {} objects, {} meshes; {}", load_s, scene.objects.size(), scene.meshes.size(),
                  describeMemory(processMemory()));
-    auto lod_start = std::chrono::steady_clock::now();
+    auto lod_start = SteadyClock::now();
     uint32_t threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
     preprocessScene(scene, threads);
     double lod_s = secondsSince(lod_start);
-    auto write_start = std::chrono::steady_clock::now();
+    auto write_start = SteadyClock::now();
     uint64_t bytes = writeSceneCache(out, scene, source, hash);
     double write_s = secondsSince(write_start);
 

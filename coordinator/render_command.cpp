@@ -26,7 +26,7 @@ namespace {
 
 struct RenderOptions {
     SceneOptions scene;
-    uint32_t gpus = 0;         // 0: from --wall, else 1
+    uint32_t workers = 0;      // 0: from --wall, else 1
     std::string wall;          // RxC or FILE.json
     std::string tile;          // WxH
     std::string devices;       // I,J,...
@@ -89,7 +89,7 @@ void checkSharedMemory(const WallLayout& layout, size_t scene_bytes)
 WallRunOptions runFromOptions(const RenderOptions& options)
 {
     WallRunOptions run;
-    run.layout = wallFromOptions(options.wall, options.tile, options.gpus);
+    run.layout = wallFromOptions(options.wall, options.tile, options.workers);
     run.devices = parseDevices(options.devices, run.layout.workers());
     run.frames = options.frames;
     run.loop = options.loop;
@@ -206,7 +206,7 @@ void addRenderCommand(CLI::App& app)
     command->add_option("--scene", options->scene.spec, "plant, plant:SIZE[:SEED], a .gltf/.glb/.ply file or a .tcache cache (default: plant)");
     addReplicateOption(*command, options->scene);
     addCacheOptions(*command, options->scene);
-    command->add_option("--gpus", options->gpus, "Worker processes, one per GPU and monitor tile (1-64; default: from --wall, else 1)")
+    command->add_option("--workers", options->workers, "Worker processes, one per GPU and monitor tile (1-64; default: from --wall, else 1)")
         ->check(CLI::Range(1u, kMaxWorkers));
     command->add_option("--wall", options->wall, "RxC (rows x columns of monitor tiles) or a wall file FILE.json (launch/walls/)");
     command->add_option("--tile", options->tile, "WxH: pixels per monitor tile with --wall RxC (default: 1920x1080 shared among the tiles)");

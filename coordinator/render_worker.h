@@ -42,8 +42,9 @@ public:
 
     // The w x h frame seen by `camera`: with `lod` (selected for that camera and screen) in the
     // fewest 1, 4, 16, ... tiles that fit the device; without, everything at full detail in one.
-    // Throws InputError when it fits in no tiling, Interrupted on Ctrl-C, DeviceError or
-    // std::runtime_error when the worker fails or dies (the object is unusable afterwards).
+    // Throws InputError when the worker refuses the request as asked (it goes on); DeviceError
+    // (a frame that fits the device in no tiling, say) or std::runtime_error with the worker's
+    // reason when it stops or dies, and Interrupted on Ctrl-C, after which the object is unusable.
     RenderedFrame render(const Camera& camera, uint32_t w, uint32_t h, const LodSelection* lod = nullptr);
 
     const std::string& deviceName() const { return device_name_; }

@@ -53,7 +53,7 @@ std::vector<uint32_t> parseDevices(const std::string& text, uint32_t workers)
     return devices;
 }
 
-WallLayout wallFromOptions(const std::string& wall, const std::string& tile, uint32_t gpus)
+WallLayout wallFromOptions(const std::string& wall, const std::string& tile, uint32_t workers)
 {
     WallLayout layout;
     const bool file = wall.ends_with(".json") || wall.find('/') != std::string::npos;
@@ -67,10 +67,10 @@ WallLayout wallFromOptions(const std::string& wall, const std::string& tile, uin
         layout.rows = rows;
         layout.columns = columns;
     } else {
-        layout = defaultWallFor(gpus == 0 ? 1 : gpus);
+        layout = defaultWallFor(workers == 0 ? 1 : workers);
     }
-    if (gpus != 0 && layout.workers() != gpus)
-        failInput("--wall {} has {} tiles but --gpus is {}: one GPU drives one tile", wall, layout.workers(), gpus);
+    if (workers != 0 && layout.workers() != workers)
+        failInput("--wall {} has {} tiles but --workers is {}: one worker (one GPU) drives one tile", wall, layout.workers(), workers);
     if (!file) {
         if (!tile.empty()) {
             auto [w, h] = parseExtent(tile, "--tile");
@@ -87,7 +87,7 @@ WallLayout wallFromOptions(const std::string& wall, const std::string& tile, uin
 WallLayout wallForScreen(uint32_t workers, const std::string& screen, const char* option)
 {
     auto [w, h] = parseExtent(screen, option);
-    if (workers < 1 || workers > kMaxWorkers) failInput("--gpus: {} workers; Tessera runs 1 to {}", workers, kMaxWorkers);
+    if (workers < 1 || workers > kMaxWorkers) failInput("--workers: {} workers; Tessera runs 1 to {}", workers, kMaxWorkers);
     WallLayout layout = defaultWallFor(workers);
     layout.tile_width = w / layout.columns;
     layout.tile_height = h / layout.rows;
@@ -111,7 +111,7 @@ void validateWallRun(const WallRunOptions& run)
 {
     const WallLayout& l = run.layout;
     if (l.rows < 1 || l.columns < 1 || l.workers() > kMaxWorkers)
-        failInput("--gpus/--wall: {} workers; Tessera runs 1 to {}", uint64_t(l.rows) * l.columns, kMaxWorkers);
+        failInput("--workers/--wall: {} workers; Tessera runs 1 to {}", uint64_t(l.rows) * l.columns, kMaxWorkers);
     if (l.tile_width < kMinTileSide || l.tile_height < kMinTileSide || l.tile_width > kMaxTileSide || l.tile_height > kMaxTileSide)
         failInput("--tile {}x{}: tiles must be {} to {} pixels a side", l.tile_width, l.tile_height, kMinTileSide, kMaxTileSide);
     if (l.screenWidth64() > kMaxScreenSide || l.screenHeight64() > kMaxScreenSide)

@@ -17,8 +17,8 @@ void validateWallRun(const WallRunOptions& run);
 WallRunOptions headlessRun(const WallLayout& layout, uint64_t frames, const std::string& out_dir);
 
 // "RxC" (rows x columns) or a wall file; `tile` ("WxH", or empty for the default screen of
-// 1920x1080 shared among the tiles) applies to RxC only. `gpus` (0: from the wall) must match.
-WallLayout wallFromOptions(const std::string& wall, const std::string& tile, uint32_t gpus);
+// 1920x1080 shared among the tiles) applies to RxC only. `workers` (0: from the wall) must match.
+WallLayout wallFromOptions(const std::string& wall, const std::string& tile, uint32_t workers);
 
 // The squarest wall of `workers` tiles sharing a `screen` ("WxH").
 WallLayout wallForScreen(uint32_t workers, const std::string& screen, const char* option);

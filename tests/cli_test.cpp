@@ -113,18 +113,18 @@ TEST(Cli, BadRenderOptionsAreOneLineErrors)
     auto render = commandWith({"--log-level", "off", "render", "--scene", "plant:10K", "--tile", "64x48"});
     expectOneLineError(render({"--camera", "1,2,3"}), "--camera");
     expectOneLineError(render({"--out", "/proc/no-such-dir/out"}), "--out");
-    expectOneLineError(render({"--gpus", "3", "--wall", "2x2"}), "--wall");
+    expectOneLineError(render({"--workers", "3", "--wall", "2x2"}), "--wall");
     expectOneLineError(render({"--wall", "9x8"}), "72 workers");
     expectOneLineError(render({"--wall", "2by2"}), "--wall");
     expectOneLineError(render({"--tile", "8x8"}), "--tile");
     expectOneLineError(render({"--balance", "magic"}), "--balance");
     expectOneLineError(render({"--frames", "3", "--save-frames", "1,7"}), "--save-frames");
     expectOneLineError(render({"--save-frames", "2-1"}), "--save-frames");
-    expectOneLineError(render({"--gpus", "2", "--device", "0,0,0"}), "--device");
+    expectOneLineError(render({"--workers", "2", "--device", "0,0,0"}), "--device");
     expectOneLineError(render({"--device", "7"}), "--device 7");
     expectOneLineError(render({"--path", "/nonexistent/path.json"}), "/nonexistent/path.json");
     expectOneLineError(render({"--stats", "/nonexistent/dir/stats.csv"}), "--stats");
-    ProcessResult too_many = runTessera({"--log-level", "off", "render", "--gpus", "65"});
+    ProcessResult too_many = runTessera({"--log-level", "off", "render", "--workers", "65"});
     EXPECT_EQ(too_many.exit_code, 2);
     ProcessResult unknown = runTessera({"render", "--no-such-option"});
     EXPECT_EQ(unknown.exit_code, 2);
@@ -148,7 +148,7 @@ TEST(Cli, BadCrowdOptionsAreOneLineErrors)
 TEST(Cli, RenderWritesTheWallAndItsTiles)
 {
     ScopedTempDir out("render-out");
-    ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:100K", "--gpus", "2", "--tile", "48x64",
+    ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:100K", "--workers", "2", "--tile", "48x64",
                                     "--frames", "2", "--out", out.string(), "--validation"});
     ASSERT_EQ(run.exit_code, 0) << run.err;
     EXPECT_NE(run.out.find("frames/s"), std::string::npos) << run.out;

@@ -65,7 +65,7 @@ fs::path singleWorkerFrames(const std::string& scene, uint32_t width, uint32_t h
     fs::path dir = fs::temp_directory_path() / fmt::format("tessera-test-{}-reference-{}", getpid(), made.size());
     fs::remove_all(dir);
     fs::create_directories(dir);
-    ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", scene, "--gpus", "1", "--tile",
+    ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", scene, "--workers", "1", "--tile",
                                     fmt::format("{}x{}", width, height), "--frames", std::to_string(frames), "--save-frames",
                                     "all", "--out", dir.string()});
     EXPECT_EQ(run.exit_code, 0) << run.err;

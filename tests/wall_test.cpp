@@ -201,7 +201,7 @@ TEST(Wall, RegionsTileTheScreenInEveryFrameAndEveryMode)
     for (const char* mode : {"even", "bisect", "time", "strips", "lookahead"}) {
         SCOPED_TRACE(mode);
         ScopedTempDir dir(std::string("wall-modes-") + mode);
-        ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:300K", "--gpus", "4", "--tile",
+        ProcessResult run = runTessera({"--log-level", "warn", "render", "--scene", "plant:300K", "--workers", "4", "--tile",
                                         "64x48", "--frames", "6", "--balance", mode, "--save-frames", "none", "--out",
                                         dir.string(), "--stats", (dir / "stats.csv").string()});
         ASSERT_EQ(run.exit_code, 0) << run.err;
@@ -228,7 +228,7 @@ TEST(Wall, RegionOutlinesMarkTheRegionBorders)
 {
     ScopedTempDir dir("wall-outlines");
     auto run = [&](const char* name, bool outlines) {
-        std::vector<std::string> args{"--log-level", "warn", "render", "--scene", "plant:300K", "--gpus", "2", "--tile", "80x60",
+        std::vector<std::string> args{"--log-level", "warn", "render", "--scene", "plant:300K", "--workers", "2", "--tile", "80x60",
                                       "--out", (dir / name).string()};
         if (outlines) args.push_back("--region-outlines");
         return runTessera(args);
@@ -252,7 +252,7 @@ void waitUntilRendering(TesseraProcess& process)
 std::vector<std::string> longRun(const std::string& workers, const ScopedTempDir& out)
 {
     // A long sync timeout: ending within seconds must come from noticing the death.
-    return {"--log-level", "info", "render", "--scene", "plant:200K", "--gpus", workers, "--tile", "64x64", "--frames", "1000000",
+    return {"--log-level", "info", "render", "--scene", "plant:200K", "--workers", workers, "--tile", "64x64", "--frames", "1000000",
             "--save-frames", "none", "--out", out.string(), "--sync-timeout", "600"};
 }
 

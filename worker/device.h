@@ -42,9 +42,10 @@ struct Device {
 };
 
 // Creates instance, debug messenger and device. Throws InputError for a device index that
-// does not exist or a device without what Tessera needs (Vulkan 1.3, multi-draw indirect, buffer
-// device addresses, 64-bit shader integers; with presentation, X11 surfaces and swapchains),
-// VulkanError for failed calls.
+// does not exist, DeviceError when there is no Vulkan driver or device or the device lacks
+// what Tessera needs (Vulkan 1.3, multi-draw indirect, buffer device addresses, 64-bit shader
+// integers; with presentation, X11 surfaces and swapchains; the validation layer when asked
+// for), VulkanError for failed calls.
 void createDevice(Device& result, const DeviceOptions& options);
 void destroyDevice(Device& device);
 

@@ -25,7 +25,7 @@ enum class MemoryUse {
     Readback,     // what the CPU reads back: host-visible, cached where possible
 };
 
-// Creates a buffer (with a device address when `usage` asks for one); throws InputError when
+// Creates a buffer (with a device address when `usage` asks for one); throws DeviceError when
 // the device cannot hold `size` bytes in one allocation (naming the need and the limit),
 // VulkanError for failed calls. Every allocation is counted in Device::allocated_bytes.
 void createBuffer(Buffer& result, const Device& device, VkDeviceSize size, VkBufferUsageFlags usage, MemoryUse use,

@@ -23,7 +23,7 @@ TiledFrame renderInTiles(Renderer& renderer, const Camera& camera, uint32_t w, u
         }
         return frame;
     }
-    failInput("a frame at N={} does not fit device memory even in 256 tiles", lod.budget);
+    failDevice("a frame at N={} does not fit the device memory even in 256 tiles", lod.budget);
 }
 
 }  // namespace tessera

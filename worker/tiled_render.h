@@ -18,7 +18,7 @@ struct TiledFrame {
 };
 
 // Renders `lod` seen by `camera` on a w x h screen in 1, 4, 16, ... tiles, the fewest that fit.
-// Throws InputError when even 256 tiles do not.
+// Throws DeviceError when even 256 tiles do not.
 TiledFrame renderInTiles(Renderer& renderer, const Camera& camera, uint32_t w, uint32_t h, const LodSelection& lod);
 
 }  // namespace tessera

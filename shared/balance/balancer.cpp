@@ -8,6 +8,7 @@
 
 #include "balance/strip_split.h"
 #include "util/error.h"
+#include "util/time.h"
 
 namespace tessera {
 
@@ -74,7 +75,7 @@ PixelRect Balancer::regionOf(uint32_t worker, std::span<const ObjectFootprint> f
                              std::span<const double> last_render_ms)
 {
     assert(worker < shape_.leaves());
-    auto t0 = std::chrono::steady_clock::now();
+    auto t0 = SteadyClock::now();
     PixelRect region = screen_;
     std::span<const ObjectFootprint> current = footprints;  // T' of the level reached
     std::vector<PathStep> path = tree_.pathTo(worker);
@@ -88,19 +89,19 @@ PixelRect Balancer::regionOf(uint32_t worker, std::span<const ObjectFootprint> f
         }
     }
     stats_.triangles = parallelTrianglesIn(pool_, current, region);
-    stats_.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    stats_.ms = msSince(t0);
     return region;
 }
 
 std::vector<PixelRect> Balancer::allRegions(std::span<const ObjectFootprint> footprints,
                                             std::span<const double> last_render_ms)
 {
-    auto t0 = std::chrono::steady_clock::now();
+    auto t0 = SteadyClock::now();
     std::vector<PixelRect> regions(shape_.leaves());
     uint64_t busiest = 0;
     walk(tree_.root(), 0, screen_, footprints, last_render_ms, regions, busiest);
     stats_.triangles = busiest;
-    stats_.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    stats_.ms = msSince(t0);
     return regions;
 }
 

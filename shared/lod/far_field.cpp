@@ -39,7 +39,7 @@ void addFarField(Scene& scene, uint32_t threads)
     if (scene.collapse_to.empty() || h.nodes.empty() || h.copy_offsets.size() != 1 || h.block_proxies != 0 ||
         h.block_objects != scene.objects.size())
         return;
-    auto start = std::chrono::steady_clock::now();
+    auto start = SteadyClock::now();
     const TreeShape shape = shapeOf(h);
     // The proxied nodes, deepest first: each is built after every proxy below it.
     std::vector<uint32_t> proxied;
@@ -64,7 +64,7 @@ void addFarField(Scene& scene, uint32_t threads)
         level = end;
         if (secondsSince(last_log) > 2.0) {
             spdlog::info("far field: {} of {} nodes", level, proxied.size());
-            last_log = std::chrono::steady_clock::now();
+            last_log = SteadyClock::now();
         }
     }
     // Room for all of them at once: grown proxy by proxy, arrays of GiBs would be copied to

@@ -22,7 +22,7 @@ namespace tessera {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using Clock = SteadyClock;
 
 // In-place rewriting needs every mesh to own its vertex and index ranges.
 void checkDisjoint(const Scene& scene)
@@ -83,7 +83,7 @@ void prepareLod(Scene& scene, uint32_t threads)
             uint64_t triangles = triangles_done.fetch_add(mesh.triangleCount(), std::memory_order_relaxed) +
                                  mesh.triangleCount();
             std::lock_guard lock(log_mutex);
-            if (std::chrono::duration<double>(Clock::now() - last_log).count() < 2.0) continue;
+            if (secondsSince(last_log) < 2.0) continue;
             last_log = Clock::now();
             double seconds = secondsSince(start), rate = double(triangles) / seconds;
             spdlog::info("lod: {}/{} meshes, {:.2f} M triangles/s, ETA {:.0f} s", meshes, scene.meshes.size(),

@@ -36,7 +36,7 @@ enum class ServiceRequestKind : uint32_t { Frame = 0, Stop = 1 };
 enum class ServiceWorkerState : uint32_t { Starting = 0, Ready = 1, Failed = 2 };
 enum class ServiceAnswerStatus : uint32_t {
     Ok = 0,
-    BadInput = 1,     // the request cannot be drawn (a frame that fits the device in no tiling)
+    BadInput = 1,     // the request cannot be drawn as asked (InputError); the worker goes on
     DeviceError = 2,  // the device cannot do it (util/error.h DeviceError)
     Failed = 3,       // anything else; the worker stops
 };
