@@ -48,6 +48,10 @@ add_library(tessera_shared STATIC
   balance/strip_split.cpp
   balance/balancer.cpp
   loaders/gltf_loader.cpp
+  loaders/gltf_file.cpp
+  loaders/gltf_schema.cpp
+  loaders/gltf_accessors.cpp
+  loaders/tinygltf_load.cpp
   loaders/gltf_writer.cpp
   loaders/ply_loader.cpp
   cache/scene_cache.cpp

@@ -5,11 +5,11 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdint>
-#include <exception>
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -17,6 +17,7 @@
 
 #include "loaders/gltf_character_parts.h"
 #include "loaders/gltf_types.h"
+#include "loaders/tinygltf_load.h"
 #include "util/error.h"
 #include "util/text.h"
 #include "util/file.h"
@@ -57,22 +58,12 @@ std::string shortenDataUris(std::string text)
     throw InputError(source + ": " + oneLine(problem));
 }
 
-// ---- tinygltf's callbacks: no images, no shell expansion of the file's URIs, no writing ----
-
-bool skipImage(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*)
-{
-    return true;
-}
+// ---- tinygltf's file callbacks (loaders/tinygltf_load.h sets the others) ----
 
 bool fileExists(const std::string& path, void*)
 {
     std::error_code ec;
     return std::filesystem::is_regular_file(path, ec);
-}
-
-std::string keepPath(const std::string& path, void*)
-{
-    return path;  // tinygltf's default runs wordexp() on it
 }
 
 bool isImagePath(const std::string& path)
@@ -99,12 +90,6 @@ bool readWholeFile(std::vector<unsigned char>* out, std::string* err, const std:
         if (err) *err = e.what();
         return false;
     }
-}
-
-bool refuseWrite(std::string* err, const std::string&, const std::vector<unsigned char>&, void*)
-{
-    if (err) *err = "writing is disabled";
-    return false;
 }
 
 // ---- the file ----
@@ -142,25 +127,11 @@ tinygltf::Model parseFile(const std::filesystem::path& path, const std::string& 
     bool binary = bytes.size() >= 4 && readLe32(bytes, 0) == kGlbMagic;
     std::string_view json = binary ? glbJson(bytes, source) : std::string_view(bytes);
     if (jsonDepth(json) > kMaxJsonDepth) failFile(source, fmt::format("the JSON is nested deeper than {} levels", kMaxJsonDepth));
-    tinygltf::TinyGLTF gltf;
-    gltf.SetImageLoader(skipImage, nullptr);
-    gltf.SetFsCallbacks(tinygltf::FsCallbacks{fileExists, keepPath, readWholeFile, refuseWrite, nullptr});
-    std::string base_dir = path.parent_path().string();
-    if (base_dir.empty()) base_dir = ".";
-    tinygltf::Model model;
-    std::string err;
-    std::string warn;
-    bool ok = false;
-    try {
-        auto size = static_cast<unsigned int>(bytes.size());  // < kMaxFileBytes
-        ok = binary ? gltf.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()), size, base_dir)
-                    : gltf.LoadASCIIFromString(&model, &err, &warn, bytes.data(), size, base_dir);
-    } catch (const std::exception& e) {
-        failFile(source, std::string("tinygltf failed: ") + e.what());
-    }
-    if (!warn.empty()) spdlog::debug("{}: tinygltf: {}", source, oneLine(warn));
-    if (!ok) failFile(source, err.empty() ? std::string("tinygltf could not load the file") : shortenDataUris(err));
-    return model;
+    // bytes.size() < kMaxFileBytes, as tinygltf's 4 GiB limit wants
+    TinygltfResult parsed = loadWithTinygltf(bytes, binary, path, fileExists, readWholeFile, nullptr, source);
+    if (parsed.threw) failFile(source, "tinygltf failed: " + *parsed.threw);
+    if (!parsed.ok) failFile(source, parsed.err.empty() ? std::string("tinygltf could not load the file") : shortenDataUris(parsed.err));
+    return std::move(parsed.model);
 }
 
 // ---- the node graph ----
