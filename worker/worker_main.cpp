@@ -29,7 +29,8 @@ int main(int argc, char** argv)
         if (control.empty() && serve.empty()) throw CLI::RequiredError("--control or --serve");
         tessera::initLogging(serve.empty() ? fmt::format("worker {}", rank) : std::string("render worker"), log_level);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        // --help exits 0; anything else is bad input, as for tessera.
+        return app.exit(e) == 0 ? 0 : tessera::kWorkerExitBadInput;
     } catch (const std::exception& e) {
         fmt::print(stderr, "tessera-worker: error: {}\n", e.what());
         return tessera::kWorkerExitBadInput;
