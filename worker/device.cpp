@@ -166,7 +166,7 @@ void createDevice(Device& result, const DeviceOptions& options)
     vkGetPhysicalDeviceMemoryProperties(result.physical, &result.memory);
     if (result.properties.apiVersion < VK_API_VERSION_1_3)
         failDevice("Vulkan device '{}' supports only Vulkan {}.{}; Tessera needs 1.3", result.properties.deviceName,
-                  VK_API_VERSION_MAJOR(result.properties.apiVersion), VK_API_VERSION_MINOR(result.properties.apiVersion));
+                   VK_API_VERSION_MAJOR(result.properties.apiVersion), VK_API_VERSION_MINOR(result.properties.apiVersion));
 
     VkPhysicalDeviceVulkan13Features supported13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
     VkPhysicalDeviceVulkan12Features supported12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
@@ -178,8 +178,8 @@ void createDevice(Device& result, const DeviceOptions& options)
         !supported.features.shaderInt64 || !supported12.bufferDeviceAddress || !supported13.dynamicRendering ||
         !supported13.synchronization2)
         failDevice("Vulkan device '{}' lacks multiDrawIndirect, drawIndirectFirstInstance, shaderInt64, bufferDeviceAddress, "
-                  "dynamicRendering or synchronization2",
-                  result.properties.deviceName);
+                   "dynamicRendering or synchronization2",
+                   result.properties.deviceName);
     VkPhysicalDeviceMaintenance4Properties maintenance4{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_4_PROPERTIES};
     VkPhysicalDeviceVulkan11Properties properties11{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_1_PROPERTIES};
     properties11.pNext = &maintenance4;

@@ -40,7 +40,7 @@ static VkDeviceMemory allocate(const Device& device, const VkMemoryRequirements&
     VkDeviceSize heap = device.memory.memoryHeaps[memory_type.heapIndex].size;
     if (requirements.size > heap)
         failDevice("{}: needs {:.2f} GiB of device memory but '{}' has a {:.2f} GiB heap", name,
-                  double(requirements.size) / double(1ull << 30), device.properties.deviceName, double(heap) / double(1ull << 30));
+                   double(requirements.size) / double(1ull << 30), device.properties.deviceName, double(heap) / double(1ull << 30));
     host_visible = memory_type.propertyFlags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT;
 
     VkMemoryAllocateFlagsInfo flags{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_FLAGS_INFO};
@@ -53,7 +53,7 @@ static VkDeviceMemory allocate(const Device& device, const VkMemoryRequirements&
     VkResult r = vkAllocateMemory(device.device, &info, nullptr, &memory);
     if (r == VK_ERROR_OUT_OF_DEVICE_MEMORY || r == VK_ERROR_OUT_OF_HOST_MEMORY)
         failDevice("{}: {:.2f} GiB does not fit in the memory of '{}' ({})", name, double(requirements.size) / double(1ull << 30),
-                  device.properties.deviceName, vkResultName(r));
+                   device.properties.deviceName, vkResultName(r));
     VK_CHECK(r);
     nameObject(device, VK_OBJECT_TYPE_DEVICE_MEMORY, memory, name + " memory");
     device.allocated_bytes->fetch_add(requirements.size, std::memory_order_relaxed);
@@ -109,7 +109,7 @@ void createImage(Image& result, const Device& device, VkExtent2D extent, VkForma
     uint32_t max_dimension = device.properties.limits.maxImageDimension2D;
     if (extent.width > max_dimension || extent.height > max_dimension)
         failDevice("{}: {}x{} pixels exceeds the device's largest image ({} pixels a side)", name, extent.width, extent.height,
-                  max_dimension);
+                   max_dimension);
     VkImageCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
     info.imageType = VK_IMAGE_TYPE_2D;
     info.format = format;
