@@ -32,6 +32,13 @@ if(TESSERA_TSAN)
   return()  # the tsan build is the transport and its tests alone
 endif()
 
+# tessera_transport_mpi: the transport between machines, workers as MPI ranks (Open MPI).
+if(NOT TESSERA_FUZZ)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  add_library(tessera_transport_mpi STATIC transport/mpi_transport.cpp)
+  target_link_libraries(tessera_transport_mpi PUBLIC tessera_transport MPI::MPI_CXX PRIVATE tessera_warnings)
+endif()
+
 # tessera_shared: the scene, its loaders and cache, LOD, balancing, the wall's shared memory.
 add_library(tessera_shared STATIC
   scene/scene.cpp

@@ -26,7 +26,21 @@ tessera_test(util_test)
 tessera_test(include_graph_test)
 tessera_test(scene_segment_test)
 tessera_test(shared_segment_test)
-tessera_test(transport_test)
+tessera_test(transport_test transport_scenarios.cpp)
+
+# The MPI transport, its processes started by mpirun: as root here (--allow-run-as-root), more
+# ranks than cores (--oversubscribe), every message over TCP (--mca btl tcp,self).
+add_executable(mpi_transport_test mpi_transport_test.cpp transport_scenarios.cpp)
+target_link_libraries(mpi_transport_test PRIVATE tessera_transport_mpi GTest::gtest tessera_warnings)
+foreach(wall "2;2" "2;3")
+  list(GET wall 0 rows)
+  list(GET wall 1 columns)
+  math(EXPR processes "${rows} * ${columns} + 1")
+  add_test(NAME mpi.transport.${rows}x${columns}
+    COMMAND ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe --mca btl tcp,self ${MPIEXEC_NUMPROC_FLAG} ${processes}
+            $<TARGET_FILE:mpi_transport_test> ${rows} ${columns})
+  set_tests_properties(mpi.transport.${rows}x${columns} PROPERTIES TIMEOUT 300)
+endforeach()
 tessera_test(camera_path_test test_scenes.cpp)
 tessera_test(lod_selection_test synthetic_lod.cpp)
 tessera_test(published_selection_test synthetic_lod.cpp)

@@ -20,6 +20,7 @@
 #include <gtest/gtest.h>
 
 #include "forked_child.h"
+#include "transport_scenarios.h"
 #include "transport/byte_ring.h"
 #include "transport/exchange_segment.h"
 #include "transport/piece_stream.h"
@@ -134,29 +135,6 @@ TEST(ByteRing, ImpossibleCountersAreTransportErrors)
 
 // --- PieceStream -------------------------------------------------------------------------
 
-uint8_t pixelByte(uint32_t x, uint32_t y, uint64_t frame, uint32_t channel)
-{
-    return uint8_t((x * 7 + y * 13 + frame * 29 + channel * 101) ^ (x >> 3) ^ (y << 2));
-}
-
-ImageRgba8 filledImage(const PixelRect& rect, uint64_t frame)
-{
-    ImageRgba8 image(rect.width, rect.height);
-    for (uint32_t y = 0; y < rect.height; ++y)
-        for (uint32_t x = 0; x < rect.width; ++x)
-            for (uint32_t c = 0; c < 4; ++c) image.row(y)[x * 4 + c] = pixelByte(rect.x + x, rect.y + y, frame, c);
-    return image;
-}
-
-bool imageIs(const ImageRgba8& image, const PixelRect& rect, uint64_t frame)
-{
-    for (uint32_t y = 0; y < rect.height; ++y)
-        for (uint32_t x = 0; x < rect.width; ++x)
-            for (uint32_t c = 0; c < 4; ++c)
-                if (image.row(y)[x * 4 + c] != pixelByte(rect.x + x, rect.y + y, frame, c)) return false;
-    return true;
-}
-
 // Streams one message through a ring, the two ends taking turns with random window sizes.
 void streamThrough(PieceEncoder& encoder, PieceDecoder& decoder, std::mt19937& rng, size_t capacity)
 {
@@ -239,47 +217,6 @@ TEST(PieceStream, MalformedMessagesAreTransportErrors)
 }
 
 // --- ShmTransport ------------------------------------------------------------------------
-
-// A wall of rows x columns tiles; each frame the screen is cut into one rectangle per live
-// worker (a random guillotine partition, the same in every participant), each worker fills
-// its region with pixelByte and the exchange must assemble every tile exactly.
-struct TestWall {
-    uint32_t rows = 1, columns = 3, tile_width = 24, tile_height = 16;
-    uint32_t workers() const { return rows * columns; }
-    PixelRect screen() const { return {0, 0, columns * tile_width, rows * tile_height}; }
-    PixelRect tile(uint32_t t) const { return {(t / rows) * tile_width, (t % rows) * tile_height, tile_width, tile_height}; }
-};
-
-std::vector<PixelRect> partition(const PixelRect& screen, uint32_t parts, uint64_t seed)
-{
-    std::vector<PixelRect> out{screen};
-    std::mt19937_64 rng(seed);
-    while (out.size() < parts) {
-        std::sort(out.begin(), out.end(), [](const PixelRect& a, const PixelRect& b) { return a.area() > b.area(); });
-        PixelRect r = out.front();
-        out.erase(out.begin());
-        bool vertical = r.width >= r.height ? true : false;
-        if (rng() % 4 == 0) vertical = !vertical;
-        if ((vertical ? r.width : r.height) < 2) vertical = !vertical;
-        uint32_t extent = vertical ? r.width : r.height;
-        uint32_t cut = 1 + uint32_t(rng() % (extent - 1));
-        if (vertical) {
-            out.push_back({r.x, r.y, cut, r.height});
-            out.push_back({r.x + cut, r.y, r.width - cut, r.height});
-        } else {
-            out.push_back({r.x, r.y, r.width, cut});
-            out.push_back({r.x, r.y + cut, r.width, r.height - cut});
-        }
-    }
-    std::sort(out.begin(), out.end(), [](const PixelRect& a, const PixelRect& b) { return std::tie(a.x, a.y) < std::tie(b.x, b.y); });
-    return out;
-}
-
-// Who shows each tile: its own worker when live, else the first live one.
-uint32_t ownerOf(const Membership& m, uint32_t tile)
-{
-    return m.isLive(tile) ? tile : m.liveRank(0);
-}
 
 // The shared memory of a test run: the coordinator's published epoch and membership, then the
 // exchange block.
@@ -388,49 +325,7 @@ public:
     ShmTransport coordinatorEnd() { return ShmTransport(exchange(), exchangeBytes(), wall_.workers(), 0, nullptr); }
 
 private:
-    void runFrame(ShmTransport& t, const Membership& m, uint32_t rank, uint64_t f)
-    {
-        t.barrier(SyncPoint::Camera, f);
-        std::vector<PixelRect> regions = partition(wall_.screen(), m.liveCount(), f * 1000 + m.epoch);
-        PixelRect region = regions[m.liveIndex(rank)];
-        ImageRgba8 pixels = filledImage(region, f);
-        t.barrier(SyncPoint::Render, f);
-
-        std::vector<uint32_t> mine;
-        std::vector<PixelRect> tiles;
-        for (uint32_t tile = 0; tile < wall_.workers(); ++tile)
-            if (ownerOf(m, tile) == rank) {
-                mine.push_back(tile);
-                tiles.push_back(wall_.tile(tile));
-            }
-        std::vector<ImageRgba8> images(mine.size(), ImageRgba8(wall_.tile_width, wall_.tile_height));
-        std::vector<ImageRgba8*> pointers;
-        for (ImageRgba8& i : images) pointers.push_back(&i);
-        std::vector<uint64_t> covered(mine.size(), 0);
-        std::vector<std::vector<PixelRect>> rects(wall_.workers());
-        for (uint32_t tile = 0; tile < wall_.workers(); ++tile) {
-            PixelRect piece = intersect(region, wall_.tile(tile));
-            if (piece.empty()) continue;
-            uint32_t owner = ownerOf(m, tile);
-            if (owner != rank) {
-                rects[owner].push_back(piece);
-                continue;
-            }
-            size_t i = size_t(std::find(mine.begin(), mine.end(), tile) - mine.begin());
-            paste(images[i], crop(pixels, piece.x - region.x, piece.y - region.y, piece.width, piece.height),
-                  piece.x - tiles[i].x, piece.y - tiles[i].y);
-            covered[i] += piece.area();
-        }
-        std::vector<PiecesTo> outgoing;
-        for (uint32_t p = 0; p < wall_.workers(); ++p)
-            if (p != rank && m.isLive(p)) outgoing.push_back({p, rects[p]});
-        t.exchange(f, outgoing, pixels, region, TileTargets{tiles, pointers, covered});
-        for (size_t i = 0; i < mine.size(); ++i) {
-            if (covered[i] != tiles[i].area() || !imageIs(images[i], tiles[i], f))
-                throw std::runtime_error("frame " + std::to_string(f) + ": tile " + std::to_string(mine[i]) + " is wrong");
-        }
-        t.barrier(SyncPoint::Display, f);
-    }
+    void runFrame(ShmTransport& t, const Membership& m, uint32_t rank, uint64_t f) { runScenarioFrame(t, wall_, m, rank, f); }
 
     TestWall wall_;
     SharedMapping mapping_;

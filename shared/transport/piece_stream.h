@@ -54,11 +54,14 @@ public:
                const PixelRect& source_rect);
     // Writes as much of the rest as the ring takes; returns the bytes written.
     size_t pump(ByteRingWriter& ring);
+    // Writes as much of the rest as `out` holds (the whole message into a buffer of
+    // totalBytes(), for a transport that sends messages whole); returns the bytes written.
+    size_t fill(std::span<std::byte> out);
     bool done() const { return offset_ == total_; }
     uint64_t pixelBytes() const { return header_.pixel_bytes; }
+    uint64_t totalBytes() const { return total_; }  // header and pixels
 
 private:
-    size_t fill(std::span<std::byte> out);
 
     PieceHeader header_{};
     const ImageRgba8* source_ = nullptr;
@@ -81,6 +84,8 @@ public:
     // Reads as much as the ring holds, up to the message's end; returns the bytes read.
     // Throws TransportError when the message is not what was expected or lands outside the tiles.
     size_t pump(ByteRingReader& ring);
+    // The same from `in` (a whole message that arrived in one piece): returns the bytes read.
+    size_t drain(std::span<const std::byte> in);
     bool done() const { return header_done_ && offset_ == total_; }
     // The message's rectangles, once its header has arrived.
     std::span<const PixelRect> rects() const { return {header_.rects, header_done_ ? header_.rect_count : 0u}; }
@@ -88,7 +93,6 @@ public:
 
 private:
     void checkHeader();
-    size_t drain(std::span<const std::byte> in);
 
     uint64_t ticket_ = 0;
     uint32_t sender_ = 0;

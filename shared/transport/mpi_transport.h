@@ -1,0 +1,83 @@
+#pragma once
+// The Transport between machines: the participants are the ranks of an MPI communicator,
+// MPI rank 0 the coordinator and MPI rank r + 1 worker r.
+//
+// Barriers are flat, as in shared memory (shm_transport.h): each participant sends its ticket
+// ticketOf(epoch, frame) to every other participant and waits until every live one's latest
+// ticket has reached its own. MPI's own barrier cannot time out, and a dead rank would hang it;
+// these waits are non-blocking calls polled in a loop that checks the timeout, an abort from
+// anybody, the published epoch and the poll callback, and sleeps a little when nothing moves.
+// The frame exchange is one message per ordered pair of live workers per frame (the piece
+// stream's header and rows, piece_stream.h), all sends and receives posted at once
+// (MPI_Isend, MPI_Improbe + MPI_Imrecv), so they overlap. Messages of an abandoned epoch that
+// arrive late are recognised by their ticket and dropped.
+//
+// Threads: one thread of each process calls the transport (MPI_THREAD_FUNNELED is enough).
+
+#include <mpi.h>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "transport/transport.h"
+
+namespace tessera {
+
+class MpiTransport final : public Transport {
+public:
+    // `comm` holds the coordinator (MPI rank 0) and `ranks` workers (MPI ranks 1..ranks); this
+    // process is worker `rank` (< ranks) or the coordinator (rank == ranks). `published_epoch`
+    // (optional) says the epoch the coordinator last published; a wait that sees it differ from
+    // the joined one ends with MembershipChanged. `poll` runs between the sleeps of every wait.
+    // Throws TransportError when the communicator's size is not ranks + 1.
+    MpiTransport(MPI_Comm comm, uint32_t ranks, uint32_t rank, std::chrono::milliseconds timeout,
+                 std::function<uint64_t()> published_epoch = {}, std::function<void()> poll = {});
+    ~MpiTransport() override;
+    MpiTransport(const MpiTransport&) = delete;
+    MpiTransport& operator=(const MpiTransport&) = delete;
+
+    uint32_t ranks() const { return ranks_; }
+    uint32_t rank() const { return rank_; }
+    bool isCoordinator() const { return rank_ == ranks_; }
+    const Membership& membership() const { return membership_; }
+
+    void join(const Membership& membership) override;
+    void barrier(SyncPoint point, uint64_t frame) override;
+    ExchangeStats exchange(uint64_t frame, std::span<const PiecesTo> outgoing, const ImageRgba8& source,
+                           const PixelRect& source_rect, TileTargets targets) override;
+    void abort() override;
+
+    // Whether anybody aborted the run (checked, without waiting, for an abort message).
+    bool aborted();
+
+private:
+    struct Send;
+    struct Receive;
+    int mpiRankOf(uint32_t participant) const { return participant == ranks_ ? 0 : int(participant) + 1; }
+    uint32_t participantOf(int mpi_rank) const { return mpi_rank == 0 ? ranks_ : uint32_t(mpi_rank - 1); }
+    void post(int to, int tag, std::vector<std::byte> bytes, uint64_t ticket = 0);
+    void testSends();
+    // One turn of every wait: sends moved on, abort, epoch, poll, timeout; sleeps when `idle`.
+    void waitTurn(const std::chrono::steady_clock::time_point& deadline, const std::string& what, bool& idle);
+    std::string who() const;
+
+    MPI_Comm comm_;
+    uint32_t ranks_;
+    uint32_t rank_;
+    std::chrono::milliseconds timeout_;
+    std::function<uint64_t()> published_epoch_;
+    std::function<void()> poll_;
+    Membership membership_{};
+    bool aborted_ = false;
+    uint32_t idle_turns_ = 0;
+    // The latest ticket each participant sent for each sync point.
+    std::vector<uint64_t> arrived_[3];
+    std::vector<std::unique_ptr<Send>> sends_;        // posted and not yet complete
+    std::vector<std::unique_ptr<Receive>> receives_;  // exchange messages posted and not yet complete
+};
+
+}  // namespace tessera

@@ -1,0 +1,142 @@
+// The MPI transport, run as real MPI ranks by mpirun (tests/CMakeLists.txt starts it with
+// `--mca btl tcp,self`, so every message crosses TCP): MPI rank 0 is the coordinator, ranks
+// 1..K the workers of a rows x columns wall given on the command line. Each frame the screen
+// is cut into random regions and every worker must assemble its tiles exactly, as the
+// shared-memory transport's tests check; a rank that misses a barrier makes the others time
+// out with one line, and an abort reaches every rank.
+#include <mpi.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "transport/mpi_transport.h"
+#include "transport_scenarios.h"
+
+namespace tessera {
+namespace {
+
+using namespace std::chrono_literals;
+
+TestWall g_wall;
+int g_mpi_rank = 0;
+
+uint32_t participant() { return g_mpi_rank == 0 ? g_wall.workers() : uint32_t(g_mpi_rank - 1); }
+
+Membership everyone()
+{
+    Membership m;
+    m.ranks = g_wall.workers();
+    m.live = g_wall.workers() == 64 ? ~uint64_t(0) : (uint64_t(1) << g_wall.workers()) - 1;
+    return m;
+}
+
+TEST(MpiTransport, WorkersAssembleEveryTileFromRandomRegions)
+{
+    MpiTransport t(MPI_COMM_WORLD, g_wall.workers(), participant(), 20s);
+    t.join(everyone());
+    constexpr uint64_t kFrames = 60;
+    for (uint64_t f = 0; f < kFrames; ++f) {
+        if (t.isCoordinator()) {
+            t.barrier(SyncPoint::Camera, f);
+            t.barrier(SyncPoint::Display, f);
+        } else {
+            ASSERT_NO_THROW(runScenarioFrame(t, g_wall, everyone(), t.rank(), f)) << "frame " << f;
+        }
+    }
+}
+
+// A later epoch (a changed membership, as the coordinator publishes it) starts frames again;
+// what was sent in the old one and arrives late is dropped by its ticket.
+TEST(MpiTransport, ANewEpochRunsTheSameFramesAgain)
+{
+    MpiTransport t(MPI_COMM_WORLD, g_wall.workers(), participant(), 20s);
+    Membership m = everyone();
+    for (uint64_t epoch = 1; epoch <= 3; ++epoch) {
+        m.epoch = epoch;
+        t.join(m);
+        for (uint64_t f = 0; f < 5; ++f) {
+            if (t.isCoordinator()) {
+                t.barrier(SyncPoint::Camera, f);
+                t.barrier(SyncPoint::Display, f);
+            } else {
+                ASSERT_NO_THROW(runScenarioFrame(t, g_wall, m, t.rank(), f)) << "epoch " << epoch << " frame " << f;
+            }
+        }
+    }
+}
+
+// Worker 0 stays away from a barrier: everybody else times out naming the barrier; then it
+// aborts, and the next wait of every rank, its own included, says the run was aborted.
+TEST(MpiTransport, AMissingRankTimesOutTheOthersAndAnAbortReachesEveryone)
+{
+    MpiTransport t(MPI_COMM_WORLD, g_wall.workers(), participant(), 400ms);
+    Membership m = everyone();
+    m.epoch = 10;
+    t.join(m);
+    t.barrier(SyncPoint::Camera, 0);
+    if (t.rank() == 0) {
+        std::this_thread::sleep_for(1500ms);
+        t.abort();
+    } else {
+        try {
+            t.barrier(SyncPoint::Display, 0);
+            ADD_FAILURE() << "the barrier passed without worker 0";
+        } catch (const SyncError& e) {
+            EXPECT_NE(std::string(e.what()).find("timed out after 400 ms at the display barrier of frame 0"), std::string::npos)
+                << e.what();
+        }
+    }
+    // The others' waits time out until the abort arrives (1.5 s in), then say it.
+    std::string last;
+    for (int attempt = 0; attempt < 20 && last.find("aborted") == std::string::npos; ++attempt) {
+        try {
+            t.barrier(SyncPoint::Camera, 1);
+            ADD_FAILURE() << "a barrier passed without worker 0";
+            break;
+        } catch (const SyncError& e) {
+            last = e.what();
+        }
+    }
+    EXPECT_NE(last.find("the run was aborted"), std::string::npos) << last;
+    EXPECT_TRUE(t.aborted());
+    // Nobody leaves while an abort may still be on its way to it.
+    MPI_Barrier(MPI_COMM_WORLD);
+}
+
+}  // namespace
+}  // namespace tessera
+
+int main(int argc, char** argv)
+{
+    int provided = 0;
+    MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+    MPI_Comm_rank(MPI_COMM_WORLD, &tessera::g_mpi_rank);
+    ::testing::InitGoogleTest(&argc, argv);
+    int size = 0;
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    if (argc != 3) {
+        std::fprintf(stderr, "usage: mpirun -np K+1 mpi_transport_test ROWS COLUMNS\n");
+        MPI_Finalize();
+        return 2;
+    }
+    tessera::g_wall = tessera::TestWall{uint32_t(std::atoi(argv[1])), uint32_t(std::atoi(argv[2])), 96, 64};
+    if (uint64_t(size) != uint64_t(tessera::g_wall.workers()) + 1) {
+        std::fprintf(stderr, "a %sx%s wall needs %u ranks, not %d\n", argv[1], argv[2], tessera::g_wall.workers() + 1, size);
+        MPI_Finalize();
+        return 2;
+    }
+    // Only rank 0 prints gtest's report; every rank's failures still fail the run.
+    if (tessera::g_mpi_rank != 0) {
+        auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
+        delete listeners.Release(listeners.default_result_printer());
+    }
+    int result = RUN_ALL_TESTS();
+    if (result != 0) std::fprintf(stderr, "MPI rank %d: tests failed\n", tessera::g_mpi_rank);
+    MPI_Finalize();
+    return result;
+}
