@@ -35,7 +35,7 @@ endif()
 # tessera_transport_mpi: the transport between machines, workers as MPI ranks (Open MPI).
 if(NOT TESSERA_FUZZ)
   find_package(MPI REQUIRED COMPONENTS CXX)
-  add_library(tessera_transport_mpi STATIC transport/mpi_transport.cpp)
+  add_library(tessera_transport_mpi STATIC transport/mpi_transport.cpp transport/mpi_segment_share.cpp)
   target_link_libraries(tessera_transport_mpi PUBLIC tessera_transport MPI::MPI_CXX PRIVATE tessera_warnings)
 endif()
 

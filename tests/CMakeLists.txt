@@ -41,6 +41,12 @@ foreach(wall "2;2" "2;3")
             $<TARGET_FILE:mpi_transport_test> ${rows} ${columns})
   set_tests_properties(mpi.transport.${rows}x${columns} PROPERTIES TIMEOUT 300)
 endforeach()
+add_executable(mpi_segment_share_test mpi_segment_share_test.cpp)
+target_link_libraries(mpi_segment_share_test PRIVATE tessera_transport_mpi GTest::gtest tessera_warnings)
+add_test(NAME mpi.segment_share
+  COMMAND ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe --mca btl tcp,self ${MPIEXEC_NUMPROC_FLAG} 5
+          $<TARGET_FILE:mpi_segment_share_test>)
+set_tests_properties(mpi.segment_share PROPERTIES TIMEOUT 300)
 tessera_test(camera_path_test test_scenes.cpp)
 tessera_test(lod_selection_test synthetic_lod.cpp)
 tessera_test(published_selection_test synthetic_lod.cpp)

@@ -1,0 +1,75 @@
+#include "transport/mpi_segment_share.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <optional>
+#include <string>
+
+#include <fmt/format.h>
+
+namespace tessera {
+
+namespace {
+
+void check(int result, const char* call)
+{
+    if (result != MPI_SUCCESS) throw TransportError(fmt::format("{} failed (MPI error {})", call, result));
+}
+
+constexpr size_t kNameBytes = 256;
+
+}  // namespace
+
+MPI_Comm nodeCommunicator(MPI_Comm world)
+{
+    int rank = 0;
+    check(MPI_Comm_rank(world, &rank), "MPI_Comm_rank");
+    MPI_Comm node = MPI_COMM_NULL;
+    check(MPI_Comm_split_type(world, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &node), "MPI_Comm_split_type");
+    return node;
+}
+
+SharedSegment shareSegment(MPI_Comm world, MPI_Comm node, const SharedSegment* source, std::string_view role, SegmentOwner& owner,
+                           size_t chunk_bytes)
+{
+    int world_rank = 0, node_rank = 0;
+    check(MPI_Comm_rank(world, &world_rank), "MPI_Comm_rank");
+    check(MPI_Comm_rank(node, &node_rank), "MPI_Comm_rank");
+    if ((world_rank == 0) != (source != nullptr)) throw std::invalid_argument("shareSegment: the source is world rank 0's alone");
+    chunk_bytes = std::clamp<size_t>(chunk_bytes, 1, size_t(std::numeric_limits<int>::max()));
+    const bool leader = node_rank == 0;
+    MPI_Comm leaders = MPI_COMM_NULL;
+    check(MPI_Comm_split(world, leader ? 0 : MPI_UNDEFINED, world_rank, &leaders), "MPI_Comm_split");
+
+    std::optional<SharedSegment> mine;
+    char name[kNameBytes] = {};
+    if (leader) {
+        // Leaders' rank 0 is world rank 0 (split by world rank), which holds the block.
+        uint64_t bytes = source ? source->size() : 0;
+        check(MPI_Bcast(&bytes, 1, MPI_UINT64_T, 0, leaders), "MPI_Bcast");
+        if (bytes == 0) throw TransportError("shareSegment: an empty block");
+        std::byte* to = nullptr;
+        if (source) {
+            to = static_cast<std::byte*>(const_cast<void*>(source->data()));
+            std::snprintf(name, sizeof name, "%s", source->name().c_str());
+        } else {
+            mine.emplace(owner.create(uniqueSegmentName(role), size_t(bytes)));
+            to = static_cast<std::byte*>(mine->data());
+            std::snprintf(name, sizeof name, "%s", mine->name().c_str());
+        }
+        for (uint64_t at = 0; at < bytes; at += chunk_bytes) {
+            int n = int(std::min<uint64_t>(chunk_bytes, bytes - at));
+            check(MPI_Bcast(to + at, n, MPI_BYTE, 0, leaders), "MPI_Bcast");
+        }
+        check(MPI_Comm_free(&leaders), "MPI_Comm_free");
+    }
+    // The machine's other processes map the leader's copy once it is whole.
+    check(MPI_Bcast(name, int(sizeof name), MPI_CHAR, 0, node), "MPI_Bcast");
+    if (name[sizeof name - 1] != '\0') throw TransportError("shareSegment: a segment name that is not terminated");
+    if (leader && mine) return std::move(*mine);
+    return SharedSegment::open(name, leader ? SharedSegment::Access::ReadWrite : SharedSegment::Access::ReadOnly);
+}
+
+}  // namespace tessera
