@@ -20,6 +20,7 @@ add_executable(tessera
   chrome_trace.cpp
   bench_scale.cpp
   bench_trace.cpp
+  bench_exchange.cpp
   bench_wall.cpp
   bench_simplify.cpp
   bench_lod.cpp
@@ -33,7 +34,7 @@ add_dependencies(tessera tessera-worker)
 find_package(meshoptimizer REQUIRED)
 # xcb: window mode checks that the wall's X displays can be reached before starting workers.
 pkg_check_modules(XCB REQUIRED IMPORTED_TARGET xcb)
-target_link_libraries(tessera PRIVATE tessera_shared CLI11::CLI11 meshoptimizer::meshoptimizer PkgConfig::XCB
+target_link_libraries(tessera PRIVATE tessera_shared tessera_transport_mpi CLI11::CLI11 meshoptimizer::meshoptimizer PkgConfig::XCB
   tessera_warnings)
 
 # The coordinator never touches a device: every Vulkan call runs in a worker process, so a

@@ -1,6 +1,7 @@
 #include "bench_command.h"
 
 #include "bench_simplify.h"
+#include "bench_exchange.h"
 #include "bench_lod.h"
 #include "bench_quality.h"
 #include "bench_scale.h"
@@ -123,6 +124,7 @@ void addBenchCommand(CLI::App& app)
     addBenchQualityCommand(*bench);
     addBenchScaleCommand(*bench);
     addBenchTraceCommand(*bench);
+    addBenchExchangeCommand(*bench);
 }
 
 }  // namespace tessera

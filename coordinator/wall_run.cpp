@@ -118,18 +118,6 @@ public:
 
 constexpr size_t kPage = 4096;
 
-// Ring capacity per ordered pair: what regions actually send is a small part of a tile, and
-// messages stream through rings smaller than themselves, so the rings stay small whatever the
-// tiles (8 MiB a sender in all, 256 KiB to 2 MiB a ring).
-uint64_t ringBytesFor(uint32_t workers, const WallLayout& layout)
-{
-    uint64_t per_sender = 8ull << 20;
-    uint64_t ring = workers > 1 ? per_sender / (workers - 1) : 64;
-    ring = std::clamp<uint64_t>(ring, 256ull << 10, 2ull << 20);
-    ring = std::min<uint64_t>(ring, uint64_t(layout.tile_width) * layout.tile_height * 4 + sizeof(PieceHeader));
-    return std::max<uint64_t>(64, (ring + 63) / 64 * 64);
-}
-
 // How long a restart waits: 0.5 s after a worker's first failure, doubling with each failure
 // that follows within a minute of the one before (up to 32 s); a worker that ran well for a
 // minute starts again at 0.5 s.
@@ -295,7 +283,7 @@ private:
 
     void createExchangeSegment()
     {
-        uint64_t ring = ringBytesFor(workers_, options_.layout);
+        uint64_t ring = ringBytesFor(workers_, uint64_t(options_.layout.tile_width) * options_.layout.tile_height * 4);
         size_t bytes = ExchangeSegment::bytesFor(workers_, ring);
         std::string name = uniqueSegmentName("exchange");
         exchange_.emplace(owner_segments_.create(name, bytes));

@@ -47,6 +47,11 @@ add_test(NAME mpi.segment_share
   COMMAND ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe --mca btl tcp,self ${MPIEXEC_NUMPROC_FLAG} 5
           $<TARGET_FILE:mpi_segment_share_test>)
 set_tests_properties(mpi.segment_share PROPERTIES TIMEOUT 300)
+# bench exchange as mpirun's ranks: the coordinator and four workers, every piece over TCP.
+add_test(NAME mpi.bench_exchange
+  COMMAND ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe --mca btl tcp,self ${MPIEXEC_NUMPROC_FLAG} 5
+          $<TARGET_FILE:tessera> --log-level warn bench exchange --wall 2x2 --tile 64x48 --frames 10 --transport mpi)
+set_tests_properties(mpi.bench_exchange PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "exchange transport=mpi\\(btl tcp,self\\) wall=2x2")
 tessera_test(camera_path_test test_scenes.cpp)
 tessera_test(lod_selection_test synthetic_lod.cpp)
 tessera_test(published_selection_test synthetic_lod.cpp)

@@ -179,6 +179,12 @@ TEST(Cli, BadRunOptionsOfEveryCommandAreOneLineErrors)
     expectOneLineError(runTessera({"--log-level", "off", "bench", "scale", "--runs", "plant:10K", "--frames", "0"}), "--frames");
     expectOneLineError(runTessera({"--log-level", "off", "bench", "scale", "--runs", "plant:10K", "--budget", "0"}), "--budget");
     expectOneLineError(runTessera({"--log-level", "off", "bench", "scale", "--runs", "plant:10K", "--tile", "8x8"}), "--tile");
+    auto exchange = commandWith({"--log-level", "off", "bench", "exchange"});
+    expectOneLineError(exchange({"--transport", "udp"}), "--transport");
+    expectOneLineError(exchange({"--share", "1.5"}), "--share");
+    expectOneLineError(exchange({"--frames", "0"}), "--frames");
+    expectOneLineError(exchange({"--wall", "1x1"}), "--wall");
+    expectOneLineError(exchange({"--transport", "mpi"}), "mpirun -np 5");  // not started by mpirun
     expectOneLineError(render({"--sync-timeout", "0.0001"}), "--sync-timeout");
     expectOneLineError(render({"--hang-timeout", "0"}), "--hang-timeout");
     expectOneLineError(render({"--hang-timeout", "500"}), "--hang-timeout");
@@ -229,6 +235,14 @@ TEST(Cli, BenchQualityComparesBudgetsWithFullDetail)
     expectOneLineError(quality({"--screen", "8x8"}), "--screen");
     expectOneLineError(quality({"--frames", "0"}), "--frames");
     expectOneLineError(quality({"--budgets", "0%"}), "--budgets");
+}
+
+// bench exchange through shared memory: 2 of 4 workers send a quarter of a 64x48 tile each.
+TEST(Cli, BenchExchangeSendsTheRegionsPieces)
+{
+    ProcessResult run = runTessera({"--log-level", "off", "bench", "exchange", "--wall", "2x2", "--tile", "64x48", "--frames", "5"});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    EXPECT_NE(run.out.find("exchange transport=shm wall=2x2 tile=64x48 share=0.25 frames=5 mb_per_frame=0.01 "), std::string::npos) << run.out;
 }
 
 // What once ended with an exception text: a deep --out path of a thousand characters works.

@@ -1,5 +1,6 @@
 #include "transport/exchange_segment.h"
 
+#include <algorithm>
 #include <cstring>
 #include <memory>
 #include <new>
@@ -7,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "transport/piece_stream.h"
 #include "util/align.h"
 
 namespace tessera {
@@ -31,6 +33,15 @@ bool validSizes(uint32_t ranks, uint64_t ring_bytes)
 }
 
 }  // namespace
+
+uint64_t ringBytesFor(uint32_t workers, uint64_t tile_bytes)
+{
+    uint64_t per_sender = 8ull << 20;
+    uint64_t ring = workers > 1 ? per_sender / (workers - 1) : 64;
+    ring = std::clamp<uint64_t>(ring, 256ull << 10, 2ull << 20);
+    ring = std::min<uint64_t>(ring, tile_bytes + sizeof(PieceHeader));
+    return std::max<uint64_t>(64, (ring + 63) / 64 * 64);
+}
 
 size_t ExchangeSegment::bytesFor(uint32_t ranks, uint64_t ring_bytes)
 {

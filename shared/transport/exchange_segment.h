@@ -78,6 +78,12 @@ struct SlotHeader {
 static_assert(std::is_standard_layout_v<ExchangeHeader> && std::is_standard_layout_v<SlotHeader>);
 
 // A process's view of the block. Cheap to copy; the block itself is the shared memory.
+// Ring capacity per ordered pair for K = `workers` and tiles of `tile_bytes`: what regions
+// actually send is a small part of a tile, and messages stream through rings smaller than
+// themselves, so the rings stay small whatever the tiles (8 MiB a sender in all, 256 KiB to
+// 2 MiB a ring, never more than a whole tile's message).
+uint64_t ringBytesFor(uint32_t workers, uint64_t tile_bytes);
+
 class ExchangeSegment {
 public:
     // Bytes of the block for `ranks` workers with rings of `ring_bytes` (a multiple of 64).
