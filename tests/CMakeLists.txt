@@ -47,6 +47,8 @@ add_test(NAME mpi.segment_share
   COMMAND ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe --mca btl tcp,self ${MPIEXEC_NUMPROC_FLAG} 5
           $<TARGET_FILE:mpi_segment_share_test>)
 set_tests_properties(mpi.segment_share PROPERTIES TIMEOUT 300)
+tessera_test(mpi_fault_test tessera_process.cpp)
+target_compile_definitions(mpi_fault_test PRIVATE TESSERA_MPIEXEC="${MPIEXEC_EXECUTABLE}")
 # bench exchange as mpirun's ranks: the coordinator and four workers, every piece over TCP.
 add_test(NAME mpi.bench_exchange
   COMMAND ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe --mca btl tcp,self ${MPIEXEC_NUMPROC_FLAG} 5

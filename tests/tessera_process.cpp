@@ -109,9 +109,13 @@ ProcessResult runProgram(const std::string& executable, const std::vector<std::s
 
 std::vector<pid_t> childProcesses(pid_t pid)
 {
+    // Every thread's children: a program may fork from a thread other than its main one (mpirun does).
     std::vector<pid_t> children;
-    std::istringstream in(slurp("/proc/" + std::to_string(pid) + "/task/" + std::to_string(pid) + "/children"));
-    for (pid_t child; in >> child;) children.push_back(child);
+    std::error_code ec;
+    for (const std::filesystem::directory_entry& task : std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/task", ec)) {
+        std::istringstream in(slurp(task.path() / "children"));
+        for (pid_t child; in >> child;) children.push_back(child);
+    }
     return children;
 }
 

@@ -1,0 +1,71 @@
+// What Open MPI 4.1's default error handling does when a rank of a Tessera job dies, tried with
+// real processes: `mpirun` runs `tessera bench exchange` as five ranks over TCP, one rank is
+// killed with SIGKILL, and the whole job must end within seconds (not hang), with mpirun's line
+// naming the rank and its node, and leave no rank running and nothing in /dev/shm.
+#include <signal.h>
+
+#include <chrono>
+#include <filesystem>
+#include <regex>
+#include <set>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "tessera_process.h"
+
+namespace tessera {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+std::set<std::string> shmEntries()
+{
+    std::set<std::string> names;
+    for (const fs::directory_entry& e : fs::directory_iterator("/dev/shm")) names.insert(e.path().filename().string());
+    return names;
+}
+
+// mpirun's children that run tessera (one machine: it starts the ranks itself), waited for.
+std::vector<pid_t> ranksOf(pid_t mpirun, size_t count)
+{
+    auto deadline = std::chrono::steady_clock::now() + 60s;
+    std::vector<pid_t> ranks;
+    while (std::chrono::steady_clock::now() < deadline) {
+        ranks.clear();
+        for (pid_t child : childProcesses(mpirun))
+            if (slurp("/proc/" + std::to_string(child) + "/cmdline").find("bench") != std::string::npos) ranks.push_back(child);
+        if (ranks.size() == count) return ranks;
+        std::this_thread::sleep_for(20ms);
+    }
+    return ranks;
+}
+
+TEST(MpiFaults, AKilledRankEndsTheJobWithinSecondsNamingTheRankAndNode)
+{
+    const std::set<std::string> before = shmEntries();
+    TesseraProcess job({"--allow-run-as-root", "--oversubscribe", "--mca", "btl", "tcp,self", "-np", "5", TESSERA_EXECUTABLE,
+                        "--log-level", "warn", "bench", "exchange", "--wall", "2x2", "--tile", "64x48", "--frames", "100000",
+                        "--transport", "mpi"},
+                       {}, TESSERA_MPIEXEC);
+    std::vector<pid_t> ranks = ranksOf(job.pid(), 5);
+    ASSERT_EQ(ranks.size(), 5u) << job.err();
+    std::this_thread::sleep_for(500ms);  // exchanging by now
+    ASSERT_EQ(kill(ranks[2], SIGKILL), 0);
+    auto killed = std::chrono::steady_clock::now();
+    ProcessResult result = job.wait(30s);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - killed).count();
+    EXPECT_NE(result.exit_code, 0);
+    EXPECT_NE(result.exit_code, -1) << "mpirun was still running after 30 s";
+    EXPECT_LT(seconds, 15.0) << "the job took " << seconds << " s to end";
+    EXPECT_TRUE(std::regex_search(result.err, std::regex(R"(process rank [0-9]+ with PID [0-9]+ on node \S+ exited on signal 9)")))
+        << result.err;
+    for (pid_t r : ranks) EXPECT_FALSE(processRunning(r)) << "rank process " << r << " outlived the job";
+    std::set<std::string> after = shmEntries();
+    for (const std::string& name : after) EXPECT_TRUE(before.count(name)) << "left in /dev/shm: " << name;
+}
+
+}  // namespace
+}  // namespace tessera
