@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include "mpi_gtest.h"
+
 #include "transport/mpi_segment_share.h"
 
 namespace tessera {
@@ -95,12 +97,7 @@ int main(int argc, char** argv)
     MPI_Comm_rank(MPI_COMM_WORLD, &tessera::g_rank);
     MPI_Comm_size(MPI_COMM_WORLD, &tessera::g_size);
     ::testing::InitGoogleTest(&argc, argv);
-    if (tessera::g_rank != 0) {
-        auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
-        delete listeners.Release(listeners.default_result_printer());
-    }
-    int result = RUN_ALL_TESTS();
-    if (result != 0) std::fprintf(stderr, "MPI rank %d: tests failed\n", tessera::g_rank);
+    int result = tessera::runTestsOfRank(tessera::g_rank);
     MPI_Finalize();
     return result;
 }

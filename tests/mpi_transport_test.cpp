@@ -14,6 +14,8 @@
 
 #include <gtest/gtest.h>
 
+#include "mpi_gtest.h"
+
 #include "transport/mpi_transport.h"
 #include "transport_scenarios.h"
 
@@ -131,12 +133,7 @@ int main(int argc, char** argv)
         return 2;
     }
     // Only rank 0 prints gtest's report; every rank's failures still fail the run.
-    if (tessera::g_mpi_rank != 0) {
-        auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
-        delete listeners.Release(listeners.default_result_printer());
-    }
-    int result = RUN_ALL_TESTS();
-    if (result != 0) std::fprintf(stderr, "MPI rank %d: tests failed\n", tessera::g_mpi_rank);
+    int result = tessera::runTestsOfRank(tessera::g_mpi_rank);
     MPI_Finalize();
     return result;
 }
