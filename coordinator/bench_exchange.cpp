@@ -57,6 +57,7 @@ std::vector<PixelRect> shiftedRegions(const WallLayout& wall, double share)
 struct WorkerSample {
     double exchange_ms;
     uint64_t bytes_sent;
+    uint64_t bytes_between_nodes;
 };
 
 // A worker's frames: the three barriers, and between the second and third the exchange, timed.
@@ -86,7 +87,7 @@ void workerFrames(Transport& transport, const WallLayout& wall, const std::vecto
         transport.barrier(SyncPoint::Render, f);
         auto start = SteadyClock::now();
         ExchangeStats stats = transport.exchange(f, outgoing, image, region, TileTargets{tiles, targets, {}});
-        samples[f] = {msSince(start), stats.bytes_sent};
+        samples[f] = {msSince(start), stats.bytes_sent, stats.bytes_sent_between_nodes};
         transport.barrier(SyncPoint::Display, f);
     }
 }
@@ -207,24 +208,27 @@ void benchExchange(const BenchExchangeOptions& options)
     if (!report) return;
     // A frame's exchange takes as long as its slowest worker's; the first frame warms up.
     std::vector<double> frame_ms;
-    uint64_t bytes = 0;
+    uint64_t bytes = 0, between = 0;
     for (uint64_t f = options.frames > 1 ? 1 : 0; f < options.frames; ++f) {
         double slowest = 0.0;
-        uint64_t sent = 0;
+        uint64_t sent = 0, remote = 0;
         for (uint32_t w = 0; w < wall.tiles(); ++w) {
-            slowest = std::max(slowest, samples[size_t(w) * options.frames + f].exchange_ms);
-            sent += samples[size_t(w) * options.frames + f].bytes_sent;
+            const WorkerSample& sample = samples[size_t(w) * options.frames + f];
+            slowest = std::max(slowest, sample.exchange_ms);
+            sent += sample.bytes_sent;
+            remote += sample.bytes_between_nodes;
         }
         frame_ms.push_back(slowest);
         bytes = sent;
+        between = remote;
     }
     const char* btl = std::getenv("OMPI_MCA_btl");
     double median = percentile(frame_ms, 0.5);
-    fmt::print("exchange transport={}{} wall={}x{} tile={}x{} share={:.2f} frames={} mb_per_frame={:.2f} median_ms={:.2f} "
-               "p90_ms={:.2f} gb_per_s={:.2f}\n",
+    fmt::print("exchange transport={}{} wall={}x{} tile={}x{} share={:.2f} frames={} mb_per_frame={:.2f} "
+               "mb_between_machines_per_frame={:.2f} median_ms={:.2f} p90_ms={:.2f} gb_per_s={:.2f}\n",
                options.transport, options.transport == "mpi" && btl ? fmt::format("(btl {})", btl) : std::string(), wall.rows,
-               wall.columns, wall.tile_width, wall.tile_height, options.share, options.frames, double(bytes) / 1e6, median,
-               percentile(frame_ms, 0.9), double(bytes) / (median * 1e6));
+               wall.columns, wall.tile_width, wall.tile_height, options.share, options.frames, double(bytes) / 1e6,
+               double(between) / 1e6, median, percentile(frame_ms, 0.9), double(bytes) / (median * 1e6));
 }
 
 }  // namespace

@@ -242,7 +242,7 @@ TEST(Cli, BenchExchangeSendsTheRegionsPieces)
 {
     ProcessResult run = runTessera({"--log-level", "off", "bench", "exchange", "--wall", "2x2", "--tile", "64x48", "--frames", "5"});
     ASSERT_EQ(run.exit_code, 0) << run.err;
-    EXPECT_NE(run.out.find("exchange transport=shm wall=2x2 tile=64x48 share=0.25 frames=5 mb_per_frame=0.01 "), std::string::npos) << run.out;
+    EXPECT_NE(run.out.find("exchange transport=shm wall=2x2 tile=64x48 share=0.25 frames=5 mb_per_frame=0.01 mb_between_machines_per_frame=0.00 "), std::string::npos) << run.out;
 }
 
 // What once ended with an exception text: a deep --out path of a thousand characters works.

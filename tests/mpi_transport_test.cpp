@@ -52,6 +52,35 @@ TEST(MpiTransport, WorkersAssembleEveryTileFromRandomRegions)
     }
 }
 
+// The bytes sent to another machine are told apart from those within one: with MPI's own
+// split (one machine here) there are none; with the ranks split by parity into two simulated
+// machines, exactly the pieces for the workers of the other parity.
+TEST(MpiTransport, BytesBetweenMachinesAreCountedApart)
+{
+    MPI_Comm parity = MPI_COMM_NULL;
+    MPI_Comm_split(MPI_COMM_WORLD, g_mpi_rank % 2, g_mpi_rank, &parity);
+    for (bool simulated : {false, true}) {
+        MpiTransport t(MPI_COMM_WORLD, g_wall.workers(), participant(), 20s, {}, {}, simulated ? parity : MPI_COMM_NULL);
+        t.join(everyone());
+        for (uint64_t f = 0; f < 8; ++f) {
+            if (t.isCoordinator()) {
+                t.barrier(SyncPoint::Camera, f);
+                t.barrier(SyncPoint::Display, f);
+                continue;
+            }
+            ExchangeStats stats = runScenarioFrame(t, g_wall, everyone(), t.rank(), f);
+            uint64_t expected = 0;
+            const PixelRect region = scenarioRegion(g_wall, everyone(), t.rank(), f);
+            for (uint32_t tile = 0; tile < g_wall.workers(); ++tile)  // tile t is worker t's; MPI rank t + 1
+                if (tile != t.rank() && simulated && (tile + 1) % 2 != uint32_t(g_mpi_rank) % 2)
+                    expected += intersect(region, g_wall.tile(tile)).area() * 4;
+            EXPECT_EQ(stats.bytes_sent_between_nodes, expected) << "frame " << f << (simulated ? ", two machines" : ", one machine");
+            EXPECT_LE(stats.bytes_sent_between_nodes, stats.bytes_sent);
+        }
+    }
+    MPI_Comm_free(&parity);
+}
+
 // A later epoch (a changed membership, as the coordinator publishes it) starts frames again;
 // what was sent in the old one and arrives late is dropped by its ticket.
 TEST(MpiTransport, ANewEpochRunsTheSameFramesAgain)

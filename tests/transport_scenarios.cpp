@@ -58,11 +58,15 @@ std::vector<PixelRect> partition(const PixelRect& screen, uint32_t parts, uint64
 
 uint32_t ownerOf(const Membership& m, uint32_t tile) { return m.isLive(tile) ? tile : m.liveRank(0); }
 
-void runScenarioFrame(Transport& t, const TestWall& wall, const Membership& m, uint32_t rank, uint64_t f)
+PixelRect scenarioRegion(const TestWall& wall, const Membership& m, uint32_t rank, uint64_t f)
+{
+    return partition(wall.screen(), m.liveCount(), f * 1000 + m.epoch)[m.liveIndex(rank)];
+}
+
+ExchangeStats runScenarioFrame(Transport& t, const TestWall& wall, const Membership& m, uint32_t rank, uint64_t f)
 {
     t.barrier(SyncPoint::Camera, f);
-    std::vector<PixelRect> regions = partition(wall.screen(), m.liveCount(), f * 1000 + m.epoch);
-    PixelRect region = regions[m.liveIndex(rank)];
+    PixelRect region = scenarioRegion(wall, m, rank, f);
     ImageRgba8 pixels = filledImage(region, f);
     t.barrier(SyncPoint::Render, f);
 
@@ -94,12 +98,13 @@ void runScenarioFrame(Transport& t, const TestWall& wall, const Membership& m, u
     std::vector<PiecesTo> outgoing;
     for (uint32_t p = 0; p < wall.workers(); ++p)
         if (p != rank && m.isLive(p)) outgoing.push_back({p, rects[p]});
-    t.exchange(f, outgoing, pixels, region, TileTargets{tiles, pointers, covered});
+    ExchangeStats stats = t.exchange(f, outgoing, pixels, region, TileTargets{tiles, pointers, covered});
     for (size_t i = 0; i < mine.size(); ++i) {
         if (covered[i] != tiles[i].area() || !imageIs(images[i], tiles[i], f))
             throw std::runtime_error("frame " + std::to_string(f) + ": tile " + std::to_string(mine[i]) + " is wrong");
     }
     t.barrier(SyncPoint::Display, f);
+    return stats;
 }
 
 }  // namespace tessera

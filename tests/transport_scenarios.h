@@ -31,9 +31,12 @@ std::vector<PixelRect> partition(const PixelRect& screen, uint32_t parts, uint64
 // Who shows each tile: its own worker when live, else the first live one.
 uint32_t ownerOf(const Membership& m, uint32_t tile);
 
-// Worker `rank`'s frame f: Camera barrier; its region of the frame's partition filled; Render
-// barrier; the exchange; every tile it shows checked; Display barrier. Throws
+// Worker `rank`'s region in frame f: its part of the frame's partition among the live workers.
+PixelRect scenarioRegion(const TestWall& wall, const Membership& m, uint32_t rank, uint64_t f);
+
+// Worker `rank`'s frame f: Camera barrier; its region filled; Render barrier; the exchange;
+// every tile it shows checked; Display barrier. Returns what the exchange reported. Throws
 // std::runtime_error naming the tile when one is wrong; the transport's errors propagate.
-void runScenarioFrame(Transport& t, const TestWall& wall, const Membership& m, uint32_t rank, uint64_t f);
+ExchangeStats runScenarioFrame(Transport& t, const TestWall& wall, const Membership& m, uint32_t rank, uint64_t f);
 
 }  // namespace tessera

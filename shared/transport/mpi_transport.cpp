@@ -52,7 +52,7 @@ struct MpiTransport::Receive {
 };
 
 MpiTransport::MpiTransport(MPI_Comm comm, uint32_t ranks, uint32_t rank, std::chrono::milliseconds timeout,
-                           std::function<uint64_t()> published_epoch, std::function<void()> poll)
+                           std::function<uint64_t()> published_epoch, std::function<void()> poll, MPI_Comm node)
     : comm_(comm), ranks_(ranks), rank_(rank), timeout_(timeout), published_epoch_(std::move(published_epoch)), poll_(std::move(poll))
 {
     int size = 0;
@@ -63,6 +63,17 @@ MpiTransport::MpiTransport(MPI_Comm comm, uint32_t ranks, uint32_t rank, std::ch
     // Errors come back as codes, which check() turns into exceptions, instead of aborting the job.
     check(MPI_Comm_set_errhandler(comm, MPI_ERRORS_RETURN), "MPI_Comm_set_errhandler");
     for (auto& a : arrived_) a.assign(ranks + 1, 0);
+    // Each process's machine, named by the lowest world rank on it, known to everyone.
+    MPI_Comm machine = node;
+    int world_rank = 0;
+    check(MPI_Comm_rank(comm, &world_rank), "MPI_Comm_rank");
+    if (node == MPI_COMM_NULL)
+        check(MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, world_rank, MPI_INFO_NULL, &machine), "MPI_Comm_split_type");
+    int lowest = world_rank;
+    check(MPI_Allreduce(&world_rank, &lowest, 1, MPI_INT, MPI_MIN, machine), "MPI_Allreduce");
+    if (node == MPI_COMM_NULL) check(MPI_Comm_free(&machine), "MPI_Comm_free");
+    machine_of_.assign(size_t(size), 0);
+    check(MPI_Allgather(&lowest, 1, MPI_INT, machine_of_.data(), 1, MPI_INT, comm), "MPI_Allgather");
 }
 
 MpiTransport::~MpiTransport()
@@ -194,6 +205,7 @@ ExchangeStats MpiTransport::exchange(uint64_t frame, std::span<const PiecesTo> o
         std::vector<std::byte> bytes(size_t(encoder.totalBytes()));
         encoder.fill(bytes);
         stats.bytes_sent += encoder.pixelBytes();
+        if (!sameMachine(to.receiver)) stats.bytes_sent_between_nodes += encoder.pixelBytes();
         post(mpiRankOf(to.receiver), kExchangeTag, std::move(bytes), ticket);
     }
     std::vector<uint32_t> expected;

@@ -33,9 +33,11 @@ public:
     // process is worker `rank` (< ranks) or the coordinator (rank == ranks). `published_epoch`
     // (optional) says the epoch the coordinator last published; a wait that sees it differ from
     // the joined one ends with MembershipChanged. `poll` runs between the sleeps of every wait.
-    // Throws TransportError when the communicator's size is not ranks + 1.
+    // `node` groups the processes of each machine (MPI_COMM_NULL: MPI's own split,
+    // MPI_COMM_TYPE_SHARED), for telling the bytes sent between machines from those within one.
+    // Throws TransportError when the communicator's size is not ranks + 1. Collective over `comm`.
     MpiTransport(MPI_Comm comm, uint32_t ranks, uint32_t rank, std::chrono::milliseconds timeout,
-                 std::function<uint64_t()> published_epoch = {}, std::function<void()> poll = {});
+                 std::function<uint64_t()> published_epoch = {}, std::function<void()> poll = {}, MPI_Comm node = MPI_COMM_NULL);
     ~MpiTransport() override;
     MpiTransport(const MpiTransport&) = delete;
     MpiTransport& operator=(const MpiTransport&) = delete;
@@ -43,6 +45,8 @@ public:
     uint32_t ranks() const { return ranks_; }
     uint32_t rank() const { return rank_; }
     bool isCoordinator() const { return rank_ == ranks_; }
+    // Whether worker `worker` runs on this process's machine.
+    bool sameMachine(uint32_t worker) const { return machine_of_[size_t(mpiRankOf(worker))] == machine_of_[size_t(mpiRankOf(rank_))]; }
     const Membership& membership() const { return membership_; }
 
     void join(const Membership& membership) override;
@@ -76,6 +80,7 @@ private:
     uint32_t idle_turns_ = 0;
     // The latest ticket each participant sent for each sync point.
     std::vector<uint64_t> arrived_[3];
+    std::vector<int> machine_of_;  // by MPI rank: the lowest world rank of its machine
     std::vector<std::unique_ptr<Send>> sends_;        // posted and not yet complete
     std::vector<std::unique_ptr<Receive>> receives_;  // exchange messages posted and not yet complete
 };

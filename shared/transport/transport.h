@@ -44,6 +44,7 @@ struct PiecesTo {
 struct ExchangeStats {
     uint64_t bytes_sent = 0;      // pixel bytes
     uint64_t bytes_received = 0;
+    uint64_t bytes_sent_between_nodes = 0;  // of bytes_sent, to workers on other machines (0 within one)
 };
 
 class Transport {
