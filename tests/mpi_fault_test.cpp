@@ -1,10 +1,11 @@
 // What Open MPI 4.1's default error handling does when a rank of a Tessera job dies, tried with
 // real processes: `mpirun` runs `tessera bench exchange` as five ranks over TCP, one rank is
 // killed with SIGKILL, and the whole job must end within seconds (not hang), with mpirun's line
-// naming the rank and its node, and leave no rank running and nothing in /dev/shm.
+// naming the rank and its node, and leave no rank running and nothing of its own in /dev/shm.
 #include <signal.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <regex>
 #include <set>
@@ -50,7 +51,8 @@ TEST(MpiFaults, AKilledRankEndsTheJobWithinSecondsNamingTheRankAndNode)
                         "--log-level", "warn", "bench", "exchange", "--wall", "2x2", "--tile", "64x48", "--frames", "100000",
                         "--transport", "mpi"},
                        {}, TESSERA_MPIEXEC);
-    std::vector<pid_t> ranks = ranksOf(job.pid(), 5);
+    const pid_t job_pid = job.pid();
+    std::vector<pid_t> ranks = ranksOf(job_pid, 5);
     ASSERT_EQ(ranks.size(), 5u) << job.err();
     std::this_thread::sleep_for(500ms);  // exchanging by now
     ASSERT_EQ(kill(ranks[2], SIGKILL), 0);
@@ -63,8 +65,16 @@ TEST(MpiFaults, AKilledRankEndsTheJobWithinSecondsNamingTheRankAndNode)
     EXPECT_TRUE(std::regex_search(result.err, std::regex(R"(process rank [0-9]+ with PID [0-9]+ on node \S+ exited on signal 9)")))
         << result.err;
     for (pid_t r : ranks) EXPECT_FALSE(processRunning(r)) << "rank process " << r << " outlived the job";
-    std::set<std::string> after = shmEntries();
-    for (const std::string& name : after) EXPECT_TRUE(before.count(name)) << "left in /dev/shm: " << name;
+    // Nothing new, but Tessera segments of other processes: the tests that ctest runs beside
+    // this one make their own (tessera-PID-..., shared_segment.h), which are not this job's.
+    std::set<pid_t> processes(ranks.begin(), ranks.end());
+    processes.insert(job_pid);
+    for (const std::string& name : shmEntries()) {
+        if (before.count(name)) continue;
+        pid_t owner = 0;
+        const bool tessera = std::sscanf(name.c_str(), "tessera-%d-", &owner) == 1;
+        EXPECT_TRUE(tessera && !processes.count(owner)) << "left in /dev/shm: " << name;
+    }
 }
 
 }  // namespace
