@@ -23,6 +23,7 @@
 #include "render_worker.h"
 #include "scene_options.h"
 #include "util/error.h"
+#include "util/statistics.h"
 #include "util/time.h"
 
 namespace tessera {
@@ -37,13 +38,6 @@ struct BenchOptions {
     std::string file;
     bool prep = false;
 };
-
-double median(std::vector<double> values)
-{
-    std::sort(values.begin(), values.end());
-    size_t n = values.size();
-    return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
 
 // Has a worker render the same full frame `frames` times after one warm-up frame (shader
 // compilation and first-touch page faults land in the first frame on lavapipe).

@@ -21,6 +21,7 @@
 #include "transport/mpi_transport.h"
 #include "transport/shm_transport.h"
 #include "util/error.h"
+#include "util/statistics.h"
 #include "util/time.h"
 
 namespace tessera {
@@ -64,10 +65,7 @@ struct WorkerSample {
 void workerFrames(Transport& transport, const WallLayout& wall, const std::vector<PixelRect>& regions, uint32_t rank,
                   uint64_t frames, WorkerSample* samples)
 {
-    Membership m;
-    m.ranks = wall.tiles();
-    m.live = wall.tiles() == 64 ? ~uint64_t(0) : (uint64_t(1) << wall.tiles()) - 1;
-    transport.join(m);
+    transport.join(everyoneLive(wall.tiles()));
     const PixelRect region = regions[rank];
     ImageRgba8 image(region.width, region.height);
     std::fill(image.pixels.begin(), image.pixels.end(), uint8_t(rank * 37 + 1));
@@ -94,10 +92,7 @@ void workerFrames(Transport& transport, const WallLayout& wall, const std::vecto
 
 void coordinatorFrames(Transport& transport, uint32_t workers, uint64_t frames)
 {
-    Membership m;
-    m.ranks = workers;
-    m.live = workers == 64 ? ~uint64_t(0) : (uint64_t(1) << workers) - 1;
-    transport.join(m);
+    transport.join(everyoneLive(workers));
     for (uint64_t f = 0; f < frames; ++f) {
         transport.barrier(SyncPoint::Camera, f);
         transport.barrier(SyncPoint::Display, f);
@@ -186,12 +181,6 @@ std::vector<WorkerSample> runMpi(const WallLayout& wall, const std::vector<Pixel
     MPI_Finalize();
     if (report) all.assign(gathered.begin() + std::ptrdiff_t(frames), gathered.end());
     return all;
-}
-
-double percentile(std::vector<double> values, double p)
-{
-    std::sort(values.begin(), values.end());
-    return values[std::min(values.size() - 1, size_t(p * double(values.size() - 1) + 0.5))];
 }
 
 void benchExchange(const BenchExchangeOptions& options)

@@ -14,6 +14,7 @@
 #include "scene/camera_path.h"
 #include "scene_options.h"
 #include "util/error.h"
+#include "util/statistics.h"
 #include "util/temp_directory.h"
 #include "util/time.h"
 #include "wall/trace_segment.h"
@@ -31,13 +32,6 @@ struct BenchTraceOptions {
     uint64_t frames = 120;
     uint32_t repeats = 5;
 };
-
-double median(std::vector<double> v)
-{
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n == 0 ? 0.0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 // What recording one event costs a worker: a TraceRecorder on a segment like a run's, timed
 // over many events (the buffer wraps around by being emptied, as a slot is prepared).

@@ -11,6 +11,7 @@
 #include "run_breakdown.h"
 #include "run_report.h"
 #include "util/error.h"
+#include "util/statistics.h"
 
 namespace tessera {
 
@@ -68,11 +69,9 @@ Spread spreadOf(std::vector<double> values)
 {
     Spread s;
     if (values.empty()) return s;
-    std::sort(values.begin(), values.end());
-    const size_t n = values.size();
-    s.median = n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-    s.low = values.front();
-    s.high = values.back();
+    s.median = median(values);
+    s.low = *std::min_element(values.begin(), values.end());
+    s.high = *std::max_element(values.begin(), values.end());
     return s;
 }
 

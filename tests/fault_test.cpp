@@ -199,8 +199,7 @@ TEST(Faults, EveryWorkerGoneWithNoRestartLeftEndsWithOneLine)
     const pid_t coordinator = run.pid();
     ProcessResult result = run.wait(30s);
     EXPECT_EQ(result.exit_code, 1) << result.err;
-    std::string last = result.err.substr(result.err.rfind('\n', result.err.size() - 2) + 1);
-    EXPECT_NE(last.find("tessera: error: every worker is gone and no restart is left"), std::string::npos) << result.err;
+    EXPECT_NE(lastLine(result.err).find("tessera: error: every worker is gone and no restart is left"), std::string::npos) << result.err;
     EXPECT_TRUE(segmentsOf(coordinator).empty());
 }
 

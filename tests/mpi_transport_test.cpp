@@ -29,13 +29,7 @@ int g_mpi_rank = 0;
 
 uint32_t participant() { return g_mpi_rank == 0 ? g_wall.workers() : uint32_t(g_mpi_rank - 1); }
 
-Membership everyone()
-{
-    Membership m;
-    m.ranks = g_wall.workers();
-    m.live = g_wall.workers() == 64 ? ~uint64_t(0) : (uint64_t(1) << g_wall.workers()) - 1;
-    return m;
-}
+Membership everyone() { return everyoneLive(g_wall.workers()); }
 
 TEST(MpiTransport, WorkersAssembleEveryTileFromRandomRegions)
 {

@@ -107,6 +107,15 @@ ProcessResult runProgram(const std::string& executable, const std::vector<std::s
     return process.wait();
 }
 
+std::string lastLine(const std::string& text)
+{
+    size_t end = text.find_last_not_of('\n');
+    if (end == std::string::npos) return {};
+    size_t begin = text.rfind('\n', end);
+    begin = begin == std::string::npos ? 0 : begin + 1;
+    return text.substr(begin, end - begin + 1);
+}
+
 std::vector<pid_t> childProcesses(pid_t pid)
 {
     // Every thread's children: a program may fork from a thread other than its main one (mpirun does).

@@ -46,6 +46,9 @@ ProcessResult runProgram(const std::string& executable, const std::vector<std::s
 
 std::string slurp(const std::filesystem::path& path);
 
+// The last line of what a process printed, without its newline.
+std::string lastLine(const std::string& text);
+
 // A fresh directory under the temporary directory, unique to this test process.
 std::filesystem::path freshTempDir(const std::string& name);
 

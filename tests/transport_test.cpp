@@ -237,11 +237,8 @@ public:
         world_ = new (mapping_.data()) World{};
         ExchangeSegment::initialize(exchange(), exchangeBytes(), wall.workers(), ring_bytes, timeout);
         ExchangeSegment segment(exchange(), exchangeBytes());
-        Membership m;
-        m.ranks = wall.workers();
-        m.live = (uint64_t(1) << wall.workers()) - 1;
         for (uint32_t r = 0; r < wall.workers(); ++r) segment.prepareSlot(r, 0);
-        publish(m);
+        publish(everyoneLive(wall.workers()));
     }
 
     void* exchange() const { return static_cast<std::byte*>(mapping_.data()) + 64 * 1024; }

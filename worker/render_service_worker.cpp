@@ -70,6 +70,7 @@ private:
         uint32_t tiles = 0;
         uint64_t triangles = 0;
         double gpu_ms = 0.0;
+        double frame_ms = 0.0;  // the worker's wall time for the whole request
     };
 
     static RendererOptions rendererOptions(const RenderServiceHeader& header)
@@ -114,7 +115,7 @@ private:
         }
         if (renderer_.validationMessages() > 0)
             throw std::runtime_error(fmt::format("{} Vulkan validation message(s) reported", renderer_.validationMessages()));
-        frame_ms_ = msSince(start);
+        drawn.frame_ms = msSince(start);
         return drawn;
     }
 
@@ -130,7 +131,7 @@ private:
         a.tiles = drawn.tiles;
         a.triangles_drawn = drawn.triangles;
         a.gpu_ms = drawn.gpu_ms;
-        a.frame_ms = frame_ms_;
+        a.frame_ms = drawn.frame_ms;
         copyText(a.message, drawn.message);
         // SYNC POINT release: pairs with the coordinator's acquire; the image and the answer before it.
         header_.answer_sequence.store(uint32_t(request.sequence), std::memory_order_release);
@@ -147,7 +148,6 @@ private:
     Renderer renderer_;
     LodSelection lod_;
     ImageRgba8 image_;
-    double frame_ms_ = 0.0;
 };
 
 // Why the worker stops, for the coordinator, which reports it.

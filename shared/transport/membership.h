@@ -48,4 +48,13 @@ struct Membership {
     bool operator==(const Membership&) const = default;
 };
 
+// Epoch 0 of `ranks` ranks, every one live in its first incarnation: how a run starts.
+inline Membership everyoneLive(uint32_t ranks)
+{
+    Membership m;
+    m.ranks = ranks;
+    m.live = ranks >= 64 ? ~uint64_t(0) : (uint64_t(1) << ranks) - 1;
+    return m;
+}
+
 }  // namespace tessera

@@ -9,14 +9,11 @@
 
 #include <fmt/format.h>
 
+#include "transport/mpi_check.h"
+
 namespace tessera {
 
 namespace {
-
-void check(int result, const char* call)
-{
-    if (result != MPI_SUCCESS) throw TransportError(fmt::format("{} failed (MPI error {})", call, result));
-}
 
 constexpr size_t kNameBytes = 256;
 
@@ -25,9 +22,9 @@ constexpr size_t kNameBytes = 256;
 MPI_Comm nodeCommunicator(MPI_Comm world)
 {
     int rank = 0;
-    check(MPI_Comm_rank(world, &rank), "MPI_Comm_rank");
+    checkMpi(MPI_Comm_rank(world, &rank), "MPI_Comm_rank");
     MPI_Comm node = MPI_COMM_NULL;
-    check(MPI_Comm_split_type(world, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &node), "MPI_Comm_split_type");
+    checkMpi(MPI_Comm_split_type(world, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &node), "MPI_Comm_split_type");
     return node;
 }
 
@@ -35,20 +32,20 @@ SharedSegment shareSegment(MPI_Comm world, MPI_Comm node, const SharedSegment* s
                            size_t chunk_bytes)
 {
     int world_rank = 0, node_rank = 0;
-    check(MPI_Comm_rank(world, &world_rank), "MPI_Comm_rank");
-    check(MPI_Comm_rank(node, &node_rank), "MPI_Comm_rank");
+    checkMpi(MPI_Comm_rank(world, &world_rank), "MPI_Comm_rank");
+    checkMpi(MPI_Comm_rank(node, &node_rank), "MPI_Comm_rank");
     if ((world_rank == 0) != (source != nullptr)) throw std::invalid_argument("shareSegment: the source is world rank 0's alone");
     chunk_bytes = std::clamp<size_t>(chunk_bytes, 1, size_t(std::numeric_limits<int>::max()));
     const bool leader = node_rank == 0;
     MPI_Comm leaders = MPI_COMM_NULL;
-    check(MPI_Comm_split(world, leader ? 0 : MPI_UNDEFINED, world_rank, &leaders), "MPI_Comm_split");
+    checkMpi(MPI_Comm_split(world, leader ? 0 : MPI_UNDEFINED, world_rank, &leaders), "MPI_Comm_split");
 
     std::optional<SharedSegment> mine;
     char name[kNameBytes] = {};
     if (leader) {
         // Leaders' rank 0 is world rank 0 (split by world rank), which holds the block.
         uint64_t bytes = source ? source->size() : 0;
-        check(MPI_Bcast(&bytes, 1, MPI_UINT64_T, 0, leaders), "MPI_Bcast");
+        checkMpi(MPI_Bcast(&bytes, 1, MPI_UINT64_T, 0, leaders), "MPI_Bcast");
         if (bytes == 0) throw TransportError("shareSegment: an empty block");
         std::byte* to = nullptr;
         if (source) {
@@ -61,12 +58,12 @@ SharedSegment shareSegment(MPI_Comm world, MPI_Comm node, const SharedSegment* s
         }
         for (uint64_t at = 0; at < bytes; at += chunk_bytes) {
             int n = int(std::min<uint64_t>(chunk_bytes, bytes - at));
-            check(MPI_Bcast(to + at, n, MPI_BYTE, 0, leaders), "MPI_Bcast");
+            checkMpi(MPI_Bcast(to + at, n, MPI_BYTE, 0, leaders), "MPI_Bcast");
         }
-        check(MPI_Comm_free(&leaders), "MPI_Comm_free");
+        checkMpi(MPI_Comm_free(&leaders), "MPI_Comm_free");
     }
     // The machine's other processes map the leader's copy once it is whole.
-    check(MPI_Bcast(name, int(sizeof name), MPI_CHAR, 0, node), "MPI_Bcast");
+    checkMpi(MPI_Bcast(name, int(sizeof name), MPI_CHAR, 0, node), "MPI_Bcast");
     if (name[sizeof name - 1] != '\0') throw TransportError("shareSegment: a segment name that is not terminated");
     if (leader && mine) return std::move(*mine);
     return SharedSegment::open(name, leader ? SharedSegment::Access::ReadWrite : SharedSegment::Access::ReadOnly);

@@ -8,6 +8,9 @@
 
 #include <fmt/format.h>
 
+#include "transport/mpi_check.h"
+#include "transport/mpi_segment_share.h"
+
 #include "transport/piece_stream.h"
 
 namespace tessera {
@@ -25,16 +28,6 @@ int barrierTag(SyncPoint point) { return kBarrierTag + int(point); }
 // usually microseconds away, and a long spin would take the core it needs.
 constexpr uint32_t kSpinTurns = 64;
 constexpr std::chrono::microseconds kIdleSleep{200};
-
-void check(int result, const char* call)
-{
-    if (result != MPI_SUCCESS) {
-        char text[MPI_MAX_ERROR_STRING];
-        int length = 0;
-        MPI_Error_string(result, text, &length);
-        throw TransportError(fmt::format("{} failed: {}", call, std::string(text, size_t(length))));
-    }
-}
 
 }  // namespace
 
@@ -56,24 +49,22 @@ MpiTransport::MpiTransport(MPI_Comm comm, uint32_t ranks, uint32_t rank, std::ch
     : comm_(comm), ranks_(ranks), rank_(rank), timeout_(timeout), published_epoch_(std::move(published_epoch)), poll_(std::move(poll))
 {
     int size = 0;
-    check(MPI_Comm_size(comm, &size), "MPI_Comm_size");
+    checkMpi(MPI_Comm_size(comm, &size), "MPI_Comm_size");
     if (ranks == 0 || ranks > kMaxRanks || uint64_t(size) != uint64_t(ranks) + 1)
         throw TransportError(fmt::format("MPI transport: {} processes for {} workers and a coordinator", size, ranks));
     if (rank > ranks) throw std::invalid_argument("MpiTransport: rank out of range");
-    // Errors come back as codes, which check() turns into exceptions, instead of aborting the job.
-    check(MPI_Comm_set_errhandler(comm, MPI_ERRORS_RETURN), "MPI_Comm_set_errhandler");
+    // Errors come back as codes, which checkMpi() turns into exceptions, instead of aborting the job.
+    checkMpi(MPI_Comm_set_errhandler(comm, MPI_ERRORS_RETURN), "MPI_Comm_set_errhandler");
     for (auto& a : arrived_) a.assign(ranks + 1, 0);
     // Each process's machine, named by the lowest world rank on it, known to everyone.
-    MPI_Comm machine = node;
     int world_rank = 0;
-    check(MPI_Comm_rank(comm, &world_rank), "MPI_Comm_rank");
-    if (node == MPI_COMM_NULL)
-        check(MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, world_rank, MPI_INFO_NULL, &machine), "MPI_Comm_split_type");
+    checkMpi(MPI_Comm_rank(comm, &world_rank), "MPI_Comm_rank");
+    MPI_Comm machine = node == MPI_COMM_NULL ? nodeCommunicator(comm) : node;
     int lowest = world_rank;
-    check(MPI_Allreduce(&world_rank, &lowest, 1, MPI_INT, MPI_MIN, machine), "MPI_Allreduce");
-    if (node == MPI_COMM_NULL) check(MPI_Comm_free(&machine), "MPI_Comm_free");
+    checkMpi(MPI_Allreduce(&world_rank, &lowest, 1, MPI_INT, MPI_MIN, machine), "MPI_Allreduce");
+    if (node == MPI_COMM_NULL) checkMpi(MPI_Comm_free(&machine), "MPI_Comm_free");
     machine_of_.assign(size_t(size), 0);
-    check(MPI_Allgather(&lowest, 1, MPI_INT, machine_of_.data(), 1, MPI_INT, comm), "MPI_Allgather");
+    checkMpi(MPI_Allgather(&lowest, 1, MPI_INT, machine_of_.data(), 1, MPI_INT, comm), "MPI_Allgather");
 }
 
 MpiTransport::~MpiTransport()
@@ -107,7 +98,7 @@ void MpiTransport::post(int to, int tag, std::vector<std::byte> bytes, uint64_t 
     send->tag = tag;
     send->ticket = ticket;
     send->bytes = std::move(bytes);
-    check(MPI_Isend(send->bytes.data(), int(send->bytes.size()), MPI_BYTE, to, tag, comm_, &send->request), "MPI_Isend");
+    checkMpi(MPI_Isend(send->bytes.data(), int(send->bytes.size()), MPI_BYTE, to, tag, comm_, &send->request), "MPI_Isend");
     sends_.push_back(std::move(send));
 }
 
@@ -115,7 +106,7 @@ void MpiTransport::testSends()
 {
     for (std::unique_ptr<Send>& s : sends_) {
         int done = 0;
-        check(MPI_Test(&s->request, &done, MPI_STATUS_IGNORE), "MPI_Test");
+        checkMpi(MPI_Test(&s->request, &done, MPI_STATUS_IGNORE), "MPI_Test");
     }
     std::erase_if(sends_, [](const std::unique_ptr<Send>& s) { return s->request == MPI_REQUEST_NULL; });
 }
@@ -125,7 +116,7 @@ bool MpiTransport::aborted()
     if (aborted_) return true;
     int flag = 0;
     MPI_Status status;
-    check(MPI_Iprobe(MPI_ANY_SOURCE, kAbortTag, comm_, &flag, &status), "MPI_Iprobe");
+    checkMpi(MPI_Iprobe(MPI_ANY_SOURCE, kAbortTag, comm_, &flag, &status), "MPI_Iprobe");
     if (flag) aborted_ = true;  // left unreceived: every later wait sees it too
     return aborted_;
 }
@@ -172,13 +163,13 @@ void MpiTransport::barrier(SyncPoint point, uint64_t frame)
     while (!everyone()) {
         int flag = 0;
         MPI_Status status;
-        check(MPI_Iprobe(MPI_ANY_SOURCE, tag, comm_, &flag, &status), "MPI_Iprobe");
+        checkMpi(MPI_Iprobe(MPI_ANY_SOURCE, tag, comm_, &flag, &status), "MPI_Iprobe");
         if (flag) {
             uint64_t got = 0;
             int count = 0;
-            check(MPI_Get_count(&status, MPI_BYTE, &count), "MPI_Get_count");
+            checkMpi(MPI_Get_count(&status, MPI_BYTE, &count), "MPI_Get_count");
             if (count != int(sizeof got)) throw TransportError(fmt::format("{}: a barrier message of {} bytes", who(), count));
-            check(MPI_Recv(&got, int(sizeof got), MPI_BYTE, status.MPI_SOURCE, tag, comm_, MPI_STATUS_IGNORE), "MPI_Recv");
+            checkMpi(MPI_Recv(&got, int(sizeof got), MPI_BYTE, status.MPI_SOURCE, tag, comm_, MPI_STATUS_IGNORE), "MPI_Recv");
             // Tickets only grow; an older one is from an abandoned frame.
             uint64_t& latest = arrived[participantOf(status.MPI_SOURCE)];
             latest = std::max(latest, got);
@@ -229,22 +220,22 @@ ExchangeStats MpiTransport::exchange(uint64_t frame, std::span<const PiecesTo> o
         int flag = 0;
         MPI_Message message;
         MPI_Status status;
-        check(MPI_Improbe(MPI_ANY_SOURCE, kExchangeTag, comm_, &flag, &message, &status), "MPI_Improbe");
+        checkMpi(MPI_Improbe(MPI_ANY_SOURCE, kExchangeTag, comm_, &flag, &message, &status), "MPI_Improbe");
         if (flag) {
             moved = true;
             int count = 0;
-            check(MPI_Get_count(&status, MPI_BYTE, &count), "MPI_Get_count");
+            checkMpi(MPI_Get_count(&status, MPI_BYTE, &count), "MPI_Get_count");
             auto r = std::make_unique<Receive>();
             r->sender = participantOf(status.MPI_SOURCE);
             r->bytes.resize(size_t(std::max(count, 0)));
-            check(MPI_Imrecv(r->bytes.data(), count, MPI_BYTE, &message, &r->request), "MPI_Imrecv");
+            checkMpi(MPI_Imrecv(r->bytes.data(), count, MPI_BYTE, &message, &r->request), "MPI_Imrecv");
             receives_.push_back(std::move(r));
         }
         for (std::unique_ptr<Receive>& pending : receives_) {
             Receive& r = *pending;
             if (r.request == MPI_REQUEST_NULL) continue;
             int complete = 0;
-            check(MPI_Test(&r.request, &complete, MPI_STATUS_IGNORE), "MPI_Test");
+            checkMpi(MPI_Test(&r.request, &complete, MPI_STATUS_IGNORE), "MPI_Test");
             if (!complete) continue;
             moved = true;
             PieceHeader header;
@@ -277,7 +268,7 @@ void MpiTransport::abort()
 {
     aborted_ = true;
     int size = 0;
-    check(MPI_Comm_size(comm_, &size), "MPI_Comm_size");
+    checkMpi(MPI_Comm_size(comm_, &size), "MPI_Comm_size");
     const int self = mpiRankOf(rank_);
     for (int to = 0; to < size; ++to)
         if (to != self) post(to, kAbortTag, std::vector<std::byte>(1));
