@@ -11,6 +11,9 @@ add_executable(tessera
   crowd_options.cpp
   display_check.cpp
   wall_run.cpp
+  wall_scene.cpp
+  mpi_wall_run.cpp
+  image_writer.cpp
   worker_processes.cpp
   run_report.cpp
   run_breakdown.cpp
@@ -34,7 +37,7 @@ add_dependencies(tessera tessera-worker)
 find_package(meshoptimizer REQUIRED)
 # xcb: window mode checks that the wall's X displays can be reached before starting workers.
 pkg_check_modules(XCB REQUIRED IMPORTED_TARGET xcb)
-target_link_libraries(tessera PRIVATE tessera_shared tessera_transport_mpi CLI11::CLI11 meshoptimizer::meshoptimizer PkgConfig::XCB
+target_link_libraries(tessera PRIVATE tessera_shared tessera_wall_mpi CLI11::CLI11 meshoptimizer::meshoptimizer PkgConfig::XCB
   tessera_warnings)
 
 # The coordinator never touches a device: every Vulkan call runs in a worker process, so a

@@ -5,6 +5,8 @@
 #include <fmt/format.h>
 
 #include "scene_options.h"
+#include "util/error.h"
+#include "wall/wall_file.h"
 
 namespace tessera {
 
@@ -13,8 +15,35 @@ static std::string mebibytes(uint64_t bytes)
     return fmt::format("{:.1f} MiB", double(bytes) / double(1 << 20));
 }
 
-static void printInfo(const SceneOptions& options)
+struct InfoOptions {
+    SceneOptions scene;
+    std::string wall;  // a wall file to describe instead of a scene
+    bool scene_given = false;
+};
+
+// A wall file as Tessera reads it: one line for the wall, one per tile (launch/mpi-wall reads
+// the hosts from the last field).
+static void printWall(const std::string& file)
 {
+    const WallLayout wall = loadWallFile(file);
+    fmt::print("wall        {}x{} tiles of {}x{}, bezels {}x{}, screen {}x{}\n", wall.rows, wall.columns, wall.tile_width,
+               wall.tile_height, wall.bezel_x, wall.bezel_y, wall.screenWidth(), wall.screenHeight());
+    for (uint32_t t = 0; t < wall.tiles(); ++t) {
+        const PixelRect place = wall.tile(t);
+        const TileWindow window = wall.windowOf(t);
+        fmt::print("tile {:<6} at {},{}  display {}  position {},{}  host {}\n", t, place.x, place.y,
+                   window.display.empty() ? "$DISPLAY" : window.display, window.x, window.y, window.host.empty() ? "-" : window.host);
+    }
+}
+
+static void printInfo(const InfoOptions& info)
+{
+    if (!info.wall.empty()) {
+        if (info.scene_given) failInput("--wall: describes a wall file instead of a scene; give one of them");
+        printWall(info.wall);
+        return;
+    }
+    const SceneOptions& options = info.scene;
     PreparedScene prepared = prepareSceneFromOptions(options);
     const Scene& scene = prepared.scene;
     SceneStats s = computeStats(scene.view());
@@ -59,12 +88,16 @@ static void printInfo(const SceneOptions& options)
 
 void addInfoCommand(CLI::App& app)
 {
-    auto options = std::make_shared<SceneOptions>();
-    CLI::App* command = app.add_subcommand("info", "Print a scene's objects, triangles, vertices, bounds, memory, LOD and cache");
-    command->add_option("scene", options->spec, "plant, plant:SIZE[:SEED], a .gltf/.glb/.ply file or a .tcache cache (default: plant)");
-    addReplicateOption(*command, *options);
-    addCacheOptions(*command, *options);
-    command->callback([options] { printInfo(*options); });
+    auto options = std::make_shared<InfoOptions>();
+    CLI::App* command = app.add_subcommand("info", "Print a scene's objects, triangles, vertices, bounds, memory, LOD and cache (or a wall file's tiles)");
+    CLI::Option* scene = command->add_option("scene", options->scene.spec, "plant, plant:SIZE[:SEED], a .gltf/.glb/.ply file or a .tcache cache (default: plant)");
+    command->add_option("--wall", options->wall, "Describe this wall file instead: its tiles, their displays and hosts");
+    addReplicateOption(*command, options->scene);
+    addCacheOptions(*command, options->scene);
+    command->callback([options, scene] {
+        options->scene_given = scene->count() > 0;
+        printInfo(*options);
+    });
 }
 
 }  // namespace tessera

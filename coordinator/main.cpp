@@ -12,22 +12,14 @@
 #include "study_command.h"
 #include "util/error.h"
 #include "util/logging.h"
+#include "mpi_wall_run.h"
 #include "wall_run.h"
 
-int main(int argc, char** argv)
+namespace {
+
+// The command's exit code; every failure is one line on stderr.
+int runCommand(CLI::App& app, int argc, char** argv)
 {
-    tessera::tuneMallocForRendering();
-    CLI::App app{"Tessera: real-time rendering of extremely complex scenes on a multi-GPU display wall"};
-    app.require_subcommand(1);
-    std::string log_level = "info";
-    app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
-    app.parse_complete_callback([&] { tessera::initLogging("tessera", log_level); });
-    tessera::addInfoCommand(app);
-    tessera::addPrepCommand(app);
-    tessera::addRenderCommand(app);
-    tessera::addBenchCommand(app);
-    tessera::addExportCommand(app);
-    tessera::addStudyCommand(app);
     try {
         app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -55,4 +47,26 @@ int main(int argc, char** argv)
         return tessera::kExitFault;
     }
     return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv)
+{
+    tessera::tuneMallocForRendering();
+    CLI::App app{"Tessera: real-time rendering of extremely complex scenes on a multi-GPU display wall"};
+    app.require_subcommand(1);
+    std::string log_level = "info";
+    app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off");
+    app.parse_complete_callback([&] { tessera::initLogging("tessera", log_level); });
+    tessera::addInfoCommand(app);
+    tessera::addPrepCommand(app);
+    tessera::addRenderCommand(app);
+    tessera::addBenchCommand(app);
+    tessera::addExportCommand(app);
+    tessera::addStudyCommand(app);
+    const int code = runCommand(app, argc, argv);
+    // An MPI run ends with MPI_Finalize, or when it failed, MPI_Abort: every rank stops with it.
+    tessera::endMpiJob(code);
+    return code;
 }

@@ -18,6 +18,7 @@
 #include "util/text.h"
 #include "wall/run_control.h"
 #include "wall/scene_segment.h"
+#include "mpi_wall_run.h"
 #include "wall_run.h"
 
 namespace tessera {
@@ -58,6 +59,7 @@ struct RenderOptions {
     uint32_t crowd = 0;          // instances; 0: no crowd
     std::string characters;      // empty: every built-in character
     uint64_t crowd_seed = 1;
+    std::string transport = "shm";
 };
 
 CameraPath pathFromOptions(const RenderOptions& options, const SceneView& view, float aspect)
@@ -141,6 +143,11 @@ WallRunOptions runFromOptions(const RenderOptions& options)
 
 void runRender(const RenderOptions& options)
 {
+    if (options.transport != "shm" && options.transport != "mpi") failInput("--transport {}: shm or mpi", options.transport);
+    const bool mpi = options.transport == "mpi";
+    // Under mpirun the workers wait for rank 0 from the start: MPI first, so that bad input
+    // below ends the whole job (main ends it with MPI_Abort).
+    if (mpi) startMpiWall(wallFromOptions(options.wall, options.tile, options.workers).workers());
     WallRunOptions run = runFromOptions(options);
     const uint32_t workers = run.layout.workers();
 
@@ -164,7 +171,7 @@ void runRender(const RenderOptions& options)
                  run.loop ? std::string("looping until Ctrl-C") : fmt::format("{} frame(s)", run.frames));
     SceneStats size = computeStats(view);
     const std::string scene_name = scene.scene.name;
-    WallRunResult result = runWall(run, std::move(scene), path);
+    WallRunResult result = mpi ? runMpiWall(run, std::move(scene), path) : runWall(run, std::move(scene), path);
     if (!options.stats.empty()) writeStatsCsv(options.stats, result);
     if (run.trace) writeChromeTrace(options.trace, result.trace, result.faults);
 
@@ -254,6 +261,10 @@ void addRenderCommand(CLI::App& app)
                         "The crowd's characters: built-in names (biped, quadruped, spider, winged, serpent) and .gltf/.glb files, comma-separated (default: every built-in one)");
     command->add_option("--crowd-seed", options->crowd_seed, "Seed of the crowd's placement, paths and clips")->capture_default_str();
     command->add_option("--restarts", options->restarts, "Restarts per worker after it fails (0: none)")->capture_default_str();
+    command->add_option("--transport", options->transport,
+                        "shm: the coordinator forks one worker per tile on this machine; mpi: the workers are MPI ranks, "
+                        "on one machine or several (run under mpirun: launch/mpi-wall)")
+        ->capture_default_str();
     command->callback([options] { runRender(*options); });
 }
 

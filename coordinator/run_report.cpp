@@ -15,7 +15,7 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
     s.frames = result.frames.size();
     if (s.frames == 0) return s;
     s.frames_per_second = result.total_ms > 0.0 ? double(s.frames) / (result.total_ms / 1e3) : 0.0;
-    double frame_ms = 0.0, balance_sum = 0.0, bytes = 0.0, triangles = 0.0;
+    double frame_ms = 0.0, balance_sum = 0.0, bytes = 0.0, between = 0.0, triangles = 0.0;
     s.balance_worst = 0.0;
     for (uint64_t f = 0; f < s.frames; ++f) {
         const auto& workers = result.frames[f];
@@ -44,6 +44,7 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
             most = std::max(most, w.triangles_submitted);
             total += w.triangles_submitted;
             bytes += double(w.bytes_sent);
+            between += double(w.bytes_sent_between_nodes);
         }
         s.frames_short_handed += workers.size() < layout.workers() ? 1 : 0;
         double mean = workers.empty() ? 0.0 : double(total) / double(workers.size());
@@ -68,6 +69,7 @@ RunSummary summarize(const WallRunResult& result, const WallLayout& layout)
     s.balance_ms /= n;
     s.balancer_share = s.mean_frame_ms > 0.0 ? s.balance_ms / s.mean_frame_ms : 0.0;
     s.exchange_bytes_per_frame = bytes / n;
+    s.between_nodes_bytes_per_frame = between / n;
     s.coherence_ratio = s.selection_bytes > 0.0 ? s.uploaded_bytes / s.selection_bytes : 0.0;
     s.selected_triangles /= n;
     s.drawn_proxies /= n;
@@ -125,6 +127,7 @@ constexpr StatsColumn kStatsColumns[] = {
     {"device_bytes", [](const WorkerFrameStats& s) { return std::to_string(s.device_bytes); }},
     {"bytes_sent", [](const WorkerFrameStats& s) { return std::to_string(s.bytes_sent); }},
     {"bytes_received", [](const WorkerFrameStats& s) { return std::to_string(s.bytes_received); }},
+    {"bytes_sent_between_nodes", [](const WorkerFrameStats& s) { return std::to_string(s.bytes_sent_between_nodes); }},
     {"cpu_user_ms", [](const WorkerFrameStats& s) { return ms(s.cpu_user_ms); }},
     {"cpu_system_ms", [](const WorkerFrameStats& s) { return ms(s.cpu_system_ms); }},
     {"rss_bytes", [](const WorkerFrameStats& s) { return std::to_string(s.rss_bytes); }},
@@ -204,7 +207,7 @@ std::string formatSummary(const RunSummary& s)
         "{} frames at {:.2f} frames/s ({:.1f} ms a frame)\n"
         "triangles per worker: {:.2f} M a frame; balance max/mean {:.3f} on average, {:.3f} at worst (frame {})\n"
         "load balancing: {:.2f} ms a frame ({:.1f}% of the frame)\n"
-        "exchange: {:.2f} MB a frame (a direct-send sort-last composite would move {:.2f} MB)\n"
+        "exchange: {:.2f} MB a frame{} (a direct-send sort-last composite would move {:.2f} MB)\n"
         "LOD: {:.2f} M triangles selected a frame ({:.0f} far-field proxies), selected in {:.2f} ms by the coordinator (during the "
         "previous frame), read in {:.2f} ms by a worker{}; projected error {:.2f} px at most on average, "
         "{:.2f} px at worst (frame {}), {:.3f} px mean\n"
@@ -212,6 +215,8 @@ std::string formatSummary(const RunSummary& s)
         "at most {:.1f} MiB resident, {:.1f} MiB of device memory per worker\n",
         s.frames, s.frames_per_second, s.mean_frame_ms, s.mean_triangles_per_worker / 1e6, s.balance_mean,
         s.balance_worst, s.balance_worst_frame, s.balance_ms, s.balancer_share * 100.0, s.exchange_bytes_per_frame / 1e6,
+        s.between_nodes_bytes_per_frame > 0.0 ? fmt::format(", {:.2f} MB of it between machines", s.between_nodes_bytes_per_frame / 1e6)
+                                              : std::string(),
         s.sort_last_bytes_per_frame / 1e6, s.selected_triangles / 1e6, s.drawn_proxies, s.coordinator_lod_ms, s.lod_ms,
         s.degraded_frames ? fmt::format(" ({} frame(s) lowered to fit device memory)", s.degraded_frames) : std::string(),
         s.max_error_pixels, s.worst_error_pixels, s.worst_error_frame, s.mean_error_pixels,

@@ -22,6 +22,7 @@ struct RunSummary {
     uint64_t balance_worst_frame = 0;
     double balancer_share = 0.0;  // balance_ms (below) as a share of the mean frame time
     double exchange_bytes_per_frame = 0.0;
+    double between_nodes_bytes_per_frame = 0.0;  // of it, sent to workers on other machines (MPI runs)
     // What a direct-send sort-last composite would move per frame: every worker sends colour
     // and depth (8 bytes a pixel) of every other worker's tile.
     double sort_last_bytes_per_frame = 0.0;

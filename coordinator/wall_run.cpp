@@ -34,80 +34,13 @@
 #include "wall/tile_owners.h"
 #include "wall/trace_segment.h"
 #include "interrupt_signals.h"
+#include "image_writer.h"
+#include "wall_scene.h"
 #include "worker_processes.h"
 
 namespace tessera {
 
 namespace {
-
-// Saved images are encoded and written on a thread of their own, off the frame loop.
-class ImageWriter {
-public:
-    ImageWriter()
-    {
-        withInterruptSignalsBlocked([this] { thread_ = std::thread([this] { loop(); }); });
-    }
-    ~ImageWriter() { finish(); }
-
-    // Queues a file; waits while two are already queued (big walls make big images).
-    void write(std::filesystem::path file, ImageRgba8 image)
-    {
-        std::unique_lock lock(mutex_);
-        room_.wait(lock, [&] { return queue_.size() < 2 || !error_.empty(); });
-        if (!error_.empty()) failInput("{}", error_);
-        queue_.push_back({std::move(file), std::move(image)});
-        ready_.notify_one();
-    }
-    // Writes what is queued; throws InputError if a file could not be written.
-    void finish()
-    {
-        {
-            std::lock_guard lock(mutex_);
-            done_ = true;
-            ready_.notify_one();
-        }
-        if (thread_.joinable()) thread_.join();
-        if (!error_.empty()) {
-            std::string error = std::move(error_);
-            error_.clear();
-            throw InputError(error);
-        }
-    }
-
-private:
-    struct Job {
-        std::filesystem::path file;
-        ImageRgba8 image;
-    };
-    void loop()
-    {
-        for (;;) {
-            Job job;
-            {
-                std::unique_lock lock(mutex_);
-                ready_.wait(lock, [&] { return !queue_.empty() || done_; });
-                if (queue_.empty()) return;
-                job = std::move(queue_.front());
-                queue_.pop_front();
-                room_.notify_one();
-            }
-            try {
-                writePng(job.file, job.image);
-            } catch (const std::exception& e) {
-                std::lock_guard lock(mutex_);
-                if (error_.empty()) error_ = e.what();
-                room_.notify_one();
-            }
-        }
-    }
-
-    std::mutex mutex_;
-    std::condition_variable ready_, room_;
-    std::deque<Job> queue_;
-    bool done_ = false;
-    std::string error_;
-    std::thread thread_;
-};
 
 // Thrown by the coordinator's watch from inside a wait: the membership changed, start the
 // frame again.
@@ -135,8 +68,7 @@ public:
     {
         if (size_t removed = removeStaleSegments(); removed > 0)
             spdlog::log(startLevel(), "cleaned up {} stale shared-memory segment(s) of an earlier run", removed);
-        createSceneSegment(scene, scene_name, copied);
-        if (options.crowd) createCrowdSegment(scene);
+        scene_.emplace(options, scene, scene_name, copied, owner_segments_);
         createSelectionSegment();
         createExchangeSegment();
         createDisplaySegment();
@@ -219,48 +151,16 @@ private:
         return std::string(report.device_name, strnlen(report.device_name, sizeof report.device_name));
     }
 
-    void createSceneSegment(const SceneView& scene, const std::string& scene_name, const CopiedPiece& copied)
-    {
-        auto start = SteadyClock::now();
-        const SceneView characters = options_.crowd ? options_.crowd->scene.view() : SceneView{};
-        size_t bytes = sceneSegmentBytes(scene, scene_name, characters);
-        std::string name = uniqueSegmentName("scene");
-        scene_.emplace(owner_segments_.create(name, bytes));
-        double reserve_s = secondsSince(start);
-        writeSceneSegment(scene_->data(), scene_->size(), scene, scene_name, copied, characters);
-        spdlog::log(startLevel(), "scene in shared memory: {:.1f} MiB ({}) in {:.2f} s (reserved in {:.2f} s); {}", double(bytes) / (1 << 20), name,
-                     secondsSince(start), reserve_s, describeMemory(processMemory()));
-    }
-
-    // The crowd's spec and characters, their meshes the scene segment's (after the scene's own).
-    void createCrowdSegment(const SceneView& scene)
-    {
-        crowd_characters_ = options_.crowd->characters;
-        for (CrowdCharacter& c : crowd_characters_) c.mesh += uint32_t(scene.meshes.size());
-        CrowdAssetsView assets = options_.crowd->view();
-        assets.characters = crowd_characters_;
-        size_t bytes = crowdSegmentBytes(assets);
-        std::string name = uniqueSegmentName("crowd");
-        crowd_segment_.emplace(owner_segments_.create(name, bytes));
-        writeCrowdSegment(crowd_segment_->data(), crowd_segment_->size(), options_.crowd_spec, assets);
-        const MappedScene segment = viewSceneSegment(scene_->data(), scene_->size());
-        crowd_scene_ = std::make_unique<CrowdScene>(segment.view, options_.crowd_spec, assets);
-        spdlog::log(startLevel(), "crowd of {} instances of {} characters; {:.1f} MiB of weights and poses ({})",
-                    options_.crowd_spec.count, crowd_characters_.size(), double(bytes) / (1 << 20), name);
-    }
-
     // The frames' LOD selections, made here once a frame for every worker.
     void createSelectionSegment()
     {
-        scene_view_ = crowd_scene_ ? crowd_scene_->view() : viewSceneSegment(scene_->data(), scene_->size()).view;
-        const uint64_t objects = scene_view_.objects.size();
+        const uint64_t objects = scene_->view().objects.size();
         const uint64_t capacity = PublishedSelection::capacityFor(objects, options_.triangle_budget);
         size_t bytes = PublishedSelection::bytesFor(capacity);
         std::string name = uniqueSegmentName("selection");
         selection_segment_.emplace(owner_segments_.create(name, bytes));
         PublishedSelection::initialize(selection_segment_->data(), selection_segment_->size(), objects, capacity);
         selection_.emplace(selection_segment_->data(), selection_segment_->size(), objects);
-        withInterruptSignalsBlocked([this] { selection_pool_.emplace(std::max(1u, std::thread::hardware_concurrency())); });
         spdlog::debug("selection block: {} objects a slot, {:.1f} MiB ({})", capacity, double(bytes) / (1 << 20), name);
     }
 
@@ -271,9 +171,7 @@ private:
         if (slot_frame_[f % 2] == f) return;
         auto start = SteadyClock::now();
         const int64_t begin_ns = steadyNs();
-        if (crowd_scene_) crowd_scene_->place(f);  // scene_view_ holds its objects
-        selectLod(scene_view_, path_.at(f), options_.layout.screenWidth(), options_.layout.screenHeight(), options_.triangle_budget,
-                  *selection_pool_, selection_lod_, options_.max_error_pixels);
+        scene_->select(f, path_.at(f), selection_lod_);
         selection_->publish(f, selection_lod_);
         slot_frame_[f % 2] = f;
         result_.selection_ms.resize(f + 1, 0.0);
@@ -301,33 +199,19 @@ private:
         display_.emplace(display_segment_->data(), display_segment_->size(), workers_, l.tile_width, l.tile_height);
     }
 
-    // Events a traced frame records, at most: a worker's steps (wall_worker.cpp) with room for
-    // frames run again after a fault.
-    static constexpr uint64_t kTraceEventsPerFrame = 20;
-    // Per slot at most 1 Mi events (32 MiB), and 512 MiB for the whole segment.
-    static constexpr uint64_t kMaxTraceSlotEvents = uint64_t(1) << 20, kMaxTraceBytes = uint64_t(512) << 20;
+    bool traced(uint64_t f) const { return tracedFrame(options_, f); }
 
-    bool traced(uint64_t f) const
-    {
-        return options_.trace && options_.trace_frames.contains(f, options_.loop ? UINT64_MAX : options_.frames);
-    }
-
-    // The workers' trace buffers: room for every traced frame, up to the limits above (a
-    // buffer that fills counts what it drops, and the run says so).
+    // The workers' trace buffers: room for every traced frame, up to the limits of
+    // traceCapacityFor (a buffer that fills counts what it drops, and the run says so).
     void createTraceSegment()
     {
-        uint64_t frames = 0;
-        const uint64_t most = kMaxTraceSlotEvents / kTraceEventsPerFrame;
-        const uint64_t run_frames = options_.loop ? most : options_.frames;
-        for (uint64_t f = 0; f < run_frames && frames < most; ++f) frames += traced(f) ? 1 : 0;
-        const uint64_t per_slot_limit = std::min(kMaxTraceSlotEvents, kMaxTraceBytes / (2 * uint64_t(workers_) * sizeof(TraceEvent)));
-        const uint64_t capacity = std::clamp<uint64_t>(frames * kTraceEventsPerFrame + 64, 64, per_slot_limit);
+        const uint64_t capacity = traceCapacityFor(options_);
         size_t bytes = TraceSegment::bytesFor(workers_, capacity);
         std::string name = uniqueSegmentName("trace");
         trace_segment_.emplace(owner_segments_.create(name, bytes));
         TraceSegment::initialize(trace_segment_->data(), trace_segment_->size(), workers_, capacity);
         traces_.emplace(trace_segment_->data(), trace_segment_->size(), workers_);
-        coordinator_events_.reserve(size_t(std::min(capacity, kMaxTraceSlotEvents)));
+        coordinator_events_.reserve(size_t(capacity));
         spdlog::debug("trace: {} events a worker, {:.1f} MiB ({})", capacity, double(bytes) / (1 << 20), name);
     }
 
@@ -381,35 +265,17 @@ private:
 
     void createControlSegment()
     {
-        const WallLayout& l = options_.layout;
         std::string name = uniqueSegmentName("control");
         control_.emplace(owner_segments_.create(name, alignUp(sizeof(RunControl), kPage)));
         RunControl* c = new (control_->data()) RunControl{};
         RunDescription& d = c->run;
-        d.magic = kRunControlMagic;
-        d.version = kRunControlVersion;
-        d.workers = workers_;
-        describeWall(d, l);
-        d.balance_mode = uint32_t(options_.balance.mode);
-        d.strip_count = options_.balance.strip_count;
-        d.time_damping = options_.balance.time_damping;
-        d.balance_threads = options_.balance_threads != 0 ? options_.balance_threads
-                                                          : std::max(1u, std::thread::hardware_concurrency() / workers_);
-        d.display_mode = uint32_t(options_.display);
-        d.triangle_budget = options_.triangle_budget;
-        d.max_error_pixels = options_.max_error_pixels;
-        d.device_memory = options_.device_memory;
-        d.validation = options_.validation;
-        d.region_outlines = options_.region_outlines;
-        for (uint32_t w = 0; w < workers_; ++w) d.device_index[w] = options_.devices.empty() ? kAutoDevice : options_.devices[w];
-        copyName(d.scene_segment, scene_->name(), "segment");
+        d = describeRun(options_);
+        copyName(d.scene_segment, scene_->sceneSegment().name(), "segment");
         copyName(d.exchange_segment, exchange_->name(), "segment");
         copyName(d.display_segment, display_segment_->name(), "segment");
         copyName(d.selection_segment, selection_segment_->name(), "segment");
         if (trace_segment_) copyName(d.trace_segment, trace_segment_->name(), "segment");
-        if (crowd_segment_) copyName(d.crowd_segment, crowd_segment_->name(), "segment");
-        d.overlay = options_.overlay ? 1 : 0;
-        d.timeout_ms = options_.timeout.count();
+        if (const SharedSegment* crowd = scene_->crowdSegment()) copyName(d.crowd_segment, crowd->name(), "segment");
     }
 
     // Starts the next incarnation of rank r (the first when it has none) in a fresh slot.
@@ -749,26 +615,11 @@ private:
             }
     }
 
-    // The wall as shown: every tile from its display buffer, bezels black.
+    // The wall as shown: every tile from its display buffer.
     void saveFrame(uint64_t f)
     {
-        const WallLayout& l = options_.layout;
-        ImageRgba8 wall(l.screenWidth(), l.screenHeight());
-        for (size_t p = 3; p < wall.pixels.size(); p += 4) wall.pixels[p] = 255;
-        const size_t row_bytes = display_->rowBytes();
-        std::filesystem::path dir(options_.out_dir);
-        for (uint32_t t = 0; t < workers_; ++t) {
-            PixelRect place = l.tile(t);
-            const uint8_t* buffer = display_->buffer(t, parity_[t]);
-            ImageRgba8 tile(l.tile_width, l.tile_height);
-            std::memcpy(tile.pixels.data(), buffer, tile.pixels.size());
-            for (uint32_t y = 0; y < l.tile_height; ++y)
-                std::memcpy(wall.row(place.y + y) + size_t(place.x) * 4, buffer + y * row_bytes, row_bytes);
-            writer_.write(dir / fmt::format("tile-{}-{:04}.png", t, f), std::move(tile));
-        }
-        std::filesystem::path file = dir / fmt::format("wall-{:04}.png", f);
-        writer_.write(file, std::move(wall));
-        result_.written.push_back(file.string());
+        result_.written.push_back(saveWallFrame(writer_, options_.layout, options_.out_dir, f,
+                                                [&](uint32_t t) { return display_->buffer(t, parity_[t]); }));
     }
 
     // A Ctrl-C or SIGTERM during the linger ends it early (in a loop, the one that ended the
@@ -822,14 +673,9 @@ private:
     uint32_t workers_;
     uint64_t current_frame_ = 0;
     SegmentOwner owner_segments_;  // removes the segments on every exit path, after they are unmapped
-    std::optional<SharedSegment> scene_;
-    SceneView scene_view_;  // of the scene segment, with the crowd placed after its objects when there is one
-    std::optional<SharedSegment> crowd_segment_;
-    std::vector<CrowdCharacter> crowd_characters_;  // their meshes the scene segment's
-    std::unique_ptr<CrowdScene> crowd_scene_;
+    std::optional<WallScene> scene_;
     std::optional<SharedSegment> selection_segment_;
     std::optional<PublishedSelection> selection_;
-    std::optional<ThreadPool> selection_pool_;
     LodSelection selection_lod_;
     uint64_t slot_frame_[2] = {UINT64_MAX, UINT64_MAX};  // the frame each selection slot holds
     std::optional<SharedSegment> exchange_;
@@ -868,6 +714,49 @@ WallRunResult runToEnd(WallRun& run)
 }
 
 }  // namespace
+
+RunDescription describeRun(const WallRunOptions& options)
+{
+    const uint32_t workers = options.layout.workers();
+    RunDescription d{};
+    d.magic = kRunControlMagic;
+    d.version = kRunControlVersion;
+    d.workers = workers;
+    describeWall(d, options.layout);
+    d.balance_mode = uint32_t(options.balance.mode);
+    d.strip_count = options.balance.strip_count;
+    d.time_damping = options.balance.time_damping;
+    d.balance_threads = options.balance_threads != 0 ? options.balance_threads : std::max(1u, std::thread::hardware_concurrency() / workers);
+    d.display_mode = uint32_t(options.display);
+    d.triangle_budget = options.triangle_budget;
+    d.max_error_pixels = options.max_error_pixels;
+    d.device_memory = options.device_memory;
+    d.validation = options.validation;
+    d.region_outlines = options.region_outlines;
+    for (uint32_t w = 0; w < workers; ++w) d.device_index[w] = options.devices.empty() ? kAutoDevice : options.devices[w];
+    d.overlay = options.overlay ? 1 : 0;
+    d.timeout_ms = options.timeout.count();
+    return d;
+}
+
+bool tracedFrame(const WallRunOptions& options, uint64_t frame)
+{
+    return options.trace && options.trace_frames.contains(frame, options.loop ? UINT64_MAX : options.frames);
+}
+
+uint64_t traceCapacityFor(const WallRunOptions& options)
+{
+    // Events a traced frame records, at most: a worker's steps (wall_worker.cpp) with room for
+    // frames run again after a fault. Per slot at most 1 Mi events (32 MiB), and 512 MiB for
+    // the whole segment (two slots a worker).
+    constexpr uint64_t kEventsPerFrame = 20, kMostSlotEvents = uint64_t(1) << 20, kMostBytes = uint64_t(512) << 20;
+    uint64_t frames = 0;
+    const uint64_t most = kMostSlotEvents / kEventsPerFrame;
+    const uint64_t run_frames = options.loop ? most : options.frames;
+    for (uint64_t f = 0; f < run_frames && frames < most; ++f) frames += tracedFrame(options, f) ? 1 : 0;
+    const uint64_t per_slot_limit = std::min(kMostSlotEvents, kMostBytes / (2 * uint64_t(options.layout.workers()) * sizeof(TraceEvent)));
+    return std::clamp<uint64_t>(frames * kEventsPerFrame + 64, 64, per_slot_limit);
+}
 
 WallRunResult runWall(const WallRunOptions& options, const SceneView& scene, const std::string& scene_name, const CameraPath& path)
 {

@@ -96,6 +96,14 @@ struct WallRunResult {
     bool interrupted = false;                           // a --loop run ended by Ctrl-C or SIGTERM
 };
 
+// The run's description for its workers (wall/run_control.h), its segment names empty. The
+// balance threads, unless given, are this machine's cores shared among the workers.
+RunDescription describeRun(const WallRunOptions& options);
+// Whether a run with `options` traces frame f (--trace, --trace-frames).
+bool tracedFrame(const WallRunOptions& options, uint64_t frame);
+// The events a worker's trace buffer holds: room for every traced frame, within limits.
+uint64_t traceCapacityFor(const WallRunOptions& options);
+
 // Runs the wall; throws InputError for bad input found by a worker (e.g. a device index),
 // std::runtime_error when the run cannot go on (every worker gone and no restart left, or a
 // fatal worker error such as validation messages).

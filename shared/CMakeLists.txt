@@ -113,3 +113,9 @@ target_include_directories(tessera_shared PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tessera_shared
   PUBLIC tessera_util tessera_transport glm::glm
   PRIVATE tessera_warnings TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::STB PkgConfig::XXHASH)
+
+# tessera_wall_mpi: the control plane of a wall whose workers are MPI ranks.
+if(NOT TESSERA_FUZZ)
+  add_library(tessera_wall_mpi STATIC wall/mpi_wall_channel.cpp)
+  target_link_libraries(tessera_wall_mpi PUBLIC tessera_shared tessera_transport_mpi PRIVATE tessera_warnings)
+endif()

@@ -55,6 +55,11 @@ TEST(WallFile, EveryProblemIsAnInputErrorNamingTheFile)
              R"({"rows": 1, "columns": 2, "tile": [100, 100], "tiles": [{"position": [0, 99999]}, {}]})",
              R"({"rows": 1, "columns": 2, "tile": [100, 100], "tiles": [{"position": [0, 0]}, {"position": [99, 99]}]})",
              R"({"rows": 1, "columns": 2, "tile": [100, 100], "tiles": [{"size": 3}, {}]})",
+             R"({"rows": 1, "columns": 2, "tile": [100, 100], "tiles": [{"host": 1}, {}]})",
+             R"({"rows": 1, "columns": 2, "tile": [100, 100], "tiles": [{"host": ""}, {}]})",
+             R"({"rows": 1, "columns": 2, "tile": [100, 100], "tiles": [{"host": "a b"}, {}]})",
+             R"({"rows": 1, "columns": 2, "tile": [100, 100], "tiles": [{"host": "-np"}, {}]})",
+             R"({"rows": 1, "columns": 2, "tile": [100, 100], "tiles": [{"host": "n1", "position": [0, 0]}, {"host": "n1", "position": [9, 9]}]})",
              R"({"rows": 1, "columns": 2, "tile": [100, 100], "colour": 1})"}) {
         SCOPED_TRACE(text);
         try {
@@ -65,9 +70,13 @@ TEST(WallFile, EveryProblemIsAnInputErrorNamingTheFile)
             EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
         }
     }
-    // Windows on different displays may share a position.
+    // Windows on different displays may share a position, and so may those of different machines.
     EXPECT_NO_THROW(parseWallFile(R"({"rows": 1, "columns": 2, "tile": [100, 100],
         "tiles": [{"display": ":0", "position": [0, 0]}, {"display": ":1", "position": [0, 0]}]})", "w"));
+    WallLayout apart = parseWallFile(R"({"rows": 1, "columns": 2, "tile": [100, 100],
+        "tiles": [{"host": "node1", "display": ":0"}, {"host": "node-2.example.org", "display": ":0", "position": [0, 0]}]})", "w");
+    EXPECT_EQ(apart.windowOf(0).host, "node1");
+    EXPECT_EQ(apart.windowOf(1).host, "node-2.example.org");
 }
 
 TEST(WallFile, DisplayNames)

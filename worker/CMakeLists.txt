@@ -15,8 +15,8 @@ target_link_libraries(tessera_worker PUBLIC tessera_shared PRIVATE Vulkan::Vulka
 # tessera-worker: the per-GPU process the coordinator starts (fork + exec).
 # Window mode presents through X11 (xcb) surfaces.
 pkg_check_modules(XCB REQUIRED IMPORTED_TARGET xcb)
-add_library(tessera_wall_worker STATIC wall_worker.cpp tile_presenter.cpp test_faults.cpp render_service_worker.cpp region_outlines.cpp)
-target_link_libraries(tessera_wall_worker PUBLIC tessera_worker PRIVATE Vulkan::Vulkan PkgConfig::XCB tessera_warnings)
+add_library(tessera_wall_worker STATIC wall_worker.cpp shm_worker_link.cpp mpi_worker_link.cpp tile_presenter.cpp test_faults.cpp render_service_worker.cpp region_outlines.cpp)
+target_link_libraries(tessera_wall_worker PUBLIC tessera_worker tessera_wall_mpi PRIVATE Vulkan::Vulkan PkgConfig::XCB tessera_warnings)
 add_executable(tessera-worker worker_main.cpp)
 target_link_libraries(tessera-worker PRIVATE tessera_wall_worker CLI11::CLI11 tessera_warnings)
 # Next to `tessera`, which starts it from its own directory.

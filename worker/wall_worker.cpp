@@ -25,8 +25,6 @@
 #include "scene/canvas.h"
 #include "test_faults.h"
 #include "tile_presenter.h"
-#include "transport/shared_segment.h"
-#include "transport/shm_transport.h"
 #include "util/error.h"
 #include "util/image.h"
 #include "util/text.h"
@@ -48,15 +46,12 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// The run description, copied out of shared memory and checked before anything trusts it.
-RunDescription checkedDescription(const SharedSegment& segment, uint32_t rank, uint32_t incarnation)
+// The run description, copied out of the control block and checked before anything trusts it.
+RunDescription checkedDescription(WorkerLink& link, uint32_t rank)
 {
-    if (segment.size() < sizeof(RunControl))
-        throw std::runtime_error(fmt::format("{}: too small for a run control block", segment.name()));
-    const auto* control = static_cast<const RunControl*>(segment.data());
     RunDescription run;
-    std::memcpy(&run, &control->run, sizeof run);
-    auto fail = [&](const std::string& why) { throw std::runtime_error(fmt::format("{}: {}", segment.name(), why)); };
+    std::memcpy(&run, &link.control().run, sizeof run);
+    auto fail = [&](const std::string& why) { throw std::runtime_error(fmt::format("{}: {}", link.controlSource(), why)); };
     if (run.magic != kRunControlMagic || run.version != kRunControlVersion) fail("not a Tessera run control block of this version");
     if (run.workers == 0 || run.workers > kMaxWorkers) fail(fmt::format("{} workers", run.workers));
     if (rank >= run.workers) fail(fmt::format("rank {} of {} workers", rank, run.workers));
@@ -72,7 +67,6 @@ RunDescription checkedDescription(const SharedSegment& segment, uint32_t rank, u
     terminatedText(run.crowd_segment, "crowd segment");
     if (!(run.max_error_pixels >= 0.0 && std::isfinite(run.max_error_pixels))) fail(fmt::format("an error limit of {}", run.max_error_pixels));
     for (uint32_t t = 0; t < run.workers; ++t) terminatedText(run.windows[t].display, "display");
-    (void)incarnation;
     return run;
 }
 
@@ -89,66 +83,47 @@ void checkState(const PublishedState& state, const RunDescription& run)
     }
 }
 
-std::optional<SharedSegment> openCrowdSegment(const RunDescription& run)
+std::unique_ptr<CrowdScene> crowdSceneOf(std::span<const std::byte> block, const MappedScene& scene)
 {
-    if (run.crowd_segment[0] == '\0') return std::nullopt;
-    return SharedSegment::open(terminatedText(run.crowd_segment, "crowd segment"), SharedSegment::Access::ReadOnly);
-}
-
-std::unique_ptr<CrowdScene> crowdSceneOf(const std::optional<SharedSegment>& segment, const MappedScene& scene)
-{
-    if (!segment) return nullptr;
-    MappedCrowd crowd = readCrowdSegment(segment->data(), segment->size(), scene.view.meshes);
+    if (block.empty()) return nullptr;
+    MappedCrowd crowd = readCrowdSegment(block.data(), block.size(), scene.view.meshes);
     return std::make_unique<CrowdScene>(scene.view, crowd.spec, crowd.assets);
 }
 
 class WallWorker {
 public:
-    WallWorker(const std::string& control_segment, uint32_t rank, uint32_t incarnation, uint32_t coordinator_pid)
-        : rank_(rank),
+    WallWorker(WorkerLink& link, uint32_t rank, uint32_t incarnation)
+        : link_(link),
+          rank_(rank),
           incarnation_(incarnation),
-          coordinator_pid_(coordinator_pid),
-          control_segment_(SharedSegment::open(control_segment, SharedSegment::Access::ReadWrite)),
-          run_(checkedDescription(control_segment_, rank, incarnation)),
-          control_(static_cast<RunControl*>(control_segment_.data())),
+          run_(checkedDescription(link, rank)),
+          control_(&link.control()),
           report_(attachReport()),
           layout_(wallOf(run_)),
           canvas_(canvasFor(layout_.screenWidth(), layout_.screenHeight())),
-          scene_segment_(SharedSegment::open(terminatedText(run_.scene_segment, "scene segment"), SharedSegment::Access::ReadOnly)),
-          scene_(readSceneSegment(scene_segment_.data(), scene_segment_.size())),
-          crowd_segment_(openCrowdSegment(run_)),
-          crowd_scene_(crowdSceneOf(crowd_segment_, scene_)),
-          selection_segment_(SharedSegment::open(terminatedText(run_.selection_segment, "selection segment"), SharedSegment::Access::ReadOnly)),
-          selection_(selection_segment_.data(), selection_segment_.size(), view().objects.size()),
-          exchange_segment_(SharedSegment::open(terminatedText(run_.exchange_segment, "exchange segment"), SharedSegment::Access::ReadWrite)),
-          transport_(exchange_segment_.data(), exchange_segment_.size(), rank, incarnation, &control_->published.epoch,
-                     [this] { checkCoordinator(); }),
-          display_segment_(SharedSegment::open(terminatedText(run_.display_segment, "display segment"), SharedSegment::Access::ReadWrite)),
-          display_(display_segment_.data(), display_segment_.size(), run_.workers, run_.tile_width, run_.tile_height),
+          scene_(readSceneSegment(link.sceneBlock().data(), link.sceneBlock().size())),
+          crowd_scene_(crowdSceneOf(link.crowdBlock(), scene_)),
+          selection_(link.selectionBlock().data(), link.selectionBlock().size(), view().objects.size()),
+          display_(link.displayBlock().data(), link.displayBlock().size(), run_.workers, run_.tile_width, run_.tile_height),
           pool_(std::max(1u, std::min(run_.balance_threads, 256u)))
     {
-        if (run_.trace_segment[0] != '\0') {
-            trace_segment_.emplace(SharedSegment::open(terminatedText(run_.trace_segment, "trace segment"), SharedSegment::Access::ReadWrite));
-            TraceSegment traces(trace_segment_->data(), trace_segment_->size(), run_.workers);
+        if (!link.traceBlock().empty()) {
+            TraceSegment traces(link.traceBlock().data(), link.traceBlock().size(), run_.workers);
             trace_ = TraceRecorder(traces, rank, incarnation);
         }
-        if (transport_.ranks() != run_.workers)
-            throw std::runtime_error(fmt::format("the exchange has {} ranks for {} workers", transport_.ranks(), run_.workers));
         report_.pid = uint32_t(getpid());
     }
 
     WorkerReport& report() { return report_; }
     // The scene it draws: the scene segment's, with the crowd placed after it when there is one.
     const SceneView& view() const { return crowd_scene_ ? crowd_scene_->view() : scene_.view; }
-    bool aborted() const { return transport_.aborted(); }
-
     void run()
     {
         uint32_t device = run_.device_index[rank_];
         if (device == UINT32_MAX) device = rank_ % uint32_t(std::max<size_t>(1, listDevices().size()));
         const bool windows = DisplayMode(run_.display_mode) == DisplayMode::X11;
         Renderer renderer(RendererOptions{device, run_.validation != 0, run_.device_memory, windows, run_.triangle_budget});
-        transport_.beat();  // each step of the start says "still running" to the coordinator
+        link_.beat();  // each step of the start says "still running" to the coordinator
         copyText(report_.device_name, renderer.deviceName());
         renderer.setScene(view());
         if (crowd_scene_) renderer.setCrowd(crowd_scene_->assets(), crowd_scene_->poseFirst());
@@ -165,16 +140,16 @@ public:
         spdlog::info("{} objects on {} with at most {:.1f} MiB of device memory; tile {}x{} at {},{}",
                      view().objects.size(), renderer.deviceName(), double(renderer.memoryBudget()) / (1 << 20),
                      layout_.tile_width, layout_.tile_height, layout_.tile(rank_).x, layout_.tile(rank_).y);
-        transport_.beat();
+        link_.beat();
         warmUp(renderer);
-        transport_.beat();
+        link_.beat();
         // release: pairs with the coordinator's acquire when it looks for workers to admit.
         report_.state.store(uint32_t(WorkerState::Ready), std::memory_order_release);
 
         uint64_t sequence = 0;
         bool member = false;
         for (;;) {
-            PublishedState state = waitForState(sequence);
+            PublishedState state = link_.nextState(sequence);
             checkState(state, run_);
             bool listed = state.membership.isLive(rank_) && state.membership.incarnation[rank_] == incarnation_;
             if (state.stop) break;
@@ -215,37 +190,13 @@ private:
         return r;
     }
 
-    // A worker whose coordinator is gone must not wait for it (PR_SET_PDEATHSIG covers most
-    // cases; this covers a coordinator that died before the worker set it).
-    void checkCoordinator() const
-    {
-        if (uint32_t(getppid()) != coordinator_pid_) throw std::runtime_error("the coordinator has exited");
-    }
-
-    // Waits for the coordinator's next decision; as long as the coordinator shows signs of
-    // life (a linger, a wait for restarts), without a time limit.
-    PublishedState waitForState(uint64_t& sequence)
-    {
-        uint64_t seen = sequence;
-        for (;;) {
-            uint64_t beat = control_->published.coordinator_beat.load(std::memory_order_relaxed);
-            try {
-                transport_.waitFor([&] { return control_->published.sequence.load(std::memory_order_acquire) != seen; },
-                                   "the coordinator's next frame");
-                return readState(control_->published, sequence);
-            } catch (const SyncError&) {
-                if (transport_.aborted() || control_->published.coordinator_beat.load(std::memory_order_relaxed) == beat) throw;
-            }
-        }
-    }
-
     // Before reporting ready, one frame of its own tile at the current camera, so that the
     // device compiles its pipelines and holds its tile's geometry before it joins the others.
     void warmUp(Renderer& renderer)
     {
         uint64_t sequence = 0;
-        PublishedState state = readState(control_->published, sequence);
-        if (sequence == 0) return;  // nothing published yet: the run is starting
+        PublishedState state{};
+        if (!link_.currentState(state, sequence)) return;  // nothing published yet: the run is starting
         PixelRect tile = layout_.tile(rank_);
         if (crowd_scene_) crowd_scene_->place(state.frame);
         selectLod(view(), state.camera, canvas_.width, canvas_.height, run_.triangle_budget, pool_, lod_, run_.max_error_pixels, beat_);
@@ -256,7 +207,7 @@ private:
     void join(const PublishedState& state)
     {
         const Membership& m = state.membership;
-        transport_.join(m);
+        link_.transport().join(m);
         BalanceSettings settings{BalanceMode(run_.balance_mode), run_.strip_count, run_.time_damping};
         // The whole wall: the wall's own tree, leaf = rank. Fewer workers: the squarest tree of
         // them over the same screen, leaves in rank order.
@@ -311,7 +262,7 @@ private:
         };
 
         auto step = Clock::now();
-        transport_.barrier(SyncPoint::Camera, f);
+        link_.transport().barrier(SyncPoint::Camera, f);
         stats.camera_sync_ms = msSince(step);
         traceStep(TraceStep::CameraSync);
 
@@ -319,7 +270,7 @@ private:
         if (crowd_scene_) crowd_scene_->place(f);  // the instances the coordinator selected frame f's LODs for
         selection_.read(f, view(), canvas_.width, canvas_.height, lod_);
         stats.lod_ms = msSince(step);
-        transport_.beat();
+        link_.beat();
         traceStep(TraceStep::Lod);
         step = Clock::now();
         // Last frame's render times, leaf by leaf (time mode); 0 where a worker has none.
@@ -348,9 +299,9 @@ private:
         stats.max_error_pixels = lod_.max_error_pixels;
         stats.mean_error_pixels = lod_.mean_error_pixels;
 
-        transport_.beat();
+        link_.beat();
         renderer.render(state.camera, canvas_, region, &lod_, region_pixels_);
-        transport_.beat();
+        link_.beat();
         const RenderStats& rs = renderer.lastStats();
         if (traced) traceRender(rs, f);
         mark = steadyNs();
@@ -376,12 +327,13 @@ private:
         out.stats = stats;
 
         step = Clock::now();
-        transport_.barrier(SyncPoint::Render, f);
+        link_.transport().barrier(SyncPoint::Render, f);
+        link_.shareReports(m, f);
         stats.render_sync_ms = msSince(step);
         traceStep(TraceStep::RenderSync);
 
         step = Clock::now();
-        transport_.beat();
+        link_.beat();
         exchange(m, state, f, region, stats);
         stats.exchange_ms = msSince(step);
         traceStep(TraceStep::Exchange);
@@ -400,9 +352,10 @@ private:
         last_usage_ = usage;
 
         out.stats = stats;
+        link_.frameShown(state, owned_tiles_);
         step = Clock::now();
         try {
-            transport_.barrier(SyncPoint::Display, f);
+            link_.transport().barrier(SyncPoint::Display, f);
         } catch (const MembershipChanged&) {
             // Arrived, then the membership moved on: the frame may be complete everywhere
             // already, and if it is shown again it is the same frame. Show it.
@@ -452,10 +405,11 @@ private:
         }
         for (uint32_t p = 0; p < run_.workers; ++p)
             if (p != rank_ && m.isLive(p)) outgoing_.push_back({p, outgoing_rects_[p]});
-        ExchangeStats moved = transport_.exchange(f, outgoing_, region_pixels_, region,
+        ExchangeStats moved = link_.transport().exchange(f, outgoing_, region_pixels_, region,
                                                   TileTargets{tile_rects_, tile_pointers_, covered_});
         stats.bytes_sent = moved.bytes_sent;
         stats.bytes_received = moved.bytes_received;
+        stats.bytes_sent_between_nodes = moved.bytes_sent_between_nodes;
         // The regions tile the screen, so the pieces must cover each tile exactly once.
         for (size_t i = 0; i < owned_tiles_.size(); ++i)
             if (covered_[i] != tile_rects_[i].area())
@@ -497,7 +451,7 @@ private:
             uint64_t mid = fitting + (too_many - fitting) / 2;
             selectLod(view(), camera, canvas_.width, canvas_.height, mid, pool_, lod_, run_.max_error_pixels, beat_);
             (renderer.fits(lod_, canvas_, region) ? fitting : too_many) = mid;
-            transport_.beat();
+            link_.beat();
         }
         selectLod(view(), camera, canvas_.width, canvas_.height, std::max<uint64_t>(fitting, 1), pool_, lod_,
                   run_.max_error_pixels, beat_);
@@ -542,29 +496,21 @@ private:
         }
     }
 
+    WorkerLink& link_;
     uint32_t rank_;
     uint32_t incarnation_;
-    uint32_t coordinator_pid_;
-    SharedSegment control_segment_;
     RunDescription run_;
-    std::function<void()> beat_ = [this] { transport_.beat(); };  // between long steps' passes
+    std::function<void()> beat_ = [this] { link_.beat(); };  // between long steps' passes
     RunControl* control_;
     WorkerReport& report_;
     WallLayout layout_;
     Canvas canvas_;
-    SharedSegment scene_segment_;
     MappedScene scene_;
-    std::optional<SharedSegment> crowd_segment_;
     std::unique_ptr<CrowdScene> crowd_scene_;  // the scene with its crowd placed, when there is one
-    SharedSegment selection_segment_;
     PublishedSelection selection_;  // the coordinator's LOD selection of each frame
-    SharedSegment exchange_segment_;
-    ShmTransport transport_;
-    SharedSegment display_segment_;
     DisplaySurface display_;
     ThreadPool pool_;
     std::unique_ptr<TilePresenter> presenter_;
-    std::optional<SharedSegment> trace_segment_;
     TraceRecorder trace_;  // records nothing when the run is not traced
     UsageProbe usage_probe_;
     ProcessUsage last_usage_ = usage_probe_.sample();
@@ -589,7 +535,7 @@ private:
 
 }  // namespace
 
-int runWallWorker(const std::string& control_segment, uint32_t rank, uint32_t incarnation, uint32_t coordinator_pid)
+int runWallWorker(WorkerLink& link, uint32_t rank, uint32_t incarnation)
 {
     std::optional<WallWorker> worker;
     auto fail = [&](const std::exception& e, int code) {
@@ -601,7 +547,7 @@ int runWallWorker(const std::string& control_segment, uint32_t rank, uint32_t in
         return code;
     };
     try {
-        worker.emplace(control_segment, rank, incarnation, coordinator_pid);
+        worker.emplace(link, rank, incarnation);
         worker->run();
         return kWorkerExitOk;
     } catch (const WallWorker::Fenced& e) {
@@ -610,7 +556,7 @@ int runWallWorker(const std::string& control_segment, uint32_t rank, uint32_t in
     } catch (const SyncError& e) {
         // Someone else failed first (or the run was interrupted): the coordinator reports
         // that. A wait that timed out on its own is this worker's failure to report.
-        if (!worker || !worker->aborted()) return fail(e, kWorkerExitFailed);
+        if (!link.aborted()) return fail(e, kWorkerExitFailed);
         spdlog::debug("stopping: {}", e.what());
         return kWorkerExitAborted;
     } catch (const InputError& e) {

@@ -1,16 +1,16 @@
 #pragma once
-// One worker process of a wall run: maps the run's shared memory, renders its balanced
-// region of every frame, exchanges pixel pieces with the other workers and shows its tile.
+// One worker process of a wall run: renders its balanced region of every frame, exchanges
+// pixel pieces with the other workers and shows its tile. How it reaches the coordinator and
+// its peers (shared memory on one machine, MPI across machines) is its link's (worker_link.h).
 
 #include <cstdint>
-#include <string>
 
-#include "wall/run_control.h"
+#include "worker_link.h"
 
 namespace tessera {
 
-// Runs incarnation `incarnation` of worker `rank` of the run whose control segment is
-// `control_segment`; returns the process exit code (kWorkerExit*). Never throws.
-int runWallWorker(const std::string& control_segment, uint32_t rank, uint32_t incarnation, uint32_t coordinator_pid);
+// Runs incarnation `incarnation` of worker `rank` over `link`; returns the process exit code
+// (kWorkerExit*), having written why it failed into its report. Never throws.
+int runWallWorker(WorkerLink& link, uint32_t rank, uint32_t incarnation);
 
 }  // namespace tessera

@@ -31,6 +31,7 @@ struct WorkerFrameStats {
     uint64_t device_bytes = 0;        // device memory allocated in all
     uint64_t bytes_sent = 0;          // pixel bytes sent to other workers
     uint64_t bytes_received = 0;      // pixel bytes received from them
+    uint64_t bytes_sent_between_nodes = 0;  // of bytes_sent, to workers on other machines (MPI runs)
     // The process, sampled at the end of the frame's display step (util/process_usage.h).
     double cpu_user_ms = 0.0;         // CPU time in user mode during the frame, all threads
     double cpu_system_ms = 0.0;       // and in the kernel

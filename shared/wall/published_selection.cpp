@@ -119,6 +119,22 @@ void PublishedSelection::publish(uint64_t frame, const LodSelection& lod)
     sequence.store(sequenceFor(frame), std::memory_order_release);
 }
 
+std::span<const std::byte> PublishedSelection::slotBytes(uint64_t frame) const
+{
+    const std::byte* s = slot(frame);
+    SelectionSlotHeader header;
+    std::memcpy(&header, s + 8, sizeof header);
+    const uint64_t drawn = std::min(header.drawn, capacity_);
+    return {s, 8 + sizeof header + drawn * sizeof(SelectedObject)};
+}
+
+void PublishedSelection::copySlot(uint64_t frame, std::span<const std::byte> bytes)
+{
+    if (bytes.size() > slot_bytes_ || bytes.size() < 8 + sizeof(SelectionSlotHeader))
+        throw TransportError(fmt::format("frame {}'s selection: {} bytes for a slot of {}", frame, bytes.size(), slot_bytes_));
+    std::memcpy(slot(frame), bytes.data(), bytes.size());
+}
+
 void PublishedSelection::read(uint64_t frame, const SceneView& scene, uint32_t screen_width, uint32_t screen_height, LodSelection& out)
 {
     std::byte* s = slot(frame);

@@ -18,6 +18,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <type_traits>
 #include <vector>
 
@@ -71,6 +72,14 @@ public:
     void read(uint64_t frame, const SceneView& scene, uint32_t screen_width, uint32_t screen_height, LodSelection& out);
 
     uint64_t capacity() const { return capacity_; }
+
+    // Slot frame % 2 as publish() left it, its used part (the sequence word, the header and the
+    // drawn records): what a copy of the block on another machine needs. The writer only.
+    std::span<const std::byte> slotBytes(uint64_t frame) const;
+    // Another block's slotBytes(frame) into slot frame % 2 of this one, a worker's private copy
+    // that read() then checks as it checks everything. Throws TransportError when the bytes
+    // are more than a slot or less than its header.
+    void copySlot(uint64_t frame, std::span<const std::byte> bytes);
 
 private:
     std::byte* slot(uint64_t frame) const;

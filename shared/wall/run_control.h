@@ -44,7 +44,7 @@ inline constexpr int kWorkerExitFatal = 4;      // the run cannot go on (e.g. va
 inline constexpr int kWorkerExitFenced = 5;     // it found itself declared dead and stepped aside
 inline constexpr int kWorkerExitDevice = 6;     // its device cannot do what the run needs (DeviceError): the run ends
 inline constexpr uint64_t kRunControlMagic = 0x364c5254'53455454ull;  // "TTESTRL6"
-inline constexpr uint32_t kRunControlVersion = 8;
+inline constexpr uint32_t kRunControlVersion = 9;
 inline constexpr uint64_t kWorkerReportMagic = 0x31545052'53455454ull;  // "TTESPRT1"
 
 enum class DisplayMode : uint32_t { Headless = 0, X11 = 1 };

@@ -67,6 +67,14 @@ bool validDisplayName(std::string_view name)
     return digits(display) && (dot == std::string_view::npos || digits(screen));
 }
 
+bool validHostName(std::string_view name)
+{
+    if (name.empty() || name.size() > 63 || name.front() == '-') return false;
+    return std::all_of(name.begin(), name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '_';
+    });
+}
+
 WallLayout parseWallFile(std::string_view text, const std::string& name)
 {
     Json root;
@@ -112,13 +120,19 @@ WallLayout parseWallFile(std::string_view text, const std::string& name)
             std::string where = fmt::format("tile {}", t);
             if (!tile.is_object()) fail(name, fmt::format("{}: expected an object, got {}", where, shortText(tile)));
             for (const auto& [key, value] : tile.items())
-                if (key != "display" && key != "position") fail(name, fmt::format("{}: unknown field \"{}\"", where, key));
+                if (key != "display" && key != "position" && key != "host")
+                    fail(name, fmt::format("{}: unknown field \"{}\"", where, key));
             TileWindow window = wall.windowOf(uint32_t(t));
             if (tile.contains("display")) {
                 if (!tile["display"].is_string()) fail(name, fmt::format("{}: \"display\" must be a string", where));
                 window.display = tile["display"].get<std::string>();
                 if (window.display.size() >= 64 || !validDisplayName(window.display))
                     fail(name, fmt::format("{}: \"{}\" is not an X display name such as :0 or host:0.1", where, window.display));
+            }
+            if (tile.contains("host")) {
+                if (!tile["host"].is_string()) fail(name, fmt::format("{}: \"host\" must be a string", where));
+                window.host = tile["host"].get<std::string>();
+                if (!validHostName(window.host)) fail(name, fmt::format("{}: \"{}\" is not a host name", where, window.host));
             }
             if (tile.contains("position")) {
                 // X window positions are 16-bit.
@@ -128,16 +142,16 @@ WallLayout parseWallFile(std::string_view text, const std::string& name)
             }
             wall.windows.push_back(window);
         }
-        // Two windows of one display must not cover each other.
+        // Two windows of one display (of one machine) must not cover each other.
         for (uint32_t a = 0; a < wall.tiles(); ++a)
             for (uint32_t b = a + 1; b < wall.tiles(); ++b) {
                 const TileWindow &wa = wall.windows[a], &wb = wall.windows[b];
-                if (wa.display != wb.display) continue;
+                if (wa.display != wb.display || wa.host != wb.host) continue;
                 bool apart = int64_t(wa.x) + wall.tile_width <= wb.x || int64_t(wb.x) + wall.tile_width <= wa.x ||
                              int64_t(wa.y) + wall.tile_height <= wb.y || int64_t(wb.y) + wall.tile_height <= wa.y;
                 if (!apart)
-                    fail(name, fmt::format("the windows of tiles {} and {} overlap on display '{}'", a, b,
-                                           wa.display.empty() ? "$DISPLAY" : wa.display));
+                    fail(name, fmt::format("the windows of tiles {} and {} overlap on display '{}'{}", a, b,
+                                           wa.display.empty() ? "$DISPLAY" : wa.display, wa.host.empty() ? "" : " of " + wa.host));
             }
     }
     return wall;

@@ -22,6 +22,7 @@ namespace tessera {
 struct TileWindow {
     std::string display;   // X display name, such as ":0" or "host:0.1"; empty: $DISPLAY
     int32_t x = 0, y = 0;  // window position on that display's screen
+    std::string host;      // the machine whose worker drives the tile (an MPI wall, launch/mpi-wall); empty: not named
     bool operator==(const TileWindow&) const = default;
 };
 
