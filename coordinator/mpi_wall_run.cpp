@@ -21,9 +21,11 @@
 #include "transport/mpi_transport.h"
 #include "util/error.h"
 #include "util/parse.h"
+#include "util/text.h"
 #include "util/time.h"
 #include "wall/mpi_wall_channel.h"
 #include "wall/published_selection.h"
+#include "wall/scene_segment.h"
 #include "wall_scene.h"
 
 namespace tessera {
@@ -107,17 +109,29 @@ private:
         start.trace_capacity = options_.trace ? traceCapacityFor(options_) : 0;
         start.crowd = scene_.crowdSegment() ? 1 : 0;
         start.ranks_per_node = ranksPerNode();
+        const SharedSegment& own = scene_.sceneSegment();
+        if (!options_.scene_file.empty()) {
+            start.scene_from_file = 1;
+            copyName(start.scene_file, options_.scene_file, "--scene-share file: the cache file's path");
+            copyName(start.scene_name, viewSceneSegment(own.data(), own.size()).name, "the scene's name");
+            start.scene_bytes = own.size();
+            start.scene_hash = sceneSegmentHash(own.data(), own.size());
+        }
         channel_.broadcast(bytesOf(start), "the run start");
         node_ = wallNodeCommunicator(MPI_COMM_WORLD, start.ranks_per_node);
         auto share_start = SteadyClock::now();
-        SharedSegment scene = shareSegment(MPI_COMM_WORLD, node_, &scene_.sceneSegment(), "scene", owner_);
+        std::optional<SharedSegment> characters;
+        if (start.scene_from_file && start.crowd) characters.emplace(shareCharacters());
+        SharedSegment scene = start.scene_from_file ? shareWithinMachine(node_, [&] { return SharedSegment::open(own.name(), SharedSegment::Access::ReadWrite); })
+                                                    : shareSegment(MPI_COMM_WORLD, node_, &own, "scene", owner_);
         std::optional<SharedSegment> crowd;
         if (start.crowd) crowd.emplace(shareSegment(MPI_COMM_WORLD, node_, scene_.crowdSegment(), "crowd", owner_));
         // Every process of this machine has mapped the scene: the names can go, so that a job
         // ended by a kill leaves nothing in /dev/shm.
         checkMpi(MPI_Barrier(node_), "MPI_Barrier");
         owner_.removeAll();
-        spdlog::log(startLevel(), "scene shared with every machine in {:.2f} s", secondsSince(share_start));
+        spdlog::log(startLevel(), "scene {} every machine in {:.2f} s", start.scene_from_file ? "read from its cache file by" : "broadcast to",
+                    secondsSince(share_start));
         transport_.emplace(MPI_COMM_WORLD, workers_, workers_, options_.timeout, std::function<uint64_t()>{}, [this] { poll(); }, node_);
         membership_ = everyoneLive(workers_);
         transport_->join(membership_);
@@ -142,6 +156,17 @@ private:
                         (workers_ + start.ranks_per_node) / start.ranks_per_node, start.ranks_per_node);
         else
             spdlog::log(startLevel(), "{} worker rank(s) ready on {} machine(s)", workers_, machines.size());
+    }
+
+    // A file-shared scene with a crowd: the characters' meshes go after the scene's in every
+    // machine's segment, so they travel on their own (a scene block of them alone).
+    SharedSegment shareCharacters()
+    {
+        const SceneView characters = options_.crowd->scene.view();
+        const std::string name = "characters";
+        SharedSegment block = owner_.create(uniqueSegmentName("characters"), sceneSegmentBytes(characters, name));
+        writeSceneSegment(block.data(), block.size(), characters, name);
+        return shareSegment(MPI_COMM_WORLD, node_, &block, "characters", owner_);
     }
 
     spdlog::level::level_enum startLevel() const { return options_.quiet_start ? spdlog::level::debug : spdlog::level::info; }

@@ -60,6 +60,7 @@ struct RenderOptions {
     std::string characters;      // empty: every built-in character
     uint64_t crowd_seed = 1;
     std::string transport = "shm";
+    std::string scene_share = "broadcast";  // MPI runs: broadcast or file
 };
 
 CameraPath pathFromOptions(const RenderOptions& options, const SceneView& view, float aspect)
@@ -145,6 +146,10 @@ void runRender(const RenderOptions& options)
 {
     if (options.transport != "shm" && options.transport != "mpi") failInput("--transport {}: shm or mpi", options.transport);
     const bool mpi = options.transport == "mpi";
+    if (options.scene_share != "broadcast" && options.scene_share != "file")
+        failInput("--scene-share {}: broadcast or file", options.scene_share);
+    if (options.scene_share == "file" && !mpi) failInput("--scene-share file: only with --transport mpi (one machine shares its memory)");
+    if (options.scene_share == "file" && options.scene.no_cache) failInput("--scene-share file: needs the scene's cache file (drop --no-cache)");
     // Under mpirun the workers wait for rank 0 from the start: MPI first, so that bad input
     // below ends the whole job (main ends it with MPI_Abort).
     if (mpi) startMpiWall(wallFromOptions(options.wall, options.tile, options.workers).workers());
@@ -155,6 +160,11 @@ void runRender(const RenderOptions& options)
     scene_options.map_geometry = true;  // copied into shared memory, and needed here no more
     PreparedScene scene = prepareSceneFromOptions(scene_options);
     SceneView view = scene.view();
+    if (options.scene_share == "file") {
+        // Every machine reads the same file: the cache named, or the one prepared from the input.
+        if (scene.cache.empty()) failInput("--scene-share file: the scene has no cache file ({})", describeOrigin(scene));
+        run.scene_file = std::filesystem::absolute(scene.cache).string();
+    }
     if (options.crowd > 0) {
         if (!view.hasLod()) failInput("--crowd: the scene has no LOD data (it could not be preprocessed)");
         run.crowd = prepareCrowd(options.characters, !options.scene.no_cache, options.scene.cache_dir);
@@ -264,6 +274,10 @@ void addRenderCommand(CLI::App& app)
     command->add_option("--transport", options->transport,
                         "shm: the coordinator forks one worker per tile on this machine; mpi: the workers are MPI ranks, "
                         "on one machine or several (run under mpirun: launch/mpi-wall)")
+        ->capture_default_str();
+    command->add_option("--scene-share", options->scene_share,
+                        "How an MPI run's scene reaches the other machines: broadcast from the coordinator, or file: each "
+                        "machine reads the scene's cache file (the same path on every machine, e.g. a shared file system)")
         ->capture_default_str();
     command->callback([options] { runRender(*options); });
 }

@@ -59,6 +59,9 @@ struct WallRunOptions {
     // meshes go into the scene segment after the scene's, the rest into a crowd segment.
     std::shared_ptr<const CrowdAssets> crowd;
     CrowdSpec crowd_spec;
+    // MPI runs: the cache file every machine reads the scene from (--scene-share file); empty:
+    // the scene is broadcast from the coordinator.
+    std::string scene_file;
     std::chrono::milliseconds timeout{120'000};     // any wait on another process
     std::chrono::milliseconds hang_timeout{2'000};  // no heartbeat this long: hung
     uint32_t restarts = 3;          // per worker

@@ -49,6 +49,9 @@ add_test(NAME mpi.segment_share
 set_tests_properties(mpi.segment_share PROPERTIES TIMEOUT 300)
 tessera_test(mpi_fault_test tessera_process.cpp)
 target_compile_definitions(mpi_fault_test PRIVATE TESSERA_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+# tessera render --transport mpi under mpirun: composites, stats, trace, faults, the launcher.
+tessera_test(mpi_wall_test tessera_process.cpp wall_runs.cpp)
+target_compile_definitions(mpi_wall_test PRIVATE TESSERA_MPIEXEC="${MPIEXEC_EXECUTABLE}")
 # bench exchange as mpirun's ranks: the coordinator and four workers, every piece over TCP.
 add_test(NAME mpi.bench_exchange
   COMMAND ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe --mca btl tcp,self ${MPIEXEC_NUMPROC_FLAG} 5

@@ -23,7 +23,10 @@
 #include "util/time.h"
 #include "wall/display_surface.h"
 #include "wall/mpi_wall_channel.h"
+#include "source/cached_scene.h"
+#include "source/scene_spec.h"
 #include "wall/published_selection.h"
+#include "wall/scene_segment.h"
 #include "wall/trace_segment.h"
 #include "wall_worker.h"
 #include "worker_link.h"
@@ -87,7 +90,7 @@ public:
           start_(receiveStart()),
           control_(sizeof(RunControl)),
           node_(wallNodeCommunicator(MPI_COMM_WORLD, start_.ranks_per_node)),
-          scene_(shareSegment(MPI_COMM_WORLD, node_, nullptr, "scene", machine_segments_)),
+          scene_(sceneCopy()),
           crowd_(start_.crowd ? std::optional(shareSegment(MPI_COMM_WORLD, node_, nullptr, "crowd", machine_segments_)) : std::nullopt),
           selection_(PublishedSelection::bytesFor(start_.selection_capacity)),
           display_(DisplaySurface::bytesFor(start_.run.workers, start_.run.tile_width, start_.run.tile_height)),
@@ -241,6 +244,38 @@ private:
         MpiRunStart start{};
         channel_.broadcast(bytesOf(start), "the coordinator's run start");
         return checkedStart(start, worker_);
+    }
+
+    // This machine's copy of the scene: broadcast from the coordinator, or read by the
+    // machine's leader from the cache file the coordinator names.
+    SharedSegment sceneCopy()
+    {
+        if (!start_.scene_from_file) return shareSegment(MPI_COMM_WORLD, node_, nullptr, "scene", machine_segments_);
+        std::optional<SharedSegment> characters;
+        if (start_.crowd) characters.emplace(shareSegment(MPI_COMM_WORLD, node_, nullptr, "characters", machine_segments_));
+        return shareWithinMachine(node_, [&] { return sceneFromFile(characters ? &*characters : nullptr); });
+    }
+
+    SharedSegment sceneFromFile(const SharedSegment* characters)
+    {
+        const std::string file = terminatedText(start_.scene_file, "scene file");
+        const std::string name = terminatedText(start_.scene_name, "scene name");
+        spdlog::info("reading the scene from {} for this machine", file);
+        SceneCachePolicy policy;
+        policy.map_geometry = true;
+        PreparedScene prepared = prepareScene(parseSceneSpec(file), policy);
+        // Its spans are checked to lie inside the block; its meshes, once in this machine's
+        // scene segment, are checked with everything else when each worker reads it.
+        const SceneView extra = characters ? viewSceneSegment(characters->data(), characters->size()).view : SceneView{};
+        const size_t bytes = sceneSegmentBytes(prepared.view(), name, extra);
+        if (bytes != start_.scene_bytes)
+            throw std::runtime_error(fmt::format("{} on this machine is not the coordinator's scene ({} bytes in memory against {})", file,
+                                                 bytes, start_.scene_bytes));
+        SharedSegment segment = machine_segments_.create(uniqueSegmentName("scene"), bytes);
+        writeSceneSegment(segment.data(), segment.size(), prepared.view(), name, {}, extra);
+        if (sceneSegmentHash(segment.data(), segment.size()) != start_.scene_hash)
+            throw std::runtime_error(fmt::format("{} on this machine is not the coordinator's scene (its bytes differ)", file));
+        return segment;
     }
 
     void checkAbort()

@@ -40,33 +40,44 @@ SharedSegment shareSegment(MPI_Comm world, MPI_Comm node, const SharedSegment* s
     MPI_Comm leaders = MPI_COMM_NULL;
     checkMpi(MPI_Comm_split(world, leader ? 0 : MPI_UNDEFINED, world_rank, &leaders), "MPI_Comm_split");
 
-    std::optional<SharedSegment> mine;
-    char name[kNameBytes] = {};
-    if (leader) {
+    return shareWithinMachine(node, [&] {
         // Leaders' rank 0 is world rank 0 (split by world rank), which holds the block.
         uint64_t bytes = source ? source->size() : 0;
         checkMpi(MPI_Bcast(&bytes, 1, MPI_UINT64_T, 0, leaders), "MPI_Bcast");
         if (bytes == 0) throw TransportError("shareSegment: an empty block");
+        std::optional<SharedSegment> mine;
         std::byte* to = nullptr;
         if (source) {
             to = static_cast<std::byte*>(const_cast<void*>(source->data()));
-            std::snprintf(name, sizeof name, "%s", source->name().c_str());
         } else {
             mine.emplace(owner.create(uniqueSegmentName(role), size_t(bytes)));
             to = static_cast<std::byte*>(mine->data());
-            std::snprintf(name, sizeof name, "%s", mine->name().c_str());
         }
         for (uint64_t at = 0; at < bytes; at += chunk_bytes) {
             int n = int(std::min<uint64_t>(chunk_bytes, bytes - at));
             checkMpi(MPI_Bcast(to + at, n, MPI_BYTE, 0, leaders), "MPI_Bcast");
         }
         checkMpi(MPI_Comm_free(&leaders), "MPI_Comm_free");
+        // World rank 0's own segment, mapped once more under its name.
+        return mine ? std::move(*mine) : SharedSegment::open(source->name(), SharedSegment::Access::ReadWrite);
+    });
+}
+
+SharedSegment shareWithinMachine(MPI_Comm node, const std::function<SharedSegment()>& make)
+{
+    int node_rank = 0;
+    checkMpi(MPI_Comm_rank(node, &node_rank), "MPI_Comm_rank");
+    std::optional<SharedSegment> mine;
+    char name[kNameBytes] = {};
+    if (node_rank == 0) {
+        mine.emplace(make());
+        std::snprintf(name, sizeof name, "%s", mine->name().c_str());
     }
     // The machine's other processes map the leader's copy once it is whole.
     checkMpi(MPI_Bcast(name, int(sizeof name), MPI_CHAR, 0, node), "MPI_Bcast");
-    if (name[sizeof name - 1] != '\0') throw TransportError("shareSegment: a segment name that is not terminated");
-    if (leader && mine) return std::move(*mine);
-    return SharedSegment::open(name, leader ? SharedSegment::Access::ReadWrite : SharedSegment::Access::ReadOnly);
+    if (name[sizeof name - 1] != '\0') throw TransportError("shareWithinMachine: a segment name that is not terminated");
+    if (mine) return std::move(*mine);
+    return SharedSegment::open(name, SharedSegment::Access::ReadOnly);
 }
 
 }  // namespace tessera

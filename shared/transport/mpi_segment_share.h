@@ -9,6 +9,7 @@
 #include <mpi.h>
 
 #include <cstddef>
+#include <functional>
 #include <string_view>
 
 #include "transport/shared_segment.h"
@@ -27,5 +28,11 @@ MPI_Comm nodeCommunicator(MPI_Comm world);
 // Throws TransportError when the block does not arrive whole.
 SharedSegment shareSegment(MPI_Comm world, MPI_Comm node, const SharedSegment* source, std::string_view role, SegmentOwner& owner,
                            size_t chunk_bytes = size_t(64) << 20);
+
+// Collective over `node`: its leader (node rank 0) holds its machine's copy of a block, which
+// `make` returns (it runs on the leader alone: world rank 0 returns its own segment, another
+// leader makes one, in a SegmentOwner of its own); the machine's other processes map it,
+// read-only. Returns this process's mapping.
+SharedSegment shareWithinMachine(MPI_Comm node, const std::function<SharedSegment()>& make);
 
 }  // namespace tessera

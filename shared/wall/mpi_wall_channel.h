@@ -4,7 +4,8 @@
 // besides the exchange and the barriers, which stay the transport's (mpi_transport.h).
 //
 //   start     the coordinator broadcasts the run description; the scene and the crowd reach
-//             every machine once (mpi_segment_share.h); each worker sends a MpiWorkerHello
+//             every machine once (mpi_segment_share.h: by broadcast, or the scene from a cache
+//             file every machine reads); each worker sends a MpiWorkerHello
 //             when its device and scene are set up (or a MpiWorkerFailure)
 //   frame f   the coordinator broadcasts a MpiFrameOrder (the published state) and the
 //             frame's selection slot; after the render barrier the workers all-gather their
@@ -67,6 +68,16 @@ struct MpiRunStart {
     uint64_t trace_capacity;   // events per worker; 0: the run is not traced
     uint32_t crowd;            // 1: a crowd segment is shared after the scene's
     uint32_t ranks_per_node;   // 0: MPI's own machines; n: tests' simulated machines of n world ranks
+    // The scene from a file instead of a broadcast (--scene-share file): each machine's leader
+    // reads this cache file (terminated; the same path on every machine), writes its segment
+    // with the crowd's characters (broadcast first, when there is a crowd) after the scene's,
+    // and checks it against the coordinator's size and hash before anyone uses it.
+    uint32_t scene_from_file;
+    uint32_t reserved;
+    char scene_file[1024];
+    char scene_name[256];      // terminated: the name the coordinator's segment holds
+    uint64_t scene_bytes;
+    uint64_t scene_hash;       // sceneSegmentHash of the coordinator's segment
 };
 
 // The coordinator's decision for the next frame; its selection slot follows in a broadcast of

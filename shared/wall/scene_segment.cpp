@@ -6,6 +6,7 @@
 #include <type_traits>
 
 #include <fmt/format.h>
+#include <xxhash.h>
 
 #include "util/align.h"
 #include "lod/prepare_lod.h"
@@ -190,5 +191,7 @@ MappedScene readSceneSegment(const void* memory, size_t bytes)
     }
     return out;
 }
+
+uint64_t sceneSegmentHash(const void* memory, size_t bytes) { return XXH3_64bits(memory, bytes); }
 
 }  // namespace tessera

@@ -39,6 +39,9 @@ struct MappedScene {
 // to lie inside the block, and nothing else checked (the writer knows its scene).
 MappedScene viewSceneSegment(const void* memory, size_t bytes);
 
+// The block's bytes hashed (XXH3): two machines' copies of a scene are the same when it is.
+uint64_t sceneSegmentHash(const void* memory, size_t bytes);
+
 // Reads a block written by writeSceneSegment; throws std::runtime_error when the block is
 // not one (wrong magic or version), a count or offset does not fit inside it, or the scene
 // breaks an invariant (validateScene, validateLod: indices below their vertex counts,
