@@ -49,12 +49,14 @@ std::string terminated(const char* text, size_t capacity) { return std::string(t
 
 class MpiWallRun {
 public:
-    MpiWallRun(const WallRunOptions& options, const SceneView& scene, const std::string& scene_name, const CameraPath& path,
-               const CopiedPiece& copied)
-        : options_(options),
+    // `comm`: the wall's communicator, this process its rank 0 and its workers ranks 1..K.
+    MpiWallRun(MPI_Comm comm, const WallRunOptions& options, const SceneView& scene, const std::string& scene_name,
+               const CameraPath& path, const CopiedPiece& copied)
+        : comm_(comm),
+          options_(options),
           path_(path),
           workers_(options.layout.workers()),
-          channel_(MPI_COMM_WORLD, 5 * options.timeout, [this] { poll(); }),
+          channel_(comm, 5 * options.timeout, [this] { poll(); }),
           scene_(options, scene, scene_name, copied, owner_)
     {
         const uint64_t objects = scene_.view().objects.size();
@@ -62,6 +64,12 @@ public:
         selection_block_.assign(PublishedSelection::bytesFor(capacity_) / 8 + 1, 0);
         PublishedSelection::initialize(selection_block_.data(), selection_block_.size() * 8, objects, capacity_);
         selection_.emplace(selection_block_.data(), selection_block_.size() * 8, objects);
+    }
+
+    // After a failure: every worker of the wall leaves it (their waits end with "aborted").
+    void abandon() noexcept
+    {
+        if (transport_) transport_->abort();
     }
 
     ~MpiWallRun()
@@ -118,21 +126,21 @@ private:
             start.scene_hash = sceneSegmentHash(own.data(), own.size());
         }
         channel_.broadcast(bytesOf(start), "the run start");
-        node_ = wallNodeCommunicator(MPI_COMM_WORLD, start.ranks_per_node);
+        node_ = wallNodeCommunicator(comm_, start.ranks_per_node);
         auto share_start = SteadyClock::now();
         std::optional<SharedSegment> characters;
         if (start.scene_from_file && start.crowd) characters.emplace(shareCharacters());
         SharedSegment scene = start.scene_from_file ? shareWithinMachine(node_, [&] { return SharedSegment::open(own.name(), SharedSegment::Access::ReadWrite); })
-                                                    : shareSegment(MPI_COMM_WORLD, node_, &own, "scene", owner_);
+                                                    : shareSegment(comm_, node_, &own, "scene", owner_);
         std::optional<SharedSegment> crowd;
-        if (start.crowd) crowd.emplace(shareSegment(MPI_COMM_WORLD, node_, scene_.crowdSegment(), "crowd", owner_));
+        if (start.crowd) crowd.emplace(shareSegment(comm_, node_, scene_.crowdSegment(), "crowd", owner_));
         // Every process of this machine has mapped the scene: the names can go, so that a job
         // ended by a kill leaves nothing in /dev/shm.
         checkMpi(MPI_Barrier(node_), "MPI_Barrier");
         owner_.removeAll();
         spdlog::log(startLevel(), "scene {} every machine in {:.2f} s", start.scene_from_file ? "read from its cache file by" : "broadcast to",
                     secondsSince(share_start));
-        transport_.emplace(MPI_COMM_WORLD, workers_, workers_, options_.timeout, std::function<uint64_t()>{}, [this] { poll(); }, node_);
+        transport_.emplace(comm_, workers_, workers_, options_.timeout, std::function<uint64_t()>{}, [this] { poll(); }, node_);
         membership_ = everyoneLive(workers_);
         transport_->join(membership_);
 
@@ -166,7 +174,7 @@ private:
         const std::string name = "characters";
         SharedSegment block = owner_.create(uniqueSegmentName("characters"), sceneSegmentBytes(characters, name));
         writeSceneSegment(block.data(), block.size(), characters, name);
-        return shareSegment(MPI_COMM_WORLD, node_, &block, "characters", owner_);
+        return shareSegment(comm_, node_, &block, "characters", owner_);
     }
 
     spdlog::level::level_enum startLevel() const { return options_.quiet_start ? spdlog::level::debug : spdlog::level::info; }
@@ -315,6 +323,7 @@ private:
             spdlog::warn("trace: {} events did not fit the trace buffers and are missing (trace fewer frames with --trace-frames)", dropped);
     }
 
+    MPI_Comm comm_;
     const WallRunOptions& options_;
     const CameraPath& path_;
     uint32_t workers_;
@@ -337,9 +346,18 @@ private:
     WallRunResult result_;
 };
 
+// The job: the world's channel, on which each wall is announced.
+std::optional<MpiWallChannel> g_job;
+
+void announce(const MpiRunAnnouncement& next)
+{
+    MpiRunAnnouncement copy = next;
+    g_job->broadcast(bytesOf(copy), "the next wall's announcement");
+}
+
 }  // namespace
 
-void startMpiWall(uint32_t workers)
+void startMpiJob()
 {
     int initialized = 0;
     MPI_Initialized(&initialized);
@@ -349,27 +367,51 @@ void startMpiWall(uint32_t workers)
             throw std::runtime_error("--transport mpi: MPI_Init failed");
     }
     MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_RETURN);
-    int rank = 0, size = 0;
+    int rank = 0;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
-    if (rank != 0) failInput("--transport mpi: `tessera render` is world rank 0; ranks 1..K are `tessera-worker --mpi` (launch/mpi-wall)");
-    if (uint64_t(size) != uint64_t(workers) + 1)
-        failInput("--transport mpi: a {}-worker wall needs {} MPI ranks (the coordinator and a rank per worker), not {}", workers,
-                  workers + 1, size);
+    if (rank != 0) failInput("--transport mpi: `tessera` is world rank 0; ranks 1..K are `tessera-worker --mpi` (launch/mpi-wall)");
+    g_job.emplace(MPI_COMM_WORLD, std::chrono::hours(1));
+}
+
+void requireMpiWorkers(uint32_t workers, bool at_least)
+{
+    if (!g_job) throw std::logic_error("requireMpiWorkers: startMpiJob first");
+    const int size = g_job->worldSize();
+    if (at_least ? uint64_t(size) < uint64_t(workers) + 1 : uint64_t(size) != uint64_t(workers) + 1)
+        failInput("--transport mpi: {} {}-worker wall needs {}{} MPI ranks (the coordinator and a rank per worker), not {}",
+                  at_least ? "the largest" : "a", workers, at_least ? "at least " : "", workers + 1, size);
+}
+
+WallRunResult runMpiWall(const WallRunOptions& options, const SceneView& scene, const std::string& scene_name, const CameraPath& path,
+                         bool survive_failures, const CopiedPiece& copied)
+{
+    if (!g_job) throw std::logic_error("runMpiWall: startMpiJob first");
+    InterruptGuard signals;
+    const uint32_t workers = options.layout.workers();
+    if (workers + 1 > uint32_t(g_job->worldSize()))
+        failInput("--transport mpi: a {}-worker wall in a job of {} worker ranks", workers, g_job->worldSize() - 1);
+    announce({kMpiAnnouncementMagic, workers, 0, survive_failures ? 1u : 0u, 0});
+    // Not freed afterwards, as the channel's are not (mpi_wall_channel.cpp).
+    MPI_Comm comm = MPI_COMM_NULL;
+    checkMpi(MPI_Comm_split(MPI_COMM_WORLD, 0, 0, &comm), "MPI_Comm_split");
+    std::optional<MpiWallRun> run;
+    try {
+        run.emplace(comm, options, scene, scene_name, path, copied);
+        return run->run();
+    } catch (...) {
+        if (run) run->abandon();
+        throw;
+    }
 }
 
 WallRunResult runMpiWall(const WallRunOptions& options, PreparedScene&& scene, const CameraPath& path)
 {
-    InterruptGuard signals;
-    std::optional<MpiWallRun> run;
-    {
-        PreparedScene owned = std::move(scene);
-        auto copied = [&owned](std::span<const std::byte> piece) {
-            if (owned.mapped) owned.mapped->file.release(piece);
-        };
-        run.emplace(options, owned.view(), owned.scene.name, path, copied);
-    }
-    return run->run();
+    // The scene is copied into shared memory piece by piece; a mapped cache lets each go.
+    PreparedScene owned = std::move(scene);
+    auto copied = [&owned](std::span<const std::byte> piece) {
+        if (owned.mapped) owned.mapped->file.release(piece);
+    };
+    return runMpiWall(options, owned.view(), owned.scene.name, path, false, copied);
 }
 
 void endMpiJob(int exit_code)
@@ -378,8 +420,12 @@ void endMpiJob(int exit_code)
     MPI_Initialized(&initialized);
     MPI_Finalized(&finalized);
     if (!initialized || finalized) return;
-    if (exit_code == 0) MPI_Finalize();
-    else MPI_Abort(MPI_COMM_WORLD, exit_code);
+    if (exit_code != 0) MPI_Abort(MPI_COMM_WORLD, exit_code);
+    if (g_job) {
+        announce({kMpiAnnouncementMagic, 1, 1, 0, 0});
+        g_job.reset();
+    }
+    MPI_Finalize();
 }
 
 }  // namespace tessera

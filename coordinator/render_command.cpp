@@ -152,7 +152,10 @@ void runRender(const RenderOptions& options)
     if (options.scene_share == "file" && options.scene.no_cache) failInput("--scene-share file: needs the scene's cache file (drop --no-cache)");
     // Under mpirun the workers wait for rank 0 from the start: MPI first, so that bad input
     // below ends the whole job (main ends it with MPI_Abort).
-    if (mpi) startMpiWall(wallFromOptions(options.wall, options.tile, options.workers).workers());
+    if (mpi) {
+        startMpiJob();
+        requireMpiWorkers(wallFromOptions(options.wall, options.tile, options.workers).workers());
+    }
     WallRunOptions run = runFromOptions(options);
     const uint32_t workers = run.layout.workers();
 

@@ -11,6 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "crowd_options.h"
+#include "mpi_wall_run.h"
 #include "run_report.h"
 #include "scene/camera_path.h"
 #include "scene_options.h"
@@ -30,6 +31,7 @@ struct StudyOptions {
     bool list = false;
     std::string out;  // default: study-out/NAME[-quick]
     SceneOptions scene;
+    std::string transport = "shm";
 };
 
 std::string durationText(double seconds)
@@ -56,6 +58,9 @@ void pinRasterThreads(int32_t threads)
 
 void runStudy(const StudyOptions& options)
 {
+    if (options.transport != "shm" && options.transport != "mpi") failInput("--transport {}: shm or mpi", options.transport);
+    const bool mpi = options.transport == "mpi" && !options.list;
+    if (mpi) startMpiJob();  // under mpirun: first, so that bad input below ends the job
     StudySpec spec = loadStudyFile(options.file, options.quick);
     if (options.list) {
         // What the study would run, checked as a run checks it, and nothing run.
@@ -76,6 +81,11 @@ void runStudy(const StudyOptions& options)
     if (!std::filesystem::is_directory(dir / "runs", ec)) failInput("--out {}: cannot create the directory", dir.string());
     const std::string scratch = std::filesystem::absolute(dir / "runs").string();
     std::vector<StudyPoint> points = expandStudy(spec, scratch);
+    if (mpi) {
+        uint32_t most = 1;
+        for (const StudyPoint& p : points) most = std::max(most, p.run.layout.workers());
+        requireMpiWorkers(most, true);
+    }
     StudyRunLog log(dir, spec, points);
     {
         std::ofstream copy(dir / "study.json");
@@ -121,7 +131,9 @@ void runStudy(const StudyOptions& options)
             // A run's own log is its frame progress; warnings and errors stay.
             point.run.quiet_start = true;
             try {
-                WallRunResult result = runWall(point.run, view, scene.scene.name, paths.at(point.screen));
+                // Over MPI a point's failure ends its wall alone, and the study goes on.
+                WallRunResult result = mpi ? runMpiWall(point.run, view, scene.scene.name, paths.at(point.screen), true)
+                                           : runWall(point.run, view, scene.scene.name, paths.at(point.screen));
                 run.status = "ok";
                 run.metrics = studyMetrics(result, point.run.layout, spec.skip_frames);
                 if (!result.device_names.empty()) device = result.device_names[0];
@@ -166,6 +178,10 @@ void addStudyCommand(CLI::App& app)
     command->add_flag("--list", options->list, "Check the study and list its points without running them");
     command->add_option("--out", options->out, "Directory for runs.csv, results.csv and tables.md (default: study-out/NAME)");
     addCacheOptions(*command, options->scene);
+    command->add_option("--transport", options->transport,
+                        "shm: each run forks its workers; mpi: the workers are MPI ranks, each run on the first K "
+                        "(under mpirun -np 1 tessera study ... : -np K tessera-worker --mpi)")
+        ->capture_default_str();
     command->callback([options] { runStudy(*options); });
 }
 

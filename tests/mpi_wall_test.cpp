@@ -309,5 +309,65 @@ TEST(MpiWall, TheLauncherRunsAWallFileWithAHostPerTile)
     EXPECT_NE(broken.err.find("missing.json"), std::string::npos) << broken.err;
 }
 
+// A study under mpirun: every point's wall runs on the job's first ranks (walls of 1, 2 and 4
+// workers in a job of 4), a point that cannot run (device memory too small) is a failed result
+// and the study goes on, and every frame's LOD selection is what the study over shared memory
+// selected. Too few ranks for the largest point is one line and exit code 2.
+TEST(MpiWall, AStudyRunsEachPointOnTheFirstRanksAndOutlivesAFailingPoint)
+{
+    ScopedTempDir dir("mpi-study");
+    const fs::path study = dir / "study.json";
+    {
+        std::FILE* f = std::fopen(study.c_str(), "w");
+        ASSERT_NE(f, nullptr);
+        std::fprintf(f, R"({"name": "mpi", "scene": "%s", "frames": 3, "skip_frames": 1, "repeats": 1,
+                            "grid": {"workers": [1, 2, 4], "screen": ["320x240"], "budget": ["100K"], "device_memory": ["", "1K"]}})",
+                     kScene.c_str());
+        std::fclose(f);
+    }
+    const std::vector<std::string> worker{workerExecutable(), "--mpi", "--log-level", "off"};
+    auto mpiStudy = [&](uint32_t ranks, const fs::path& out) {
+        std::vector<std::string> args{"--allow-run-as-root", "--oversubscribe", "--mca", "btl", "tcp,self", "-np", "1", TESSERA_EXECUTABLE,
+                                      "--log-level", "warn", "study", study.string(), "--transport", "mpi", "--out", out.string(),
+                                      ":", "-np", std::to_string(ranks)};
+        args.insert(args.end(), worker.begin(), worker.end());
+        TesseraProcess job(args, {}, TESSERA_MPIEXEC);
+        return job.wait(5min);
+    };
+    ProcessResult mpi = mpiStudy(4, dir / "mpi");
+    ASSERT_EQ(mpi.exit_code, 0) << mpi.err;
+    ProcessResult shm = runTessera({"--log-level", "warn", "study", study.string(), "--out", (dir / "shm").string()});
+    ASSERT_EQ(shm.exit_code, 0) << shm.err;
+    std::vector<std::map<std::string, std::string>> mpi_runs = readCsv(dir / "mpi" / "results.csv"), shm_runs = readCsv(dir / "shm" / "results.csv");
+    ASSERT_EQ(mpi_runs.size(), 6u);
+    ASSERT_EQ(shm_runs.size(), 6u);
+    size_t failed = 0;
+    for (size_t i = 0; i < mpi_runs.size(); ++i) {
+        const std::string point = mpi_runs[i].at("point");
+        SCOPED_TRACE("point " + point);
+        const bool ok = mpi_runs[i].at("status") == "ok";
+        EXPECT_EQ(ok, mpi_runs[i].at("device_memory") == "device") << mpi_runs[i].at("status");
+        EXPECT_EQ(ok, shm_runs[i].at("status") == "ok");
+        if (!ok) {
+            ++failed;
+            EXPECT_NE(mpi_runs[i].at("status").find("(MPI rank "), std::string::npos) << mpi_runs[i].at("status");
+            continue;
+        }
+        const std::string file = "p00" + point + "-r0.csv";
+        std::vector<std::map<std::string, double>> a = readStatsColumns(dir / "mpi" / "runs" / file), b = readStatsColumns(dir / "shm" / "runs" / file);
+        ASSERT_EQ(a.size(), 3u * std::stoul(mpi_runs[i].at("workers")));
+        ASSERT_EQ(a.size(), b.size());
+        for (size_t r = 0; r < a.size(); ++r) {
+            EXPECT_EQ(a[r].at("selection_hash"), b[r].at("selection_hash")) << "row " << r;
+            EXPECT_EQ(a[r].at("region_width"), b[r].at("region_width")) << "row " << r;
+        }
+    }
+    EXPECT_EQ(failed, 3u);
+    ProcessResult few = mpiStudy(2, dir / "few");
+    EXPECT_EQ(few.exit_code, 2);
+    EXPECT_NE(few.err.find("tessera: error: --transport mpi: the largest 4-worker wall needs at least 5 MPI ranks"), std::string::npos)
+        << few.err;
+}
+
 }  // namespace
 }  // namespace tessera

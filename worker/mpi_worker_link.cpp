@@ -84,14 +84,16 @@ MpiRunStart checkedStart(const MpiRunStart& start, uint32_t worker)
 
 class MpiWorkerLink final : public WorkerLink {
 public:
-    explicit MpiWorkerLink(int world_rank)
-        : worker_(uint32_t(world_rank - 1)),
-          channel_(MPI_COMM_WORLD, kStartTimeout, [this] { checkAbort(); }),
+    // `comm`: the wall's communicator (the coordinator its rank 0), on which this process is `rank`.
+    MpiWorkerLink(MPI_Comm comm, int rank)
+        : comm_(comm),
+          worker_(uint32_t(rank - 1)),
+          channel_(comm, kStartTimeout, [this] { checkAbort(); }),
           start_(receiveStart()),
           control_(sizeof(RunControl)),
-          node_(wallNodeCommunicator(MPI_COMM_WORLD, start_.ranks_per_node)),
+          node_(wallNodeCommunicator(comm_, start_.ranks_per_node)),
           scene_(sceneCopy()),
-          crowd_(start_.crowd ? std::optional(shareSegment(MPI_COMM_WORLD, node_, nullptr, "crowd", machine_segments_)) : std::nullopt),
+          crowd_(start_.crowd ? std::optional(shareSegment(comm_, node_, nullptr, "crowd", machine_segments_)) : std::nullopt),
           selection_(PublishedSelection::bytesFor(start_.selection_capacity)),
           display_(DisplaySurface::bytesFor(start_.run.workers, start_.run.tile_width, start_.run.tile_height)),
           trace_(start_.trace_capacity ? TraceSegment::bytesFor(start_.run.workers, start_.trace_capacity) : 0)
@@ -120,14 +122,9 @@ public:
             TraceSegment::initialize(trace_.bytes().data(), trace_.bytes().size(), start_.run.workers, start_.trace_capacity);
             TraceSegment(trace_.bytes().data(), trace_.bytes().size(), start_.run.workers).prepareSlot(worker_, 0);
         }
-        transport_.emplace(MPI_COMM_WORLD, start_.run.workers, worker_, std::chrono::milliseconds(start_.run.timeout_ms),
+        transport_.emplace(comm_, start_.run.workers, worker_, std::chrono::milliseconds(start_.run.timeout_ms),
                            std::function<uint64_t()>{}, std::function<void()>{}, node_);
         reports_.resize(start_.run.workers);
-    }
-
-    ~MpiWorkerLink() override
-    {
-        if (node_ != MPI_COMM_NULL) MPI_Comm_free(&node_);
     }
 
     RunControl& control() override { return *reinterpret_cast<RunControl*>(control_.bytes().data()); }
@@ -201,7 +198,7 @@ public:
         completePosts();
     }
 
-    // Tells the coordinator why this worker cannot go on.
+    // Tells the coordinator why this worker cannot go on (waited for until MPI has it).
     void sendFailure(int exit_code, const std::string& message)
     {
         MpiWorkerFailure failure{};
@@ -210,15 +207,20 @@ public:
         failure.exit_code = exit_code;
         copyProcessorName(failure.host);
         copyText(failure.message, message);
-        MPI_Request request = MPI_REQUEST_NULL;
-        MPI_Isend(&failure, int(sizeof failure), MPI_BYTE, 0, int(MpiWallTag::Failure), channelComm(), &request);
-        // The coordinator aborts the job once it has it; this process waits to be ended.
-        const auto deadline = std::chrono::steady_clock::now() + kFailureGrace;
-        while (std::chrono::steady_clock::now() < deadline) {
-            int done = 0;
-            MPI_Test(&request, &done, MPI_STATUS_IGNORE);
-            std::this_thread::sleep_for(10ms);
+        try {
+            channel_.send(0, MpiWallTag::Failure, bytesOf(failure), "this worker's failure");
+        } catch (const std::exception& e) {
+            spdlog::error("could not tell the coordinator: {}", e.what());
         }
+    }
+
+    ~MpiWorkerLink() override
+    {
+        // Posts a failed wall left unfinished: MPI may still read their bytes, so they live
+        // as long as the process.
+        static std::vector<Post> unfinished;
+        for (Post& p : posts_) unfinished.push_back(std::move(p));
+        if (node_ != MPI_COMM_NULL) MPI_Comm_free(&node_);
     }
 
 private:
@@ -231,7 +233,7 @@ private:
         checkMpi(MPI_Comm_size(node_, &size), "MPI_Comm_size");
         MPI_Group node_group = MPI_GROUP_NULL, world_group = MPI_GROUP_NULL;
         checkMpi(MPI_Comm_group(node_, &node_group), "MPI_Comm_group");
-        checkMpi(MPI_Comm_group(MPI_COMM_WORLD, &world_group), "MPI_Comm_group");
+        checkMpi(MPI_Comm_group(comm_, &world_group), "MPI_Comm_group");
         checkMpi(MPI_Group_translate_ranks(node_group, 1, &first, world_group, &first_world), "MPI_Group_translate_ranks");
         MPI_Group_free(&node_group);
         MPI_Group_free(&world_group);
@@ -250,9 +252,9 @@ private:
     // machine's leader from the cache file the coordinator names.
     SharedSegment sceneCopy()
     {
-        if (!start_.scene_from_file) return shareSegment(MPI_COMM_WORLD, node_, nullptr, "scene", machine_segments_);
+        if (!start_.scene_from_file) return shareSegment(comm_, node_, nullptr, "scene", machine_segments_);
         std::optional<SharedSegment> characters;
-        if (start_.crowd) characters.emplace(shareSegment(MPI_COMM_WORLD, node_, nullptr, "characters", machine_segments_));
+        if (start_.crowd) characters.emplace(shareSegment(comm_, node_, nullptr, "characters", machine_segments_));
         return shareWithinMachine(node_, [&] { return sceneFromFile(characters ? &*characters : nullptr); });
     }
 
@@ -326,6 +328,7 @@ private:
         }
     }
 
+    MPI_Comm comm_;
     uint32_t worker_;
     MpiWallChannel channel_;
     MpiRunStart start_;
@@ -346,6 +349,32 @@ private:
     bool said_hello_ = false;
 };
 
+// One wall of the job on its communicator; returns this worker's exit code for it, and throws
+// when its start failed. A failure is told to the coordinator, which ends the job or, with
+// `survive` (a study), that wall alone.
+int runMpiWall(MPI_Comm wall, int rank, bool survive)
+{
+    // Its start is collective calls that cannot be abandoned: a failure there ends the job.
+    std::optional<MpiWorkerLink> link;
+    link.emplace(wall, rank);
+    int code = kWorkerExitOk;
+    std::string message;
+    try {
+        code = runWallWorker(*link, uint32_t(rank - 1), 0);
+        const WorkerReport& report = link->control().reports[rank - 1][0];
+        message.assign(report.message, strnlen(report.message, sizeof report.message));
+        if (code == kWorkerExitOk) link->finish();
+    } catch (const std::exception& e) {
+        spdlog::error("{}", e.what());
+        code = kWorkerExitFailed;
+        message = e.what();
+    }
+    // An abort by someone else is theirs to report.
+    if (code != kWorkerExitOk && code != kWorkerExitAborted) link->sendFailure(code, message);
+    if (code == kWorkerExitAborted && survive) return kWorkerExitOk;
+    return code;
+}
+
 }  // namespace
 
 int runMpiWallWorker(const std::string& log_level)
@@ -361,29 +390,35 @@ int runMpiWallWorker(const std::string& log_level)
         MPI_Abort(MPI_COMM_WORLD, kWorkerExitBadInput);
         return kWorkerExitBadInput;
     }
-    std::optional<MpiWorkerLink> link;
     int code = kWorkerExitOk;
-    std::string message;
     try {
-        link.emplace(rank);
-        code = runWallWorker(*link, uint32_t(rank - 1), 0);
-        const WorkerReport& report = link->control().reports[rank - 1][0];
-        message.assign(report.message, strnlen(report.message, sizeof report.message));
-        if (code == kWorkerExitOk) link->finish();
+        // The walls of the job, one after another, each announced on the world's channel.
+        MpiWallChannel job(MPI_COMM_WORLD, kStartTimeout);
+        for (;;) {
+            MpiRunAnnouncement next{};
+            job.broadcast(bytesOf(next), "the coordinator's next wall");
+            if (next.magic != kMpiAnnouncementMagic || next.workers == 0 || next.workers >= uint32_t(job.worldSize()))
+                throw std::runtime_error(fmt::format("the coordinator's announcement of a wall of {} workers", next.workers));
+            if (next.stop) break;
+            MPI_Comm wall = MPI_COMM_NULL;
+            checkMpi(MPI_Comm_split(MPI_COMM_WORLD, uint32_t(rank) <= next.workers ? 0 : MPI_UNDEFINED, rank, &wall), "MPI_Comm_split");
+            if (wall == MPI_COMM_NULL) continue;  // this wall has fewer workers than the job has
+            // Not freed afterwards, as the channel's are not (mpi_wall_channel.cpp).
+            code = runMpiWall(wall, rank, next.survive_failures != 0);
+            if (code != kWorkerExitOk && next.survive_failures == 0) break;
+            code = kWorkerExitOk;
+        }
     } catch (const std::exception& e) {
         spdlog::error("{}", e.what());
         code = kWorkerExitFailed;
-        message = e.what();
     }
     if (code != kWorkerExitOk) {
-        // Told to the coordinator, which names this worker and its machine in its one line;
-        // an abort by someone else is theirs to report.
-        if (link && code != kWorkerExitAborted) link->sendFailure(code, message);
-        else std::this_thread::sleep_for(kFailureGrace);
+        // The coordinator ends the job once it has this worker's failure (or its own); the
+        // worker waits for that, and ends the job itself should it not come.
+        std::this_thread::sleep_for(kFailureGrace);
         MPI_Abort(MPI_COMM_WORLD, code);
         return code;
     }
-    link.reset();
     MPI_Finalize();
     return kWorkerExitOk;
 }

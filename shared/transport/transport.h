@@ -1,6 +1,7 @@
 #pragma once
 // The frame exchange and the per-frame synchronisations (docs/algorithms.md sections 2-3), behind
-// one interface: shared memory now (shm_transport.h), MPI between machines later. Nothing
+// one interface: shared memory on one machine (shm_transport.h), MPI between machines
+// (mpi_transport.h). Nothing
 // here depends on how the bytes travel, nor on the scene: the transport moves pixels.
 //
 // Participants: the live workers of the current membership (membership.h), one per GPU, and

@@ -63,11 +63,10 @@ MpiWallChannel::MpiWallChannel(MPI_Comm world, std::chrono::milliseconds timeout
     if (workers_ != MPI_COMM_NULL) checkMpi(MPI_Comm_set_errhandler(workers_, MPI_ERRORS_RETURN), "MPI_Comm_set_errhandler");
 }
 
-MpiWallChannel::~MpiWallChannel()
-{
-    if (workers_ != MPI_COMM_NULL) MPI_Comm_free(&workers_);
-    MPI_Comm_free(&comm_);
-}
+// The communicators are not freed: a wall abandoned after a failure may leave messages
+// unmatched on them, and MPI may give a freed communicator's context to a later one (the next
+// wall of a study), whose receives would then match those messages.
+MpiWallChannel::~MpiWallChannel() = default;
 
 void MpiWallChannel::wait(MPI_Request& request, const char* what)
 {

@@ -3,6 +3,8 @@
 // what the coordinator (world rank 0) and its workers (world rank w + 1) tell each other
 // besides the exchange and the barriers, which stay the transport's (mpi_transport.h).
 //
+//   announce  on the world's channel: the next wall's workers (or the end of the job); they
+//             split off a communicator of their own with the coordinator, for the rest
 //   start     the coordinator broadcasts the run description; the scene and the crowd reach
 //             every machine once (mpi_segment_share.h: by broadcast, or the scene from a cache
 //             file every machine reads); each worker sends a MpiWorkerHello
@@ -15,7 +17,7 @@
 //   end       an order with stop set; when traced, the coordinator pings each worker's clock
 //             and the worker answers with its clock and its trace events
 //
-// Every message is on a communicator of the channel's own (a duplicate of the world's), so its
+// Every message is on a communicator of the channel's own (a duplicate of the wall's), so its
 // tags never meet the transport's. Every wait is non-blocking calls polled against the run's
 // timeout and a poll callback (MPI's own waits cannot time out). Everything received is
 // checked by its reader before use, as a block in shared memory would be.
@@ -54,6 +56,19 @@ struct MpiWorkerFailure {
     int32_t exit_code;   // kWorkerExit*
     char host[64];       // terminated
     char message[512];   // terminated, one line
+};
+
+inline constexpr uint64_t kMpiAnnouncementMagic = 0x314e4e41'53455454ull;  // "TTESANN1"
+
+// Before each wall of the job (a study runs several, one after another), on the world's own
+// channel: how many workers take part (world ranks 1..workers, on a communicator of their
+// own with the coordinator; the others sit the wall out), or that the job is over.
+struct MpiRunAnnouncement {
+    uint64_t magic;
+    uint32_t workers;
+    uint32_t stop;              // 1: no more walls; every rank finalizes
+    uint32_t survive_failures;  // 1: a worker's failure once the wall runs ends this wall alone (a study)
+    uint32_t reserved;
 };
 
 inline constexpr uint64_t kMpiRunStartMagic = 0x31545253'53455454ull;  // "TTESSRT1"
