@@ -10,10 +10,13 @@
 
 namespace tessera {
 
-void checkDisplaysReachable(const WallLayout& wall)
+void checkDisplaysReachable(const WallLayout& wall, bool across_machines)
 {
     std::set<std::string> displays;
-    for (uint32_t t = 0; t < wall.tiles(); ++t) displays.insert(wall.windowOf(t).display);
+    // A tile on another machine (an MPI wall) opens its display there; its worker says so
+    // if it cannot.
+    for (uint32_t t = 0; t < wall.tiles(); ++t)
+        if (!across_machines || wall.windowOf(t).host.empty()) displays.insert(wall.windowOf(t).display);
     for (const std::string& display : displays) {
         const char* env = std::getenv("DISPLAY");
         if (display.empty() && (!env || !*env)) failInput("--display x11: DISPLAY is not set and the wall names no display");

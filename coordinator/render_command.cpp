@@ -115,6 +115,7 @@ WallRunOptions runFromOptions(const RenderOptions& options)
         run.trace_frames = FrameList::parse(options.trace_frames, "--trace-frames");
     }
     run.validation = options.validation;
+    run.across_machines = options.transport == "mpi";
     if (options.crowd == 0 && !options.characters.empty()) failInput("--characters: needs --crowd COUNT");
     run.timeout = secondsOption(options.sync_timeout_s, "--sync-timeout", 0.01, 86400.0);
     run.hang_timeout = secondsOption(options.hang_timeout_s, "--hang-timeout", 0.1, 86400.0);

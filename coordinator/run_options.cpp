@@ -140,7 +140,7 @@ void validateWallRun(const WallRunOptions& run)
     std::error_code ec;
     if (run.out_dir.empty() || !std::filesystem::is_directory(run.out_dir, ec))
         failInput("--out {}: is not a directory", run.out_dir);
-    if (run.display == DisplayMode::X11) checkDisplaysReachable(l);
+    if (run.display == DisplayMode::X11) checkDisplaysReachable(l, run.across_machines);
 }
 
 }  // namespace tessera

@@ -59,6 +59,7 @@ struct WallRunOptions {
     // meshes go into the scene segment after the scene's, the rest into a crowd segment.
     std::shared_ptr<const CrowdAssets> crowd;
     CrowdSpec crowd_spec;
+    bool across_machines = false;   // the workers are MPI ranks (runMpiWall), on the wall file's hosts
     // MPI runs: the cache file every machine reads the scene from (--scene-share file); empty:
     // the scene is broadcast from the coordinator.
     std::string scene_file;
