@@ -34,8 +34,9 @@ namespace {
 
 using namespace std::chrono_literals;
 
-// Tests only: TESSERA_TEST_RANKS_PER_NODE=n simulates machines of n consecutive world ranks on
-// one, so that the scene's broadcast to other machines and the bytes between them are real.
+// Tests and benchmarks only (tests/mpi_wall_test, launch/bench-mpi-wall):
+// TESSERA_TEST_RANKS_PER_NODE=n simulates machines of n consecutive world ranks on one, so
+// that the scene's broadcast to other machines and the bytes between them are real.
 uint32_t ranksPerNode()
 {
     const char* text = std::getenv("TESSERA_TEST_RANKS_PER_NODE");
@@ -80,19 +81,16 @@ public:
     WallRunResult run()
     {
         start();
-        auto start_time = SteadyClock::now(), last_progress = start_time;
+        auto start_time = SteadyClock::now();
         result_.trace.origin_ns = steadyNs();
+        FrameProgress progress(options_);
         uint64_t f = 0;
         for (; options_.loop || f < options_.frames; ++f) {
             if (options_.loop && interruptRequested()) break;
             auto frame_start = SteadyClock::now();
             runFrame(f);
             result_.frame_ms.push_back(msSince(frame_start));
-            if (msSince(last_progress) > 2000.0 || (!options_.loop && f + 1 == options_.frames)) {
-                last_progress = SteadyClock::now();
-                std::string of = options_.loop ? std::string(" (looping)") : fmt::format("/{}", options_.frames);
-                spdlog::info("frame {}{} ({:.1f} frames/s, {} worker ranks)", f + 1, of, double(f + 1) / (msSince(start_time) / 1e3), workers_);
-            }
+            progress.frameDone(f, fmt::format("{} worker ranks", workers_));
         }
         result_.total_ms = msSince(start_time);
         result_.interrupted = options_.loop && interruptRequested();
@@ -208,14 +206,11 @@ private:
 
     void selectFrame(uint64_t f, uint64_t during)
     {
-        if (slot_frame_[f % 2] == f) return;
-        auto start = SteadyClock::now();
         const int64_t begin_ns = steadyNs();
-        scene_.select(f, path_.at(f), lod_);
-        selection_->publish(f, lod_);
-        slot_frame_[f % 2] = f;
+        const std::optional<double> ms = scene_.publish(f, path_.at(f), *selection_);
+        if (!ms) return;
         result_.selection_ms.resize(f + 1, 0.0);
-        result_.selection_ms[f] = msSince(start);
+        result_.selection_ms[f] = *ms;
         if (traced(during)) traceCoordinator(TraceStep::CoordinatorSelect, f, begin_ns);
     }
 
@@ -231,14 +226,9 @@ private:
         channel_.broadcast(bytesOf(order), "the frame order");
         // The root's bytes are only read.
         channel_.broadcast({const_cast<std::byte*>(slot.data()), slot.size()}, "the frame's selection");
-        int64_t wait_begin = steadyNs();
-        transport_->barrier(SyncPoint::Camera, f);
-        if (traced(f)) traceCoordinator(TraceStep::CoordinatorCameraWait, f, wait_begin);
-        // The next frame's selection while the workers draw this one (its slot was sent).
-        if (options_.loop || f + 1 < options_.frames) selectFrame(f + 1, f);
-        wait_begin = steadyNs();
-        transport_->barrier(SyncPoint::Display, f);
-        if (traced(f)) traceCoordinator(TraceStep::CoordinatorDisplayWait, f, wait_begin);
+        coordinatorFrameWaits(
+            *transport_, f, [&] { if (options_.loop || f + 1 < options_.frames) selectFrame(f + 1, f); },
+            [&](TraceStep step, int64_t begin_ns) { if (traced(f)) traceCoordinator(step, f, begin_ns); });
         collect(f);
         if (order.state.save) {
             const int64_t save_begin = steadyNs();
@@ -335,8 +325,6 @@ private:
     uint64_t capacity_ = 0;
     std::vector<uint64_t> selection_block_;  // this process's own: its slots travel by broadcast
     std::optional<PublishedSelection> selection_;
-    LodSelection lod_;
-    uint64_t slot_frame_[2] = {UINT64_MAX, UINT64_MAX};
     std::optional<MpiTransport> transport_;
     Membership membership_{};
     std::vector<std::string> hosts_;

@@ -83,7 +83,7 @@ public:
 
     WallRunResult run()
     {
-        auto start = SteadyClock::now(), last_progress = start;
+        auto start = SteadyClock::now();
         for (uint32_t r = 0; r < workers_; ++r) launch(r);
         spdlog::log(startLevel(), "started {} worker process(es)", workers_);
         waitUntilReady();
@@ -91,6 +91,7 @@ public:
         for (uint32_t r = 0; r < workers_; ++r) result_.device_names[r] = deviceName(r);
         start = SteadyClock::now();
         result_.trace.origin_ns = steadyNs();
+        FrameProgress progress(options_);
         uint64_t f = 0;
         for (; options_.loop || f < options_.frames; ++f) {
             if (options_.loop && interruptRequested()) break;
@@ -98,12 +99,7 @@ public:
             auto frame_start = SteadyClock::now();
             runFrame(f);
             result_.frame_ms.push_back(msSince(frame_start));
-            if (msSince(last_progress) > 2000.0 || (!options_.loop && f + 1 == options_.frames)) {
-                last_progress = SteadyClock::now();
-                std::string of = options_.loop ? std::string(" (looping)") : fmt::format("/{}", options_.frames);
-                spdlog::info("frame {}{} ({:.1f} frames/s, {} of {} workers live)", f + 1, of, double(f + 1) / (msSince(start) / 1e3),
-                             membership_.liveCount(), workers_);
-            }
+            progress.frameDone(f, fmt::format("{} of {} workers live", membership_.liveCount(), workers_));
         }
         result_.total_ms = msSince(start);
         result_.interrupted = options_.loop && interruptRequested();
@@ -168,14 +164,11 @@ private:
     // during frame `during` (f or the one before).
     void selectFrame(uint64_t f, uint64_t during)
     {
-        if (slot_frame_[f % 2] == f) return;
-        auto start = SteadyClock::now();
         const int64_t begin_ns = steadyNs();
-        scene_->select(f, path_.at(f), selection_lod_);
-        selection_->publish(f, selection_lod_);
-        slot_frame_[f % 2] = f;
+        const std::optional<double> ms = scene_->publish(f, path_.at(f), *selection_);
+        if (!ms) return;
         result_.selection_ms.resize(f + 1, 0.0);
-        result_.selection_ms[f] = msSince(start);
+        result_.selection_ms[f] = *ms;
         if (traced(during)) traceCoordinator(TraceStep::CoordinatorSelect, f, begin_ns);
     }
 
@@ -428,15 +421,9 @@ private:
             publish(f, false);
             auto attempt = SteadyClock::now();
             try {
-                int64_t wait_begin = steadyNs();
-                transport_->barrier(SyncPoint::Camera, f);
-                if (traced(f)) traceCoordinator(TraceStep::CoordinatorCameraWait, f, wait_begin);
-                // The next frame's selection while the workers draw this one: every live worker
-                // is past this frame's camera barrier, so done with the slot it overwrites.
-                if (options_.loop || f + 1 < options_.frames) selectFrame(f + 1, f);
-                wait_begin = steadyNs();
-                transport_->barrier(SyncPoint::Display, f);
-                if (traced(f)) traceCoordinator(TraceStep::CoordinatorDisplayWait, f, wait_begin);
+                coordinatorFrameWaits(
+                    *transport_, f, [&] { if (options_.loop || f + 1 < options_.frames) selectFrame(f + 1, f); },
+                    [&](TraceStep step, int64_t begin_ns) { if (traced(f)) traceCoordinator(step, f, begin_ns); });
                 // What the hang limit scales with: frames as the workers draw them, not the
                 // waits for a failed worker or for its restart.
                 recent_attempt_ms_.push_back(msSince(attempt));
@@ -676,8 +663,6 @@ private:
     std::optional<WallScene> scene_;
     std::optional<SharedSegment> selection_segment_;
     std::optional<PublishedSelection> selection_;
-    LodSelection selection_lod_;
-    uint64_t slot_frame_[2] = {UINT64_MAX, UINT64_MAX};  // the frame each selection slot holds
     std::optional<SharedSegment> exchange_;
     std::optional<SharedSegment> display_segment_;
     std::optional<SharedSegment> control_;
@@ -737,6 +722,14 @@ RunDescription describeRun(const WallRunOptions& options)
     d.overlay = options.overlay ? 1 : 0;
     d.timeout_ms = options.timeout.count();
     return d;
+}
+
+void FrameProgress::frameDone(uint64_t frame, const std::string& who)
+{
+    if (msSince(last_) <= 2000.0 && (options_.loop || frame + 1 != options_.frames)) return;
+    last_ = SteadyClock::now();
+    std::string of = options_.loop ? std::string(" (looping)") : fmt::format("/{}", options_.frames);
+    spdlog::info("frame {}{} ({:.1f} frames/s, {})", frame + 1, of, double(frame + 1) / (msSince(start_) / 1e3), who);
 }
 
 bool tracedFrame(const WallRunOptions& options, uint64_t frame)

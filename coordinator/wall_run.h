@@ -108,6 +108,18 @@ bool tracedFrame(const WallRunOptions& options, uint64_t frame);
 // The events a worker's trace buffer holds: room for every traced frame, within limits.
 uint64_t traceCapacityFor(const WallRunOptions& options);
 
+// The progress line of a wall's frame loop: every two seconds and after the last frame.
+class FrameProgress {
+public:
+    explicit FrameProgress(const WallRunOptions& options) : options_(options) {}
+    // Frame f is done; `who` says who drew it ("4 of 4 workers live").
+    void frameDone(uint64_t frame, const std::string& who);
+
+private:
+    const WallRunOptions& options_;
+    std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_ = start_;
+};
+
 // Runs the wall; throws InputError for bad input found by a worker (e.g. a device index),
 // std::runtime_error when the run cannot go on (every worker gone and no restart left, or a
 // fatal worker error such as validation messages).

@@ -45,11 +45,28 @@ WallScene::WallScene(const WallRunOptions& options, const SceneView& scene, cons
     withInterruptSignalsBlocked([this] { pool_.emplace(std::max(1u, std::thread::hardware_concurrency())); });
 }
 
-void WallScene::select(uint64_t frame, const Camera& camera, LodSelection& lod)
+std::optional<double> WallScene::publish(uint64_t frame, const Camera& camera, PublishedSelection& block)
 {
+    if (slot_frame_[frame % 2] == frame) return std::nullopt;
+    auto start = SteadyClock::now();
     if (crowd_scene_) crowd_scene_->place(frame);  // view_ holds its objects
-    selectLod(view_, camera, options_.layout.screenWidth(), options_.layout.screenHeight(), options_.triangle_budget, *pool_, lod,
+    selectLod(view_, camera, options_.layout.screenWidth(), options_.layout.screenHeight(), options_.triangle_budget, *pool_, lod_,
               options_.max_error_pixels);
+    block.publish(frame, lod_);
+    slot_frame_[frame % 2] = frame;
+    return msSince(start);
+}
+
+void coordinatorFrameWaits(Transport& transport, uint64_t frame, const std::function<void()>& select_next,
+                           const std::function<void(TraceStep, int64_t begin_ns)>& traced)
+{
+    int64_t wait_begin = steadyNs();
+    transport.barrier(SyncPoint::Camera, frame);
+    traced(TraceStep::CoordinatorCameraWait, wait_begin);
+    select_next();
+    wait_begin = steadyNs();
+    transport.barrier(SyncPoint::Display, frame);
+    traced(TraceStep::CoordinatorDisplayWait, wait_begin);
 }
 
 }  // namespace tessera

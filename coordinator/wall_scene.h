@@ -4,6 +4,7 @@
 // one, and the LOD selection made from it once a frame for every worker.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -13,7 +14,10 @@
 #include "lod/lod_selection.h"
 #include "transport/shared_segment.h"
 #include "util/thread_pool.h"
+#include "transport/transport.h"
+#include "wall/published_selection.h"
 #include "wall/scene_segment.h"
+#include "wall/trace_segment.h"
 #include "wall_run.h"
 
 namespace tessera {
@@ -30,8 +34,10 @@ public:
     // The segment's scene, with the crowd placed after its objects when there is one.
     const SceneView& view() const { return view_; }
 
-    // Frame f's LOD selection at `camera` on the wall's screen (the crowd placed for f).
-    void select(uint64_t frame, const Camera& camera, LodSelection& lod);
+    // Frame f's LOD selection at `camera` on the wall's screen (the crowd placed for f) into
+    // slot f % 2 of `block`, once: a frame run again after a fault keeps its slot. Returns how
+    // long it took in ms, or nothing when the slot held frame f already.
+    std::optional<double> publish(uint64_t frame, const Camera& camera, PublishedSelection& block);
 
 private:
     const WallRunOptions& options_;
@@ -41,6 +47,15 @@ private:
     std::unique_ptr<CrowdScene> crowd_scene_;
     SceneView view_;
     std::optional<ThreadPool> pool_;
+    LodSelection lod_;
+    uint64_t slot_frame_[2] = {UINT64_MAX, UINT64_MAX};  // the frame each selection slot holds
 };
+
+// The coordinator's part of frame f between publishing it and collecting its reports: the
+// camera barrier, frame f + 1's selection while the workers draw f (`select_next`; every
+// worker is past the camera barrier, so done with the slot it overwrites), the display
+// barrier. `traced`: each wait on the trace's timeline.
+void coordinatorFrameWaits(Transport& transport, uint64_t frame, const std::function<void()>& select_next,
+                           const std::function<void(TraceStep, int64_t begin_ns)>& traced);
 
 }  // namespace tessera

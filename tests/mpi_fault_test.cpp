@@ -5,8 +5,6 @@
 #include <signal.h>
 
 #include <chrono>
-#include <cstdio>
-#include <filesystem>
 #include <regex>
 #include <set>
 #include <string>
@@ -20,29 +18,6 @@ namespace tessera {
 namespace {
 
 using namespace std::chrono_literals;
-namespace fs = std::filesystem;
-
-std::set<std::string> shmEntries()
-{
-    std::set<std::string> names;
-    for (const fs::directory_entry& e : fs::directory_iterator("/dev/shm")) names.insert(e.path().filename().string());
-    return names;
-}
-
-// mpirun's children that run tessera (one machine: it starts the ranks itself), waited for.
-std::vector<pid_t> ranksOf(pid_t mpirun, size_t count)
-{
-    auto deadline = std::chrono::steady_clock::now() + 60s;
-    std::vector<pid_t> ranks;
-    while (std::chrono::steady_clock::now() < deadline) {
-        ranks.clear();
-        for (pid_t child : childProcesses(mpirun))
-            if (slurp("/proc/" + std::to_string(child) + "/cmdline").find("bench") != std::string::npos) ranks.push_back(child);
-        if (ranks.size() == count) return ranks;
-        std::this_thread::sleep_for(20ms);
-    }
-    return ranks;
-}
 
 TEST(MpiFaults, AKilledRankEndsTheJobWithinSecondsNamingTheRankAndNode)
 {
@@ -52,7 +27,7 @@ TEST(MpiFaults, AKilledRankEndsTheJobWithinSecondsNamingTheRankAndNode)
                         "--transport", "mpi"},
                        {}, TESSERA_MPIEXEC);
     const pid_t job_pid = job.pid();
-    std::vector<pid_t> ranks = ranksOf(job_pid, 5);
+    std::vector<pid_t> ranks = childrenWith(job_pid, "bench", 5, 60s);
     ASSERT_EQ(ranks.size(), 5u) << job.err();
     std::this_thread::sleep_for(500ms);  // exchanging by now
     ASSERT_EQ(kill(ranks[2], SIGKILL), 0);
@@ -65,16 +40,9 @@ TEST(MpiFaults, AKilledRankEndsTheJobWithinSecondsNamingTheRankAndNode)
     EXPECT_TRUE(std::regex_search(result.err, std::regex(R"(process rank [0-9]+ with PID [0-9]+ on node \S+ exited on signal 9)")))
         << result.err;
     for (pid_t r : ranks) EXPECT_FALSE(processRunning(r)) << "rank process " << r << " outlived the job";
-    // Nothing new, but Tessera segments of other processes: the tests that ctest runs beside
-    // this one make their own (tessera-PID-..., shared_segment.h), which are not this job's.
     std::set<pid_t> processes(ranks.begin(), ranks.end());
     processes.insert(job_pid);
-    for (const std::string& name : shmEntries()) {
-        if (before.count(name)) continue;
-        pid_t owner = 0;
-        const bool tessera = std::sscanf(name.c_str(), "tessera-%d-", &owner) == 1;
-        EXPECT_TRUE(tessera && !processes.count(owner)) << "left in /dev/shm: " << name;
-    }
+    EXPECT_TRUE(shmLeftBehind(before, processes).empty());
 }
 
 }  // namespace

@@ -68,26 +68,6 @@ ProcessResult runMpiWall(uint32_t workers, const std::vector<std::string>& mpiru
     return job.wait(5min);
 }
 
-std::set<std::string> shmEntries()
-{
-    std::set<std::string> names;
-    for (const fs::directory_entry& e : fs::directory_iterator("/dev/shm")) names.insert(e.path().filename().string());
-    return names;
-}
-
-// Segments made since `before` by the processes in `job` (other tests' runs beside this one
-// make their own, named after their own pids).
-std::vector<std::string> leftBehind(const std::set<std::string>& before, const std::set<pid_t>& job)
-{
-    std::vector<std::string> left;
-    for (const std::string& name : shmEntries()) {
-        if (before.count(name)) continue;
-        pid_t owner = 0;
-        if (std::sscanf(name.c_str(), "tessera-%d-", &owner) != 1 || job.count(owner)) left.push_back(name);
-    }
-    return left;
-}
-
 struct Case {
     const char* name;
     Wall wall;
@@ -216,22 +196,7 @@ TEST(MpiWall, AFailingWorkerEndsTheRunWithOneLineNamingItsRankAndMachine)
     ProcessResult run = job.wait(60s);
     EXPECT_EQ(run.exit_code, 2) << run.err;
     EXPECT_TRUE(std::regex_search(run.err, std::regex(R"(tessera: error: worker 2 \(MPI rank 3 on \S+\): --device 7)"))) << run.err;
-    EXPECT_TRUE(leftBehind(before, pids).empty());
-}
-
-// mpirun ranks of their own: their tessera-worker children, waited for.
-std::vector<pid_t> workerRanks(pid_t mpirun, size_t count)
-{
-    auto deadline = std::chrono::steady_clock::now() + 60s;
-    std::vector<pid_t> ranks;
-    while (std::chrono::steady_clock::now() < deadline) {
-        ranks.clear();
-        for (pid_t child : childProcesses(mpirun))
-            if (slurp("/proc/" + std::to_string(child) + "/cmdline").find("--mpi") != std::string::npos) ranks.push_back(child);
-        if (ranks.size() == count) return ranks;
-        std::this_thread::sleep_for(20ms);
-    }
-    return ranks;
+    EXPECT_TRUE(shmLeftBehind(before, pids).empty());
 }
 
 // Open MPI 4.1 ends the job when a rank dies: a worker killed mid-run ends the whole run within
@@ -244,7 +209,7 @@ TEST(MpiWall, AKilledWorkerRankEndsTheRunWithinSecondsNamingItsRankAndNode)
     std::vector<std::string> options = renderOptions(wall, dir.path(), {"--frames", "100000", "--save-frames", "none"});
     TesseraProcess job(mpirunArgs(wall.workers(), {"--mca", "btl", "tcp,self", "-x", "TESSERA_TEST_RANKS_PER_NODE=3"}, options), {},
                        TESSERA_MPIEXEC);
-    std::vector<pid_t> ranks = workerRanks(job.pid(), wall.workers());
+    std::vector<pid_t> ranks = childrenWith(job.pid(), "--mpi", wall.workers(), 60s);
     ASSERT_EQ(ranks.size(), size_t(wall.workers())) << job.err();
     std::set<pid_t> pids(ranks.begin(), ranks.end());
     pids.insert(job.pid());
@@ -260,7 +225,7 @@ TEST(MpiWall, AKilledWorkerRankEndsTheRunWithinSecondsNamingItsRankAndNode)
     EXPECT_LT(seconds, 15.0);
     EXPECT_TRUE(std::regex_search(run.err, std::regex(R"(process rank 2 with PID [0-9]+ on node \S+ exited on signal 9)"))) << run.err;
     for (pid_t p : pids) EXPECT_FALSE(processRunning(p)) << "process " << p << " outlived the job";
-    EXPECT_TRUE(leftBehind(before, pids).empty());
+    EXPECT_TRUE(shmLeftBehind(before, pids).empty());
 }
 
 TEST(MpiWall, TheWrongNumberOfRanksIsOneLineAndExitCodeTwo)

@@ -198,4 +198,35 @@ void expectOneLineError(const ProcessResult& run, const std::string& must_contai
     EXPECT_NE(run.err.find("error"), std::string::npos) << run.err;
 }
 
+std::vector<pid_t> childrenWith(pid_t parent, const std::string& marker, size_t count, std::chrono::milliseconds timeout)
+{
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    std::vector<pid_t> found;
+    for (;;) {
+        found.clear();
+        for (pid_t child : childProcesses(parent))
+            if (slurp("/proc/" + std::to_string(child) + "/cmdline").find(marker) != std::string::npos) found.push_back(child);
+        if (found.size() == count || std::chrono::steady_clock::now() > deadline) return found;
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+}
+
+std::set<std::string> shmEntries()
+{
+    std::set<std::string> names;
+    for (const std::filesystem::directory_entry& e : std::filesystem::directory_iterator("/dev/shm")) names.insert(e.path().filename().string());
+    return names;
+}
+
+std::vector<std::string> shmLeftBehind(const std::set<std::string>& before, const std::set<pid_t>& processes)
+{
+    std::vector<std::string> left;
+    for (const std::string& name : shmEntries()) {
+        if (before.count(name)) continue;
+        pid_t owner = 0;
+        if (std::sscanf(name.c_str(), "tessera-%d-", &owner) != 1 || processes.count(owner)) left.push_back(name);
+    }
+    return left;
+}
+
 }  // namespace tessera

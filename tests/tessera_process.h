@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -78,6 +79,16 @@ long incarnationOf(pid_t worker);
 
 // Whether `pid` runs (or is stopped): false once it exited, also while it is a zombie nobody reaped.
 bool processRunning(pid_t pid);
+
+// The children of `parent` whose command line contains `marker`, waited for up to `timeout`
+// until there are `count` of them (fewer when the time ran out).
+std::vector<pid_t> childrenWith(pid_t parent, const std::string& marker, size_t count, std::chrono::milliseconds timeout);
+
+// Every name in /dev/shm.
+std::set<std::string> shmEntries();
+// The names in /dev/shm not in `before` but Tessera segments of processes other than
+// `processes` (tests that ctest runs beside this one make their own, named after their pids).
+std::vector<std::string> shmLeftBehind(const std::set<std::string>& before, const std::set<pid_t>& processes);
 
 // Shared-memory segments in /dev/shm named after process `pid`.
 std::vector<std::string> segmentsOf(pid_t pid);
