@@ -79,6 +79,10 @@ MpiRunStart checkedStart(const MpiRunStart& start, uint32_t worker)
         fail(fmt::format("a selection of {} records for {} objects", start.selection_capacity, start.scene_objects));
     if (start.trace_capacity > (uint64_t(1) << 24)) fail(fmt::format("{} trace events a worker", start.trace_capacity));
     if (start.crowd > 1) fail(fmt::format("crowd {}", start.crowd));
+    if (start.scene_from_file > 1) fail(fmt::format("scene from file {}", start.scene_from_file));
+    if (start.ranks_per_node > kMaxWorkers + 1) fail(fmt::format("simulated machines of {} ranks", start.ranks_per_node));
+    terminatedText(start.scene_file, "scene file");
+    terminatedText(start.scene_name, "scene name");
     return start;
 }
 
