@@ -365,6 +365,9 @@ void requireMpiWorkers(uint32_t workers, bool at_least)
 {
     if (!g_job) throw std::logic_error("requireMpiWorkers: startMpiJob first");
     const int size = g_job->worldSize();
+    if (size == 1)
+        failInput("--transport mpi: not under mpirun; run `mpirun -np 1 tessera ... : -np {} tessera-worker --mpi` (launch/mpi-wall writes it)",
+                  workers);
     if (at_least ? uint64_t(size) < uint64_t(workers) + 1 : uint64_t(size) != uint64_t(workers) + 1)
         failInput("--transport mpi: {} {}-worker wall needs {}{} MPI ranks (the coordinator and a rank per worker), not {}",
                   at_least ? "the largest" : "a", workers, at_least ? "at least " : "", workers + 1, size);
@@ -408,8 +411,11 @@ void endMpiJob(int exit_code)
     MPI_Initialized(&initialized);
     MPI_Finalized(&finalized);
     if (!initialized || finalized) return;
-    if (exit_code != 0) MPI_Abort(MPI_COMM_WORLD, exit_code);
-    if (g_job) {
+    int size = 1;
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+    // Alone (not under mpirun) there is nobody to end: the job just finishes.
+    if (exit_code != 0 && size > 1) MPI_Abort(MPI_COMM_WORLD, exit_code);
+    if (g_job && size > 1) {
         announce({kMpiAnnouncementMagic, 1, 1, 0, 0});
         g_job.reset();
     }

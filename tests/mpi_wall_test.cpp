@@ -236,6 +236,9 @@ TEST(MpiWall, TheWrongNumberOfRanksIsOneLineAndExitCodeTwo)
     EXPECT_NE(run.err.find("tessera: error: --transport mpi: a 4-worker wall needs 5 MPI ranks (the coordinator and a rank per worker), not 4"),
               std::string::npos)
         << run.err;
+    // Not under mpirun at all: one line, and no MPI banner after it.
+    expectOneLineError(runTessera({"--log-level", "off", "render", "--transport", "mpi", "--out", dir.string()}),
+                       "--transport mpi: not under mpirun");
     ProcessResult share = runTessera({"render", "--scene-share", "file", "--out", dir.string()});
     EXPECT_EQ(share.exit_code, 2);
     EXPECT_NE(share.err.find("--scene-share file: only with --transport mpi"), std::string::npos) << share.err;
