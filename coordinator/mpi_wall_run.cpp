@@ -115,6 +115,7 @@ private:
         start.trace_capacity = options_.trace ? traceCapacityFor(options_) : 0;
         start.crowd = scene_.crowdSegment() ? 1 : 0;
         start.ranks_per_node = ranksPerNode();
+        start.machine_rings = options_.machine_rings ? 1 : 0;
         const SharedSegment& own = scene_.sceneSegment();
         if (!options_.scene_file.empty()) {
             start.scene_from_file = 1;

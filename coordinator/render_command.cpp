@@ -61,6 +61,7 @@ struct RenderOptions {
     uint64_t crowd_seed = 1;
     std::string transport = "shm";
     std::string scene_share = "broadcast";  // MPI runs: broadcast or file
+    std::string machine_exchange = "rings";  // MPI runs: rings or mpi
 };
 
 CameraPath pathFromOptions(const RenderOptions& options, const SceneView& view, float aspect)
@@ -116,6 +117,7 @@ WallRunOptions runFromOptions(const RenderOptions& options)
     }
     run.validation = options.validation;
     run.across_machines = options.transport == "mpi";
+    run.machine_rings = options.machine_exchange == "rings";
     if (options.crowd == 0 && !options.characters.empty()) failInput("--characters: needs --crowd COUNT");
     run.timeout = secondsOption(options.sync_timeout_s, "--sync-timeout", 0.01, 86400.0);
     run.hang_timeout = secondsOption(options.hang_timeout_s, "--hang-timeout", 0.1, 86400.0);
@@ -150,6 +152,9 @@ void runRender(const RenderOptions& options)
     if (options.scene_share != "broadcast" && options.scene_share != "file")
         failInput("--scene-share {}: broadcast or file", options.scene_share);
     if (options.scene_share == "file" && !mpi) failInput("--scene-share file: only with --transport mpi (one machine shares its memory)");
+    if (options.machine_exchange != "rings" && options.machine_exchange != "mpi")
+        failInput("--machine-exchange {}: rings or mpi", options.machine_exchange);
+    if (options.machine_exchange != "rings" && !mpi) failInput("--machine-exchange {}: only with --transport mpi", options.machine_exchange);
     if (options.scene_share == "file" && options.scene.no_cache) failInput("--scene-share file: needs the scene's cache file (drop --no-cache)");
     // Under mpirun the workers wait for rank 0 from the start: MPI first, so that bad input
     // below ends the whole job (main ends it with MPI_Abort).
@@ -278,6 +283,10 @@ void addRenderCommand(CLI::App& app)
     command->add_option("--transport", options->transport,
                         "shm: the coordinator forks one worker per tile on this machine; mpi: the workers are MPI ranks, "
                         "on one machine or several (run under mpirun: launch/mpi-wall)")
+        ->capture_default_str();
+    command->add_option("--machine-exchange", options->machine_exchange,
+                        "How an MPI run's workers on one machine exchange pixels: rings (shared memory, the fast path) or mpi "
+                        "(MPI messages, as between machines)")
         ->capture_default_str();
     command->add_option("--scene-share", options->scene_share,
                         "How an MPI run's scene reaches the other machines: broadcast from the coordinator, or file: each "

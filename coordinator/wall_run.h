@@ -60,6 +60,7 @@ struct WallRunOptions {
     std::shared_ptr<const CrowdAssets> crowd;
     CrowdSpec crowd_spec;
     bool across_machines = false;   // the workers are MPI ranks (runMpiWall), on the wall file's hosts
+    bool machine_rings = true;      // MPI runs: workers of one machine exchange through shared-memory rings, not MPI
     // MPI runs: the cache file every machine reads the scene from (--scene-share file); empty:
     // the scene is broadcast from the coordinator.
     std::string scene_file;

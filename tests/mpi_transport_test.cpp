@@ -16,7 +16,11 @@
 
 #include "mpi_gtest.h"
 
+#include "transport/exchange_segment.h"
+#include "transport/mpi_segment_share.h"
 #include "transport/mpi_transport.h"
+#include "transport/piece_stream.h"
+#include "transport/shared_segment.h"
 #include "transport_scenarios.h"
 
 namespace tessera {
@@ -72,6 +76,64 @@ TEST(MpiTransport, BytesBetweenMachinesAreCountedApart)
             EXPECT_LE(stats.bytes_sent_between_nodes, stats.bytes_sent);
         }
     }
+    MPI_Comm_free(&parity);
+}
+
+// The fast path within a machine: with the ranks split by parity into two simulated machines,
+// each with its exchange block (made by its first rank, the coordinator for the even one),
+// every tile is still assembled exactly, the pieces for the workers of one's own machine
+// went through the rings (their counters moved) and those for the other machine did not.
+TEST(MpiTransport, WorkersOfOneMachineExchangeThroughItsRings)
+{
+    MPI_Comm parity = MPI_COMM_NULL;
+    MPI_Comm_split(MPI_COMM_WORLD, g_mpi_rank % 2, g_mpi_rank, &parity);
+    const uint32_t k = g_wall.workers();
+    const uint64_t ring = ringBytesFor(k, uint64_t(g_wall.tile_width) * g_wall.tile_height * 4);
+    SegmentOwner owner;
+    SharedSegment block = shareWithinMachine(
+        parity,
+        [&] {
+            SharedSegment made = owner.create(uniqueSegmentName("rings-test"), ExchangeSegment::bytesFor(k, ring));
+            ExchangeSegment::initialize(made.data(), made.size(), k, ring, 20s);
+            ExchangeSegment segment(made.data(), made.size());
+            for (uint32_t w = 0; w < k; ++w) segment.prepareSlot(w, 0);
+            return made;
+        },
+        SharedSegment::Access::ReadWrite);
+    MpiTransport t(MPI_COMM_WORLD, k, participant(), 20s, {}, {}, parity);
+    if (!t.isCoordinator()) t.useMachineRings(block.data(), block.size());
+    t.join(everyone());
+    for (uint64_t f = 0; f < 20; ++f) {
+        if (t.isCoordinator()) {
+            t.barrier(SyncPoint::Camera, f);
+            t.barrier(SyncPoint::Display, f);
+            continue;
+        }
+        ExchangeStats stats;
+        ASSERT_NO_THROW(stats = runScenarioFrame(t, g_wall, everyone(), t.rank(), f)) << "frame " << f;
+        EXPECT_LE(stats.bytes_sent_between_nodes, stats.bytes_sent);
+    }
+    if (!t.isCoordinator()) {
+        ExchangeSegment segment(block.data(), block.size());
+        const PaddedCounter* produced = segment.produced(t.rank(), 0);
+        uint64_t local = 0;
+        for (uint32_t p = 0; p < k; ++p) {
+            if (p == t.rank()) continue;
+            const uint64_t bytes = produced[p].value.load(std::memory_order_acquire);
+            if (t.sameMachine(p)) {
+                local += bytes;
+            } else {
+                EXPECT_EQ(bytes, 0u) << "worker " << p << " is on the other machine";
+            }
+        }
+        // Every message, empty or not, has a header: each local peer's ring carried at least that.
+        bool has_local_peer = false;
+        for (uint32_t p = 0; p < k; ++p) has_local_peer |= p != t.rank() && t.sameMachine(p);
+        if (has_local_peer) {
+            EXPECT_GE(local, 20u * sizeof(PieceHeader));
+        }
+    }
+    MPI_Barrier(MPI_COMM_WORLD);
     MPI_Comm_free(&parity);
 }
 

@@ -1,6 +1,8 @@
 // `tessera render --transport mpi` as a user runs it: mpirun starts the coordinator (world
-// rank 0) and one `tessera-worker --mpi` per tile, every message over TCP (--mca btl tcp,self)
-// or, within a machine, Open MPI's shared memory (vader). The composite must equal the
+// rank 0) and one `tessera-worker --mpi` per tile. The pieces between workers of one machine
+// go through the machine's shared-memory rings (the fast path) or, with --machine-exchange mpi,
+// as MPI messages over TCP (--mca btl tcp,self) or Open MPI's shared memory (vader); between
+// machines always over TCP. The composite must equal the
 // shared-memory run's and the single worker's bit for bit. Machines are simulated on this one
 // (TESSERA_TEST_RANKS_PER_NODE): each simulated machine's leader then really receives the
 // scene and makes the segment its workers map, and the bytes sent between them are counted.
@@ -87,8 +89,15 @@ TEST_P(MpiComposite, EqualsTheSharedMemoryRunAndTheSingleWorkerRender)
     ASSERT_EQ(mpi.exit_code, 0) << mpi.err;
     ProcessResult shm = runTessera([&] {
         std::vector<std::string> args{"--log-level", "warn", "render"};
-        for (const std::string& a : renderOptions(c.wall, dir / "shm", c.render))
-            if (a != "--scene-share" && a != "file") args.push_back(a);
+        // The same run, less the options that only an MPI run takes.
+        const std::vector<std::string> options = renderOptions(c.wall, dir / "shm", c.render);
+        for (size_t i = 0; i < options.size(); ++i) {
+            if (options[i] == "--scene-share" || options[i] == "--machine-exchange") {
+                ++i;
+                continue;
+            }
+            args.push_back(options[i]);
+        }
         return args;
     }());
     ASSERT_EQ(shm.exit_code, 0) << shm.err;
@@ -117,10 +126,12 @@ TEST_P(MpiComposite, EqualsTheSharedMemoryRunAndTheSingleWorkerRender)
 
 INSTANTIATE_TEST_SUITE_P(
     Walls, MpiComposite,
-    testing::Values(Case{"two_by_two_over_tcp", {2, 2, 160, 120}, {"--mca", "btl", "tcp,self"}, {}},
-                    Case{"two_by_three_over_tcp_on_three_machines", {2, 3, 120, 100},
+    testing::Values(Case{"two_by_two_every_piece_over_tcp", {2, 2, 160, 120}, {"--mca", "btl", "tcp,self"}, {"--machine-exchange", "mpi"}},
+                    Case{"two_by_two_through_the_machines_rings", {2, 2, 160, 120}, {"--mca", "btl", "tcp,self"}, {}},
+                    Case{"two_by_three_rings_within_and_tcp_between_three_machines", {2, 3, 120, 100},
                          {"--mca", "btl", "tcp,self", "-x", "TESSERA_TEST_RANKS_PER_NODE=3"}, {"--crowd", "40"}},
-                    Case{"two_by_two_with_node_local_shared_memory", {2, 2, 160, 120}, {"--mca", "btl", "vader,self"}, {}},
+                    Case{"two_by_two_over_open_mpis_shared_memory", {2, 2, 160, 120}, {"--mca", "btl", "vader,self"},
+                         {"--machine-exchange", "mpi"}},
                     Case{"two_by_three_scene_from_its_cache_file_on_three_machines", {2, 3, 120, 100},
                          {"--mca", "btl", "tcp,self", "-x", "TESSERA_TEST_RANKS_PER_NODE=2"},
                          {"--scene-share", "file", "--crowd", "40"}}),

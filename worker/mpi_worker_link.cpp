@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "transport/exchange_segment.h"
 #include "transport/mpi_check.h"
 #include "transport/mpi_segment_share.h"
 #include "transport/mpi_transport.h"
@@ -78,8 +79,13 @@ MpiRunStart checkedStart(const MpiRunStart& start, uint32_t worker)
         start.selection_capacity > PublishedSelection::capacityFor(start.scene_objects, UINT64_MAX))
         fail(fmt::format("a selection of {} records for {} objects", start.selection_capacity, start.scene_objects));
     if (start.trace_capacity > (uint64_t(1) << 24)) fail(fmt::format("{} trace events a worker", start.trace_capacity));
+    // What this link sizes its blocks and waits by; the worker checks the rest of the run.
+    if (start.run.tile_width == 0 || start.run.tile_height == 0 || start.run.tile_width > 65536 || start.run.tile_height > 65536)
+        fail(fmt::format("tiles of {}x{}", start.run.tile_width, start.run.tile_height));
+    if (start.run.timeout_ms <= 0) fail("a timeout of 0");
     if (start.crowd > 1) fail(fmt::format("crowd {}", start.crowd));
     if (start.scene_from_file > 1) fail(fmt::format("scene from file {}", start.scene_from_file));
+    if (start.machine_rings > 1) fail(fmt::format("machine rings {}", start.machine_rings));
     if (start.ranks_per_node > kMaxWorkers + 1) fail(fmt::format("simulated machines of {} ranks", start.ranks_per_node));
     terminatedText(start.scene_file, "scene file");
     terminatedText(start.scene_name, "scene name");
@@ -98,6 +104,7 @@ public:
           node_(wallNodeCommunicator(comm_, start_.ranks_per_node)),
           scene_(sceneCopy()),
           crowd_(start_.crowd ? std::optional(shareSegment(comm_, node_, nullptr, "crowd", machine_segments_)) : std::nullopt),
+          machine_rings_(start_.machine_rings ? std::optional(machineRings()) : std::nullopt),
           selection_(PublishedSelection::bytesFor(start_.selection_capacity)),
           display_(DisplaySurface::bytesFor(start_.run.workers, start_.run.tile_width, start_.run.tile_height)),
           trace_(start_.trace_capacity ? TraceSegment::bytesFor(start_.run.workers, start_.trace_capacity) : 0)
@@ -128,6 +135,7 @@ public:
         }
         transport_.emplace(comm_, start_.run.workers, worker_, std::chrono::milliseconds(start_.run.timeout_ms),
                            std::function<uint64_t()>{}, std::function<void()>{}, node_);
+        if (machine_rings_) transport_->useMachineRings(machine_rings_->data(), machine_rings_->size());
         reports_.resize(start_.run.workers);
     }
 
@@ -284,6 +292,34 @@ private:
         return segment;
     }
 
+    // The exchange block of this machine's workers (the fast path within a machine), made by
+    // their first and mapped by the others, read-write: each writes its own slot's rings.
+    SharedSegment machineRings()
+    {
+        // The workers of this machine, grouped as node_ groups the wall (simulated machines too).
+        MPI_Comm workers = MPI_COMM_NULL;
+        if (start_.ranks_per_node == 0)
+            checkMpi(MPI_Comm_split_type(channel_.workersComm(), MPI_COMM_TYPE_SHARED, int(worker_), MPI_INFO_NULL, &workers),
+                     "MPI_Comm_split_type");
+        else
+            checkMpi(MPI_Comm_split(channel_.workersComm(), int((worker_ + 1) / start_.ranks_per_node), int(worker_), &workers),
+                     "MPI_Comm_split");
+        const uint32_t k = start_.run.workers;
+        const uint64_t ring = ringBytesFor(k, uint64_t(start_.run.tile_width) * start_.run.tile_height * 4);
+        SharedSegment shared = shareWithinMachine(
+            workers,
+            [&] {
+                SharedSegment block = machine_segments_.create(uniqueSegmentName("exchange"), ExchangeSegment::bytesFor(k, ring));
+                ExchangeSegment::initialize(block.data(), block.size(), k, ring, std::chrono::milliseconds(start_.run.timeout_ms));
+                ExchangeSegment segment(block.data(), block.size());
+                for (uint32_t w = 0; w < k; ++w) segment.prepareSlot(w, 0);
+                return block;
+            },
+            SharedSegment::Access::ReadWrite);
+        checkMpi(MPI_Comm_free(&workers), "MPI_Comm_free");
+        return shared;
+    }
+
     void checkAbort()
     {
         if (transport_ && transport_->aborted()) throw SyncError("the run was aborted");
@@ -341,6 +377,7 @@ private:
     SegmentOwner machine_segments_;  // the copies this process leads for its machine, until all mapped them
     SharedSegment scene_;
     std::optional<SharedSegment> crowd_;
+    std::optional<SharedSegment> machine_rings_;  // the machine's exchange block (MpiRunStart::machine_rings)
     PrivateBlock selection_;
     std::optional<PublishedSelection> selection_copy_;
     PrivateBlock display_;

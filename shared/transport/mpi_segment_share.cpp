@@ -63,7 +63,7 @@ SharedSegment shareSegment(MPI_Comm world, MPI_Comm node, const SharedSegment* s
     });
 }
 
-SharedSegment shareWithinMachine(MPI_Comm node, const std::function<SharedSegment()>& make)
+SharedSegment shareWithinMachine(MPI_Comm node, const std::function<SharedSegment()>& make, SharedSegment::Access access)
 {
     int node_rank = 0;
     checkMpi(MPI_Comm_rank(node, &node_rank), "MPI_Comm_rank");
@@ -77,7 +77,7 @@ SharedSegment shareWithinMachine(MPI_Comm node, const std::function<SharedSegmen
     checkMpi(MPI_Bcast(name, int(sizeof name), MPI_CHAR, 0, node), "MPI_Bcast");
     if (name[sizeof name - 1] != '\0') throw TransportError("shareWithinMachine: a segment name that is not terminated");
     if (mine) return std::move(*mine);
-    return SharedSegment::open(name, SharedSegment::Access::ReadOnly);
+    return SharedSegment::open(name, access);
 }
 
 }  // namespace tessera

@@ -31,8 +31,9 @@ SharedSegment shareSegment(MPI_Comm world, MPI_Comm node, const SharedSegment* s
 
 // Collective over `node`: its leader (node rank 0) holds its machine's copy of a block, which
 // `make` returns (it runs on the leader alone: world rank 0 returns its own segment, another
-// leader makes one, in a SegmentOwner of its own); the machine's other processes map it,
-// read-only. Returns this process's mapping.
-SharedSegment shareWithinMachine(MPI_Comm node, const std::function<SharedSegment()>& make);
+// leader makes one, in a SegmentOwner of its own); the machine's other processes map it
+// with `access`. Returns this process's mapping.
+SharedSegment shareWithinMachine(MPI_Comm node, const std::function<SharedSegment()>& make,
+                                 SharedSegment::Access access = SharedSegment::Access::ReadOnly);
 
 }  // namespace tessera

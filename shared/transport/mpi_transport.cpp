@@ -84,10 +84,41 @@ MpiTransport::~MpiTransport()
 
 std::string MpiTransport::who() const { return isCoordinator() ? "the coordinator" : fmt::format("worker {}", rank_); }
 
+void MpiTransport::useMachineRings(void* memory, size_t bytes)
+{
+    if (isCoordinator()) throw std::logic_error("MpiTransport::useMachineRings: the coordinator exchanges nothing");
+    ExchangeSegment segment(memory, bytes);
+    if (segment.ranks() != ranks_)
+        throw TransportError(fmt::format("{}: a machine exchange block for {} workers, not {}", who(), segment.ranks(), ranks_));
+    segment.slot(rank_, 0);  // throws when it was not prepared for this worker
+    rings_ = segment;
+}
+
 void MpiTransport::join(const Membership& membership)
 {
     if (membership.ranks != ranks_) throw std::invalid_argument("MpiTransport::join: a membership of another size");
     membership_ = membership;
+    if (!rings_ || isCoordinator()) return;
+    // This worker's ends of its rings, reset: nobody touches them until the epoch's first
+    // barrier (its messages order these stores, and the fence makes them visible first).
+    PaddedCounter* produced = rings_->produced(rank_, 0);
+    PaddedCounter* consumed = rings_->consumed(rank_, 0);
+    for (uint32_t r = 0; r < ranks_; ++r) {
+        produced[r].value.store(0, std::memory_order_relaxed);
+        consumed[r].value.store(0, std::memory_order_relaxed);
+    }
+    std::atomic_thread_fence(std::memory_order_seq_cst);
+    writers_.assign(ranks_, {});
+    readers_.assign(ranks_, {});
+    encoders_.assign(ranks_, {});
+    decoders_.assign(ranks_, {});
+    for (uint32_t p = 0; p < ranks_; ++p) {
+        if (p == rank_ || !membership.isLive(p) || !ringPeer(p)) continue;
+        writers_[p] = ByteRingWriter(rings_->ringData(rank_, 0, p), rings_->ringBytes(), &produced[p].value,
+                                     &rings_->consumed(p, 0)[rank_].value);
+        readers_[p] = ByteRingReader(rings_->ringData(p, 0, rank_), rings_->ringBytes(), &rings_->produced(p, 0)[rank_].value,
+                                     &consumed[p].value);
+    }
 }
 
 void MpiTransport::post(int to, int tag, std::vector<std::byte> bytes, uint64_t ticket)
@@ -191,6 +222,11 @@ ExchangeStats MpiTransport::exchange(uint64_t frame, std::span<const PiecesTo> o
         if (to.receiver >= ranks_ || to.receiver == rank_ || !membership_.isLive(to.receiver) || sent[to.receiver])
             throw std::invalid_argument(fmt::format("MpiTransport::exchange: a message to worker {}", to.receiver));
         sent[to.receiver] = true;
+        if (ringPeer(to.receiver)) {
+            encoders_[to.receiver].start(ticket, rank_, to.rects, source, source_rect);
+            stats.bytes_sent += encoders_[to.receiver].pixelBytes();
+            continue;
+        }
         PieceEncoder encoder;
         encoder.start(ticket, rank_, to.rects, source, source_rect);
         std::vector<std::byte> bytes(size_t(encoder.totalBytes()));
@@ -199,12 +235,30 @@ ExchangeStats MpiTransport::exchange(uint64_t frame, std::span<const PiecesTo> o
         if (!sameMachine(to.receiver)) stats.bytes_sent_between_nodes += encoder.pixelBytes();
         post(mpiRankOf(to.receiver), kExchangeTag, std::move(bytes), ticket);
     }
-    std::vector<uint32_t> expected;
+    std::vector<uint32_t> expected, ring_peers;
     for (uint32_t p = 0; p < ranks_; ++p) {
         if (p == rank_ || !membership_.isLive(p)) continue;
         if (!sent[p]) throw std::invalid_argument(fmt::format("MpiTransport::exchange: no message to worker {}", p));
-        expected.push_back(p);
+        if (ringPeer(p)) {
+            decoders_[p].start(ticket, p, targets);
+            ring_peers.push_back(p);
+        } else {
+            expected.push_back(p);
+        }
     }
+    // One turn of the rings: every ring peer's message out and in as far as the rings allow.
+    auto pumpRings = [&](bool& moved) {
+        bool all_done = true;
+        for (uint32_t p : ring_peers) {
+            const bool was_done = decoders_[p].done();
+            size_t n = encoders_[p].done() ? 0 : encoders_[p].pump(writers_[p]);
+            n += was_done ? 0 : decoders_[p].pump(readers_[p]);
+            moved |= n > 0;
+            if (!was_done && decoders_[p].done()) stats.bytes_received += decoders_[p].pixelBytes();
+            all_done &= encoders_[p].done() && decoders_[p].done();
+        }
+        return all_done;
+    };
 
     std::vector<bool> received(ranks_, false);
     size_t done = 0;
@@ -215,8 +269,10 @@ ExchangeStats MpiTransport::exchange(uint64_t frame, std::span<const PiecesTo> o
         return std::any_of(sends_.begin(), sends_.end(),
                            [&](const std::unique_ptr<Send>& s) { return s->tag == kExchangeTag && s->ticket == ticket; });
     };
-    while (done < expected.size() || sending()) {
+    bool rings_done = ring_peers.empty();
+    while (done < expected.size() || sending() || !rings_done) {
         bool moved = false;
+        if (!rings_done) rings_done = pumpRings(moved);
         int flag = 0;
         MPI_Message message;
         MPI_Status status;

@@ -9,7 +9,9 @@
 // anybody, the published epoch and the poll callback, and sleeps a little when nothing moves.
 // The frame exchange is one message per ordered pair of live workers per frame (the piece
 // stream's header and rows, piece_stream.h), all sends and receives posted at once
-// (MPI_Isend, MPI_Improbe + MPI_Imrecv), so they overlap. Messages of an abandoned epoch that
+// (MPI_Isend, MPI_Improbe + MPI_Imrecv), so they overlap; between workers of one machine,
+// with useMachineRings, the same messages stream through shared-memory rings instead, pumped
+// in the same loop. Messages of an abandoned epoch that
 // arrive late are recognised by their ticket and dropped.
 //
 // Threads: one thread of each process calls the transport (MPI_THREAD_FUNNELED is enough).
@@ -20,9 +22,12 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "transport/byte_ring.h"
+#include "transport/exchange_segment.h"
 #include "transport/transport.h"
 
 namespace tessera {
@@ -58,6 +63,14 @@ public:
     // Whether anybody aborted the run (checked, without waiting, for an abort message).
     bool aborted();
 
+    // The fast path within a machine: pieces for workers on this process's machine stream
+    // through byte rings in the machine's exchange block (exchange_segment.h, made for all K
+    // workers with every slot prepared for incarnation 0) instead of MPI messages; between
+    // machines they stay MPI messages. A worker calls it before join(), with every other
+    // worker of its machine doing the same.
+    void useMachineRings(void* memory, size_t bytes);
+    bool ringPeer(uint32_t worker) const { return rings_.has_value() && sameMachine(worker); }
+
 private:
     struct Send;
     struct Receive;
@@ -83,6 +96,12 @@ private:
     std::vector<int> machine_of_;  // by MPI rank: the lowest world rank of its machine
     std::vector<std::unique_ptr<Send>> sends_;        // posted and not yet complete
     std::vector<std::unique_ptr<Receive>> receives_;  // exchange messages posted and not yet complete
+    // The machine's rings (useMachineRings), by peer: ring this -> p and ring p -> this.
+    std::optional<ExchangeSegment> rings_;
+    std::vector<ByteRingWriter> writers_;
+    std::vector<ByteRingReader> readers_;
+    std::vector<PieceEncoder> encoders_;
+    std::vector<PieceDecoder> decoders_;
 };
 
 }  // namespace tessera

@@ -88,7 +88,7 @@ struct MpiRunStart {
     // with the crowd's characters (broadcast first, when there is a crowd) after the scene's,
     // and checks it against the coordinator's size and hash before anyone uses it.
     uint32_t scene_from_file;
-    uint32_t reserved;
+    uint32_t machine_rings;    // 1: workers of one machine exchange through its shared-memory rings (the fast path)
     char scene_file[1024];
     char scene_name[256];      // terminated: the name the coordinator's segment holds
     uint64_t scene_bytes;
@@ -131,6 +131,7 @@ public:
     MpiWallChannel& operator=(const MpiWallChannel&) = delete;
 
     MPI_Comm comm() const { return comm_; }  // the channel's own communicator
+    MPI_Comm workersComm() const { return workers_; }  // its workers alone (MPI_COMM_NULL on the coordinator)
     int worldRank() const { return rank_; }
     int worldSize() const { return size_; }
     void setTimeout(std::chrono::milliseconds timeout) { timeout_ = timeout; }
