@@ -35,6 +35,13 @@ uint32_t participant() { return g_mpi_rank == 0 ? g_wall.workers() : uint32_t(g_
 
 Membership everyone() { return everyoneLive(g_wall.workers()); }
 
+// The coordinator's part of frame f: it meets the workers at the camera and display barriers.
+void coordinatorFrame(MpiTransport& t, uint64_t f)
+{
+    t.barrier(SyncPoint::Camera, f);
+    t.barrier(SyncPoint::Display, f);
+}
+
 TEST(MpiTransport, WorkersAssembleEveryTileFromRandomRegions)
 {
     MpiTransport t(MPI_COMM_WORLD, g_wall.workers(), participant(), 20s);
@@ -42,8 +49,7 @@ TEST(MpiTransport, WorkersAssembleEveryTileFromRandomRegions)
     constexpr uint64_t kFrames = 60;
     for (uint64_t f = 0; f < kFrames; ++f) {
         if (t.isCoordinator()) {
-            t.barrier(SyncPoint::Camera, f);
-            t.barrier(SyncPoint::Display, f);
+            coordinatorFrame(t, f);
         } else {
             ASSERT_NO_THROW(runScenarioFrame(t, g_wall, everyone(), t.rank(), f)) << "frame " << f;
         }
@@ -62,8 +68,7 @@ TEST(MpiTransport, BytesBetweenMachinesAreCountedApart)
         t.join(everyone());
         for (uint64_t f = 0; f < 8; ++f) {
             if (t.isCoordinator()) {
-                t.barrier(SyncPoint::Camera, f);
-                t.barrier(SyncPoint::Display, f);
+                coordinatorFrame(t, f);
                 continue;
             }
             ExchangeStats stats = runScenarioFrame(t, g_wall, everyone(), t.rank(), f);
@@ -105,8 +110,7 @@ TEST(MpiTransport, WorkersOfOneMachineExchangeThroughItsRings)
     t.join(everyone());
     for (uint64_t f = 0; f < 20; ++f) {
         if (t.isCoordinator()) {
-            t.barrier(SyncPoint::Camera, f);
-            t.barrier(SyncPoint::Display, f);
+            coordinatorFrame(t, f);
             continue;
         }
         ExchangeStats stats;
@@ -148,8 +152,7 @@ TEST(MpiTransport, ANewEpochRunsTheSameFramesAgain)
         t.join(m);
         for (uint64_t f = 0; f < 5; ++f) {
             if (t.isCoordinator()) {
-                t.barrier(SyncPoint::Camera, f);
-                t.barrier(SyncPoint::Display, f);
+                coordinatorFrame(t, f);
             } else {
                 ASSERT_NO_THROW(runScenarioFrame(t, g_wall, m, t.rank(), f)) << "epoch " << epoch << " frame " << f;
             }
