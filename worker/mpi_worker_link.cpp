@@ -214,7 +214,7 @@ public:
     void sendFailure(int exit_code, const std::string& message)
     {
         MpiWorkerFailure failure{};
-        failure.magic = kMpiHelloMagic;
+        failure.magic = kMpiFailureMagic;
         failure.worker = worker_;
         failure.exit_code = exit_code;
         copyProcessorName(failure.host);

@@ -113,15 +113,25 @@ void MpiWallChannel::send(int to, MpiWallTag tag, std::span<const std::byte> byt
 
 void MpiWallChannel::receive(int from, MpiWallTag tag, std::span<std::byte> into, const char* what)
 {
-    std::vector<std::byte> got = receiveAny(from, tag, into.size(), what);
-    if (got.size() != into.size())
-        throw TransportError(fmt::format("{}: a message of {} bytes from world rank {} instead of {}", what, got.size(), from, into.size()));
-    std::memcpy(into.data(), got.data(), got.size());
+    const size_t count = probe(from, tag, what);
+    if (count != into.size())
+        throw TransportError(fmt::format("{}: a message of {} bytes from world rank {} instead of {}", what, count, from, into.size()));
+    checkMpi(MPI_Recv(into.data(), int(count), MPI_BYTE, from, int(tag), comm_, MPI_STATUS_IGNORE), "MPI_Recv");
 }
 
 std::vector<std::byte> MpiWallChannel::receiveAny(int from, MpiWallTag tag, size_t limit, const char* what)
 {
-    // Probed first, so that a message of the wrong size is an error and not a truncation.
+    const size_t count = probe(from, tag, what);
+    if (count > limit)
+        throw TransportError(fmt::format("{}: a message of {} bytes from world rank {}, more than {}", what, count, from, limit));
+    std::vector<std::byte> bytes(count);
+    checkMpi(MPI_Recv(bytes.data(), int(count), MPI_BYTE, from, int(tag), comm_, MPI_STATUS_IGNORE), "MPI_Recv");
+    return bytes;
+}
+
+// Probed first, so that a message of the wrong size is an error and not a truncation.
+size_t MpiWallChannel::probe(int from, MpiWallTag tag, const char* what)
+{
     const auto deadline = std::chrono::steady_clock::now() + timeout_;
     MPI_Status status{};
     for (uint32_t turn = 0;; ++turn) {
@@ -136,11 +146,8 @@ std::vector<std::byte> MpiWallChannel::receiveAny(int from, MpiWallTag tag, size
     }
     int count = 0;
     checkMpi(MPI_Get_count(&status, MPI_BYTE, &count), "MPI_Get_count");
-    if (count < 0 || size_t(count) > limit)
-        throw TransportError(fmt::format("{}: a message of {} bytes from world rank {}, more than {}", what, count, from, limit));
-    std::vector<std::byte> bytes(static_cast<size_t>(count));
-    checkMpi(MPI_Recv(bytes.data(), count, MPI_BYTE, from, int(tag), comm_, MPI_STATUS_IGNORE), "MPI_Recv");
-    return bytes;
+    if (count < 0) throw TransportError(fmt::format("{}: a message of unknown size from world rank {}", what, from));
+    return size_t(count);
 }
 
 bool MpiWallChannel::failureArrived(MpiWorkerFailure& failure)
@@ -156,7 +163,7 @@ bool MpiWallChannel::failureArrived(MpiWorkerFailure& failure)
     failure = {};
     if (bytes.size() == sizeof failure) std::memcpy(&failure, bytes.data(), sizeof failure);
     // A malformed failure is still a failure: of the rank that sent it.
-    if (bytes.size() != sizeof failure || failure.magic != kMpiHelloMagic || failure.worker + 1 != uint32_t(status.MPI_SOURCE)) {
+    if (bytes.size() != sizeof failure || failure.magic != kMpiFailureMagic || failure.worker + 1 != uint32_t(status.MPI_SOURCE)) {
         failure = {};
         failure.worker = uint32_t(status.MPI_SOURCE - 1);
         failure.exit_code = kWorkerExitFailed;

@@ -39,6 +39,7 @@ namespace tessera {
 enum class MpiWallTag : int { Hello = 1, Report = 2, Tile = 3, Failure = 4, Trace = 5, ClockPing = 6 };
 
 inline constexpr uint64_t kMpiHelloMagic = 0x314c4548'53455454ull;  // "TTESHEL1"
+inline constexpr uint64_t kMpiFailureMagic = 0x314c4941'53455454ull;  // "TTESAIL1"
 
 // A worker to the coordinator, once it is ready to draw.
 struct MpiWorkerHello {
@@ -151,6 +152,8 @@ public:
 
 private:
     void wait(MPI_Request& request, const char* what);
+    // Waits for a message from `from` with `tag` to arrive; returns its size.
+    size_t probe(int from, MpiWallTag tag, const char* what);
 
     MPI_Comm comm_ = MPI_COMM_NULL;
     MPI_Comm workers_ = MPI_COMM_NULL;  // world ranks 1.. (MPI_COMM_NULL on the coordinator)
